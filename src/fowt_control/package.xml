@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>fowt_control</name>
+  <version>0.1.0</version>
+  <description>FOWT control laws (pitch PD of Eq. 36, roll loops, chirp excitation), controller node, ARX/OE identification, analysis and the fowt command-line tool.</description>
+  <maintainer email="fowt-sim@example.org">FOWT simulator developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>fowt_msgs_py</exec_depend>
+  <exec_depend>fowt_sim</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

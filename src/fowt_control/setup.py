@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = "fowt_control"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib"],
+    zip_safe=False,
+    maintainer="FOWT simulator developers",
+    maintainer_email="fowt-sim@example.org",
+    description="FOWT control laws, controller node, identification, analysis, fowt CLI.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "controller = fowt_control.controller_node:main",
+            "fowt = fowt_control.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,209 @@
+"""State-space assembly of Eqs. (26)-(32) and its exact discretization.
+
+State: for every DoF (schema.DOFS order) a velocity-level state and its position,
+    s_q = q_dot - sum_j b1_j * u_j ,   q
+so an input-derivative term b1*u_dot needs no differentiated signal. The true
+velocity q_dot = s_q + sum_j b1_j u_j is an output (C = I, D = the b1 terms), and
+couplings that read another DoF's velocity use that true velocity.
+
+Inputs (deviations from the operating point, paper units): the effective wave of
+every DoF (Eq. 25, projected and delayed outside the model, see effective_wave),
+wind, blade pitch, generator torque.
+Outputs: xi = [surge_rate, surge, sway_rate, sway, ..., rotor_rate, rotor].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import expm
+
+from .params import ModelParams
+from .schema import DOFS, STATE_NAMES, TERMS, pos_index, vel_index
+
+WAVE_CHANNELS = tuple(f"wave_{dof}" for dof in DOFS)
+INPUT_CHANNELS = WAVE_CHANNELS + ("wind", "blade_pitch", "generator_torque")
+N_STATES = 2 * len(DOFS)
+N_INPUTS = len(INPUT_CHANNELS)
+
+
+def input_index(name: str) -> int:
+    return INPUT_CHANNELS.index(name)
+
+
+def output_index(name: str) -> int:
+    return STATE_NAMES.index(name)
+
+
+def gyro_sense_factor(gyro: dict) -> float:
+    """Ratio of the angular momentum in the chosen generator sense to the identified one (Eq. 7)."""
+    if gyro["mode"] == "off":
+        return 0.0
+    rot, gen = gyro["rotor_inertia"], gyro["gearbox_ratio"] * gyro["generator_inertia"]
+    sign = -1.0 if gyro["generator_counter_rotating"] else 1.0
+    sign_id = -1.0 if gyro["identified_counter_rotating"] else 1.0
+    return (rot + sign * gen) / (rot + sign_id * gen)
+
+
+@dataclass
+class GyroTerm:
+    """A gyroscopic coupling q_ddot += coef * (w / w0) * rate, added outside the LTI part."""
+
+    target: str
+    source: str
+    coef: float
+
+
+@dataclass
+class LinearModel:
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    params: ModelParams
+    input_names: tuple = INPUT_CHANNELS
+    output_names: tuple = STATE_NAMES
+    gyro_nonlinear: list[GyroTerm] = field(default_factory=list)
+
+    @property
+    def is_linear(self) -> bool:
+        return not self.gyro_nonlinear
+
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    def dominant_dof(self, pole: complex) -> str:
+        vals, vecs = np.linalg.eig(self.A)
+        vec = vecs[:, np.argmin(abs(vals - pole))]
+        weight = abs(vec[0::2]) + abs(vec[1::2])
+        return DOFS[int(np.argmax(weight))]
+
+    def modes(self) -> list[dict]:
+        """Natural frequency (rad/s) and damping ratio of every pole, with its DoF."""
+        out = []
+        vals, vecs = np.linalg.eig(self.A)
+        for val, vec in zip(vals, vecs.T):
+            if val.imag < -1e-12:
+                continue
+            weight = abs(vec[0::2]) + abs(vec[1::2])
+            wn = abs(val)
+            out.append({
+                "dof": DOFS[int(np.argmax(weight))], "pole": complex(val),
+                "natural_frequency": float(wn),
+                "damping_ratio": float(-val.real / wn) if wn > 0 else 1.0,
+            })
+        return sorted(out, key=lambda m: DOFS.index(m["dof"]))
+
+    def frequency_response(self, w, output: str, input: str, heading_deg: float | None = None):
+        """Complex gain from an input channel, or "wave" (raw elevation, Eq. 25 projection
+        and wave lag included), to an output, at angular frequencies w (rad/s)."""
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        s = 1j * w
+        resolvent = s[:, None, None] * np.eye(N_STATES) - self.A
+        row = self.C[output_index(output)]
+        # Solve the transposed system: one solve gives every input's gain for this output.
+        left = np.linalg.solve(np.swapaxes(resolvent, 1, 2), np.broadcast_to(row, (len(w), N_STATES)))
+        gains = left @ self.B + self.D[output_index(output)]
+        if input != "wave":
+            return gains[:, input_index(input)]
+        from .effective_wave import projection_factors
+
+        heading = self.params.operating_point["wave_heading"] if heading_deg is None else heading_deg
+        factors = projection_factors(heading)
+        total = np.zeros(len(w), dtype=complex)
+        for dof in DOFS:
+            lag = self.params.wave_lag[dof]
+            total += factors[dof] * np.exp(-s * lag) * gains[:, input_index(f"wave_{dof}")]
+        return total
+
+    def with_feedback(self, F: np.ndarray) -> LinearModel:
+        """Closed loop with u = u_ext + F y (F: inputs x outputs); inputs stay u_ext."""
+        M = np.linalg.inv(np.eye(N_INPUTS) - F @ self.D)
+        A = self.A + self.B @ M @ F @ self.C
+        B = self.B @ M
+        C = self.C + self.D @ M @ F @ self.C
+        D = self.D @ M
+        return LinearModel(A, B, C, D, self.params, gyro_nonlinear=list(self.gyro_nonlinear))
+
+    def discretize(self, dt: float) -> DiscreteModel:
+        """Exact zero-order-hold discretization (matrix exponential of the augmented system)."""
+        if not dt > 0:
+            raise ValueError(f"dt: must be > 0 s, got {dt}")
+        n, m = self.B.shape
+        accel = accel_matrix()
+        aug = np.zeros((n + m + len(DOFS), n + m + len(DOFS)))
+        aug[:n, :n] = self.A
+        aug[:n, n:n + m] = self.B
+        aug[:n, n + m:] = accel
+        E = expm(aug * dt)
+        return DiscreteModel(E[:n, :n], E[:n, n:n + m], self.C.copy(), self.D.copy(), dt, self,
+                             E[:n, n + m:])
+
+
+def accel_matrix() -> np.ndarray:
+    """Input matrix of an external acceleration on every DoF (used for the nonlinear gyro term)."""
+    Bacc = np.zeros((N_STATES, len(DOFS)))
+    for i, dof in enumerate(DOFS):
+        Bacc[vel_index(dof), i] = 1.0
+    return Bacc
+
+
+@dataclass
+class DiscreteModel:
+    Ad: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt: float
+    continuous: LinearModel
+    Bd_accel: np.ndarray
+
+
+def _source_input(dof: str, term) -> int:
+    if term.source == "wave":
+        return input_index(f"wave_{dof}")
+    return input_index(term.source)
+
+
+def build_model(params: ModelParams) -> LinearModel:
+    """Assemble (A, B, C, D) from the coefficients; see the module docstring for the state."""
+    gyro = params.gyroscopic
+    sense = gyro_sense_factor(gyro)
+    A = np.zeros((N_STATES, N_STATES))
+    B = np.zeros((N_STATES, N_INPUTS))
+    B1 = np.zeros((len(DOFS), N_INPUTS))  # derivative-input coefficient, per DoF
+    nonlinear = []
+
+    for i, dof in enumerate(DOFS):
+        for term in TERMS[dof]:
+            if term.order == 1:
+                B1[i, _source_input(dof, term)] += params.coefficients[dof][term.name]
+
+    for i, dof in enumerate(DOFS):
+        row = vel_index(dof)
+        for term in TERMS[dof]:
+            coef = params.coefficients[dof][term.name]
+            if term.gyroscopic:
+                coef *= sense
+                if gyro["mode"] == "rotor_speed_scaled" and coef != 0.0:
+                    nonlinear.append(GyroTerm(dof, term.source.split(":")[1], coef))
+            if coef == 0.0 or term.order == 1:
+                continue
+            kind, _, other = term.source.partition(":")
+            if kind == "vel":
+                k = DOFS.index(other)
+                A[row, vel_index(other)] += coef
+                B[row] += coef * B1[k]
+            elif kind == "pos":
+                A[row, pos_index(other)] += coef
+            else:
+                B[row, _source_input(dof, term)] += coef
+        A[pos_index(dof), vel_index(dof)] = 1.0
+        B[pos_index(dof)] = B1[i]
+
+    C = np.eye(N_STATES)
+    D = np.zeros((N_STATES, N_INPUTS))
+    for i, dof in enumerate(DOFS):
+        D[vel_index(dof)] = B1[i]
+    return LinearModel(A, B, C, D, params, gyro_nonlinear=nonlinear)

@@ -1,0 +1,254 @@
+"""Load, validate and write the model parameter file (YAML).
+
+A file is refused as a whole, before anything uses it: unknown key, missing key,
+wrong type, non-finite value, negative wave lag, or an unstable open-loop model
+each raise ParameterError naming the key and the reason.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import yaml
+
+from .schema import DOFS, TERMS, coefficient_names
+
+DEFAULT_PARAMS = "nrel5mw_itibarge.yaml"
+GYRO_MODES = ("linear", "rotor_speed_scaled", "off")
+OPERATING_POINT_KEYS = (
+    "wind_speed", "blade_pitch", "rotor_speed", "generator_torque", "wave_heading",
+    "surge", "sway", "heave", "roll", "pitch", "yaw",
+)
+GYRO_KEYS = {
+    "mode": str, "generator_counter_rotating": bool, "identified_counter_rotating": bool,
+    "rotor_inertia": float, "generator_inertia": float, "gearbox_ratio": float,
+}
+ACTUATOR_KEYS = (
+    "blade_pitch_range", "blade_pitch_rate", "generator_torque_range", "generator_torque_rate",
+)
+OPTIONAL_TOP = ("name", "provenance", "validation")
+
+
+class ParameterError(ValueError):
+    """A parameter file or value that cannot be used; the message names the key."""
+
+
+@dataclass
+class ModelParams:
+    """The content of a parameter file, validated. Units as in the file."""
+
+    coefficients: dict[str, dict[str, float]]
+    operating_point: dict[str, float]
+    gyroscopic: dict
+    actuators: dict[str, float]
+    wave_lag: dict[str, float]
+    name: str = ""
+    provenance: str = ""
+    validation: dict = field(default_factory=dict)
+    source: str = ""
+
+    def copy(self) -> ModelParams:
+        return copy.deepcopy(self)
+
+    def coefficient(self, name: str) -> float:
+        for dof, coefs in self.coefficients.items():
+            if name in coefs:
+                return coefs[name]
+        raise KeyError(name)
+
+    def with_coefficients(self, **values: float) -> ModelParams:
+        """A copy with some coefficients replaced, e.g. with_coefficients(K_phi=-0.3)."""
+        new = self.copy()
+        for name, value in values.items():
+            for coefs in new.coefficients.values():
+                if name in coefs:
+                    coefs[name] = float(value)
+                    break
+            else:
+                raise ParameterError(f"{name}: no such coefficient")
+        return new
+
+    def to_dict(self) -> dict:
+        out: dict = {}
+        if self.name:
+            out["name"] = self.name
+        if self.provenance:
+            out["provenance"] = self.provenance
+        if self.validation:
+            out["validation"] = self.validation
+        out["operating_point"] = {"units": _UNITS["operating_point"], **self.operating_point}
+        for dof in DOFS:
+            out[dof] = {"units": _UNITS[dof], **self.coefficients[dof]}
+        out["gyroscopic"] = {"units": _UNITS["gyroscopic"], **self.gyroscopic}
+        out["actuators"] = {"units": _UNITS["actuators"], **self.actuators}
+        out["wave_lag"] = {"units": _UNITS["wave_lag"], **self.wave_lag}
+        return out
+
+
+_UNITS = {
+    "operating_point": "wind_speed m/s, blade_pitch deg, rotor_speed rpm, generator_torque "
+    "kN*m (high-speed shaft), wave_heading deg, platform offsets m and deg",
+    "surge": "x m, wave m, rotor rpm, wind m/s, blade_pitch deg",
+    "sway": "y m, wave m",
+    "heave": "z m, wave m",
+    "roll": "theta deg, wave m, sway m, wind m/s, blade_pitch deg, generator_torque kN*m",
+    "pitch": "phi deg, wave m, surge m, yaw deg, rotor rpm, wind m/s, blade_pitch deg",
+    "yaw": "psi deg, wave m, pitch deg, rotor rpm",
+    "rotor": "w rpm, wave m, surge m, pitch deg, wind m/s, blade_pitch deg, "
+    "generator_torque kN*m",
+    "gyroscopic": "rotor_inertia and generator_inertia kg*m^2 (generator on the high-speed shaft)",
+    "actuators": "blade_pitch_range deg (+/- around the operating point), blade_pitch_rate "
+    "deg/s, generator_torque_range kN*m (+/-), generator_torque_rate kN*m/s",
+    "wave_lag": "s (delay of the effective wave each DoF feels; 0 = the paper's model)",
+}
+
+
+def default_params_path() -> Path:
+    return Path(str(resources.files("fowt_sim") / "params" / DEFAULT_PARAMS))
+
+
+def params_path(name_or_path: str | Path | None) -> Path:
+    """A path as given, or a file name looked up among the installed parameter files."""
+    if name_or_path is None:
+        return default_params_path()
+    path = Path(name_or_path)
+    if path.exists() or path.is_absolute() or len(path.parts) > 1:
+        return path
+    bundled = Path(str(resources.files("fowt_sim") / "params" / path.name))
+    return bundled if bundled.exists() else path
+
+
+def load_params(name_or_path: str | Path | None = None, check_stability: bool = True) -> ModelParams:
+    path = params_path(name_or_path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    try:
+        params = params_from_dict(data, check_stability=check_stability)
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
+    params.source = str(path)
+    return params
+
+
+def _number(block: str, key: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{block}.{key}: expected a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(value):
+        raise ParameterError(f"{block}.{key}: must be finite, got {value}")
+    return float(value)
+
+
+def _block(data: dict, block: str, keys, optional=("units",)) -> dict:
+    if block not in data:
+        raise ParameterError(f"{block}: missing block")
+    values = data[block]
+    if not isinstance(values, dict):
+        raise ParameterError(f"{block}: expected a mapping, got {type(values).__name__}")
+    unknown = sorted(set(values) - set(keys) - set(optional))
+    if unknown:
+        raise ParameterError(f"{block}.{unknown[0]}: unknown key (allowed: {', '.join(keys)})")
+    missing = [k for k in keys if k not in values]
+    if missing:
+        raise ParameterError(f"{block}.{missing[0]}: missing key")
+    return values
+
+
+def params_from_dict(data, check_stability: bool = True) -> ModelParams:
+    if not isinstance(data, dict):
+        raise ParameterError("expected a mapping at the top level")
+    allowed = set(OPTIONAL_TOP) | {"operating_point", "gyroscopic", "actuators", "wave_lag", *DOFS}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ParameterError(f"{unknown[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    coefficients = {}
+    for dof in DOFS:
+        names = coefficient_names(dof)
+        block = _block(data, dof, names)
+        coefficients[dof] = {k: _number(dof, k, block[k]) for k in names}
+
+    op_block = _block(data, "operating_point", OPERATING_POINT_KEYS)
+    operating_point = {k: _number("operating_point", k, op_block[k]) for k in OPERATING_POINT_KEYS}
+    if operating_point["rotor_speed"] <= 0:
+        raise ParameterError("operating_point.rotor_speed: must be > 0 rpm")
+
+    gyro_block = _block(data, "gyroscopic", tuple(GYRO_KEYS))
+    gyroscopic = {}
+    for key, kind in GYRO_KEYS.items():
+        value = gyro_block[key]
+        if kind is float:
+            value = _number("gyroscopic", key, value)
+            if value <= 0:
+                raise ParameterError(f"gyroscopic.{key}: must be > 0, got {value}")
+        elif not isinstance(value, kind):
+            raise ParameterError(f"gyroscopic.{key}: expected {kind.__name__}, got {value!r}")
+        gyroscopic[key] = value
+    if gyroscopic["mode"] not in GYRO_MODES:
+        raise ParameterError(
+            f"gyroscopic.mode: {gyroscopic['mode']!r} is not one of {', '.join(GYRO_MODES)}")
+
+    act_block = _block(data, "actuators", ACTUATOR_KEYS)
+    actuators = {}
+    for key in ACTUATOR_KEYS:
+        value = _number("actuators", key, act_block[key])
+        if value <= 0:
+            raise ParameterError(f"actuators.{key}: must be > 0, got {value}")
+        actuators[key] = value
+
+    lag_block = _block(data, "wave_lag", DOFS)
+    wave_lag = {}
+    for dof in DOFS:
+        value = _number("wave_lag", dof, lag_block[dof])
+        if value < 0:
+            raise ParameterError(
+                f"wave_lag.{dof}: {value} s is a lead; only delays (>= 0 s) can be realized causally")
+        if value > 60:
+            raise ParameterError(f"wave_lag.{dof}: {value} s is outside the allowed range 0..60 s")
+        wave_lag[dof] = value
+
+    for key in ("name", "provenance"):
+        if key in data and not isinstance(data[key], str):
+            raise ParameterError(f"{key}: expected text, got {data[key]!r}")
+    validation = data.get("validation") or {}
+    if not isinstance(validation, dict):
+        raise ParameterError("validation: expected a mapping")
+
+    params = ModelParams(
+        coefficients=coefficients, operating_point=operating_point, gyroscopic=gyroscopic,
+        actuators=actuators, wave_lag=wave_lag, name=data.get("name", ""),
+        provenance=data.get("provenance", ""), validation=validation,
+    )
+    if check_stability:
+        check_open_loop_stable(params)
+    return params
+
+
+def check_open_loop_stable(params: ModelParams) -> None:
+    from .model import build_model  # late import: model depends on this module
+
+    model = build_model(params)
+    poles = model.poles()
+    worst = poles[poles.real.argmax()]
+    if worst.real >= 0:
+        dof = model.dominant_dof(worst)
+        names = [t.name for t in TERMS[dof][:2]]
+        raise ParameterError(
+            f"{dof}: open-loop model unstable (pole {worst:.4g} 1/s, check {' and '.join(names)}"
+            " and the couplings)")
+
+
+def save_params(params: ModelParams, path: str | Path, header: str = "") -> None:
+    text = yaml.safe_dump(params.to_dict(), sort_keys=False, width=100)
+    if header:
+        text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
+    Path(path).write_text(text)

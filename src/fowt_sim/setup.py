@@ -1,0 +1,32 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "fowt_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["params/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        ("share/" + package_name + "/params", glob(package_name + "/params/*.yaml")),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "PyYAML"],
+    zip_safe=False,
+    maintainer="FOWT simulator developers",
+    maintainer_email="fowt-sim@example.org",
+    description="Control-oriented FOWT model core, plant and disturbance nodes, MCAP tools.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "plant = fowt_sim.plant_node:main",
+            "disturbance = fowt_sim.disturbance_node:main",
+            "recorder = fowt_sim.recorder_node:main",
+            "replayer = fowt_sim.replayer_node:main",
+        ],
+    },
+)
