@@ -1,0 +1,95 @@
+"""The FOWT simulator's ROS 2 interface: every topic, its standard type, fields, units,
+rate and QoS. Standard interfaces only; SI units and radians (REP 103), x downwind,
+z up, y to port (left when looking downwind). Angles keep OpenFAST's sign convention,
+which is REP 103's: positive pitch tilts the tower top downwind.
+
+This module imports no rclpy so the recorder's reader, the README table and the
+tests can use it anywhere; `qos_profile(topic)` builds the rclpy profile lazily.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+NAMESPACE = "/fowt"
+FRAME_WORLD = "world"          # inertial frame at the undisplaced platform reference point
+FRAME_PLATFORM = "platform"
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str
+    type: str                 # "pkg/msg/Name"
+    fields: str               # which fields carry what, with units
+    rate: str
+    publisher: str
+    reliable: bool = True
+    depth: int = 100
+    transient_local: bool = False
+
+
+PLATFORM_POSE = Topic(
+    f"{NAMESPACE}/platform/pose", "geometry_msgs/msg/PoseStamped",
+    "pose.position.x/y/z = surge/sway/heave [m]; pose.orientation = quaternion of "
+    "roll, pitch, yaw [rad] (R = Rz(yaw) Ry(pitch) Rx(roll))",
+    "plant step (100 Hz)", "plant")
+PLATFORM_TWIST = Topic(
+    f"{NAMESPACE}/platform/twist", "geometry_msgs/msg/TwistStamped",
+    "twist.linear.x/y/z = surge/sway/heave rates [m/s]; twist.angular.x/y/z = roll/pitch/yaw "
+    "rates [rad/s] (Euler-angle rates; equal to body rates at the model's small angles)",
+    "plant step (100 Hz)", "plant")
+ROTOR_JOINTS = Topic(
+    f"{NAMESPACE}/rotor/joint_states", "sensor_msgs/msg/JointState",
+    "name = [rotor, blade_pitch, generator]; position = [rotor azimuth rad, applied collective "
+    "blade pitch rad, generator azimuth rad]; velocity = [rotor speed rad/s, blade pitch rate "
+    "rad/s, generator speed rad/s]; effort = [0, 0, applied generator torque N*m (high-speed "
+    "shaft)]",
+    "plant step (100 Hz)", "plant")
+WAVE = Topic(
+    f"{NAMESPACE}/wave", "geometry_msgs/msg/Vector3Stamped",
+    "vector.x = wave elevation at the platform reference point [m]; vector.y = its rate [m/s]; "
+    "vector.z = wave propagation heading from +x toward +y [rad]",
+    "disturbance step (100 Hz)", "disturbance")
+WIND = Topic(
+    f"{NAMESPACE}/wind", "geometry_msgs/msg/Vector3Stamped",
+    "vector.x = hub-height wind speed along +x [m/s]; vector.y, vector.z = 0",
+    "disturbance step (100 Hz)", "disturbance")
+ACTUATOR_CMD = Topic(
+    f"{NAMESPACE}/cmd/actuators", "sensor_msgs/msg/JointState",
+    "name = [blade_pitch, generator]; position[0] = collective blade pitch command [rad]; "
+    "effort[1] = generator torque command [N*m, high-speed shaft]; header.stamp = the plant "
+    "step the command is for",
+    "control period (20-100 Hz)", "controller")
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", "clock = simulated time [s]",
+              "plant step in fast and lockstep modes", "plant", depth=10)
+DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+                    "status[].values: step count, overruns, latency/jitter p50/p99/max [ms], "
+                    "rejected and limited commands, watchdog state",
+                    "1 Hz", "plant, controller", depth=10)
+
+ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, CLOCK,
+              DIAGNOSTICS)
+BY_NAME = {t.name: t for t in ALL_TOPICS}
+DISTURBANCE_TOPICS = (WAVE.name, WIND.name)
+
+
+def qos_profile(topic: Topic):
+    """The rclpy QoSProfile of a topic (imports rclpy only when called)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=topic.depth,
+        reliability=ReliabilityPolicy.RELIABLE if topic.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if topic.transient_local
+        else DurabilityPolicy.VOLATILE)
+
+
+def markdown_table() -> str:
+    """The README's topic table."""
+    rows = ["| topic | type | fields and units | rate | QoS | publisher |",
+            "|---|---|---|---|---|---|"]
+    for t in ALL_TOPICS:
+        qos = f"{'reliable' if t.reliable else 'best effort'}, keep last {t.depth}, " + (
+            "transient local" if t.transient_local else "volatile")
+        rows.append(f"| `{t.name}` | `{t.type}` | {t.fields} | {t.rate} | {qos} | {t.publisher} |")
+    return "\n".join(rows)
