@@ -55,9 +55,12 @@ class WaveDelayLine:
         self.active = any(lag > 0 for lag in self.lags)
         depth = int(math.ceil(max(self.lags) / dt)) + 2 if self.active else 1
         self._history: deque = deque(maxlen=depth)
+        self._heading = None
 
     def push(self, zeta: float, heading_deg: float) -> np.ndarray:
-        projected = projection_matrix(heading_deg) * zeta
+        if heading_deg != self._heading:   # headings change rarely: keep the factors
+            self._heading, self._factors = heading_deg, projection_matrix(heading_deg)
+        projected = self._factors * zeta
         if not self.active:
             return projected
         if not self._history:

@@ -1,0 +1,159 @@
+"""Control laws of section 6.2 (paper units: deg, deg/s, kN*m). No ROS here.
+
+Sign convention: the model's (Eq. 34, OpenFAST's and REP 103's): positive pitch tilts
+the tower top downwind and positive blade pitch gives positive pitch acceleration
+through Ta_dphi = 0.1906. In that convention the loop that produces the paper's
+closed loop (damping 0.27, 0.45 rad/s) is
+
+    beta - beta_nom = -K (pitch_rate + pitch),   K = 8/5 * 0.7 = 1.12 deg/deg,
+
+the paper's Eq. (36) printed with "+" in its own sign convention.
+Every law has `measured` (the outputs it reads), `period` and `update(t, y)`, which
+returns absolute (blade_pitch deg, generator_torque kN*m); it works on floats and,
+for batches of runs, on numpy arrays alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PAPER_GAIN = 8 / 5 * 0.7     # Eq. (36)
+
+
+def _clip(value, low, high):
+    if isinstance(value, float):
+        return low if value < low else high if value > high else value
+    return np.clip(value, low, high)
+
+
+@dataclass
+class Saturation:
+    """Controller-side output range (absolute) and rate limit per second."""
+
+    low: float
+    high: float
+    rate: float
+
+    def __call__(self, value, previous, dt):
+        if previous is not None and dt:
+            value = _clip(value, previous - self.rate * dt, previous + self.rate * dt)
+        return _clip(value, self.low, self.high)
+
+
+@dataclass
+class PitchPD:
+    """Eq. (36) in the model's sign convention, with saturation and rate limit."""
+
+    kp: float = PAPER_GAIN           # deg blade pitch per deg platform pitch
+    kd: float = PAPER_GAIN           # deg blade pitch per deg/s platform pitch rate
+    beta_nom: float = 8.0            # deg
+    beta_range: float = 8.0          # deg, +/- around beta_nom
+    beta_rate: float = 8.0           # deg/s
+    tau_nom: float = 43.09           # kN*m, held
+    pitch_ref: float = 0.0           # deg, platform pitch the loop regulates to
+    period: float | None = None      # s
+    measured: tuple = ("pitch_rate", "pitch")
+
+    def __post_init__(self):
+        self._sat = Saturation(self.beta_nom - self.beta_range, self.beta_nom + self.beta_range,
+                               self.beta_rate)
+        self.reset()
+
+    def reset(self):
+        self._last = None
+        self._t_last = None
+
+    def update(self, t, y):
+        rate, pitch = y
+        beta = self.beta_nom - self.kd * rate - self.kp * (pitch - self.pitch_ref)
+        if self._last is not None:
+            step = self.beta_rate * (t - self._t_last)
+            beta = _clip(beta, self._last - step, self._last + step)
+        beta = _clip(beta, self._sat.low, self._sat.high)
+        self._last, self._t_last = beta, t
+        return beta, self.tau_nom
+
+
+@dataclass
+class RollLoop:
+    """Proportional (optionally PD) roll feedback through blade pitch or generator torque."""
+
+    actuator: str = "blade_pitch"    # or "generator_torque"
+    kp: float = 0.8                  # actuator unit per deg roll (Table 3 maximum for blade pitch)
+    kd: float = 0.0                  # actuator unit per deg/s roll rate
+    beta_nom: float = 8.0
+    tau_nom: float = 43.09
+    margin: float = 8.0              # actuator margin around nominal (deg or kN*m)
+    rate: float = 8.0                # actuator rate limit per second
+    period: float | None = None
+    measured: tuple = ("roll_rate", "roll")
+
+    def __post_init__(self):
+        if self.actuator not in ("blade_pitch", "generator_torque"):
+            raise ValueError(f"actuator: {self.actuator!r} is not blade_pitch or generator_torque")
+        nominal = self.beta_nom if self.actuator == "blade_pitch" else self.tau_nom
+        self._nominal = nominal
+        self._sat = Saturation(nominal - self.margin, nominal + self.margin, self.rate)
+        self.reset()
+
+    def reset(self):
+        self._last = None
+        self._t_last = None
+
+    def update(self, t, y):
+        rate, roll = y
+        value = self._nominal - self.kd * rate - self.kp * roll
+        dt = None if self._t_last is None else t - self._t_last
+        value = self._sat(value, self._last, dt)
+        self._last, self._t_last = value, t
+        if self.actuator == "blade_pitch":
+            return value, self.tau_nom
+        return self.beta_nom, value
+
+
+@dataclass
+class Nominal:
+    """No feedback: nominal blade pitch and generator torque."""
+
+    beta_nom: float = 8.0
+    tau_nom: float = 43.09
+    period: float | None = None
+    measured: tuple = ("pitch",)
+
+    def reset(self):
+        pass
+
+    def update(self, t, y):
+        return self.beta_nom, self.tau_nom
+
+
+@dataclass
+class Scheduled:
+    """Open-loop command signals as functions of time, e.g. the chirps of Fig. 4."""
+
+    blade_pitch: object               # callable t -> deg
+    generator_torque: object          # callable t -> kN*m
+    period: float | None = None
+    measured: tuple = ("pitch",)
+
+    def reset(self):
+        pass
+
+    def update(self, t, y):
+        return float(self.blade_pitch(t)), float(self.generator_torque(t))
+
+
+def max_gain(actuator_margin: float, desired_range: float) -> float:
+    """Table 3: the largest gain that keeps the actuator within its margin over the range."""
+    if desired_range <= 0 or actuator_margin <= 0:
+        raise ValueError("actuator_margin and desired_range: must be > 0")
+    return actuator_margin / desired_range
+
+
+TABLE3 = {
+    "roll_to_blade_pitch": max_gain(8.0, 10.0),        # 0.8 deg/deg
+    "roll_to_generator_torque": max_gain(15.0, 10.0),  # 1.5 kN*m/deg
+    "pitch_to_blade_pitch": max_gain(8.0, 5.0),        # 1.6 deg/deg
+}

@@ -1,0 +1,78 @@
+"""Actuator range and rate limits (paper units: deg, deg/s, kN*m, kN*m/s), shared by the
+batch simulator and the plant node so both limit a command the same way."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .params import ModelParams
+
+# Bits of ActuatorLimits.apply's flag word.
+BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE = 1, 2, 4, 8
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    beta_min: float
+    beta_max: float
+    beta_rate: float
+    tau_min: float
+    tau_max: float
+    tau_rate: float
+
+    @classmethod
+    def from_params(cls, params: ModelParams) -> ActuatorLimits:
+        op, act = params.operating_point, params.actuators
+        return cls(
+            op["blade_pitch"] - act["blade_pitch_range"], op["blade_pitch"] + act["blade_pitch_range"],
+            act["blade_pitch_rate"],
+            op["generator_torque"] - act["generator_torque_range"],
+            op["generator_torque"] + act["generator_torque_range"],
+            act["generator_torque_rate"])
+
+    def apply(self, beta: float, tau: float, beta_prev: float, tau_prev: float, dt: float):
+        """Limited (beta, tau) and a flag word of which limits acted (scalars only)."""
+        flags = 0
+        step = self.beta_rate * dt
+        if beta > beta_prev + step:
+            beta, flags = beta_prev + step, flags | BETA_RATE
+        elif beta < beta_prev - step:
+            beta, flags = beta_prev - step, flags | BETA_RATE
+        if beta > self.beta_max:
+            beta, flags = self.beta_max, flags | BETA_RANGE
+        elif beta < self.beta_min:
+            beta, flags = self.beta_min, flags | BETA_RANGE
+        step = self.tau_rate * dt
+        if tau > tau_prev + step:
+            tau, flags = tau_prev + step, flags | TAU_RATE
+        elif tau < tau_prev - step:
+            tau, flags = tau_prev - step, flags | TAU_RATE
+        if tau > self.tau_max:
+            tau, flags = self.tau_max, flags | TAU_RANGE
+        elif tau < self.tau_min:
+            tau, flags = self.tau_min, flags | TAU_RANGE
+        return beta, tau, flags
+
+    def apply_array(self, beta, tau, beta_prev, tau_prev, dt):
+        """Vectorized twin of apply() for a batch of runs (numpy arrays); no flags."""
+        import numpy as np
+
+        beta = np.clip(np.clip(beta, beta_prev - self.beta_rate * dt, beta_prev + self.beta_rate * dt),
+                       self.beta_min, self.beta_max)
+        tau = np.clip(np.clip(tau, tau_prev - self.tau_rate * dt, tau_prev + self.tau_rate * dt),
+                      self.tau_min, self.tau_max)
+        return beta, tau
+
+
+def check_command(name: str, value, low: float = -math.inf, high: float = math.inf) -> float:
+    """A command value as float, or ValueError naming the field and the allowed range."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: not a number ({value!r})") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: must be finite, got {value}")
+    if not low <= value <= high:
+        raise ValueError(f"{name}: {value} outside the accepted range [{low}, {high}]")
+    return value

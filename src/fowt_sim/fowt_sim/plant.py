@@ -1,0 +1,108 @@
+"""The plant's per-step API: one exact ZOH step of the model per call.
+
+Timing convention (the same in the batch simulator and over ROS): at step k the plant
+shows outputs y_k = C x_k + D v_{k-1} (the true velocities at t_k, reached with the
+inputs held over the previous interval; v_{-1} = 0), then takes the disturbance and
+command for [t_k, t_k+1) and steps to x_{k+1}.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .actuators import ActuatorLimits
+from .effective_wave import WaveDelayLine
+from .model import N_INPUTS, N_STATES, build_model, input_index
+from .params import ModelParams
+from .schema import DOFS, STATE_NAMES, pos_index, vel_index
+
+I_WIND, I_BETA, I_TAU = input_index("wind"), input_index("blade_pitch"), input_index("generator_torque")
+N_WAVE = len(DOFS)
+
+
+def output_offsets(params: ModelParams) -> np.ndarray:
+    """Absolute value of every output at the operating point (positions only; rates are 0)."""
+    op = params.operating_point
+    offsets = np.zeros(N_STATES)
+    for dof in DOFS[:-1]:
+        offsets[pos_index(dof)] = op[dof]
+    offsets[pos_index("rotor")] = op["rotor_speed"]
+    return offsets
+
+
+class Plant:
+    """Step the coupled model in absolute paper units (m, deg, rpm, m/s, deg, kN*m)."""
+
+    def __init__(self, params: ModelParams, dt: float = 0.01, apply_limits: bool = True):
+        self.params = params
+        self.model = build_model(params)
+        self.discrete = self.model.discretize(dt)
+        self.dt = dt
+        self.apply_limits = apply_limits
+        self.limits = ActuatorLimits.from_params(params)
+        op = params.operating_point
+        self.op = op
+        self._offsets = output_offsets(params)
+        # One matmul per step: [x_next; y_next_partial] from [x; v].
+        d = self.discrete
+        self._step_matrix = np.hstack([d.Ad, d.Bd])
+        self._xv = np.zeros(N_STATES + N_INPUTS)
+        self._gyro = [(vel_index(g.target), vel_index(g.source), g.coef / op["rotor_speed"])
+                      for g in self.model.gyro_nonlinear]
+        self._w_index = pos_index("rotor")
+        self.reset()
+
+    def reset(self, x0: np.ndarray | None = None) -> None:
+        self.x = np.zeros(N_STATES) if x0 is None else np.asarray(x0, dtype=float).copy()
+        self.v_prev = np.zeros(N_INPUTS)
+        self.step_count = 0
+        self.beta = self.op["blade_pitch"]
+        self.tau = self.op["generator_torque"]
+        self.last_flags = 0
+        self._delay = WaveDelayLine(self.params.wave_lag, self.dt)
+
+    @property
+    def time(self) -> float:
+        return self.step_count * self.dt
+
+    def outputs_deviation(self) -> np.ndarray:
+        """y_k in deviations (STATE_NAMES order)."""
+        return self.discrete.C @ self.x + self.discrete.D @ self.v_prev
+
+    def outputs(self) -> np.ndarray:
+        """y_k in absolute paper units (STATE_NAMES order)."""
+        return self.outputs_deviation() + self._offsets
+
+    def output(self, name: str) -> float:
+        return float(self.outputs()[STATE_NAMES.index(name)])
+
+    def step(self, wave_elevation: float, wave_heading: float, wind_speed: float,
+             blade_pitch: float, generator_torque: float) -> int:
+        """Advance one dt with the inputs held; returns the actuator-limit flag word."""
+        if self.apply_limits:
+            blade_pitch, generator_torque, self.last_flags = self.limits.apply(
+                blade_pitch, generator_torque, self.beta, self.tau, self.dt)
+        self.beta, self.tau = blade_pitch, generator_torque
+        v = self._xv[N_STATES:]
+        v[:N_WAVE] = self._delay.push(wave_elevation, wave_heading)
+        v[I_WIND] = wind_speed - self.op["wind_speed"]
+        v[I_BETA] = blade_pitch - self.op["blade_pitch"]
+        v[I_TAU] = generator_torque - self.op["generator_torque"]
+        if self._gyro:
+            accel = self._gyro_accel()
+        self._xv[:N_STATES] = self.x
+        self.x = self._step_matrix @ self._xv
+        if self._gyro:
+            self.x += self.discrete.Bd_accel @ accel
+        self.v_prev = v.copy()
+        self.step_count += 1
+        return self.last_flags
+
+    def _gyro_accel(self) -> np.ndarray:
+        # rotor_speed_scaled: the part of G * (w0 + w)/w0 * rate beyond the linear G * rate,
+        # held over the step (explicit in w and rate).
+        y = self.outputs_deviation()
+        accel = np.zeros(N_WAVE)
+        for target, source, coef_per_w0 in self._gyro:
+            accel[target // 2] += coef_per_w0 * y[self._w_index] * y[source]
+        return accel

@@ -1,0 +1,198 @@
+"""A run's exogenous inputs from a few options: sea state, wind, excitation, seed.
+
+The same Scenario feeds `fowt simulate` (whole arrays, `inputs()`), the disturbance
+node (one sample per step, `wave(t)`, `wind(t)`) and the controller's chirp
+excitation (`commands(t)`); both paths give the same numbers to 1e-9.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import ModelParams
+
+
+@dataclass
+class ScenarioConfig:
+    """Units: hs m, tp s, heading deg, wind m/s, wind_steps ((t s, delta m/s), ...)."""
+
+    sea_state: int | None = 6
+    hs: float | None = None
+    tp: float | None = None
+    gamma: float | None = None
+    heading: float = 30.0
+    wave: str = "irregular"            # irregular | regular | none
+    wind: float = 14.0
+    wind_steps: tuple = ()
+    turbulence: str | None = None      # None | A | B | C
+    excitation: str = "none"           # none | chirp
+    seed: int = 0
+    duration: float = 1200.0           # s, the span the random components repeat over (>= run)
+    wave_file: str | None = None       # CSV with time, wave_elevation[, wave_elevation_rate]
+    wind_file: str | None = None       # CSV with time, wind_speed
+    extra: dict = field(default_factory=dict)
+
+    def validate(self) -> None:
+        if self.wave not in ("irregular", "regular", "none"):
+            raise ValueError(f"wave: {self.wave!r} is not irregular, regular or none")
+        if self.excitation not in ("none", "chirp"):
+            raise ValueError(f"excitation: {self.excitation!r} is not none or chirp")
+        if self.turbulence not in (None, "A", "B", "C"):
+            raise ValueError(f"turbulence: {self.turbulence!r} is not A, B or C (IEC class)")
+        for name, low, high in (("hs", 0.0, 30.0), ("tp", 1.0, 30.0), ("gamma", 1.0, 10.0),
+                                ("wind", 0.0, 40.0), ("heading", -360.0, 360.0)):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and low <= value <= high):
+                raise ValueError(f"{name}: {value} outside the allowed range {low}..{high}")
+        if self.duration <= 0:
+            raise ValueError(f"duration: must be > 0 s, got {self.duration}")
+
+
+class Scenario:
+    def __init__(self, config: ScenarioConfig, params: ModelParams):
+        from . import disturbances as dist
+
+        config.validate()
+        self.config = config
+        op = params.operating_point
+        self.beta0, self.tau0 = op["blade_pitch"], op["generator_torque"]
+        span = config.duration + 10.0
+        if config.wave_file:
+            self._wave = dist.CsvSeries(config.wave_file, "wave_elevation")
+            self._wave_rate = _rate_series(dist, config.wave_file, self._wave)
+        elif config.wave == "none":
+            self._wave = self._wave_rate = None
+        else:
+            hs, tp, gamma = self.sea()
+            if config.wave == "regular":
+                waves = dist.RegularWaves(height=hs, period=tp, heading_deg=config.heading)
+            else:
+                waves = dist.IrregularWaves(hs=hs, tp=tp, gamma=gamma, heading_deg=config.heading,
+                                            seed=config.seed, duration=span)
+            self._wave, self._wave_rate = waves, None
+        if config.wind_file:
+            self._wind = dist.CsvSeries(config.wind_file, "wind_speed")
+        else:
+            self._wind = dist.HubWind(mean=config.wind, steps=tuple(config.wind_steps),
+                                      turbulence=config.turbulence, seed=config.seed + 1,
+                                      duration=span)
+        if config.excitation == "chirp":
+            self._beta = dist.blade_pitch_chirp(nominal=self.beta0, seed=config.seed + 2,
+                                                duration=span)
+            self._tau = dist.generator_torque_chirp(nominal=self.tau0, seed=config.seed + 3,
+                                                    duration=span)
+        else:
+            self._beta = self._tau = None
+
+    def sea(self) -> tuple[float, float, float]:
+        """(Hs m, Tp s, gamma) from the sea-state preset, overridden by explicit values."""
+        from .disturbances import sea_state
+
+        c = self.config
+        preset = sea_state(c.sea_state) if c.sea_state is not None else None
+        hs = c.hs if c.hs is not None else (preset.hs if preset else None)
+        tp = c.tp if c.tp is not None else (preset.tp if preset else None)
+        gamma = c.gamma if c.gamma is not None else (preset.gamma if preset else 3.3)
+        if hs is None or tp is None:
+            raise ValueError("sea state: give --sea-state N or both --hs and --tp")
+        return hs, tp, gamma
+
+    def wave(self, t: float) -> tuple[float, float, float]:
+        """(elevation m, rate m/s, heading deg) at time t."""
+        if self._wave is None:
+            return 0.0, 0.0, self.config.heading
+        if self._wave_rate is not None:
+            return float(self._wave.value(t)), float(self._wave_rate.value(t)), self.config.heading
+        if hasattr(self._wave, "rate"):
+            return float(self._wave.elevation(t)), float(self._wave.rate(t)), self.config.heading
+        return float(self._wave.value(t)), 0.0, self.config.heading
+
+    def wind(self, t: float) -> float:
+        return float(self._wind.speed(t) if hasattr(self._wind, "speed") else self._wind.value(t))
+
+    def commands(self, t: float) -> tuple[float, float]:
+        """Open-loop (blade pitch deg, generator torque kN*m): nominal or the excitation chirps."""
+        if self._beta is None:
+            return self.beta0, self.tau0
+        return float(self._beta.value(t)), float(self._tau.value(t))
+
+    def inputs(self, n_steps: int, dt: float):
+        from .simulate import RunInputs
+
+        t = np.arange(n_steps) * dt
+        if self._wave is None:
+            zeta = rate = np.zeros(n_steps)
+        elif hasattr(self._wave, "sample"):
+            zeta, rate = _pair(self._wave.sample(dt, n_steps), self._wave_rate, t)
+        else:
+            zeta, rate = self._wave.value(t), np.zeros(n_steps)
+        wind = self._wind.sample(dt, n_steps) if hasattr(self._wind, "sample") else self._wind.value(t)
+        if self._beta is None:
+            beta, tau = np.full(n_steps, self.beta0), np.full(n_steps, self.tau0)
+        else:
+            beta, tau = self._beta.sample(dt, n_steps), self._tau.sample(dt, n_steps)
+        return RunInputs(dt, np.asarray(zeta, float), np.asarray(wind, float), np.asarray(beta, float),
+                         np.asarray(tau, float), self.config.heading, np.asarray(rate, float))
+
+
+def _pair(sampled, rate_series, t):
+    if isinstance(sampled, tuple):
+        return sampled
+    rate = rate_series.value(t) if rate_series is not None else np.gradient(sampled, t)
+    return sampled, rate
+
+
+def _rate_series(dist, path, elevation):
+    try:
+        return dist.CsvSeries(path, "wave_elevation_rate")
+    except ValueError:
+        return None
+
+
+def parse_steps(text: str) -> tuple:
+    """'300:1.5,600:-1' -> ((300.0, 1.5), (600.0, -1.0)): wind steps (t s : delta m/s)."""
+    if not text:
+        return ()
+    steps = []
+    for item in text.split(","):
+        try:
+            t, delta = item.split(":")
+            steps.append((float(t), float(delta)))
+        except ValueError:
+            raise ValueError(f"--wind-steps: {item!r} is not T:DELTA (s:m/s)") from None
+    return tuple(steps)
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("disturbances")
+    g.add_argument("--sea-state", type=int, default=None, metavar="N",
+                   help="Douglas sea state 0-9 (default 6 unless --hs/--tp are given)")
+    g.add_argument("--hs", type=float, help="significant wave height [m]")
+    g.add_argument("--tp", type=float, help="peak period [s]")
+    g.add_argument("--gamma", type=float, help="JONSWAP peak shape (default 3.3)")
+    g.add_argument("--heading", type=float, default=30.0, help="wave heading [deg] (default 30)")
+    g.add_argument("--waves", choices=("irregular", "regular", "none"), default="irregular")
+    g.add_argument("--wind", type=float, default=14.0, help="mean hub wind [m/s] (default 14)")
+    g.add_argument("--wind-steps", default="", metavar="T:DV,...",
+                   help="wind steps, e.g. 300:1,700:-1.5 [s:m/s]")
+    g.add_argument("--turbulence", choices=("A", "B", "C"), help="Kaimal turbulence, IEC class")
+    g.add_argument("--excitation", choices=("none", "chirp"), default="none",
+                   help="chirp: Fig. 4 excitation on blade pitch and generator torque")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--wave-file", help="CSV with time, wave_elevation [m] (replaces the generator)")
+    g.add_argument("--wind-file", help="CSV with time, wind_speed [m/s]")
+
+
+def config_from_args(args, duration: float) -> ScenarioConfig:
+    sea_state = args.sea_state
+    if sea_state is None and args.hs is None and args.tp is None:
+        sea_state = 6
+    return ScenarioConfig(
+        sea_state=sea_state, hs=args.hs, tp=args.tp, gamma=args.gamma, heading=args.heading,
+        wave=args.waves, wind=args.wind, wind_steps=parse_steps(args.wind_steps),
+        turbulence=args.turbulence, excitation=args.excitation, seed=args.seed,
+        duration=duration, wave_file=args.wave_file, wind_file=args.wind_file)

@@ -1,0 +1,330 @@
+"""Batch simulation: the same sampled-data loop as the plant (see plant.py), fast.
+
+Open loop the model is LTI, so the whole run is one lifted (block-Toeplitz) product:
+exact, and free of a Python loop over steps. Closed loop, the loop runs only over
+the observable part of the measured outputs (two states for the pitch PD), with the
+disturbance's contribution precomputed; the full response then follows from the
+applied commands by the lifted product again. A leading batch axis of runs (seeds)
+is carried through every stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .actuators import ActuatorLimits
+from .closed_loop import ReducedLoop
+from .effective_wave import effective_waves, projection_matrix
+from .model import N_INPUTS, N_STATES, DiscreteModel, build_model, input_index
+from .params import ModelParams
+from .plant import I_BETA, I_TAU, I_WIND, N_WAVE, Plant, output_offsets
+from .schema import DOFS, STATE_NAMES
+
+BLOCK = 32
+
+# Output names of a result (STATE_NAMES with the rotor spelled out).
+RESULT_NAMES = tuple(
+    n.replace("rotor_rate", "rotor_acceleration").replace("rotor", "rotor_speed")
+    if n.startswith("rotor") else n for n in STATE_NAMES)
+CSV_COLUMNS = ("time", "surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed",
+               "wave_elevation", "wave_elevation_rate", "wind_speed", "blade_pitch",
+               "generator_torque")
+COLUMN_UNITS = {
+    "time": "s", "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg",
+    "yaw": "deg", "rotor_speed": "rpm", "wave_elevation": "m", "wave_elevation_rate": "m/s",
+    "wind_speed": "m/s", "blade_pitch": "deg", "generator_torque": "kN*m",
+    "surge_rate": "m/s", "sway_rate": "m/s", "heave_rate": "m/s", "roll_rate": "deg/s",
+    "pitch_rate": "deg/s", "yaw_rate": "deg/s", "rotor_acceleration": "rpm/s",
+    "wave_heading": "deg",
+}
+
+
+class Controller(Protocol):
+    """What the batch simulator and the controller node need of a control law."""
+
+    measured: tuple[str, ...]    # output names it reads (STATE_NAMES), in paper units
+    period: float | None         # control period in s; None = every plant step
+
+    def reset(self) -> None: ...
+
+    def update(self, t: float, y) -> tuple:
+        """(blade_pitch deg, generator_torque kN*m) from the measured outputs y (absolute)."""
+
+
+@dataclass
+class RunInputs:
+    """Exogenous inputs on the grid t_k = k*dt (absolute, paper units).
+
+    wave_elevation and wind_speed may carry a leading batch axis (runs x steps).
+    blade_pitch and generator_torque are the open-loop commands (ignored by the
+    simulator when a controller runs).
+    """
+
+    dt: float
+    wave_elevation: np.ndarray
+    wind_speed: np.ndarray
+    blade_pitch: np.ndarray
+    generator_torque: np.ndarray
+    wave_heading: float | np.ndarray = 30.0
+    wave_elevation_rate: np.ndarray | None = None
+
+    @property
+    def n_steps(self) -> int:
+        return np.shape(self.wave_elevation)[-1]
+
+    @property
+    def time(self) -> np.ndarray:
+        return np.arange(self.n_steps) * self.dt
+
+    @property
+    def n_runs(self) -> int | None:
+        shapes = [np.shape(a) for a in (self.wave_elevation, self.wind_speed)]
+        batch = [s[0] for s in shapes if len(s) == 2]
+        return max(batch) if batch else None
+
+
+@dataclass
+class SimResult:
+    time: np.ndarray
+    outputs: np.ndarray             # (N, 14) or (runs, N, 14), absolute, RESULT_NAMES order
+    blade_pitch: np.ndarray          # applied, deg
+    generator_torque: np.ndarray     # applied, kN*m
+    inputs: RunInputs
+    output_names: tuple = RESULT_NAMES
+    limit_steps: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.output_names:
+            return self.outputs[..., self.output_names.index(name)]
+        if name == "time":
+            return self.time
+        if name == "blade_pitch":
+            return self.blade_pitch
+        if name == "generator_torque":
+            return self.generator_torque
+        if name == "wave_elevation":
+            return np.asarray(self.inputs.wave_elevation)
+        if name == "wave_elevation_rate":
+            rate = self.inputs.wave_elevation_rate
+            return np.full(np.shape(self.inputs.wave_elevation), np.nan) if rate is None else rate
+        if name == "wind_speed":
+            return np.broadcast_to(self.inputs.wind_speed, np.shape(self.blade_pitch))
+        if name == "wave_heading":
+            return np.broadcast_to(self.inputs.wave_heading, self.time.shape)
+        raise KeyError(name)
+
+    def columns(self, names=CSV_COLUMNS) -> dict[str, np.ndarray]:
+        return {n: np.asarray(self[n]) for n in names}
+
+    def summary(self, names=CSV_COLUMNS[1:], t_from: float = 0.0) -> dict:
+        keep = self.time >= t_from
+        return {n: {"mean": float(np.mean(self[n][..., keep])), "std": float(np.std(self[n][..., keep])),
+                    "unit": COLUMN_UNITS[n]} for n in names}
+
+    def save(self, path) -> None:
+        """CSV (units in the header) or NPZ, chosen by the suffix."""
+        from .io_tables import write_table
+
+        write_table(path, self.columns(), COLUMN_UNITS)
+
+
+def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None,
+                rows: np.ndarray | None = None) -> np.ndarray:
+    """Outputs y_k = C x_k + D v_{k-1} (v_{-1} = 0) for every step, exactly.
+
+    V: (N, m) or (S, N, m) deviation inputs. rows: which outputs. Returns (…, N, p).
+    """
+    single = V.ndim == 2
+    V = V[None] if single else V
+    S, N, m = V.shape
+    n = disc.Ad.shape[0]
+    rows = np.arange(disc.C.shape[0]) if rows is None else np.asarray(rows)
+    Cy, Dy = disc.C[rows], disc.D[rows]
+    p = len(rows)
+    L = BLOCK
+    nb = -(-N // L)
+    Vp = np.zeros((S, nb * L, m))
+    Vp[:, :N] = V
+
+    powers = [np.eye(n)]
+    for _ in range(L):
+        powers.append(disc.Ad @ powers[-1])
+    markov = [Cy @ powers[k] @ disc.Bd for k in range(L)]       # C A^k B
+    T = np.zeros((L, p, L, m))                                    # y_j <- v_i
+    for j in range(1, L):
+        for i in range(j):
+            T[j, :, i] = markov[j - 1 - i]
+        T[j, :, j - 1] += Dy
+    O = np.stack([Cy @ powers[j] for j in range(L)])              # (L, p, n)
+    R = np.concatenate([powers[L - 1 - i] @ disc.Bd for i in range(L)], axis=1)  # (n, L m)
+
+    blocks = Vp.reshape(S, nb, L * m)
+    drive = blocks @ R.T                                          # (S, nb, n)
+    starts = np.empty((S, nb, n))
+    x = np.zeros((S, n)) if x0 is None else np.broadcast_to(x0, (S, n)).astype(float)
+    AL_T = powers[L].T
+    for b in range(nb):
+        starts[:, b] = x
+        x = x @ AL_T + drive[:, b]
+    Y = (starts @ O.reshape(L * p, n).T + blocks @ T.reshape(L * p, L * m).T).reshape(S, nb, L, p)
+    Y[:, 1:, 0] += V_last(Vp, nb, L) @ Dy.T                       # y at a block start reads v_{k0-1}
+    Y = Y.reshape(S, nb * L, p)[:, :N]
+    return Y[0] if single else Y
+
+
+def V_last(Vp: np.ndarray, nb: int, L: int) -> np.ndarray:
+    """The last input of every block but the final one: (S, nb-1, m)."""
+    return Vp[:, L - 1:(nb - 1) * L:L]
+
+
+def disturbance_matrix(params: ModelParams, inputs: RunInputs) -> np.ndarray:
+    """Deviation input array (…, N, m) with the open-loop commands."""
+    op = params.operating_point
+    zeta = np.atleast_2d(inputs.wave_elevation)
+    S = max(zeta.shape[0], np.atleast_2d(inputs.wind_speed).shape[0])
+    N = inputs.n_steps
+    V = np.zeros((S, N, N_INPUTS))
+    for s in range(S):
+        V[s, :, :N_WAVE] = effective_waves(zeta[s % zeta.shape[0]], inputs.wave_heading,
+                                           params.wave_lag, inputs.dt)
+    V[:, :, I_WIND] = np.atleast_2d(inputs.wind_speed) - op["wind_speed"]
+    V[:, :, I_BETA] = np.atleast_2d(inputs.blade_pitch) - op["blade_pitch"]
+    V[:, :, I_TAU] = np.atleast_2d(inputs.generator_torque) - op["generator_torque"]
+    return V
+
+
+def _limit_open_loop(limits: ActuatorLimits, beta, tau, op, dt):
+    """Range and rate limits on an open-loop command series."""
+    within = (beta.min() >= limits.beta_min and beta.max() <= limits.beta_max
+              and tau.min() >= limits.tau_min and tau.max() <= limits.tau_max
+              and np.all(np.abs(np.diff(beta, prepend=op["blade_pitch"])) <= limits.beta_rate * dt)
+              and np.all(np.abs(np.diff(tau, prepend=op["generator_torque"])) <= limits.tau_rate * dt))
+    if within:   # the common case: nothing to limit, skip the sequential pass
+        return beta, tau
+    b_prev, t_prev = op["blade_pitch"], op["generator_torque"]
+    b_out, t_out = np.empty_like(beta), np.empty_like(tau)
+    for k in range(len(beta)):
+        b_prev, t_prev, _ = limits.apply(beta[k], tau[k], b_prev, t_prev, dt)
+        b_out[k], t_out[k] = b_prev, t_prev
+    return b_out, t_out
+
+
+def observable_part(disc: DiscreteModel, rows) -> tuple:
+    """Orthonormal basis Vb of the part of the state the outputs `rows` can see, and the
+    reduced (Ar, Br, Cr): z = Vb^T x, exact because that subspace is Ad^T-invariant."""
+    Cm = disc.C[rows]
+    blocks, M = [], Cm
+    for _ in range(N_STATES):
+        blocks.append(M)
+        M = M @ disc.Ad
+    _, s, vt = np.linalg.svd(np.vstack(blocks))
+    r = int(np.sum(s > 1e-10 * s[0]))
+    Vb = vt[:r].T
+    return Vb, Vb.T @ disc.Ad @ Vb, Vb.T @ disc.Bd, Cm @ Vb
+
+
+def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controller: Controller,
+                 apply_limits: bool, x0) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Commands applied in closed loop: (S, N) blade pitch and torque (absolute)."""
+    op = params.operating_point
+    dt = disc.dt
+    rows = [STATE_NAMES.index(name) for name in controller.measured]
+    Vb, Ar, Br, Cr = observable_part(disc, rows)
+    Dm = disc.D[rows]
+    S, N, _ = V.shape
+    Vd = V.copy()
+    Vd[:, :, [I_BETA, I_TAU]] = 0.0
+    reduced = ReducedLoop(
+        Ar=Ar, Bu=Br[:, [I_BETA, I_TAU]], Cr=Cr, Du=Dm[:, [I_BETA, I_TAU]],
+        W=Vd @ Br.T, Md=Vd @ Dm.T, offsets=output_offsets(params)[rows],
+        z0=(np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))) @ Vb)
+    every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
+    limits = ActuatorLimits.from_params(params) if apply_limits else None
+    controller.reset()
+    if S == 1:
+        return reduced.run_scalar(controller, limits, every, dt, op)
+    return reduced.run_batch(controller, limits, every, dt, op)
+
+
+def _merge_wave_channels(disc: DiscreteModel, V: np.ndarray, params: ModelParams, inputs: RunInputs):
+    """With one heading and no wave lag the seven effective waves are multiples of the raw
+    elevation: fold them into one input column (the lifted product is linear in m)."""
+    if np.ndim(inputs.wave_heading) or any(params.wave_lag.values()):
+        return disc, V
+    factors = projection_matrix(inputs.wave_heading)
+    keep = list(range(N_WAVE, N_INPUTS))
+
+    def fold(M):
+        return np.column_stack([M[:, :N_WAVE] @ factors, M[:, keep]])
+
+    merged = DiscreteModel(disc.Ad, fold(disc.Bd), disc.C, fold(disc.D), disc.dt, disc.continuous,
+                           disc.Bd_accel)
+    raw = np.atleast_2d(inputs.wave_elevation)
+    V_merged = np.empty(V.shape[:2] + (1 + len(keep),))
+    V_merged[:, :, 0] = raw
+    V_merged[:, :, 1:] = V[:, :, keep]
+    return merged, V_merged
+
+
+def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | None = None,
+             apply_limits: bool = True, x0: np.ndarray | None = None, outputs=None) -> SimResult:
+    """Run the model on `inputs`; `outputs` selects result names (default all)."""
+    model = build_model(params)
+    disc = model.discretize(inputs.dt)
+    if not model.is_linear:
+        return _simulate_stepwise(params, inputs, controller, apply_limits, x0)
+    V = disturbance_matrix(params, inputs)
+    op = params.operating_point
+    info = {}
+    if controller is not None:
+        beta, tau, info = _closed_loop(disc, params, V, controller, apply_limits, x0)
+    else:
+        beta, tau = np.atleast_2d(inputs.blade_pitch), np.atleast_2d(inputs.generator_torque)
+        beta = np.broadcast_to(beta, V.shape[:2]).copy()
+        tau = np.broadcast_to(tau, V.shape[:2]).copy()
+        if apply_limits:
+            for s in range(V.shape[0]):
+                beta[s], tau[s] = _limit_open_loop(ActuatorLimits.from_params(params), beta[s], tau[s],
+                                                   op, inputs.dt)
+    V[:, :, I_BETA] = beta - op["blade_pitch"]
+    V[:, :, I_TAU] = tau - op["generator_torque"]
+    names = RESULT_NAMES if outputs is None else tuple(outputs)
+    rows = np.array([RESULT_NAMES.index(n) for n in names])
+    disc_run, V_run = _merge_wave_channels(disc, V, params, inputs)
+    Y = lsim_lifted(disc_run, V_run, x0, rows) + output_offsets(params)[rows]
+    single = inputs.n_runs is None
+    if single:
+        Y, beta, tau = Y[0], beta[0], tau[0]
+    return SimResult(inputs.time, Y, beta, tau, inputs, names, info)
+
+
+def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResult:
+    """Step loop through Plant (the nonlinear rotor-speed-scaled gyroscopic variant)."""
+    if inputs.n_runs is not None:
+        raise ValueError("gyroscopic.mode rotor_speed_scaled: batches of runs are not supported")
+    plant = Plant(params, inputs.dt, apply_limits)
+    plant.reset(x0)
+    N = inputs.n_steps
+    Y = np.empty((N, N_STATES))
+    beta, tau = np.empty(N), np.empty(N)
+    heading = np.broadcast_to(inputs.wave_heading, (N,))
+    if controller is not None:
+        controller.reset()
+        rows = [STATE_NAMES.index(n) for n in controller.measured]
+        every = 1 if controller.period is None else max(1, int(round(controller.period / inputs.dt)))
+    cmd = None
+    for k in range(N):
+        Y[k] = plant.outputs()
+        if controller is None:
+            cmd = (inputs.blade_pitch[k], inputs.generator_torque[k])
+        elif k % every == 0:
+            cmd = controller.update(k * inputs.dt, [Y[k, i] for i in rows])
+        plant.step(inputs.wave_elevation[k], heading[k], inputs.wind_speed[k], *cmd)
+        beta[k], tau[k] = plant.beta, plant.tau
+    return SimResult(inputs.time, Y, beta, tau, inputs)
+
+
+__all__ = ["RunInputs", "SimResult", "simulate", "lsim_lifted", "Controller", "DOFS"]
