@@ -100,11 +100,7 @@ class LinearModel:
         and wave lag included), to an output, at angular frequencies w (rad/s)."""
         w = np.atleast_1d(np.asarray(w, dtype=float))
         s = 1j * w
-        resolvent = s[:, None, None] * np.eye(N_STATES) - self.A
-        row = self.C[output_index(output)]
-        # Solve the transposed system: one solve gives every input's gain for this output.
-        left = np.linalg.solve(np.swapaxes(resolvent, 1, 2), np.broadcast_to(row, (len(w), N_STATES)))
-        gains = left @ self.B + self.D[output_index(output)]
+        gains = self._gains(s, output_index(output))
         if input != "wave":
             return gains[:, input_index(input)]
         from .effective_wave import projection_factors
@@ -116,6 +112,18 @@ class LinearModel:
             lag = self.params.wave_lag[dof]
             total += factors[dof] * np.exp(-s * lag) * gains[:, input_index(f"wave_{dof}")]
         return total
+
+    def _gains(self, s: np.ndarray, row: int) -> np.ndarray:
+        """(len(s), inputs) gains of one output: modal form when well conditioned, else solves."""
+        vals, vecs = np.linalg.eig(self.A)
+        if np.linalg.cond(vecs) < 1e8:
+            left = self.C[row] @ vecs
+            right = np.linalg.solve(vecs, self.B)
+            return ((left / (s[:, None] - vals)) @ right) + self.D[row]
+        resolvent = s[:, None, None] * np.eye(N_STATES) - self.A
+        rhs = np.broadcast_to(self.C[row][:, None], (len(s), N_STATES, 1))
+        left = np.linalg.solve(np.swapaxes(resolvent, 1, 2), rhs)[..., 0]
+        return left @ self.B + self.D[row]
 
     def with_feedback(self, F: np.ndarray) -> LinearModel:
         """Closed loop with u = u_ext + F y (F: inputs x outputs); inputs stay u_ext."""

@@ -81,10 +81,15 @@ class Scenario:
                                       turbulence=config.turbulence, seed=config.seed + 1,
                                       duration=span)
         if config.excitation == "chirp":
-            self._beta = dist.blade_pitch_chirp(nominal=self.beta0, seed=config.seed + 2,
-                                                duration=span)
-            self._tau = dist.generator_torque_chirp(nominal=self.tau0, seed=config.seed + 3,
-                                                    duration=span)
+            # Fig. 4: segments of full 0.01-0.25 Hz sweeps, amplitude and direction drawn per
+            # segment (seeded), four segments over the run so that a train and a validation
+            # window each see the whole band.
+            segment = max(60.0, config.duration / 4)
+            chirp = dict(amplitudes=(1.0,) * 8, segment_duration=segment, start_time=5.0,
+                         ramp_time=min(10.0, segment / 4))
+            self._beta = dist.blade_pitch_chirp(nominal=self.beta0, seed=config.seed + 2, **chirp)
+            chirp["amplitudes"] = (2.0,) * 8
+            self._tau = dist.generator_torque_chirp(nominal=self.tau0, seed=config.seed + 3, **chirp)
         else:
             self._beta = self._tau = None
 

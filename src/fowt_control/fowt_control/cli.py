@@ -1,0 +1,51 @@
+"""`fowt`: one command-line tool for the whole workflow.
+
+Each subcommand lives in its own module with a `main(argv) -> int`; it is imported
+only when asked for, so `fowt simulate` never loads rclpy or matplotlib.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+COMMANDS = {
+    "simulate": ("fowt_control.commands.simulate", "main", "headless batch run of the model"),
+    "analyze": ("fowt_control.commands.analyze", "main", "section 6 analyses: pitch-loop, ..."),
+    "launch": ("fowt_sim.launcher", "launch_main", "start the ROS 2 graph as processes"),
+    "record": ("fowt_sim.recorder_node", "record_main", "record topics to a rosbag2 MCAP"),
+    "replay": ("fowt_sim.replayer_node", "replay_main", "publish an MCAP's messages again"),
+    "identify": ("fowt_control.identification.cli", "identify_main", "ARX / OE identification"),
+    "validate": ("fowt_control.validation", "validate_main", "compare the model with a run"),
+    "report": ("fowt_control.report", "report_main", "HTML page of tables and figures"),
+    "experiment": ("fowt_control.commands.experiment", "main",
+                   "the paper's identification experiment end to end"),
+}
+
+
+def usage() -> str:
+    lines = ["usage: fowt COMMAND [options]   (fowt COMMAND --help for its options)", "", "commands:"]
+    lines += [f"  {name:<11} {doc}" for name, (_, _, doc) in COMMANDS.items()]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"fowt: error: unknown command {name!r} (one of {', '.join(COMMANDS)})", file=sys.stderr)
+        return 2
+    module, func, _ = COMMANDS[name]
+    try:
+        entry = getattr(importlib.import_module(module), func)
+    except (ImportError, AttributeError) as exc:
+        print(f"fowt {name}: error: not available ({exc})", file=sys.stderr)
+        return 2
+    return int(entry(rest) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Subcommands of the fowt tool, one module each."""

@@ -1,0 +1,62 @@
+"""What every fowt subcommand shares: a parser that fails in one line, error handling."""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import sys
+
+from fowt_sim.params import ParameterError
+
+
+class CommandError(Exception):
+    """A user error: printed as one line, exit code 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise CommandError(message)
+
+
+def positive(name: str, low: float = 0.0, high: float = math.inf):
+    """argparse type: a finite float in (low, high]."""
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (math.isfinite(value) and low < value <= high):
+            raise argparse.ArgumentTypeError(f"{value} outside the allowed range ({low}, {high}]")
+        return value
+
+    parse.__name__ = name
+    return parse
+
+
+def command(prog: str):
+    """Decorator: run main(argv), turning user errors into one line on stderr and exit 2."""
+
+    def wrap(func):
+        @functools.wraps(func)
+        def run(argv=None):
+            try:
+                return func(sys.argv[1:] if argv is None else list(argv)) or 0
+            except (CommandError, ParameterError, ValueError, OSError, KeyError) as exc:
+                text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                print(f"{prog}: error: {text}", file=sys.stderr)
+                return 2
+            except KeyboardInterrupt:
+                print(f"{prog}: interrupted", file=sys.stderr)
+                return 130
+
+        return run
+
+    return wrap
+
+
+def print_json(data) -> None:
+    json.dump(data, sys.stdout, indent=2, default=float)
+    sys.stdout.write("\n")

@@ -1,0 +1,74 @@
+"""`fowt simulate`: a headless batch run, written to CSV/NPZ, summarized as JSON."""
+
+from __future__ import annotations
+
+import time
+
+from fowt_sim.params import load_params
+from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim.simulate import CSV_COLUMNS, simulate
+
+from ..laws import Nominal, PitchPD, RollLoop
+from .common import Parser, command, positive, print_json
+
+DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="fowt simulate", description="Simulate the FOWT model headless (no ROS).")
+    p.add_argument("--params", help="parameter file (default: the bundled NREL 5-MW ITI barge)")
+    p.add_argument("--duration", type=positive("duration", 0, 1e6), default=600.0, help="[s]")
+    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.01, help="step [s] (default 0.01)")
+    p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque"), default="off",
+                   help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 roll loops")
+    p.add_argument("--control-period", type=positive("control-period", 0, 10.0),
+                   help="controller period [s] (default: every step)")
+    p.add_argument("--no-limits", action="store_true", help="do not apply actuator limits")
+    p.add_argument("--out", help="write the time series (.csv or .npz)")
+    p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
+    add_scenario_arguments(p)
+    return p
+
+
+def make_controller(name: str, params, period):
+    op = params.operating_point
+    act = params.actuators
+    if name == "pd":
+        return PitchPD(beta_nom=op["blade_pitch"], beta_range=act["blade_pitch_range"],
+                       beta_rate=act["blade_pitch_rate"], tau_nom=op["generator_torque"],
+                       pitch_ref=op["pitch"], period=period)
+    if name == "roll-pitch":
+        return RollLoop("blade_pitch", kp=0.8, beta_nom=op["blade_pitch"], tau_nom=op["generator_torque"],
+                        margin=act["blade_pitch_range"], rate=act["blade_pitch_rate"], period=period)
+    if name == "roll-torque":
+        return RollLoop("generator_torque", kp=1.5, beta_nom=op["blade_pitch"],
+                        tau_nom=op["generator_torque"], margin=act["generator_torque_range"],
+                        rate=act["generator_torque_rate"], period=period)
+    return None if name == "off" else Nominal(op["blade_pitch"], op["generator_torque"])
+
+
+@command("fowt simulate")
+def main(argv):
+    args = build_parser().parse_args(argv)
+    params = load_params(args.params)
+    n_steps = int(round(args.duration / args.dt))
+    if n_steps > 20_000_000:
+        raise ValueError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
+    scenario = Scenario(config_from_args(args, args.duration), params)
+    inputs = scenario.inputs(n_steps, args.dt)
+    controller = make_controller(args.controller, params, args.control_period)
+    start = time.perf_counter()
+    result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)
+    wall = time.perf_counter() - start
+    if args.out:
+        result.save(args.out)
+    if args.json:
+        summary = result.summary(DOF_COLUMNS + CSV_COLUMNS[8:])
+        print_json({
+            "params": params.source, "duration_s": args.duration, "dt_s": args.dt,
+            "controller": args.controller, "seed": args.seed, "sea_state": scenario.sea()
+            if scenario.config.wave != "none" else None,
+            "wall_time_s": wall, "real_time_factor": args.duration / wall if wall > 0 else None,
+            "summary": summary,
+        })
+    return 0

@@ -1,0 +1,475 @@
+"""`fowt launch`: the ROS 2 graph as separate processes, supervised without ROS.
+
+    fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp]
+                [--control-period S] [--record FILE.mcap] [--params FILE] [--dt S]
+                [--domain-id N] [--discovery-range R] [--print-commands] + disturbance flags
+
+Everything is validated before anything starts (a bad flag or parameter file: one line,
+exit 2). Then recorder (if any), disturbance, controller and plant start, each as
+`python -m <module>` in its own process group, so a Ctrl-C in the terminal reaches only
+this supervisor and the nodes stop in the order chosen here: the recorder last, so it
+receives everything and closes its file. The run ends when the plant has simulated the
+duration (it exits 0 by itself), on SIGINT/SIGTERM, or when a node fails; every node then
+gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named),
+2 bad arguments, 130/143 interrupted. This module imports no rclpy: it runs anywhere
+the core does, and the nodes bring ROS in themselves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .params import ParameterError, load_params, params_path
+from .scenario import Scenario, add_scenario_arguments, config_from_args
+
+PROG = "fowt launch"
+DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
+DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
+SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
+SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
+RECORDER_READY_TIMEOUT = 10.0  # s to wait for the recorder's first line before starting the rest
+# exit statuses of a node stopped by us that count as a clean stop
+CLEAN_STOP = {0, 130, 143, -signal.SIGINT, -signal.SIGTERM}
+MODULES = {
+    "recorder": "fowt_sim.recorder_node",
+    "disturbance": "fowt_sim.disturbance_node",
+    "controller": "fowt_control.controller_node",
+    "plant": "fowt_sim.plant_node",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):       # one clear line, exit status 2 (argparse prints usage too)
+        raise UsageError(message)
+
+
+class UsageError(Exception):
+    """A flag value or file that makes the run impossible; nothing has been started."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
+                "as separate processes and stop them cleanly.")
+    p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
+    p.add_argument("--duration", type=float, required=True, metavar="S",
+                   help="simulated time [s]; the run ends when the plant has done it")
+    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp"), default=None,
+                   help="control law (default pd; chirp with --excitation chirp)")
+    p.add_argument("--control-period", type=float, default=0.05, metavar="S",
+                   help="controller period [s] (default 0.05)")
+    p.add_argument("--dt", type=float, default=0.01, metavar="S", help="plant step [s] (default 0.01)")
+    p.add_argument("--real-time-factor", type=float, default=0.0, metavar="X",
+                   help="fast mode: target speed-up, 0 = as fast as possible (default)")
+    p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
+                   help="plant watchdog: fall back to nominal actuators after S [s] without commands")
+    p.add_argument("--params", default=None, metavar="FILE",
+                   help="model parameter file (default: the bundled NREL 5-MW ITI barge)")
+    p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to FILE")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
+    p.add_argument("--domain-id", type=int, default=None, metavar="N",
+                   help=f"ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else {DEFAULT_DOMAIN_ID})")
+    p.add_argument("--discovery-range", choices=DISCOVERY_RANGES, default="LOCALHOST",
+                   help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this host only; "
+                        "SUBNET to reach a hardware-in-the-loop rig)")
+    p.add_argument("--timeout", type=float, default=0.0, metavar="S",
+                   help="wall-clock limit [s]: stop and fail if the run takes longer (0: none)")
+    p.add_argument("--print-commands", action="store_true",
+                   help="validate, print the environment and the node commands, start nothing")
+    add_scenario_arguments(p)
+    return p
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    proc: subprocess.Popen | None = None
+    threads: list[threading.Thread] = field(default_factory=list)
+    first_line: threading.Event = field(default_factory=threading.Event)
+    stopping: bool = False          # we asked it to stop: its exit status is not its own failure
+    killed: bool = False
+    failure: str = ""
+
+
+# ---------------------------------------------------------------------------- validation
+
+
+def _ros_value(value) -> str:
+    """A `-p name:=value` right-hand side whose ROS type is unambiguous.
+
+    rcl reads it as YAML: a float must keep its decimal point (30 would declare an
+    integer and a double parameter would refuse it) and a string is double-quoted so
+    that '300:1', 'true' or '6' stay strings.
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    return json.dumps(str(value))
+
+
+def _ros_args(params: dict) -> list[str]:
+    out = ["--ros-args"]
+    for name, value in params.items():
+        if value is not None:
+            out += ["-p", f"{name}:={_ros_value(value)}"]
+    return out
+
+
+def _positive(args, name: str, flag: str, upper: float) -> None:
+    value = getattr(args, name)
+    if not (math.isfinite(value) and 0.0 < value <= upper):
+        raise UsageError(f"{flag}: {value} must be > 0 and <= {upper:g}")
+
+
+def _domain_id(args) -> int:
+    if args.domain_id is not None:
+        did, source = args.domain_id, "--domain-id"
+    elif os.environ.get("ROS_DOMAIN_ID", "").strip():
+        source = "ROS_DOMAIN_ID"
+        try:
+            did = int(os.environ["ROS_DOMAIN_ID"])
+        except ValueError:
+            raise UsageError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not an integer") from None
+    else:
+        return DEFAULT_DOMAIN_ID
+    # Fast DDS maps domain ids to UDP ports; above 232 they overflow the port range
+    if not 0 <= did <= 232:
+        raise UsageError(f"{source}: {did} outside 0..232 (the ROS 2 domain id range)")
+    return did
+
+
+def validate(args) -> tuple[str, int]:
+    """Check every value; return (absolute parameter file, domain id). Raises UsageError."""
+    _positive(args, "duration", "--duration", 1e7)
+    _positive(args, "dt", "--dt", 1.0)
+    _positive(args, "control_period", "--control-period", 10.0)
+    _positive(args, "command_timeout", "--command-timeout", 3600.0)
+    if args.control_period < args.dt * (1 - 1e-9):
+        raise UsageError(f"--control-period: {args.control_period} s is shorter than --dt {args.dt} s")
+    if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
+        raise UsageError(f"--real-time-factor: {args.real_time_factor} must be >= 0 (0: as fast as possible)")
+    if args.real_time_factor > 0 and args.mode != "fast":
+        raise UsageError("--real-time-factor applies to --mode fast only")
+    if not (math.isfinite(args.timeout) and args.timeout >= 0):
+        raise UsageError(f"--timeout: {args.timeout} must be >= 0")
+    if args.excitation == "chirp":
+        if args.controller not in (None, "chirp"):
+            raise UsageError(f"--excitation chirp drives the actuators open loop: it needs "
+                             f"--controller chirp, not {args.controller}")
+        args.controller = "chirp"
+    args.controller = args.controller or "pd"
+    if args.wave_file or args.wind_file:
+        # the disturbance node generates its inputs; replaying a file is the replayer's job
+        raise UsageError("--wave-file/--wind-file: not supported by fowt launch "
+                         "(use fowt simulate, or fowt replay with a recording)")
+    try:
+        params = load_params(args.params)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        Scenario(config_from_args(args, args.duration), params)
+    except (ValueError, OSError) as exc:
+        raise UsageError(str(exc)) from None
+    if args.record:
+        out = Path(args.record)
+        if not out.parent.resolve().is_dir():
+            raise UsageError(f"--record: directory {out.parent} does not exist")
+        if out.exists() and not args.overwrite:
+            raise UsageError(f"--record: {out} exists (add --overwrite to replace it)")
+    return str(params_path(args.params).resolve()), _domain_id(args)
+
+
+# ---------------------------------------------------------------------------- the graph
+
+
+def child_env(domain_id: int, discovery_range: str, base: dict | None = None) -> dict:
+    env = dict(os.environ if base is None else base)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery_range
+    # the deprecated variable would override the range with a warning in every node
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env["PYTHONUNBUFFERED"] = "1"       # lines reach the prefixer as they are printed
+    # rclpy from PyPI finds its typesupport libraries through the ament index in the venv
+    prefix = sys.prefix
+    if (Path(prefix) / "share" / "ament_index").is_dir():
+        paths = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+        if prefix not in paths:
+            env["AMENT_PREFIX_PATH"] = os.pathsep.join(paths + [prefix])
+    return env
+
+
+def node_parameters(args, params_file: str) -> dict[str, dict]:
+    """ROS parameters of each node (None: leave the node's default); shared with the launch file."""
+    sim_time = args.mode != "realtime"      # fast/lockstep: the plant's /clock is the time
+    return {
+        "recorder": {"use_sim_time": sim_time},
+        "disturbance": {
+            "sea_state": config_from_args(args, args.duration).sea_state, "hs": args.hs,
+            "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
+            "wind": float(args.wind), "wind_steps": args.wind_steps or None,
+            "turbulence": args.turbulence, "seed": args.seed, "params_file": params_file,
+            "dt": args.dt, "mode": args.mode, "use_sim_time": sim_time},
+        "controller": {
+            "law": args.controller, "period": args.control_period, "seed": args.seed,
+            "params_file": params_file, "use_sim_time": sim_time},
+        "plant": {
+            "params_file": params_file, "dt": args.dt, "mode": args.mode,
+            "real_time_factor": args.real_time_factor, "duration": args.duration,
+            "control_period": args.control_period, "command_timeout": args.command_timeout},
+    }
+
+
+def build_children(args, params_file: str) -> list[Child]:
+    """The node commands, in start order (the plant last: the others are listening)."""
+    params = node_parameters(args, params_file)
+    names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
+    children = []
+    for name in names:
+        argv = [sys.executable, "-m", MODULES[name]]
+        if name == "recorder":
+            argv += ["-o", str(Path(args.record).resolve())] + (["--overwrite"] if args.overwrite else [])
+        children.append(Child(name, argv + _ros_args(params[name])))
+    return children
+
+
+def format_commands(children: list[Child], env: dict) -> str:
+    keys = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "AMENT_PREFIX_PATH")
+    lines = [f"export {k}={shlex.quote(env[k])}" for k in keys if env.get(k)]
+    lines += [f"{shlex.join(c.argv)} &  # {c.name}" for c in children]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- supervision
+
+_print_lock = threading.Lock()
+
+
+def say(text: str, stream=None) -> None:
+    with _print_lock:
+        print(f"[launch] {text}", file=stream or sys.stdout, flush=True)
+
+
+def _pump(child: Child, pipe, stream) -> None:
+    prefix = f"[{child.name}] "
+    for raw in iter(pipe.readline, b""):
+        child.first_line.set()
+        line = raw.decode(errors="replace").rstrip("\n")
+        with _print_lock:
+            stream.write(prefix + line + "\n")
+            stream.flush()
+    pipe.close()
+
+
+def start(child: Child, env: dict) -> None:
+    child.proc = subprocess.Popen(
+        child.argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, start_new_session=True)  # own process group and session
+    for pipe, stream in ((child.proc.stdout, sys.stdout), (child.proc.stderr, sys.stderr)):
+        t = threading.Thread(target=_pump, args=(child, pipe, stream), daemon=True)
+        t.start()
+        child.threads.append(t)
+    say(f"started {child.name} (pid {child.proc.pid})")
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+
+
+def _alive(child: Child) -> bool:
+    """The node or anything it started in its process group is still running."""
+    if child.proc is None:
+        return False
+    return child.proc.poll() is None or _group_alive(child.proc.pid)
+
+
+def _signal(child: Child, sig: int) -> None:
+    try:
+        os.killpg(child.proc.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def _wait(children: list[Child], timeout: float) -> list[Child]:
+    deadline = time.monotonic() + timeout
+    alive = [c for c in children if _alive(c)]
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.05)
+        alive = [c for c in alive if _alive(c)]
+    return alive
+
+
+def _group_pids(pgid: int) -> list[int]:
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            # the fields after the parenthesised command: state ppid pgrp ...
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == pgid:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+def owned_shm_segments(pids) -> set[Path]:
+    """The Fast DDS shared-memory segments these processes own.
+
+    A participant keeps its own segment's lock file `/dev/shm/fastrtps_<id>_el` open;
+    segments of other processes it only maps, and the shared port files
+    (`fastrtps_port<N>`) belong to everyone, so neither is touched.
+    """
+    owned = set()
+    for pid in pids:
+        for fd in Path(f"/proc/{pid}/fd").glob("*"):
+            try:
+                target = Path(os.readlink(fd))
+            except OSError:
+                continue
+            name = target.name
+            if (target.parent == Path("/dev/shm") and name.startswith("fastrtps_")
+                    and name.endswith("_el") and not name.startswith("fastrtps_port")):
+                base = name[:-3]
+                owned |= {target.parent / base, target, target.parent / f"sem.{base}_mutex"}
+    return owned
+
+
+def _kill(child: Child) -> None:
+    segments = owned_shm_segments(_group_pids(child.proc.pid))
+    _signal(child, signal.SIGKILL)
+    _wait([child], 5.0)
+    for path in segments:      # a killed participant cannot unlink them itself
+        try:
+            path.unlink()
+        except OSError:
+            pass
+    child.killed = True
+    child.failure = child.failure or "did not stop on SIGINT or SIGTERM: killed"
+    say(f"{child.name}: did not stop, killed (removed {len(segments)} shared-memory files)",
+        sys.stderr)
+
+
+def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE) -> None:
+    """SIGINT, SIGTERM, SIGKILL; the nodes first, the recorder after them."""
+    nodes = [c for c in children if c.name != "recorder"]
+    last = [c for c in children if c.name == "recorder"]
+    for group in (nodes, last):
+        alive = [c for c in group if _alive(c)]
+        for c in alive:
+            c.stopping = c.stopping or c.proc.poll() is None
+            _signal(c, signal.SIGINT)
+        alive = _wait(alive, sigint_grace)
+        for c in alive:
+            _signal(c, signal.SIGTERM)
+        for c in _wait(alive, sigterm_grace):
+            _kill(c)
+    for c in children:
+        if c.proc is None:
+            continue
+        c.proc.wait()
+        for t in c.threads:
+            t.join(timeout=2.0)
+        rc = c.proc.returncode
+        if not c.failure and c.stopping and rc not in CLEAN_STOP:
+            c.failure = f"exited with status {rc} while stopping"
+
+
+def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
+    interrupted = {"signal": 0}
+
+    def on_signal(signum, frame):
+        interrupted["signal"] = interrupted["signal"] or signum
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    t0 = time.monotonic()
+    try:
+        for child in children:
+            if interrupted["signal"]:
+                break
+            start(child, env)
+            if child.name == "recorder":
+                # its subscriptions should exist before the first message is published
+                deadline = time.monotonic() + RECORDER_READY_TIMEOUT
+                while (not child.first_line.wait(0.05) and child.proc.poll() is None
+                       and time.monotonic() < deadline and not interrupted["signal"]):
+                    pass
+                if child.proc.poll() is not None:
+                    child.failure = f"exited with status {child.proc.returncode} at start"
+                    break
+        plant = next((c for c in children if c.name == "plant"), None)
+        while not interrupted["signal"] and not any(c.failure for c in children):
+            if plant.proc is not None and plant.proc.poll() is not None:
+                rc = plant.proc.returncode
+                if rc == 0:
+                    say("plant finished the duration")
+                else:
+                    plant.failure = f"exited with status {rc}"
+                break
+            for c in children:
+                if c is not plant and c.proc is not None and c.proc.poll() is not None:
+                    c.failure = f"exited with status {c.proc.returncode} before the plant finished"
+            if timeout and time.monotonic() - t0 > timeout:
+                plant.failure = f"did not finish within --timeout {timeout:g} s"
+                break
+            time.sleep(0.05)
+        if interrupted["signal"]:
+            say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
+        stop(children)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    failed = [c for c in children if c.failure]
+    for c in failed:
+        say(f"FAILED {c.name}: {c.failure}", sys.stderr)
+    if failed:
+        say(f"failed: {', '.join(c.name for c in failed)}", sys.stderr)
+        return 1
+    if interrupted["signal"]:
+        return 128 + interrupted["signal"]
+    say(f"done in {time.monotonic() - t0:.1f} s wall")
+    return 0
+
+
+def launch_main(argv=None) -> int:
+    """The `fowt launch` command. Returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(argv)
+        params_file, domain_id = validate(args)
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:       # --help
+        return int(exc.code or 0)
+    env = child_env(domain_id, args.discovery_range)
+    children = build_children(args, params_file)
+    if args.print_commands:
+        print(format_commands(children, env))
+        return 0
+    say(f"mode {args.mode}, {args.duration:g} s, controller {args.controller}, "
+        f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}"
+        + (f", recording to {args.record}" if args.record else ""))
+    return supervise(children, env, args.timeout)
+
+
+if __name__ == "__main__":
+    sys.exit(launch_main())

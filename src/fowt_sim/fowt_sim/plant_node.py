@@ -1,0 +1,630 @@
+"""The plant node: the core's `Plant` stepped on ROS 2 topics.
+
+Every step k publishes the outputs y_k stamped t_k (pose, twist, rotor joints, and
+`/clock` in fast/lockstep), then takes the disturbance and the command for
+[t_k, t_k+1) and calls `Plant.step` (plant.py's timing convention).
+
+Modes (parameter `mode`, fixed at start):
+- realtime: steps on absolute wall-clock deadlines (realtime.DeadlineScheduler) in
+  the main thread while an executor thread takes messages; stamps are the deadlines
+  in system time, aligned to a multiple of `control_period`; the newest disturbance
+  and command are used.
+- fast: as fast as possible (`real_time_factor` 0) or paced at a factor; stamps are
+  simulated time from 0; the newest command is used, the disturbance stamped t_k if
+  the disturbance node delivers it in time.
+- lockstep: deterministic. Step k waits for the wave and wind stamped t_k and, when
+  k*dt is a multiple of `control_period`, for the command stamped t_k. While it waits
+  it republishes /clock (and at ticks the outputs) every 0.2 s wall: the disturbance
+  node treats a repeated /clock as "resend from here", the controller answers a
+  repeated stamp with its cached command, so a discovery race or a restarted
+  controller cannot stall the run.
+
+Safety: commands that are malformed or non-finite are rejected (counted, logged,
+last good one kept); after `command_timeout` without a good command the plant falls
+back to the operating point (beta_nom, tau0) and says so; the core's actuator range
+and rate limits apply and are counted. Everything is reported on /diagnostics.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from fowt_msgs_py import convert, topics
+from fowt_msgs_py.units import RPM_TO_RAD_S
+
+from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
+from .params import DEFAULT_PARAMS, ParameterError, load_params
+from .plant import Plant
+from .realtime import DeadlineScheduler, TimingStats
+
+MODES = ("realtime", "fast", "lockstep")
+RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
+NS = convert.NS
+
+
+# ----------------------------------------------------------------------------- parameters
+class Spec:
+    """A ROS parameter: default, description, numeric range or choices, read-only."""
+
+    def __init__(self, default, description, low=None, high=None, choices=None, read_only=False):
+        self.default, self.description = default, description
+        self.low, self.high, self.choices, self.read_only = low, high, choices, read_only
+
+    def descriptor(self, name: str) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=name, description=self.description, read_only=self.read_only)
+        if self.choices:
+            d.additional_constraints = "one of " + ", ".join(self.choices)
+        if self.low is not None and isinstance(self.default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(self.low),
+                                                         to_value=float(self.high))]
+        elif self.low is not None and isinstance(self.default, int) and not isinstance(self.default, bool):
+            d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
+        return d
+
+    def check(self, name: str, value) -> str | None:
+        """Why `value` is refused, or None (the range is rclpy's; this adds choices and NaN)."""
+        if self.choices and value not in self.choices:
+            return f"{name}: {value!r} is not one of {', '.join(self.choices)}"
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"{name}: must be finite"
+        if self.low is not None and not (self.low <= value <= self.high):
+            return f"{name}: {value} outside {self.low}..{self.high}"
+        return None
+
+
+def declare_all(node: Node, specs: dict[str, Spec]) -> dict:
+    """Declare every parameter; refuse bad start values with ValueError (one line)."""
+    values = {}
+    for name, spec in specs.items():
+        try:
+            value = node.declare_parameter(name, spec.default, spec.descriptor(name)).value
+        except Exception as exc:   # rclpy raises several types here, each with a clear text
+            raise ValueError(f"{name}: {exc}") from None
+        reason = spec.check(name, value)
+        if reason:
+            raise ValueError(reason)
+        values[name] = value
+    return values
+
+
+def refuse(specs: dict[str, Spec], params, extra=None) -> SetParametersResult:
+    """The set-parameters verdict: per-spec checks, then the node's own cross-checks."""
+    for p in params:
+        spec = specs.get(p.name)
+        if spec is None:
+            continue
+        if spec.read_only:
+            return SetParametersResult(successful=False, reason=f"{p.name}: fixed at start")
+        reason = spec.check(p.name, p.value)
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
+    if extra is not None:
+        reason = extra({p.name: p.value for p in params})
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
+    return SetParametersResult(successful=True)
+
+
+class StopFlag:
+    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed)."""
+
+    def __init__(self):
+        self.event = threading.Event()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: self.event.set())
+
+    def __bool__(self):
+        return self.event.is_set()
+
+
+def make_executor():
+    # EventsExecutor: measured here round trip p99 0.71 ms vs 1.15 ms for the default one.
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
+    def spin():
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
+
+    thread = threading.Thread(target=spin, name="executor", daemon=True)
+    thread.start()
+    return thread
+
+
+def run(node_factory, name: str, argv=None) -> int:
+    """The main() of every FOWT node: init, build (refusing bad configuration with one line
+    on stderr, exit 2), run until done or signalled, shut down cleanly."""
+    rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = StopFlag()
+    node = None
+    try:
+        try:
+            node = node_factory(stop)
+        except (ParameterError, ValueError) as exc:
+            print(f"{name}: {exc}", file=sys.stderr, flush=True)
+            return 2
+        executor = make_executor()
+        executor.add_node(node)
+        spinner = spin_in_thread(executor, stop)
+        code = node.run()
+        stop.event.set()
+        spinner.join(timeout=2.0)
+        return code
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+# ----------------------------------------------------------------------------- bookkeeping
+class CommandSupervisor:
+    """Validated commands by stamp, the last good one, the watchdog (no ROS here).
+
+    Ages are in the caller's clock: wall seconds in realtime, simulated otherwise.
+    """
+
+    def __init__(self, fallback: tuple[float, float], timeout: float):
+        self.fallback = fallback
+        self.timeout = timeout
+        self.by_stamp: dict[int, tuple[float, float]] = {}
+        self.last: tuple[float, float] | None = None
+        self.last_stamp = -1
+        self.last_time = -math.inf
+        self.received = self.rejected = self.fallbacks = 0
+        self.state = "waiting"          # waiting (none yet) | ok | fallback
+        self.last_reason = ""
+
+    def offer(self, stamp_ns: int, value: tuple[float, float] | None, now: float,
+              reason: str = "") -> bool:
+        self.received += 1
+        if value is None:
+            self.rejected += 1
+            self.last_reason = reason
+            return False
+        self.by_stamp[stamp_ns] = value
+        if len(self.by_stamp) > 256:
+            for key in sorted(self.by_stamp)[:-128]:
+                del self.by_stamp[key]
+        if stamp_ns >= self.last_stamp:
+            self.last, self.last_stamp, self.last_time = value, stamp_ns, now
+        return True
+
+    def current(self, now: float) -> tuple[tuple[float, float], str | None]:
+        """The command to hold now and, when the watchdog state changes, what to say."""
+        if self.last is not None and now - self.last_time <= self.timeout:
+            said = "commands resumed: closed loop" if self.state == "fallback" else None
+            self.state = "ok"
+            return self.last, said
+        said = None
+        if self.state == "ok":
+            self.state = "fallback"
+            self.fallbacks += 1
+            said = (f"no command for {self.timeout:g} s: falling back to the operating point "
+                    f"(blade pitch {self.fallback[0]:g} deg, torque {self.fallback[1]:g} kN*m)")
+        return self.fallback, said
+
+    def take(self, stamp_ns: int, now: float):
+        """The command stamped exactly stamp_ns (lockstep), marking it fresh, or None."""
+        value = self.by_stamp.pop(stamp_ns, None)
+        if value is not None:
+            self.last_time = max(self.last_time, now)
+        return value
+
+    def trip(self) -> str | None:
+        if self.state != "fallback":
+            self.state = "fallback"
+            self.fallbacks += 1
+            return (f"no command within {self.timeout:g} s: falling back to the operating point "
+                    f"(blade pitch {self.fallback[0]:g} deg, torque {self.fallback[1]:g} kN*m)")
+        return None
+
+
+class StampBuffer:
+    """Disturbance samples by stamp (ns), the newest kept for realtime."""
+
+    def __init__(self):
+        self.by_stamp: dict[int, object] = {}
+        self.newest = None
+        self.newest_stamp = -1
+
+    def put(self, stamp_ns: int, value) -> None:
+        self.by_stamp[stamp_ns] = value
+        if stamp_ns >= self.newest_stamp:
+            self.newest, self.newest_stamp = value, stamp_ns
+
+    def get(self, stamp_ns: int):
+        return self.by_stamp.get(stamp_ns)
+
+    def drop_before(self, stamp_ns: int) -> None:
+        if len(self.by_stamp) > 64:
+            for key in [k for k in self.by_stamp if k < stamp_ns]:
+                del self.by_stamp[key]
+
+
+# ----------------------------------------------------------------------------- the node
+PLANT_PARAMETERS = {
+    "params_file": Spec(DEFAULT_PARAMS, "model parameter file: a path or a bundled name",
+                        read_only=True),
+    "dt": Spec(0.01, "plant step [s]", 1e-4, 1.0, read_only=True),
+    "mode": Spec("realtime", "realtime | fast | lockstep", choices=MODES, read_only=True),
+    "real_time_factor": Spec(0.0, "fast mode: simulated s per wall s (0 = as fast as possible)",
+                             0.0, 10000.0),
+    "duration": Spec(0.0, "simulated time to run [s] (0 = until stopped); the node exits 0 when done",
+                     0.0, 1e7),
+    "control_period": Spec(0.05, "control period [s], a multiple of dt (0 = every step); lockstep "
+                           "waits for a command stamped t_k at each multiple", 0.0, 100.0),
+    "command_timeout": Spec(0.5, "watchdog [s]: wall seconds in realtime and for a lockstep wait, "
+                            "simulated seconds in fast mode", 0.001, 3600.0),
+    "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file"),
+    "diagnostics_period": Spec(1.0, "period of /diagnostics [wall s]", 0.01, 3600.0),
+    "wait_for_subscribers": Spec(0, "fast/lockstep: wait (up to 30 s) until the pose topic has this "
+                                 "many subscribers before step 0", 0, 100, read_only=True),
+}
+
+
+class PlantNode(Node):
+    def __init__(self, stop: StopFlag):
+        super().__init__("plant")
+        self.stop = stop
+        p = declare_all(self, PLANT_PARAMETERS)
+        reason = self._cross_check(p, p)
+        if reason:
+            raise ValueError(reason)
+        self.model_params = load_params(p["params_file"])     # ParameterError: one line, exit 2
+        self.mode, self.dt = p["mode"], p["dt"]
+        self.dt_ns = int(round(self.dt * NS))
+        self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
+        op = self.model_params.operating_point
+        self.gearbox = float(self.model_params.gyroscopic.get("gearbox_ratio", 1.0))
+        self.commands = CommandSupervisor((op["blade_pitch"], op["generator_torque"]),
+                                          p["command_timeout"])
+        self.wave = StampBuffer()
+        self.wind = StampBuffer()
+        self.default_wave = (0.0, 0.0, op["wave_heading"])
+        self.default_wind = op["wind_speed"]
+        self.cond = threading.Condition()
+        self.sent_at: dict[int, float] = {}      # tick stamp -> perf_counter at publish
+        self.round_trip = TimingStats()          # ms, outputs published -> command for them
+        self.limited = {BETA_RANGE: 0, BETA_RATE: 0, TAU_RANGE: 0, TAU_RATE: 0}
+        self.limited_steps = 0
+        self.duration, self.rtf = p["duration"], p["real_time_factor"]
+        self.control_period = p["control_period"]
+        self.diag_period = p["diagnostics_period"]
+        self.wait_subs = p["wait_for_subscribers"]
+        self.scheduler = DeadlineScheduler(self.dt)
+        self.t0_ns = 0
+        self.azimuth = 0.0
+        self.beta_prev = self.plant.beta
+        self.wall_start = None
+        self._held = self.commands.fallback
+        self._fallback_stamp = -1
+        self._wave_pub_seen, self._wave_pub_checked = False, -math.inf
+        self.add_on_set_parameters_callback(self._on_set)
+
+        qos = topics.qos_profile
+        self.pub_pose = self.create_publisher(PoseStamped, topics.PLATFORM_POSE.name,
+                                              qos(topics.PLATFORM_POSE))
+        self.pub_twist = self.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name,
+                                               qos(topics.PLATFORM_TWIST))
+        self.pub_joints = self.create_publisher(JointState, topics.ROTOR_JOINTS.name,
+                                                qos(topics.ROTOR_JOINTS))
+        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, qos(topics.CLOCK))
+                          if self.mode != "realtime" else None)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
+                                              qos(topics.DIAGNOSTICS))
+        self.create_subscription(Vector3Stamped, topics.WAVE.name, self._on_wave, qos(topics.WAVE))
+        self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
+        self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
+                                 qos(topics.ACTUATOR_CMD))
+        self._clock_msg = Clock()
+        self.get_logger().info(
+            f"{self.mode} mode, dt {self.dt:g} s, control period {self.control_period:g} s, "
+            f"parameters {self.model_params.source or p['params_file']}")
+
+    # -- parameters
+    def _cross_check(self, new: dict, current: dict) -> str | None:
+        dt = current["dt"] if "dt" in current else self.dt
+        period = new.get("control_period")
+        if period is not None and period > 0:
+            ratio = period / dt
+            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                return f"control_period: {period} s is not a multiple of dt {dt} s"
+        return None
+
+    def _on_set(self, params) -> SetParametersResult:
+        result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, {"dt": self.dt}))
+        if result.successful:
+            for prm in params:
+                if prm.name == "real_time_factor":
+                    self.rtf = prm.value
+                    self.wall_start = None           # re-anchor the pacing
+                elif prm.name == "duration":
+                    self.duration = prm.value
+                elif prm.name == "control_period":
+                    self.control_period = prm.value
+                elif prm.name == "command_timeout":
+                    self.commands.timeout = prm.value
+                elif prm.name == "apply_limits":
+                    self.plant.apply_limits = prm.value
+                elif prm.name == "diagnostics_period":
+                    self.diag_period = prm.value
+        return result
+
+    # -- subscriptions (executor thread)
+    def _on_wave(self, msg):
+        with self.cond:
+            self.wave.put(convert.ns_from_stamp(msg.header.stamp), convert.wave_from_msg(msg))
+            self.cond.notify()
+
+    def _on_wind(self, msg):
+        with self.cond:
+            self.wind.put(convert.ns_from_stamp(msg.header.stamp), convert.wind_from_msg(msg))
+            self.cond.notify()
+
+    def _on_command(self, msg):
+        stamp = convert.ns_from_stamp(msg.header.stamp)
+        try:
+            value, reason = convert.command_from_msg(msg), ""
+        except ValueError as exc:
+            value, reason = None, str(exc)
+        with self.cond:
+            sent = self.sent_at.pop(stamp, None)
+            if sent is not None:
+                self.round_trip.add((time.perf_counter() - sent) * 1e3)
+            self.commands.offer(stamp, value, self._now_for_watchdog(stamp))
+            self.cond.notify()
+        if value is None:
+            self.get_logger().warning(f"rejected {reason}; keeping the last good command "
+                                      f"({self.commands.rejected} rejected so far)",
+                                      throttle_duration_sec=2.0)
+
+    def _now_for_watchdog(self, stamp_ns: int) -> float:
+        # realtime: wall receipt time; otherwise the command's own simulated time.
+        if self.mode == "realtime":
+            return time.monotonic()
+        return (stamp_ns - self.t0_ns) / NS
+
+    # -- the step loop (main thread)
+    def run(self) -> int:
+        if self.mode != "realtime" and self.wait_subs:
+            deadline = time.monotonic() + 30.0
+            while (self.pub_pose.get_subscription_count() < self.wait_subs and not self.stop
+                   and time.monotonic() < deadline):
+                time.sleep(0.01)
+        if self.mode == "realtime":
+            # Stamps = deadlines in system time, starting on a multiple of the control period so
+            # that every node agrees on which stamps are control ticks.
+            grid = int(round((self.control_period or self.dt) * NS))
+            now_ns = time.time_ns()
+            self.t0_ns = (now_ns // grid + 2) * grid
+            self.scheduler.start(time.monotonic() + (self.t0_ns - now_ns) / NS)
+        n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
+        next_diag = time.monotonic() + self.diag_period
+        self.wall_start = None
+        while not self.stop:
+            k = self.plant.step_count
+            if self.duration > 0:
+                n_end = int(round(self.duration / self.dt))
+            if n_end is not None and self.duration > 0 and k >= n_end:
+                break
+            if self.mode == "realtime":
+                self.scheduler.wait()
+            elif self.mode == "fast" and self.rtf > 0:
+                self._pace(k)
+            stamp_ns = self.t0_ns + k * self.dt_ns
+            every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
+            tick = k % every == 0
+            y = self.plant.outputs()
+            self._publish(y, stamp_ns, tick)
+            wave, wind = self._disturbance(k, stamp_ns)
+            command = self._command(k, stamp_ns, tick, y)
+            if command is None:      # stopped while waiting
+                break
+            flags = self.plant.step(wave[0], wave[2], wind, *command)
+            if flags:
+                self.limited_steps += 1
+                for bit in self.limited:
+                    if flags & bit:
+                        self.limited[bit] += 1
+            if time.monotonic() >= next_diag:
+                self._publish_diagnostics()
+                next_diag = time.monotonic() + self.diag_period
+        self._publish_diagnostics()
+        for pub in (self.pub_pose, self.pub_diag):
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        done = n_end is not None and self.plant.step_count >= n_end
+        self.get_logger().info(f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
+                               f"({self.plant.time:g} s simulated)")
+        return 0
+
+    def _pace(self, k: int) -> None:
+        if self.wall_start is None:
+            self.wall_start = (time.monotonic(), k)
+        t_wall = self.wall_start[0] + (k - self.wall_start[1]) * self.dt / self.rtf
+        while not self.stop:
+            left = t_wall - time.monotonic()
+            if left <= 0:
+                return
+            time.sleep(min(left, 0.05))
+
+    def _publish(self, y, stamp_ns: int, tick: bool) -> None:
+        stamp = convert.stamp_from_ns(stamp_ns)
+        if self.pub_clock is not None:
+            self._clock_msg.clock = stamp
+            self.pub_clock.publish(self._clock_msg)
+        if tick:
+            with self.cond:
+                self.sent_at[stamp_ns] = time.perf_counter()
+                if len(self.sent_at) > 64:
+                    self.sent_at.pop(min(self.sent_at))
+        self.pub_pose.publish(convert.pose_from_outputs(y, stamp))
+        self.pub_twist.publish(convert.twist_from_outputs(y, stamp))
+        beta = self.plant.beta
+        rate = (beta - self.beta_prev) / self.dt
+        self.beta_prev = beta
+        self.pub_joints.publish(convert.joints_from_outputs(
+            y, beta, rate, self.plant.tau, self.azimuth, self.gearbox, stamp))
+        self.azimuth = math.fmod(self.azimuth + y[13] * RPM_TO_RAD_S * self.dt, 2.0 * math.pi)
+        self._last_outputs = (y, stamp_ns)
+
+    def _republish(self, stamp_ns: int) -> None:
+        """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
+        stamp = convert.stamp_from_ns(stamp_ns)
+        if self.pub_clock is not None:
+            self._clock_msg.clock = stamp
+            self.pub_clock.publish(self._clock_msg)
+        y = self._last_outputs[0]
+        self.pub_pose.publish(convert.pose_from_outputs(y, stamp))
+        self.pub_twist.publish(convert.twist_from_outputs(y, stamp))
+
+    def _disturbance(self, k: int, stamp_ns: int):
+        """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting), fast (briefly
+        waiting while a disturbance node is there), the newest sample in realtime."""
+        if self.mode == "fast" and time.monotonic() - self._wave_pub_checked > 1.0:
+            self._wave_pub_seen = self.count_publishers(topics.WAVE.name) > 0
+            self._wave_pub_checked = time.monotonic()
+        wave_pub = self._wave_pub_seen
+        with self.cond:
+            if self.mode == "realtime":
+                wave, wind = self.wave.newest, self.wind.newest
+            else:
+                limit = None if self.mode == "lockstep" else (0.05 if wave_pub else 0.0)
+                start = time.monotonic()
+                resend = start + RESEND_PERIOD
+                while True:
+                    wave, wind = self.wave.get(stamp_ns), self.wind.get(stamp_ns)
+                    if (wave is not None and wind is not None) or self.stop:
+                        break
+                    now = time.monotonic()
+                    if limit is not None and now - start >= limit:
+                        wave, wind = self.wave.newest, self.wind.newest
+                        break
+                    if now >= resend:
+                        self._republish(stamp_ns)
+                        resend = now + RESEND_PERIOD
+                        if now - start > 5.0:
+                            self.get_logger().warning(
+                                f"lockstep: waiting for the disturbance stamped {stamp_ns / NS:.3f} s",
+                                throttle_duration_sec=5.0)
+                    self.cond.wait(timeout=0.05)
+                self.wave.drop_before(stamp_ns)
+                self.wind.drop_before(stamp_ns)
+        return (wave if wave is not None else self.default_wave,
+                wind if wind is not None else self.default_wind)
+
+    def _command(self, k: int, stamp_ns: int, tick: bool, y):
+        """The command held over [t_k, t_k+1); None if stopped while waiting."""
+        sup = self.commands
+        if self.mode != "lockstep":
+            now = time.monotonic() if self.mode == "realtime" else (stamp_ns - self.t0_ns) / NS
+            with self.cond:
+                value, said = sup.current(now)
+            if said:
+                (self.get_logger().warning if sup.state == "fallback" else self.get_logger().info)(said)
+            return value
+        if not tick:
+            return self._held
+        with self.cond:
+            value = sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS)
+            if value is None and sup.state == "fallback" and sup.last_stamp > self._fallback_stamp:
+                # A controller is back (it answered some step since the fallback): wait again.
+                sup.state = "resuming"
+            if value is None and sup.state != "fallback":
+                # The first command may take a process start and discovery; later ones only a
+                # round trip, so the watchdog applies to them.
+                patience = max(sup.timeout, 30.0) if sup.state == "waiting" else sup.timeout
+                value = self._wait_command(stamp_ns, patience)
+                if value is None and self.stop:
+                    return None
+        if value is not None:
+            if sup.state in ("fallback", "resuming"):
+                self.get_logger().info("commands resumed: closed loop")
+            sup.state = "ok"
+            self._held = value
+        else:
+            said = sup.trip()
+            if said:
+                self._fallback_stamp = stamp_ns
+                self.get_logger().warning(said)
+            self._held = sup.fallback
+        return self._held
+
+    def _wait_command(self, stamp_ns: int, patience: float):
+        """Lockstep: block (cond held) until the command stamped stamp_ns, or `patience` s."""
+        sup = self.commands
+        start = time.monotonic()
+        resend = start + RESEND_PERIOD
+        while not self.stop:
+            value = sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS)
+            if value is not None:
+                return value
+            now = time.monotonic()
+            if now - start >= patience:
+                return None
+            if now >= resend:
+                self._republish(stamp_ns)
+                resend = now + RESEND_PERIOD
+            self.cond.wait(timeout=min(0.05, max(1e-4, patience - (now - start))))
+        return None
+
+    # -- diagnostics
+    def _publish_diagnostics(self) -> None:
+        sup = self.commands
+        values = {"mode": self.mode, "step_count": self.plant.step_count, "sim_time": self.plant.time}
+        if self.mode == "realtime":
+            s = self.scheduler.summary()
+            values.update({"overruns": s["overruns"],
+                           "latency_p50_ms": s["latency_p50_ms"], "latency_p99_ms": s["latency_p99_ms"],
+                           "latency_max_ms": s["latency_max_ms"], "jitter_p50_ms": s["jitter_p50_ms"],
+                           "jitter_p99_ms": s["jitter_p99_ms"], "jitter_max_ms": s["jitter_max_ms"],
+                           "late_2ms_share": s["late_2ms_share"]})
+        else:
+            values["overruns"] = 0
+        with self.cond:
+            rt = self.round_trip.summary()
+            values.update({"round_trip_p50_ms": rt["p50"], "round_trip_p99_ms": rt["p99"],
+                           "round_trip_max_ms": rt["max"], "round_trips": self.round_trip.count,
+                           "commands_received": sup.received, "commands_rejected": sup.rejected,
+                           "last_rejection": sup.last_reason,
+                           "watchdog": sup.state, "fallbacks": sup.fallbacks})
+        values.update({"limited_steps": self.limited_steps,
+                       "limited_blade_pitch_range": self.limited[BETA_RANGE],
+                       "limited_blade_pitch_rate": self.limited[BETA_RATE],
+                       "limited_generator_torque_range": self.limited[TAU_RANGE],
+                       "limited_generator_torque_rate": self.limited[TAU_RATE]})
+        finite = all(math.isfinite(v) for v in self.plant.outputs())
+        values["state_finite"] = finite
+        level, message = 0, "ok"
+        if sup.state == "fallback":
+            level, message = 1, "watchdog: no command, holding the operating point"
+        elif values["overruns"]:
+            level, message = 1, f"{values['overruns']} overruns"
+        if not finite:
+            level, message = 2, "non-finite plant state"
+        stamp = convert.stamp_from_ns(self.t0_ns + self.plant.step_count * self.dt_ns)
+        self.pub_diag.publish(convert.diagnostic_array("fowt plant", "plant", level, message, values, stamp))
+
+
+def main(argv=None) -> int:
+    return run(PlantNode, "plant", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""Recorder node: every topic (like `ros2 bag record -a`) or a selection, to rosbag2 MCAP.
+
+Subscriptions are raw (serialized CDR, never deserialized) with the publishers' reliability
+and durability, and a deep queue; every message is written in its callback, stamped with
+the middleware's receive time (`log_time`) and the publisher's source time
+(`publish_time`). SIGINT/SIGTERM drain what has arrived and close a complete file; the
+writer closes a small chunk at least every 0.5 s, so a SIGKILL loses only that chunk.
+
+    fowt record -o FILE.mcap [--topics T ...] [--regex R] [--exclude-regex R]
+                [--max-bag-size BYTES] [--max-bag-duration S] [--duration S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import signal
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
+from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
+
+SUBSCRIPTION_DEPTH = 5000
+INFINITE_NS = 9223372036854775807
+
+
+def _duration_dict(d) -> dict:
+    ns = d.nanoseconds
+    if ns >= INFINITE_NS:
+        return {"sec": 9223372036, "nsec": 854775807}     # RMW_DURATION_INFINITE, as rosbag2
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def _short_key(policy) -> str:
+    try:
+        return policy.short_key
+    except Exception:  # noqa: BLE001 - UNKNOWN has no short key
+        return "unknown"
+
+
+class Recorder(Node):
+    """Records topics to `writer` (a `McapWriter`); discovery every `discovery_period` s."""
+
+    def __init__(self, writer: McapWriter, *, topics: list[str] | None = None,
+                 regex: str | None = None, exclude_regex: str | None = None,
+                 discovery_period: float = 0.2, node_name: str = "fowt_recorder",
+                 context=None):
+        super().__init__(node_name, context=context)
+        self.writer = writer
+        self.selected = set(topics) if topics else None
+        self.regex = re.compile(regex) if regex else None
+        self.exclude = re.compile(exclude_regex) if exclude_regex else None
+        self.subs: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+        self.received = 0
+        self._warned: set[str] = set()
+        self.discover()
+        self.create_timer(discovery_period, self.discover)
+        self.create_timer(0.1, self.writer.tick)
+
+    def wanted(self, name: str) -> bool:
+        if self.exclude is not None and self.exclude.search(name):
+            return False
+        if self.selected is None and self.regex is None:
+            return True                     # -a
+        return bool((self.selected and name in self.selected)
+                    or (self.regex is not None and self.regex.search(name)))
+
+    def discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name in self.subs or not self.wanted(name):
+                continue
+            pubs = [p for p in self.get_publishers_info_by_topic(name) if p.topic_type == types[0]]
+            if not pubs:
+                continue                    # only subscribers so far: wait for a publisher
+            if len(types) > 1 and name not in self._warned:
+                self._warned.add(name)
+                self.get_logger().warn(f"{name} has several types {types}; recording {types[0]}")
+            self._subscribe(name, types[0], pubs)
+
+    def _subscribe(self, name: str, type_name: str, pubs) -> None:
+        try:
+            msg_class = get_message_class(type_name)
+            definition = message_definition(type_name)
+        except (LookupError, DefinitionNotFoundError, ValueError) as exc:
+            if name not in self._warned:
+                self._warned.add(name)
+                self.get_logger().error(f"not recording {name}: {exc}")
+            return
+        reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+        latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        offered = [qos_dict(
+            reliability=_short_key(p.qos_profile.reliability),
+            durability=_short_key(p.qos_profile.durability),
+            history=_short_key(p.qos_profile.history), depth=p.qos_profile.depth,
+            deadline=_duration_dict(p.qos_profile.deadline),
+            lifespan=_duration_dict(p.qos_profile.lifespan),
+            liveliness=_short_key(p.qos_profile.liveliness),
+            liveliness_lease_duration=_duration_dict(p.qos_profile.liveliness_lease_duration),
+            avoid_ros_namespace_conventions=p.qos_profile.avoid_ros_namespace_conventions)
+            for p in pubs]
+        self.writer.add_topic(name, type_name, offered_qos_profiles=qos_to_yaml(offered),
+                              type_hash=str(pubs[0].topic_type_hash), definition=definition)
+        write = self.writer.write
+        counts = self.counts
+        counts[name] = 0
+
+        def callback(data: bytes, info: dict, _name=name) -> None:
+            recv = info.get("received_timestamp") or time.time_ns()
+            write(_name, data, recv, info.get("source_timestamp") or recv)
+            counts[_name] += 1
+            self.received += 1
+
+        self.subs[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
+        self.get_logger().info(
+            f"recording {name} [{type_name}] ({'reliable' if reliable else 'best effort'})")
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    def error(self, message):       # one clear line, exit status 2
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def build_parser(prog: str = "fowt record") -> argparse.ArgumentParser:
+    p = _ArgumentParser(prog=prog, description="Record ROS 2 topics to a rosbag2-compatible MCAP.")
+    p.add_argument("-o", "--output", required=True,
+                   help="output FILE.mcap (a directory of split files with --max-bag-*)")
+    p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="record only these")
+    p.add_argument("--regex", default=None, help="record topics matching this regular expression")
+    p.add_argument("--exclude-regex", default=None, help="do not record topics matching this")
+    p.add_argument("--max-bag-size", type=int, default=0, metavar="BYTES",
+                   help="split when a file reaches this size (0: no split)")
+    p.add_argument("--max-bag-duration", type=float, default=0.0, metavar="S",
+                   help="split when a file spans this many seconds (0: no split)")
+    p.add_argument("--duration", type=float, default=0.0, metavar="S",
+                   help="stop after S seconds (0: until SIGINT/SIGTERM)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output")
+    p.add_argument("--compression", choices=("zstd", "lz4", "none"), default=None,
+                   help="chunk compression (default zstd if available)")
+    return p
+
+
+def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
+    p = build_parser(prog)
+    a = p.parse_args(argv)
+    for flag in ("regex", "exclude_regex"):
+        val = getattr(a, flag)
+        if val is not None:
+            try:
+                re.compile(val)
+            except re.error as exc:
+                p.error(f"--{flag.replace('_', '-')} {val!r} is not a valid regular expression: {exc}")
+    if a.max_bag_size < 0 or 0 < a.max_bag_size < 1024:
+        p.error("--max-bag-size must be 0 (no split) or at least 1024 bytes")
+    if a.max_bag_duration < 0 or a.duration < 0:
+        p.error("--max-bag-duration and --duration must be >= 0")
+    if a.topics:
+        bad = [t for t in a.topics if not t.startswith("/")]
+        if bad:
+            p.error(f"--topics takes absolute topic names (starting with /): {', '.join(bad)}")
+    return a
+
+
+def record_main(argv=None, prog: str = "fowt record") -> int:
+    """The `fowt record` command. Returns the exit status."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parse_args(remove_ros_args(["x"] + argv)[1:], prog)
+    try:
+        writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
+                            max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
+                            compression=args.compression)
+    except (OSError, ValueError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    stop = {"flag": False}
+
+    def on_signal(signum, frame):
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    context = rclpy.Context()
+    rclpy.init(args=["x"] + argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    node = None
+    try:
+        node = Recorder(writer, topics=args.topics, regex=args.regex,
+                        exclude_regex=args.exclude_regex, context=context)
+        executor.add_node(node)
+        print(f"recording to {writer.path}", flush=True)
+        t_end = time.monotonic() + args.duration if args.duration > 0 else None
+        while not stop["flag"] and (t_end is None or time.monotonic() < t_end):
+            executor.spin_once(timeout_sec=0.05)
+        # drain what the middleware already holds
+        last, quiet_since = -1, time.monotonic()
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+            if node.received != last:
+                last, quiet_since = node.received, time.monotonic()
+            elif time.monotonic() - quiet_since > 0.2:
+                break
+    finally:
+        writer.close()
+        if node is not None:
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for s, h in old.items():
+            signal.signal(s, h)
+    counts = node.counts if node is not None else {}
+    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}",
+          flush=True)
+    return 0
+
+
+def main(argv=None) -> None:
+    sys.exit(record_main(argv, prog="recorder"))
+
+
+if __name__ == "__main__":
+    main()

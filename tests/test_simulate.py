@@ -1,0 +1,120 @@
+"""The batch simulator against the per-step plant, and the sampled-data loop's physics."""
+
+import numpy as np
+import pytest
+
+from fowt_control.frequency import pitch_loop
+from fowt_control.laws import PitchPD
+from fowt_sim.params import load_params
+from fowt_sim.plant import Plant
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import RESULT_NAMES, RunInputs, simulate
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+def chirp_inputs(params, duration=300.0, dt=0.01, seed=4, **extra):
+    config = ScenarioConfig(excitation="chirp", wind_steps=((100.0, 1.0), (200.0, -1.5)), seed=seed,
+                            duration=duration, **extra)
+    return Scenario(config, params).inputs(int(duration / dt), dt)
+
+
+def step_through(params, inputs, controller=None):
+    plant = Plant(params, inputs.dt)
+    N = inputs.n_steps
+    Y = np.empty((N, 14))
+    if controller:
+        controller.reset()
+        every = 1 if controller.period is None else round(controller.period / inputs.dt)
+        rows = [RESULT_NAMES.index("pitch_rate"), RESULT_NAMES.index("pitch")]
+    for k in range(N):
+        Y[k] = plant.outputs()
+        if controller is None:
+            cmd = inputs.blade_pitch[k], inputs.generator_torque[k]
+        elif k % every == 0:
+            cmd = controller.update(k * inputs.dt, [Y[k, i] for i in rows])
+        plant.step(inputs.wave_elevation[k], inputs.wave_heading, inputs.wind_speed[k], *cmd)
+    return Y
+
+
+def test_open_loop_batch_equals_the_plant_step_by_step(params):
+    inputs = chirp_inputs(params, 120.0)
+    batch = simulate(params, inputs)
+    assert np.max(abs(batch.outputs - step_through(params, inputs))) < 1e-9
+
+
+def test_closed_loop_batch_equals_the_plant_step_by_step(params):
+    inputs = chirp_inputs(params, 120.0, sea_state=7)
+    for period in (None, 0.05):
+        batch = simulate(params, inputs, controller=PitchPD(period=period))
+        steps = step_through(params, inputs, PitchPD(period=period))
+        assert np.max(abs(batch.outputs - steps)) < 1e-9
+
+
+def test_wave_lag_is_a_causal_delay(params):
+    lagged = params.copy()
+    lagged.wave_lag = dict(params.wave_lag, pitch=0.9, roll=0.9)
+    t = np.arange(6000) * 0.01
+    zeta = np.where(t > 1.0, 2.0 * np.sin(0.6 * (t - 1.0)) + np.sin(1.3 * (t - 1.0)), 0.0)
+    inputs = RunInputs(0.01, zeta, np.full(6000, 14.0), np.full(6000, 8.0), np.full(6000, 43.09), 30.0)
+    a, b = simulate(params, inputs), simulate(lagged, inputs)
+    for dof in ("pitch", "roll"):
+        assert np.max(abs(b[dof][90:] - a[dof][:-90])) < 1e-9
+    assert np.max(abs(b["heave"] - a["heave"])) < 1e-12
+    assert np.max(abs(step_through(lagged, inputs)[:, 9] - b["pitch"])) < 1e-9
+
+
+def test_same_seed_same_run_other_seed_other_run(params):
+    one = simulate(params, chirp_inputs(params, 60.0, seed=1))["pitch"]
+    again = simulate(params, chirp_inputs(params, 60.0, seed=1))["pitch"]
+    other = simulate(params, chirp_inputs(params, 60.0, seed=2))["pitch"]
+    assert np.array_equal(one, again)
+    assert np.max(abs(one - other)) > 0.1
+
+
+def test_time_domain_std_ratio_matches_the_frequency_domain(params):
+    """Section 6.2: 3600 s of SSN 6 waves alone, PD on vs off."""
+    config = ScenarioConfig(sea_state=6, seed=11, duration=3600.0)
+    inputs = Scenario(config, params).inputs(360_000, 0.01)
+    open_std = simulate(params, inputs, outputs=("pitch",))["pitch"][20_000:].std()
+    closed_std = simulate(params, inputs, PitchPD(), outputs=("pitch",))["pitch"][20_000:].std()
+    expected = pitch_loop(params).std_ratio
+    assert abs(closed_std / open_std - expected) < 0.05
+    assert abs(closed_std / open_std - 0.43) < 0.05
+
+
+def test_actuator_limits_hold_in_a_storm(params):
+    config = ScenarioConfig(sea_state=9, seed=5, duration=300.0)
+    inputs = Scenario(config, params).inputs(30_000, 0.01)
+    run = simulate(params, inputs, PitchPD(kp=5.0, kd=5.0))
+    beta = run.blade_pitch
+    assert beta.min() >= 0.0 - 1e-12 and beta.max() <= 16.0 + 1e-12
+    assert beta.min() < 0.5 and beta.max() > 15.5                     # it did saturate
+    assert np.max(abs(np.diff(beta))) <= 8.0 * 0.01 + 1e-12            # 8 deg/s
+    assert run.limit_steps["limited_steps"] > 0
+    assert np.all(np.isfinite(run.outputs))
+
+
+def test_batch_of_runs_equals_runs_one_by_one(params):
+    config = [ScenarioConfig(seed=s, duration=60.0) for s in (1, 2, 3)]
+    singles = [Scenario(c, params).inputs(6000, 0.01) for c in config]
+    batch = RunInputs(0.01, np.stack([i.wave_elevation for i in singles]),
+                      np.stack([i.wind_speed for i in singles]), singles[0].blade_pitch,
+                      singles[0].generator_torque, 30.0)
+    together = simulate(params, batch, PitchPD(), outputs=("pitch", "yaw"))
+    for s, inputs in enumerate(singles):
+        alone = simulate(params, inputs, PitchPD(), outputs=("pitch", "yaw"))
+        assert np.max(abs(together.outputs[s] - alone.outputs)) < 1e-9
+
+
+def test_rotor_speed_scaled_variant_runs_and_stays_close_at_small_speed_changes(params):
+    p = params.copy()
+    p.gyroscopic = dict(params.gyroscopic, mode="rotor_speed_scaled")
+    inputs = chirp_inputs(params, 60.0)
+    lin, nonlin = simulate(params, inputs), simulate(p, inputs)
+    yaw_lin, yaw_non = lin["yaw"], nonlin["yaw"]
+    assert np.all(np.isfinite(yaw_non))
+    assert 0 < np.max(abs(yaw_non - yaw_lin)) < 0.2 * np.max(abs(yaw_lin))
