@@ -73,25 +73,30 @@ class LinearModel:
     def poles(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
 
-    def dominant_dof(self, pole: complex) -> str:
+    def _participation(self):
+        """Eigenvalues and, per mode, each DoF's participation factor (unit-free, sums to 1)."""
         vals, vecs = np.linalg.eig(self.A)
-        vec = vecs[:, np.argmin(abs(vals - pole))]
-        weight = abs(vec[0::2]) + abs(vec[1::2])
-        return DOFS[int(np.argmax(weight))]
+        part = np.abs(vecs * np.linalg.inv(vecs).T)          # p_ij = |v_ij w_ji|
+        part = part[0::2] + part[1::2]                       # velocity + position state of a DoF
+        return vals, part / part.sum(axis=0)
+
+    def dominant_dof(self, pole: complex) -> str:
+        vals, part = self._participation()
+        return DOFS[int(np.argmax(part[:, np.argmin(abs(vals - pole))]))]
 
     def modes(self) -> list[dict]:
         """Natural frequency (rad/s) and damping ratio of every pole, with its DoF."""
         out = []
-        vals, vecs = np.linalg.eig(self.A)
-        for val, vec in zip(vals, vecs.T):
+        vals, part = self._participation()
+        for j, val in enumerate(vals):
             if val.imag < -1e-12:
                 continue
-            weight = abs(vec[0::2]) + abs(vec[1::2])
             wn = abs(val)
             out.append({
-                "dof": DOFS[int(np.argmax(weight))], "pole": complex(val),
+                "dof": DOFS[int(np.argmax(part[:, j]))], "pole": complex(val),
                 "natural_frequency": float(wn),
                 "damping_ratio": float(-val.real / wn) if wn > 0 else 1.0,
+                "participation": {d: float(part[i, j]) for i, d in enumerate(DOFS) if part[i, j] > 0.01},
             })
         return sorted(out, key=lambda m: DOFS.index(m["dof"]))
 

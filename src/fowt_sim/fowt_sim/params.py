@@ -55,7 +55,7 @@ class ModelParams:
         return copy.deepcopy(self)
 
     def coefficient(self, name: str) -> float:
-        for dof, coefs in self.coefficients.items():
+        for coefs in self.coefficients.values():
             if name in coefs:
                 return coefs[name]
         raise KeyError(name)

@@ -18,7 +18,7 @@ import numpy as np
 from .actuators import ActuatorLimits
 from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
-from .model import N_INPUTS, N_STATES, DiscreteModel, build_model, input_index
+from .model import N_INPUTS, N_STATES, DiscreteModel, build_model
 from .params import ModelParams
 from .plant import I_BETA, I_TAU, I_WIND, N_WAVE, Plant, output_offsets
 from .schema import DOFS, STATE_NAMES

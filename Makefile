@@ -1,0 +1,40 @@
+# Two commands a new user types: `make run` (the paper's identification experiment end to
+# end through the ROS 2 graph) and `make test`. Both build the virtual environment they need.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= out/experiment
+
+# Discovery stays on this host unless a user opens it on purpose (see README, HIL rigs).
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= 42
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export MPLBACKEND := Agg
+
+.PHONY: run test lint bench clean venv
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt requirements-dev.txt src/fowt_msgs_py/setup.py src/fowt_sim/setup.py src/fowt_control/setup.py
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements-dev.txt
+	$(PY) -m pip install -q --no-deps -e src/fowt_msgs_py -e src/fowt_sim -e src/fowt_control
+	touch $@
+
+run: $(STAMP)
+	$(VENV)/bin/fowt experiment --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest -q tests
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests bench
+
+bench: $(STAMP)
+	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) out ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,181 @@
+"""The controller node: a control law of laws.py on the plant's pose and twist.
+
+For every plant stamp that is a control tick (stamp a multiple of `period`; 0 = every
+stamp) it waits for the pose and the twist of that stamp, converts them to paper units,
+calls the law and publishes the command stamped with the same plant stamp, which is
+what a lockstep plant waits for. A stamp seen again (a waiting plant re-announcing its
+step) gets the cached answer: the law is called once per tick, so runs stay
+deterministic.
+
+Laws (`law`): pd (Eq. 36, PitchPD), roll (RollLoop through `actuator`), off (Nominal),
+chirp (the Fig. 4 excitation, Scenario.commands with `seed`). Time passed to the law is
+the stamp in seconds; for wall-clock stamps (realtime plant) it is counted from the
+first stamp seen, so a chirp starts at its beginning.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray
+from fowt_sim.params import DEFAULT_PARAMS, load_params
+from fowt_sim.plant_node import Spec, StopFlag, declare_all, refuse, run
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.schema import STATE_NAMES
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled
+from fowt_msgs_py import convert, topics
+
+NS = convert.NS
+WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time
+
+CONTROLLER_PARAMETERS = {
+    "law": Spec("pd", "pd | roll | off | chirp", choices=("pd", "roll", "off", "chirp")),
+    "period": Spec(0.05, "control period [s]; a tick is a plant stamp that is a multiple of it "
+                   "(0 = every stamp)", 0.0, 100.0),
+    "pitch_kp": Spec(PAPER_GAIN, "pd: deg blade pitch per deg platform pitch", -100.0, 100.0),
+    "pitch_kd": Spec(PAPER_GAIN, "pd: deg blade pitch per deg/s pitch rate", -100.0, 100.0),
+    "pitch_ref": Spec(0.0, "pd: platform pitch set point [deg]", -30.0, 30.0),
+    "beta_nom": Spec(8.0, "nominal blade pitch [deg]", -10.0, 90.0),
+    "beta_range": Spec(8.0, "blade pitch range around nominal [deg]", 0.0, 90.0),
+    "beta_rate": Spec(8.0, "blade pitch rate limit [deg/s]", 0.0, 1000.0),
+    "tau_nom": Spec(43.09, "nominal generator torque [kN*m]", 0.0, 1000.0),
+    "actuator": Spec("blade_pitch", "roll: blade_pitch | generator_torque",
+                     choices=("blade_pitch", "generator_torque")),
+    "roll_kp": Spec(0.8, "roll: actuator unit per deg roll (Table 3 maximum for blade pitch)",
+                    -100.0, 100.0),
+    "roll_kd": Spec(0.0, "roll: actuator unit per deg/s roll rate", -100.0, 100.0),
+    "roll_margin": Spec(8.0, "roll: actuator range around nominal (deg or kN*m)", 0.0, 1000.0),
+    "roll_rate": Spec(8.0, "roll: actuator rate limit per s", 0.0, 10000.0),
+    "seed": Spec(0, "chirp: random seed (the scenario's seed)", 0, 2**31 - 1),
+    "duration": Spec(1200.0, "chirp: span of the excitation [s] (the scenario's duration)", 1.0, 1e6),
+    "params_file": Spec(DEFAULT_PARAMS, "chirp: parameter file (its nominal actuators)", read_only=True),
+}
+
+
+def build_law(p: dict):
+    """The control law of the parameters (ValueError with the reason if they don't fit)."""
+    period = p["period"] or None
+    if p["law"] == "pd":
+        return PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], beta_nom=p["beta_nom"],
+                       beta_range=p["beta_range"], beta_rate=p["beta_rate"], tau_nom=p["tau_nom"],
+                       pitch_ref=p["pitch_ref"], period=period)
+    if p["law"] == "roll":
+        return RollLoop(actuator=p["actuator"], kp=p["roll_kp"], kd=p["roll_kd"], beta_nom=p["beta_nom"],
+                        tau_nom=p["tau_nom"], margin=p["roll_margin"], rate=p["roll_rate"], period=period)
+    if p["law"] == "off":
+        return Nominal(beta_nom=p["beta_nom"], tau_nom=p["tau_nom"], period=period)
+    scenario = Scenario(ScenarioConfig(wave="none", excitation="chirp", seed=p["seed"],
+                                       duration=p["duration"]), load_params(p["params_file"]))
+    return Scheduled(blade_pitch=lambda t: scenario.commands(t)[0],
+                     generator_torque=lambda t: scenario.commands(t)[1], period=period)
+
+
+class ControllerNode(Node):
+    def __init__(self, stop: StopFlag):
+        super().__init__("controller")
+        self.stop = stop
+        self.values = declare_all(self, CONTROLLER_PARAMETERS)
+        self._configure(self.values)
+        self.add_on_set_parameters_callback(self._on_set)
+        qos = topics.qos_profile
+        self.pub_cmd = self.create_publisher(JointState, topics.ACTUATOR_CMD.name, qos(topics.ACTUATOR_CMD))
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
+                                              qos(topics.DIAGNOSTICS))
+        self.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose,
+                                 qos(topics.PLATFORM_POSE))
+        self.create_subscription(TwistStamped, topics.PLATFORM_TWIST.name, self._on_twist,
+                                 qos(topics.PLATFORM_TWIST))
+        self.joints = None
+        if self.needs_joints:
+            self.create_subscription(JointState, topics.ROTOR_JOINTS.name, self._on_joints,
+                                     qos(topics.ROTOR_JOINTS))
+        self.pose: dict[int, PoseStamped] = {}
+        self.twist: dict[int, TwistStamped] = {}
+        self.answered_stamp = -1
+        self.answer = None
+        self.ticks = self.repeats = 0
+        self.origin_ns = None
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
+
+    def _configure(self, values: dict) -> None:
+        self.law = build_law(values)
+        self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
+        self.needs_joints = any(n.startswith("rotor") for n in self.law.measured)
+        self.period_ns = int(round(values["period"] * NS))
+
+    def _on_set(self, params):
+        def rebuild(new: dict) -> str | None:
+            values = dict(self.values, **new)
+            try:
+                law = build_law(values)
+            except ValueError as exc:
+                return str(exc)
+            if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:
+                return f"law {values['law']}: reads the rotor, restart the node to subscribe to it"
+            self.values = values
+            self._configure(values)
+            return None
+        return refuse(CONTROLLER_PARAMETERS, params, rebuild)
+
+    def _is_tick(self, stamp_ns: int) -> bool:
+        return self.period_ns == 0 or stamp_ns % self.period_ns == 0
+
+    def _on_pose(self, msg):
+        stamp = convert.ns_from_stamp(msg.header.stamp)
+        if self._is_tick(stamp):
+            self.pose[stamp] = msg
+            self._try(stamp)
+
+    def _on_twist(self, msg):
+        stamp = convert.ns_from_stamp(msg.header.stamp)
+        if self._is_tick(stamp):
+            self.twist[stamp] = msg
+            self._try(stamp)
+
+    def _on_joints(self, msg):
+        self.joints = msg
+
+    def _try(self, stamp: int) -> None:
+        if stamp not in self.pose or stamp not in self.twist:
+            return
+        pose, twist = self.pose.pop(stamp), self.twist.pop(stamp)
+        for pending in (self.pose, self.twist):     # a lost partner never completes: forget it
+            for old in [s for s in pending if s < stamp]:
+                del pending[old]
+        if stamp == self.answered_stamp:
+            self.repeats += 1
+        elif stamp > self.answered_stamp:
+            if self.origin_ns is None:
+                self.origin_ns = stamp if stamp >= WALL_STAMP else 0
+            y = convert.outputs_from_messages(pose, twist, self.joints)
+            t = (stamp - self.origin_ns) / NS
+            self.answer = self.law.update(t, [y[i] for i in self.rows])
+            self.answered_stamp = stamp
+            self.ticks += 1
+        else:
+            return                                   # older than what we answered: stale
+        self.pub_cmd.publish(convert.command_msg(*self.answer, convert.stamp_from_ns(stamp)))
+
+    def _publish_diagnostics(self):
+        values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
+                  "repeated_stamps": self.repeats}
+        self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
+                                                       self.get_clock().now().to_msg()))
+
+    def run(self) -> int:
+        while not self.stop:
+            self.stop.event.wait(0.1)
+        return 0
+
+
+def main(argv=None) -> int:
+    return run(ControllerNode, "controller", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

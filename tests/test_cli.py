@@ -1,0 +1,94 @@
+"""The fowt command line: what a user types, what comes back, and one clear line on errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fowt_sim.io_tables import read_table
+
+
+def fowt(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "fowt_control.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_simulate_writes_csv_with_units_and_prints_summary(tmp_path):
+    out = tmp_path / "run.csv"
+    res = fowt("simulate", "--duration", "120", "--sea-state", "6", "--controller", "pd",
+               "--seed", "3", "--out", str(out), "--json")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)["summary"]
+    for dof in ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed"):
+        assert set(summary[dof]) >= {"mean", "std", "unit"}
+    assert summary["pitch"]["unit"] == "deg" and summary["rotor_speed"]["unit"] == "rpm"
+    first = out.read_text().splitlines()[:2]
+    assert "pitch [deg]" in first[0] and "generator_torque [kN*m]" in first[0]
+    assert first[1].split(",") == ["time", "surge", "sway", "heave", "roll", "pitch", "yaw",
+                                   "rotor_speed", "wave_elevation", "wave_elevation_rate",
+                                   "wind_speed", "blade_pitch", "generator_torque"]
+    table = read_table(out)
+    assert len(table["time"]) == 12000
+    assert abs(table["rotor_speed"].mean() - 12.1) < 0.5          # absolute values
+    assert np.std(table["pitch"]) == pytest.approx(summary["pitch"]["std"], rel=1e-6)
+    assert table["blade_pitch"].min() >= 0 and table["blade_pitch"].max() <= 16
+
+
+def test_simulate_npz_and_excitation(tmp_path):
+    out = tmp_path / "run.npz"
+    res = fowt("simulate", "--duration", "60", "--hs", "2", "--tp", "8", "--excitation", "chirp",
+               "--turbulence", "B", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    data = np.load(out)
+    assert np.std(data["blade_pitch"]) > 0.05 and np.std(data["wind_speed"]) > 0.5
+
+
+def test_same_seed_same_summary():
+    a = fowt("simulate", "--duration", "60", "--seed", "9", "--json")
+    b = fowt("simulate", "--duration", "60", "--seed", "9", "--json")
+    c = fowt("simulate", "--duration", "60", "--seed", "10", "--json")
+    sa, sb, sc = (json.loads(r.stdout)["summary"] for r in (a, b, c))
+    assert sa == sb and sa["pitch"]["std"] != sc["pitch"]["std"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["simulate", "--duration", "-5"], ["duration", "allowed range"]),
+    (["simulate", "--dt", "0"], ["dt"]),
+    (["simulate", "--dt", "abc"], ["dt", "not a number"]),
+    (["simulate", "--sea-state", "12"], ["sea", "12"]),
+    (["simulate", "--controller", "magic"], ["controller", "magic"]),
+    (["simulate", "--heading", "1000"], ["heading"]),
+    (["simulate", "--wind-steps", "oops"], ["wind-steps", "oops"]),
+    (["simulate", "--params", "/nonexistent/p.yaml"], ["cannot read"]),
+    (["simulate", "--out", "/tmp/x.txt", "--duration", "1"], ["csv", "npz"]),
+    (["frobnicate"], ["unknown command"]),
+    (["analyze", "nothing"], ["unknown analysis"]),
+])
+def test_bad_flags_give_one_clear_line(args, words):
+    res = fowt(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    for word in words:
+        assert word.lower() in lines[0].lower()
+
+
+def test_invalid_parameter_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("pitch: {D_phi: 1}\n")
+    res = fowt("simulate", "--params", str(bad))
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert "bad.yaml" in res.stderr
+
+
+def test_analyze_pitch_loop_json():
+    res = fowt("analyze", "pitch-loop", "--json")
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert data["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    assert data["closed_loop"]["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
+    assert data["open_loop"]["damping_ratio"] == pytest.approx(0.10, abs=0.01)
+    assert data["std_ratio"] == pytest.approx(0.43, abs=0.03)
+    assert data["energy_ratio"] == pytest.approx(0.50, abs=0.05)

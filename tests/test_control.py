@@ -1,0 +1,102 @@
+"""Section 6.2: the pitch PD on the model, Table 3, saturation and rate limits."""
+
+import math
+
+import numpy as np
+import pytest
+from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
+from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, max_gain
+from fowt_sim.model import build_model
+from fowt_sim.params import load_params
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def result(params):
+    return pitch_loop(params, hs=5.0, tp=10.0, gamma=3.3, heading_deg=30.0)
+
+
+def test_open_loop_pitch_mode(result):
+    assert result.open_loop["damping_ratio"] == pytest.approx(0.10, abs=0.01)
+    assert result.open_loop["natural_frequency_rad_s"] == pytest.approx(0.52, abs=0.01)
+
+
+def test_closed_loop_pitch_mode_is_the_papers(result):
+    assert result.closed_loop["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    assert result.closed_loop["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
+
+
+def test_closed_loop_poles_by_hand(params):
+    """Eq. (34) closed by hand: (1 + K b1) s^2 + (-D + K b1 - K b0) s + (-K_phi - K b0) = 0."""
+    K, b1, b0 = PAPER_GAIN, 0.1906, -0.0244
+    poles = np.roots([1 + K * b1, 0.1048 + K * b1 + K * b0, 0.2678 + K * b0])
+    model = closed_loop(build_model(params), PitchPD())
+    got = dof_mode(model, "pitch")["pole"]
+    assert min(abs(poles - got)) < 1e-9
+
+
+def test_ssn6_ratios(result):
+    assert result.std_ratio == pytest.approx(0.43, abs=0.03)
+    assert result.energy_ratio == pytest.approx(0.50, abs=0.05)
+
+
+def test_printed_plus_sign_would_destabilize_in_the_models_convention(params):
+    """Eq. (36) as printed (+) is the paper's own sign convention; in Eq. (34)'s it diverges."""
+    wrong = closed_loop(build_model(params), PitchPD(kp=-PAPER_GAIN, kd=-PAPER_GAIN))
+    assert max(p.real for p in wrong.poles()) > 0
+
+
+def test_table3_gains():
+    assert TABLE3 == pytest.approx({"roll_to_blade_pitch": 0.8, "roll_to_generator_torque": 1.5,
+                                    "pitch_to_blade_pitch": 1.6})
+    assert PAPER_GAIN == pytest.approx(0.7 * max_gain(8, 5))
+    with pytest.raises(ValueError, match="must be > 0"):
+        max_gain(8, 0)
+
+
+def test_roll_loop_at_table3_gain_barely_moves_the_poles(params):
+    model = build_model(params)
+    open_mode = dof_mode(model, "roll")["pole"]
+    for actuator, gain in (("blade_pitch", 0.8), ("generator_torque", 1.5)):
+        closed = dof_mode(closed_loop(model, RollLoop(actuator, kp=gain)), "roll")["pole"]
+        assert abs(closed - open_mode) / abs(open_mode) < 0.10
+
+
+def test_pd_saturates_and_rate_limits():
+    law = PitchPD()
+    beta, _ = law.update(0.0, (0.0, -20.0))      # huge negative pitch -> beta wants +22 deg
+    assert beta == pytest.approx(16.0)
+    beta2, _ = law.update(0.01, (0.0, 20.0))      # then the opposite: limited to 8 deg/s
+    assert beta2 == pytest.approx(16.0 - 0.08)
+    law.reset()
+    assert law.update(0.0, (0.5, 0.5))[0] == pytest.approx(8.0 - 1.12)
+
+
+def test_laws_work_on_batches():
+    law = PitchPD()
+    beta, tau = law.update(0.0, (np.array([0.0, 1.0, -50.0]), np.array([0.0, 1.0, 0.0])))
+    assert np.allclose(beta, [8.0, 8.0 - 2.24, 16.0])
+    assert tau == 43.09
+
+
+def test_saturation_range_and_rate():
+    sat = Saturation(0.0, 16.0, 8.0)
+    assert sat(20.0, None, None) == 16.0
+    assert sat(20.0, 10.0, 0.1) == pytest.approx(10.8)
+    assert sat(-5.0, 0.5, 1.0) == 0.0
+
+
+def test_roll_loop_rejects_unknown_actuator():
+    with pytest.raises(ValueError, match="actuator"):
+        RollLoop("rudder")
+
+
+def test_energy_index_uses_the_gain_not_its_square(result):
+    assert result.energy_open == pytest.approx(np.trapezoid(result.wave_psd * result.gain_open,
+                                                            result.omega))
+    assert math.isclose(result.std_open, np.sqrt(np.trapezoid(result.wave_psd * result.gain_open**2,
+                                                              result.omega)))
