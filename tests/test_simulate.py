@@ -117,3 +117,33 @@ def test_rotor_speed_scaled_variant_runs_and_stays_close_at_small_speed_changes(
     yaw_lin, yaw_non = lin["yaw"], nonlin["yaw"]
     assert np.all(np.isfinite(yaw_non))
     assert 0 < np.max(abs(yaw_non - yaw_lin)) < 0.2 * np.max(abs(yaw_lin))
+
+
+class LoopOnly:
+    """A PD that hides its linear form: forces the step loop."""
+
+    def __init__(self, **kw):
+        self.law = PitchPD(**kw)
+        self.measured, self.period = self.law.measured, self.law.period
+
+    def reset(self):
+        self.law.reset()
+
+    def update(self, t, y):
+        return self.law.update(t, y)
+
+
+def test_linear_fast_path_equals_the_step_loop(params):
+    """Calm runs take the LTI shortcut, a storm run the loop; both equal the loop alone."""
+    seas = [Scenario(ScenarioConfig(sea_state=s, seed=s, duration=120.0), params).inputs(12000, 0.01)
+            for s in (5, 6, 9)]
+    batch = RunInputs(0.01, np.stack([i.wave_elevation for i in seas]),
+                      np.stack([i.wind_speed for i in seas]), seas[0].blade_pitch,
+                      seas[0].generator_torque, 30.0)
+    fast = simulate(params, batch, PitchPD())
+    assert fast.limit_steps["linear_fast_path"] and fast.limit_steps["limited_runs"] == 1
+    slow = simulate(params, batch, LoopOnly())
+    assert np.max(abs(fast.outputs - slow.outputs)) < 1e-9
+    single = simulate(params, seas[1], PitchPD())
+    assert single.limit_steps["limited_runs"] == 0
+    assert np.max(abs(single.outputs - simulate(params, seas[1], LoopOnly()).outputs)) < 1e-9

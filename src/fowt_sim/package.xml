@@ -19,6 +19,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- the recorder's mcap and mcap-ros2-support have no rosdep key: pip (see docker/Dockerfile) -->
 
   <test_depend>python3-pytest</test_depend>
 

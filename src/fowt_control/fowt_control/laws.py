@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from fowt_sim.closed_loop import LinearLaw
 
 PAPER_GAIN = 8 / 5 * 0.7     # Eq. (36)
 
@@ -75,6 +76,11 @@ class PitchPD:
         self._last, self._t_last = beta, t
         return beta, self.tau_nom
 
+    def linear(self) -> LinearLaw:
+        return LinearLaw(K=np.array([[-self.kd, -self.kp], [0.0, 0.0]]), u0=(self.beta_nom, self.tau_nom),
+                         y_ref=np.array([0.0, self.pitch_ref]), beta_range=(self._sat.low, self._sat.high),
+                         beta_rate=self.beta_rate)
+
 
 @dataclass
 class RollLoop:
@@ -112,6 +118,17 @@ class RollLoop:
             return value, self.tau_nom
         return self.beta_nom, value
 
+    def linear(self) -> LinearLaw:
+        row = [-self.kd, -self.kp]
+        pitch = self.actuator == "blade_pitch"
+        K = np.array([row, [0.0, 0.0]] if pitch else [[0.0, 0.0], row])
+        span = (self._sat.low, self._sat.high)
+        return LinearLaw(K=K, u0=(self.beta_nom, self.tau_nom), y_ref=np.zeros(2),
+                         beta_range=span if pitch else (-np.inf, np.inf),
+                         tau_range=(-np.inf, np.inf) if pitch else span,
+                         beta_rate=self.rate if pitch else np.inf,
+                         tau_rate=np.inf if pitch else self.rate)
+
 
 @dataclass
 class Nominal:
@@ -127,6 +144,9 @@ class Nominal:
 
     def update(self, t, y):
         return self.beta_nom, self.tau_nom
+
+    def linear(self) -> LinearLaw:
+        return LinearLaw(K=np.zeros((2, 1)), u0=(self.beta_nom, self.tau_nom), y_ref=np.zeros(1))
 
 
 @dataclass

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .params import ModelParams
 
 # Bits of ActuatorLimits.apply's flag word.
@@ -54,10 +56,21 @@ class ActuatorLimits:
             tau, flags = self.tau_min, flags | TAU_RANGE
         return beta, tau, flags
 
+    def within_each(self, beta, tau, beta0, tau0, dt):
+        """Per run (rows of (S, N) arrays): would no limit act on these commands?"""
+        beta, tau = np.atleast_2d(beta), np.atleast_2d(tau)
+        db = np.abs(np.diff(beta, axis=-1, prepend=beta0))
+        dtau = np.abs(np.diff(tau, axis=-1, prepend=tau0))
+        eps = 1e-12
+        return ((beta.min(-1) >= self.beta_min) & (beta.max(-1) <= self.beta_max)
+                & (tau.min(-1) >= self.tau_min) & (tau.max(-1) <= self.tau_max)
+                & (db.max(-1) <= self.beta_rate * dt + eps) & (dtau.max(-1) <= self.tau_rate * dt + eps))
+
+    def within(self, beta, tau, beta0, tau0, dt) -> bool:
+        return bool(np.all(self.within_each(beta, tau, beta0, tau0, dt)))
+
     def apply_array(self, beta, tau, beta_prev, tau_prev, dt):
         """Vectorized twin of apply() for a batch of runs (numpy arrays); no flags."""
-        import numpy as np
-
         beta = np.clip(np.clip(beta, beta_prev - self.beta_rate * dt, beta_prev + self.beta_rate * dt),
                        self.beta_min, self.beta_max)
         tau = np.clip(np.clip(tau, tau_prev - self.tau_rate * dt, tau_prev + self.tau_rate * dt),

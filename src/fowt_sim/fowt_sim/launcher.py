@@ -1,15 +1,18 @@
 """`fowt launch`: the ROS 2 graph as separate processes, supervised without ROS.
 
-    fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp]
-                [--control-period S] [--record FILE.mcap] [--params FILE] [--dt S]
-                [--domain-id N] [--discovery-range R] [--print-commands] + disturbance flags
+    fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp|none]
+                [--control-period S] [--record FILE.mcap [--overwrite]] [--params FILE] [--dt S]
+                [--real-time-factor X] [--command-timeout S] [--domain-id N]
+                [--discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT] [--timeout S]
+                [--print-commands] + the disturbance flags of fowt simulate
 
 Everything is validated before anything starts (a bad flag or parameter file: one line,
 exit 2). Then recorder (if any), disturbance, controller and plant start, each as
 `python -m <module>` in its own process group, so a Ctrl-C in the terminal reaches only
 this supervisor and the nodes stop in the order chosen here: the recorder last, so it
 receives everything and closes its file. The run ends when the plant has simulated the
-duration (it exits 0 by itself), on SIGINT/SIGTERM, or when a node fails; every node then
+duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
+(a run without its controller is not the run asked for); every node then
 gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named),
 2 bad arguments, 130/143 interrupted. This module imports no rclpy: it runs anywhere
 the core does, and the nodes bring ROS in themselves.
@@ -64,8 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
     p.add_argument("--duration", type=float, required=True, metavar="S",
                    help="simulated time [s]; the run ends when the plant has done it")
-    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp"), default=None,
-                   help="control law (default pd; chirp with --excitation chirp)")
+    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp", "none"), default=None,
+                   help="control law (default pd; chirp with --excitation chirp); none: start no "
+                        "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")
     p.add_argument("--control-period", type=float, default=0.05, metavar="S",
                    help="controller period [s] (default 0.05)")
     p.add_argument("--dt", type=float, default=0.01, metavar="S", help="plant step [s] (default 0.01)")
@@ -154,12 +158,16 @@ def _domain_id(args) -> int:
 
 def validate(args) -> tuple[str, int]:
     """Check every value; return (absolute parameter file, domain id). Raises UsageError."""
-    _positive(args, "duration", "--duration", 1e7)
+    _positive(args, "duration", "--duration", 1e6)
     _positive(args, "dt", "--dt", 1.0)
     _positive(args, "control_period", "--control-period", 10.0)
     _positive(args, "command_timeout", "--command-timeout", 3600.0)
-    if args.control_period < args.dt * (1 - 1e-9):
-        raise UsageError(f"--control-period: {args.control_period} s is shorter than --dt {args.dt} s")
+    if args.dt < 1e-4:
+        raise UsageError(f"--dt: {args.dt} s is below the plant's 1e-4 s")
+    ratio = args.control_period / args.dt
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        # a control tick is a plant step whose stamp is a multiple of the period
+        raise UsageError(f"--control-period: {args.control_period} s is not a multiple of --dt {args.dt} s")
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
         raise UsageError(f"--real-time-factor: {args.real_time_factor} must be >= 0 (0: as fast as possible)")
     if args.real_time_factor > 0 and args.mode != "fast":
@@ -172,10 +180,12 @@ def validate(args) -> tuple[str, int]:
                              f"--controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
-    if args.wave_file or args.wind_file:
-        # the disturbance node generates its inputs; replaying a file is the replayer's job
-        raise UsageError("--wave-file/--wind-file: not supported by fowt launch "
-                         "(use fowt simulate, or fowt replay with a recording)")
+    for flag in ("wave_file", "wind_file"):
+        if getattr(args, flag):
+            path = Path(getattr(args, flag))
+            if not path.is_file():
+                raise UsageError(f"--{flag.replace('_', '-')}: {path} is not a file")
+            setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
     try:
         params = load_params(args.params)
     except ParameterError as exc:
@@ -215,21 +225,34 @@ def child_env(domain_id: int, discovery_range: str, base: dict | None = None) ->
 def node_parameters(args, params_file: str) -> dict[str, dict]:
     """ROS parameters of each node (None: leave the node's default); shared with the launch file."""
     sim_time = args.mode != "realtime"      # fast/lockstep: the plant's /clock is the time
+    sea_state = config_from_args(args, args.duration).sea_state
     return {
-        "recorder": {"use_sim_time": sim_time},
+        # not on sim time: its topic-discovery timer would wait for a /clock that the plant
+        # only starts once the recorder has subscribed (wait_for_subscribers); its log_time
+        # is the receive time anyway
+        "recorder": {},
         "disturbance": {
-            "sea_state": config_from_args(args, args.duration).sea_state, "hs": args.hs,
+            # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
+            "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,
             "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
             "wind": float(args.wind), "wind_steps": args.wind_steps or None,
-            "turbulence": args.turbulence, "seed": args.seed, "params_file": params_file,
-            "dt": args.dt, "mode": args.mode, "use_sim_time": sim_time},
+            "turbulence": args.turbulence, "seed": args.seed,
+            # the span the random components repeat over: the run's, as in fowt simulate, so
+            # the same seed gives the same waves and wind
+            "duration": max(float(args.duration), 1.0),
+            "wave_file": args.wave_file, "wind_file": args.wind_file,
+            "params_file": params_file, "dt": args.dt, "mode": args.mode, "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
+            "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
             "params_file": params_file, "use_sim_time": sim_time},
         "plant": {
             "params_file": params_file, "dt": args.dt, "mode": args.mode,
             "real_time_factor": args.real_time_factor, "duration": args.duration,
-            "control_period": args.control_period, "command_timeout": args.command_timeout},
+            "control_period": args.control_period, "command_timeout": args.command_timeout,
+            # step 0 waits until the controller (and the recorder) listen: nothing is lost
+            "wait_for_subscribers": ((args.controller != "none") + bool(args.record)) or None
+            if sim_time else None},
     }
 
 
@@ -237,6 +260,8 @@ def build_children(args, params_file: str) -> list[Child]:
     """The node commands, in start order (the plant last: the others are listening)."""
     params = node_parameters(args, params_file)
     names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
+    if args.controller == "none":
+        names.remove("controller")
     children = []
     for name in names:
         argv = [sys.executable, "-m", MODULES[name]]

@@ -43,18 +43,23 @@ class Plant:
         op = params.operating_point
         self.op = op
         self._offsets = output_offsets(params)
-        # One matmul per step: [x_next; y_next_partial] from [x; v].
+        self._wind0, self._beta0, self._tau0 = op["wind_speed"], op["blade_pitch"], op["generator_torque"]
+        # [x; v] lives in one buffer: after a step it holds x_{k+1} and v_k, exactly what
+        # y_{k+1} = C x_{k+1} + D v_k needs, so a step is one matmul and no copies.
         d = self.discrete
         self._step_matrix = np.hstack([d.Ad, d.Bd])
+        self._output_matrix = np.hstack([d.C, d.D])
         self._xv = np.zeros(N_STATES + N_INPUTS)
+        self._x_next = np.zeros(N_STATES)
         self._gyro = [(vel_index(g.target), vel_index(g.source), g.coef / op["rotor_speed"])
                       for g in self.model.gyro_nonlinear]
         self._w_index = pos_index("rotor")
         self.reset()
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        self.x = np.zeros(N_STATES) if x0 is None else np.asarray(x0, dtype=float).copy()
-        self.v_prev = np.zeros(N_INPUTS)
+        self._xv[:] = 0.0
+        if x0 is not None:
+            self._xv[:N_STATES] = x0
         self.step_count = 0
         self.beta = self.op["blade_pitch"]
         self.tau = self.op["generator_torque"]
@@ -62,16 +67,24 @@ class Plant:
         self._delay = WaveDelayLine(self.params.wave_lag, self.dt)
 
     @property
+    def x(self) -> np.ndarray:
+        return self._xv[:N_STATES]
+
+    @property
+    def v_prev(self) -> np.ndarray:
+        return self._xv[N_STATES:]
+
+    @property
     def time(self) -> float:
         return self.step_count * self.dt
 
     def outputs_deviation(self) -> np.ndarray:
         """y_k in deviations (STATE_NAMES order)."""
-        return self.discrete.C @ self.x + self.discrete.D @ self.v_prev
+        return self._output_matrix @ self._xv
 
     def outputs(self) -> np.ndarray:
         """y_k in absolute paper units (STATE_NAMES order)."""
-        return self.outputs_deviation() + self._offsets
+        return self._output_matrix @ self._xv + self._offsets
 
     def output(self, name: str) -> float:
         return float(self.outputs()[STATE_NAMES.index(name)])
@@ -83,18 +96,17 @@ class Plant:
             blade_pitch, generator_torque, self.last_flags = self.limits.apply(
                 blade_pitch, generator_torque, self.beta, self.tau, self.dt)
         self.beta, self.tau = blade_pitch, generator_torque
-        v = self._xv[N_STATES:]
-        v[:N_WAVE] = self._delay.push(wave_elevation, wave_heading)
-        v[I_WIND] = wind_speed - self.op["wind_speed"]
-        v[I_BETA] = blade_pitch - self.op["blade_pitch"]
-        v[I_TAU] = generator_torque - self.op["generator_torque"]
         if self._gyro:
             accel = self._gyro_accel()
-        self._xv[:N_STATES] = self.x
-        self.x = self._step_matrix @ self._xv
+        xv = self._xv
+        xv[N_STATES:N_STATES + N_WAVE] = self._delay.push(wave_elevation, wave_heading)
+        xv[N_STATES + I_WIND] = wind_speed - self._wind0
+        xv[N_STATES + I_BETA] = blade_pitch - self._beta0
+        xv[N_STATES + I_TAU] = generator_torque - self._tau0
+        np.dot(self._step_matrix, xv, out=self._x_next)
+        xv[:N_STATES] = self._x_next
         if self._gyro:
-            self.x += self.discrete.Bd_accel @ accel
-        self.v_prev = v.copy()
+            xv[:N_STATES] += self.discrete.Bd_accel @ accel
         self.step_count += 1
         return self.last_flags
 

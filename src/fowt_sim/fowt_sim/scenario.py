@@ -34,6 +34,7 @@ class ScenarioConfig:
     duration: float = 1200.0           # s, the span the random components repeat over (>= run)
     wave_file: str | None = None       # CSV with time, wave_elevation[, wave_elevation_rate]
     wind_file: str | None = None       # CSV with time, wind_speed
+    ramp: float = 10.0                 # s, waves fade in (no velocity jump at t = 0)
     extra: dict = field(default_factory=dict)
 
     def validate(self) -> None:
@@ -48,6 +49,8 @@ class ScenarioConfig:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and low <= value <= high):
                 raise ValueError(f"{name}: {value} outside the allowed range {low}..{high}")
+        if not (math.isfinite(self.ramp) and 0 <= self.ramp <= 600):
+            raise ValueError(f"ramp: {self.ramp} s outside the allowed range 0..600 s")
         if self.duration <= 0:
             raise ValueError(f"duration: must be > 0 s, got {self.duration}")
 
@@ -111,10 +114,15 @@ class Scenario:
         if self._wave is None:
             return 0.0, 0.0, self.config.heading
         if self._wave_rate is not None:
-            return float(self._wave.value(t)), float(self._wave_rate.value(t)), self.config.heading
-        if hasattr(self._wave, "rate"):
-            return float(self._wave.elevation(t)), float(self._wave.rate(t)), self.config.heading
-        return float(self._wave.value(t)), 0.0, self.config.heading
+            eta, rate = float(self._wave.value(t)), float(self._wave_rate.value(t))
+        elif hasattr(self._wave, "rate"):
+            eta, rate = float(self._wave.elevation(t)), float(self._wave.rate(t))
+        else:
+            eta, rate = float(self._wave.value(t)), 0.0
+        if t >= self.config.ramp or self.config.wave_file:
+            return eta, rate, self.config.heading
+        r, dr = ramp(np.array([t]), self.config.ramp)
+        return float(r[0] * eta), float(r[0] * rate + dr[0] * eta), self.config.heading
 
     def wind(self, t: float) -> float:
         return float(self._wind.speed(t) if hasattr(self._wind, "speed") else self._wind.value(t))
@@ -135,6 +143,9 @@ class Scenario:
             zeta, rate = _pair(self._wave.sample(dt, n_steps), self._wave_rate, t)
         else:
             zeta, rate = self._wave.value(t), np.zeros(n_steps)
+        if self._wave is not None and not self.config.wave_file:
+            r, dr = ramp(t, self.config.ramp)
+            zeta, rate = r * zeta, r * rate + dr * zeta
         wind = self._wind.sample(dt, n_steps) if hasattr(self._wind, "sample") else self._wind.value(t)
         if self._beta is None:
             beta, tau = np.full(n_steps, self.beta0), np.full(n_steps, self.tau0)
@@ -142,6 +153,16 @@ class Scenario:
             beta, tau = self._beta.sample(dt, n_steps), self._tau.sample(dt, n_steps)
         return RunInputs(dt, np.asarray(zeta, float), np.asarray(wind, float), np.asarray(beta, float),
                          np.asarray(tau, float), self.config.heading, np.asarray(rate, float))
+
+
+def ramp(t: np.ndarray, duration: float):
+    """Cosine fade-in 0 -> 1 over `duration` s and its time derivative."""
+    if duration <= 0:
+        return np.ones_like(t), np.zeros_like(t)
+    inside = t < duration
+    r = np.where(inside, 0.5 * (1 - np.cos(np.pi * np.clip(t, 0, duration) / duration)), 1.0)
+    dr = np.where(inside, 0.5 * np.pi / duration * np.sin(np.pi * np.clip(t, 0, duration) / duration), 0.0)
+    return r, dr
 
 
 def _pair(sampled, rate_series, t):

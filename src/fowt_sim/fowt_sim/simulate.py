@@ -16,11 +16,11 @@ from typing import Protocol
 import numpy as np
 
 from .actuators import ActuatorLimits
-from .closed_loop import ReducedLoop
+from .closed_loop import ReducedLoop, linear_commands
 from .effective_wave import effective_waves, projection_matrix
 from .model import N_INPUTS, N_STATES, DiscreteModel, build_model
 from .params import ModelParams
-from .plant import I_BETA, I_TAU, I_WIND, N_WAVE, Plant, output_offsets
+from .plant import N_WAVE, Plant, output_offsets
 from .schema import DOFS, STATE_NAMES
 
 BLOCK = 32
@@ -180,30 +180,44 @@ def V_last(Vp: np.ndarray, nb: int, L: int) -> np.ndarray:
     return Vp[:, L - 1:(nb - 1) * L:L]
 
 
-def disturbance_matrix(params: ModelParams, inputs: RunInputs) -> np.ndarray:
-    """Deviation input array (…, N, m) with the open-loop commands."""
+def input_model(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
+    """The run's deviation inputs (S, N, m) and the model whose input columns they fill.
+
+    With one heading and no wave lag the seven effective waves are multiples of the raw
+    elevation: they fold into one column (the lifted product costs O(m)). Either way the
+    last two columns are blade pitch and generator torque (open-loop commands).
+    """
     op = params.operating_point
     zeta = np.atleast_2d(inputs.wave_elevation)
     S = max(zeta.shape[0], np.atleast_2d(inputs.wind_speed).shape[0])
     N = inputs.n_steps
-    V = np.zeros((S, N, N_INPUTS))
-    for s in range(S):
-        V[s, :, :N_WAVE] = effective_waves(zeta[s % zeta.shape[0]], inputs.wave_heading,
-                                           params.wave_lag, inputs.dt)
-    V[:, :, I_WIND] = np.atleast_2d(inputs.wind_speed) - op["wind_speed"]
-    V[:, :, I_BETA] = np.atleast_2d(inputs.blade_pitch) - op["blade_pitch"]
-    V[:, :, I_TAU] = np.atleast_2d(inputs.generator_torque) - op["generator_torque"]
-    return V
+    merge = not (np.ndim(inputs.wave_heading) or any(params.wave_lag.values()))
+    n_wave = 1 if merge else N_WAVE
+    V = np.empty((S, N, n_wave + 3))
+    if merge:
+        factors = projection_matrix(inputs.wave_heading)
+        keep = list(range(N_WAVE, N_INPUTS))
+
+        def fold(M):
+            return np.column_stack([M[:, :N_WAVE] @ factors, M[:, keep]])
+
+        disc = DiscreteModel(disc.Ad, fold(disc.Bd), disc.C, fold(disc.D), disc.dt, disc.continuous,
+                             disc.Bd_accel)
+        V[:, :, 0] = zeta
+    else:
+        for s in range(S):
+            V[s, :, :N_WAVE] = effective_waves(zeta[s % zeta.shape[0]], inputs.wave_heading,
+                                               params.wave_lag, inputs.dt)
+    V[:, :, n_wave] = np.atleast_2d(inputs.wind_speed) - op["wind_speed"]
+    V[:, :, -2] = np.atleast_2d(inputs.blade_pitch) - op["blade_pitch"]
+    V[:, :, -1] = np.atleast_2d(inputs.generator_torque) - op["generator_torque"]
+    return disc, V
 
 
 def _limit_open_loop(limits: ActuatorLimits, beta, tau, op, dt):
     """Range and rate limits on an open-loop command series."""
-    within = (beta.min() >= limits.beta_min and beta.max() <= limits.beta_max
-              and tau.min() >= limits.tau_min and tau.max() <= limits.tau_max
-              and np.all(np.abs(np.diff(beta, prepend=op["blade_pitch"])) <= limits.beta_rate * dt)
-              and np.all(np.abs(np.diff(tau, prepend=op["generator_torque"])) <= limits.tau_rate * dt))
-    if within:   # the common case: nothing to limit, skip the sequential pass
-        return beta, tau
+    if limits.within(beta, tau, op["blade_pitch"], op["generator_torque"], dt):
+        return beta, tau    # the common case: nothing to limit, skip the sequential pass
     b_prev, t_prev = op["blade_pitch"], op["generator_torque"]
     b_out, t_out = np.empty_like(beta), np.empty_like(tau)
     for k in range(len(beta)):
@@ -228,73 +242,69 @@ def observable_part(disc: DiscreteModel, rows) -> tuple:
 
 def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controller: Controller,
                  apply_limits: bool, x0) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Commands applied in closed loop: (S, N) blade pitch and torque (absolute)."""
+    """Commands applied in closed loop: (S, N) blade pitch and torque (absolute).
+
+    A linear law run every step is first solved as one LTI closed loop (lifted, all runs at
+    once); where no limit would have acted that answer is exact. Runs where a limit acts go
+    through the step loop.
+    """
     op = params.operating_point
     dt = disc.dt
     rows = [STATE_NAMES.index(name) for name in controller.measured]
-    Vb, Ar, Br, Cr = observable_part(disc, rows)
-    Dm = disc.D[rows]
+    offsets = output_offsets(params)[rows]
+    limits = ActuatorLimits.from_params(params) if apply_limits else None
+    every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
     S, N, _ = V.shape
     Vd = V.copy()
-    Vd[:, :, [I_BETA, I_TAU]] = 0.0
-    reduced = ReducedLoop(
-        Ar=Ar, Bu=Br[:, [I_BETA, I_TAU]], Cr=Cr, Du=Dm[:, [I_BETA, I_TAU]],
-        W=Vd @ Br.T, Md=Vd @ Dm.T, offsets=output_offsets(params)[rows],
-        z0=(np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))) @ Vb)
-    every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
-    limits = ActuatorLimits.from_params(params) if apply_limits else None
-    controller.reset()
-    if S == 1:
-        return reduced.run_scalar(controller, limits, every, dt, op)
-    return reduced.run_batch(controller, limits, every, dt, op)
-
-
-def _merge_wave_channels(disc: DiscreteModel, V: np.ndarray, params: ModelParams, inputs: RunInputs):
-    """With one heading and no wave lag the seven effective waves are multiples of the raw
-    elevation: fold them into one input column (the lifted product is linear in m)."""
-    if np.ndim(inputs.wave_heading) or any(params.wave_lag.values()):
-        return disc, V
-    factors = projection_matrix(inputs.wave_heading)
-    keep = list(range(N_WAVE, N_INPUTS))
-
-    def fold(M):
-        return np.column_stack([M[:, :N_WAVE] @ factors, M[:, keep]])
-
-    merged = DiscreteModel(disc.Ad, fold(disc.Bd), disc.C, fold(disc.D), disc.dt, disc.continuous,
-                           disc.Bd_accel)
-    raw = np.atleast_2d(inputs.wave_elevation)
-    V_merged = np.empty(V.shape[:2] + (1 + len(keep),))
-    V_merged[:, :, 0] = raw
-    V_merged[:, :, 1:] = V[:, :, keep]
-    return merged, V_merged
+    Vd[:, :, -2:] = 0.0
+    x0 = np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))
+    law = getattr(controller, "linear", lambda: None)() if every == 1 else None
+    beta, tau = np.empty((S, N)), np.empty((S, N))
+    todo = np.arange(S)
+    info = {"linear_fast_path": False}
+    if law is not None:
+        beta, tau = linear_commands(disc, law, rows, offsets, Vd, x0, op)
+        ok = law.within(beta, tau, dt) & (
+            limits.within_each(beta, tau, op["blade_pitch"], op["generator_torque"], dt)
+            if limits else True)
+        todo = np.flatnonzero(~ok)
+        info = {"linear_fast_path": True, "limited_runs": int(len(todo))}
+    if len(todo):
+        Vb, Ar, Br, Cr = observable_part(disc, rows)
+        Dm = disc.D[rows]
+        reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd[todo] @ Br.T,
+                              Md=Vd[todo] @ Dm.T, offsets=offsets, z0=x0[todo] @ Vb)
+        controller.reset()
+        run = reduced.run_scalar if len(todo) == 1 else reduced.run_batch
+        b, t, more = run(controller, limits, every, dt, op)
+        beta[todo], tau[todo] = b, t
+        info.update(more)
+    return beta, tau, info
 
 
 def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | None = None,
              apply_limits: bool = True, x0: np.ndarray | None = None, outputs=None) -> SimResult:
     """Run the model on `inputs`; `outputs` selects result names (default all)."""
     model = build_model(params)
-    disc = model.discretize(inputs.dt)
     if not model.is_linear:
         return _simulate_stepwise(params, inputs, controller, apply_limits, x0)
-    V = disturbance_matrix(params, inputs)
+    disc, V = input_model(model.discretize(inputs.dt), params, inputs)
     op = params.operating_point
     info = {}
     if controller is not None:
         beta, tau, info = _closed_loop(disc, params, V, controller, apply_limits, x0)
     else:
-        beta, tau = np.atleast_2d(inputs.blade_pitch), np.atleast_2d(inputs.generator_torque)
-        beta = np.broadcast_to(beta, V.shape[:2]).copy()
-        tau = np.broadcast_to(tau, V.shape[:2]).copy()
+        beta = np.broadcast_to(np.atleast_2d(inputs.blade_pitch), V.shape[:2]).copy()
+        tau = np.broadcast_to(np.atleast_2d(inputs.generator_torque), V.shape[:2]).copy()
         if apply_limits:
+            limits = ActuatorLimits.from_params(params)
             for s in range(V.shape[0]):
-                beta[s], tau[s] = _limit_open_loop(ActuatorLimits.from_params(params), beta[s], tau[s],
-                                                   op, inputs.dt)
-    V[:, :, I_BETA] = beta - op["blade_pitch"]
-    V[:, :, I_TAU] = tau - op["generator_torque"]
+                beta[s], tau[s] = _limit_open_loop(limits, beta[s], tau[s], op, inputs.dt)
+    V[:, :, -2] = beta - op["blade_pitch"]
+    V[:, :, -1] = tau - op["generator_torque"]
     names = RESULT_NAMES if outputs is None else tuple(outputs)
     rows = np.array([RESULT_NAMES.index(n) for n in names])
-    disc_run, V_run = _merge_wave_channels(disc, V, params, inputs)
-    Y = lsim_lifted(disc_run, V_run, x0, rows) + output_offsets(params)[rows]
+    Y = lsim_lifted(disc, V, x0, rows) + output_offsets(params)[rows]
     single = inputs.n_runs is None
     if single:
         Y, beta, tau = Y[0], beta[0], tau[0]

@@ -1,0 +1,121 @@
+"""The FOWT graph under `ros2 launch`: disturbance + plant + controller (+ recorder).
+
+    ros2 launch fowt_sim fowt_sim.launch.py mode:=lockstep duration:=600 controller:=pd \\
+        record:=run.mcap sea_state:=6 wind:=14.0 seed:=0
+
+The same graph as `fowt launch`, with the same checks: the launch arguments are turned
+into `fowt launch` flags and validated by fowt_sim.launcher (a bad value or parameter file
+stops the launch before any node starts), and the node parameters come from the same
+function, typed in Python (a launch substitution would make `heading:=30` an integer).
+The plant exits by itself after `duration` of simulated time; its exit shuts the launch
+down, and so does any other node's exit (a node that dies would otherwise leave the rest
+waiting). Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE
+unless domain_id:=N / discovery_range:=R are given.
+"""
+
+from pathlib import Path
+
+from launch import LaunchDescription
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    LogInfo,
+    OpaqueFunction,
+    RegisterEventHandler,
+    SetEnvironmentVariable,
+)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch_ros.actions import Node
+
+# name, default, description; '' leaves the value to the node / scenario default
+ARGUMENTS = (
+    ("mode", "lockstep", "realtime | fast | lockstep"),
+    ("duration", "600.0", "simulated time [s]; the launch ends when the plant has done it"),
+    ("controller", "pd", "control law: pd | roll | off | chirp | none (no controller node)"),
+    ("control_period", "0.05", "controller period [s]"),
+    ("dt", "0.01", "plant step [s]"),
+    ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
+    ("command_timeout", "0.5", "plant watchdog [s]"),
+    ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
+    ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
+    ("overwrite", "false", "replace an existing record file"),
+    ("sea_state", "", "Douglas sea state 0-9 (default 6 unless hs/tp are given)"),
+    ("hs", "", "significant wave height [m]"),
+    ("tp", "", "peak period [s]"),
+    ("gamma", "", "JONSWAP peak shape (default 3.3)"),
+    ("heading", "30.0", "wave heading [deg]"),
+    ("waves", "irregular", "irregular | regular | none"),
+    ("wind", "14.0", "mean hub wind [m/s]"),
+    ("wind_steps", "", "wind steps T:DV,... [s:m/s], e.g. 300:1,700:-1"),
+    ("turbulence", "", "Kaimal turbulence, IEC class A | B | C ('' : none)"),
+    ("seed", "0", "random seed of waves, wind and excitation"),
+    ("wave_file", "", "CSV with time, wave_elevation [m] (replaces the wave generator)"),
+    ("wind_file", "", "CSV with time, wind_speed [m/s] (replaces the wind generator)"),
+    ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),
+    ("discovery_range", "", "ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST | SUBNET ('' : the shell's)"),
+)
+FLAGS_ONLY = ("overwrite",)        # booleans: a bare `--flag` when true
+
+
+def _flags(context) -> list[str]:
+    """The launch arguments as `fowt launch` flags (empty ones left out)."""
+    argv = []
+    for name, _, _ in ARGUMENTS:
+        value = context.launch_configurations.get(name, "")
+        if name in ("domain_id", "discovery_range") or value == "":
+            continue
+        flag = "--" + name.replace("_", "-")
+        flag = "--params" if flag == "--params-file" else flag
+        if name in FLAGS_ONLY:
+            argv += [flag] if value.lower() in ("1", "true", "yes") else []
+        else:
+            argv += [flag, value]
+    return argv
+
+
+def _graph(context, *args, **kwargs):
+    from fowt_sim import launcher
+
+    try:
+        parsed = launcher.build_parser().parse_args(_flags(context))
+        params_file, _ = launcher.validate(parsed)
+    except launcher.UsageError as exc:
+        raise RuntimeError(f"fowt_sim.launch.py: {exc}") from None
+    params = launcher.node_parameters(parsed, params_file)
+
+    def typed(name):     # None means: the node's own default
+        return [{k: v for k, v in params[name].items() if v is not None}]
+
+    actions = []
+    domain_id = context.launch_configurations.get("domain_id", "")
+    if domain_id:
+        actions.append(SetEnvironmentVariable("ROS_DOMAIN_ID", str(int(domain_id))))
+    discovery = context.launch_configurations.get("discovery_range", "")
+    if discovery:
+        actions.append(SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", discovery))
+    nodes = []
+    if parsed.record:
+        rec_args = ["-o", str(Path(parsed.record).resolve())] + (["--overwrite"] if parsed.overwrite else [])
+        nodes.append(Node(package="fowt_sim", executable="recorder", arguments=rec_args,
+                          parameters=typed("recorder"), output="screen"))
+    nodes.append(Node(package="fowt_sim", executable="disturbance",
+                      parameters=typed("disturbance"), output="screen"))
+    if parsed.controller != "none":
+        nodes.append(Node(package="fowt_control", executable="controller",
+                          parameters=typed("controller"), output="screen"))
+    plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
+    nodes.append(plant)
+    for node in nodes:
+        reason = ("plant finished the duration (or failed: see its exit code)" if node is plant
+                  else "a node exited before the plant finished")
+        actions.append(RegisterEventHandler(OnProcessExit(
+            target_action=node,
+            on_exit=[LogInfo(msg=reason), EmitEvent(event=Shutdown(reason=reason))])))
+    return actions + nodes
+
+
+def generate_launch_description():
+    declared = [DeclareLaunchArgument(name, default_value=default, description=doc)
+                for name, default, doc in ARGUMENTS]
+    return LaunchDescription(declared + [OpaqueFunction(function=_graph)])

@@ -1,0 +1,376 @@
+"""`fowt launch` (fowt_sim.launcher) and the ros2 launch file.
+
+Validation runs in-process with subprocess.Popen replaced by a trap, so "nothing started"
+is checked, not assumed. The supervision tests start the real nodes over real DDS, each
+in a ROS domain of its own (90-101, claimed with an flock), and check by pid and process
+group that nothing is left behind.
+"""
+
+from __future__ import annotations
+
+import ast
+import fcntl
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import types
+from pathlib import Path
+
+import pytest
+
+from fowt_sim import launcher
+
+REPO = Path(__file__).resolve().parent.parent
+LAUNCH_FILE = REPO / "src" / "fowt_sim" / "launch" / "fowt_sim.launch.py"
+PYTHON = "/tmp/v/bin/python" if Path("/tmp/v/bin/python").exists() else sys.executable
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+STARTED = re.compile(r"\[launch\] started (\w+) \(pid (\d+)\)")
+
+
+# ---------------------------------------------------------------------------- helpers
+
+
+@pytest.fixture
+def domain_id():
+    for did in range(90, 102):
+        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        yield did
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
+        return
+    pytest.skip("no free ROS_DOMAIN_ID in 90-101")
+
+
+def _env(did: int) -> dict:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               AMENT_PREFIX_PATH=str(Path(PYTHON).parent.parent), PYTHONUNBUFFERED="1")
+    return env
+
+
+def _gone(pid: int) -> bool:
+    """Neither the process nor any member of its process group exists."""
+    for probe in (os.kill, os.killpg):
+        try:
+            probe(pid, 0)
+            return False
+        except ProcessLookupError:
+            pass
+    return True
+
+
+class Run:
+    """`python -m fowt_sim.launcher ...` in the background, output to files."""
+
+    def __init__(self, tmp_path: Path, did: int, *args: str):
+        self.out, self.err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+        with open(self.out, "wb") as out, open(self.err, "wb") as err:
+            self.proc = subprocess.Popen(
+                [PYTHON, "-m", "fowt_sim.launcher", "--domain-id", str(did), *args],
+                env=_env(did), stdout=out, stderr=err, cwd=tmp_path)
+
+    def stdout(self) -> str:
+        return self.out.read_text(errors="replace")
+
+    def stderr(self) -> str:
+        return self.err.read_text(errors="replace")
+
+    def children(self) -> dict[str, int]:
+        return {name: int(pid) for name, pid in STARTED.findall(self.stdout())}
+
+    def wait_for(self, pattern: str, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and self.proc.poll() is None:
+            if re.search(pattern, self.stdout() + self.stderr()):
+                return True
+            time.sleep(0.1)
+        return bool(re.search(pattern, self.stdout() + self.stderr()))
+
+    def finish(self, timeout: float) -> int:
+        try:
+            return self.proc.wait(timeout=timeout)
+        finally:
+            # a launcher that failed its job must not leave the graph running for the next test
+            if self.proc.poll() is None:
+                self.proc.kill()
+                self.proc.wait()
+            for pid in self.children().values():
+                if not _gone(pid):
+                    os.killpg(pid, signal.SIGKILL)
+
+
+def _assert_all_gone(run: Run, expected: set[str]) -> None:
+    children = run.children()
+    assert set(children) == expected, run.stdout()
+    left = {name: pid for name, pid in children.items() if not _gone(pid)}
+    assert not left, f"left behind: {left}"
+
+
+# ---------------------------------------------------------------------------- validation
+
+
+@pytest.fixture
+def no_spawn(monkeypatch):
+    def trap(*args, **kwargs):
+        raise AssertionError(f"a process was started: {args[0] if args else kwargs}")
+
+    monkeypatch.setattr(launcher.subprocess, "Popen", trap)
+
+
+def _bad_params(tmp_path: Path) -> str:
+    good = launcher.params_path(None).read_text()
+    path = tmp_path / "bad.yaml"
+    path.write_text(good + "\nnot_a_key: 1\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--mode", "fast", "--duration", "10", "--dt", "0"], "--dt"),
+    (["--mode", "slow", "--duration", "10"], "--mode"),
+    (["--mode", "fast"], "--duration"),
+    (["--mode", "fast", "--duration", "nan"], "--duration"),
+    (["--mode", "fast", "--duration", "10", "--controller", "pid"], "--controller"),
+    (["--mode", "fast", "--duration", "10", "--control-period", "0.001"], "--control-period"),
+    (["--mode", "lockstep", "--duration", "10", "--real-time-factor", "2"], "--real-time-factor"),
+    (["--mode", "fast", "--duration", "10", "--params", "/nonexistent.yaml"], "/nonexistent.yaml"),
+    (["--mode", "fast", "--duration", "10", "--params", "BAD"], "not_a_key"),
+    (["--mode", "fast", "--duration", "10", "--hs", "4"], "--hs"),
+    (["--mode", "fast", "--duration", "10", "--hs", "99", "--tp", "10"], "hs"),
+    (["--mode", "fast", "--duration", "10", "--wind-steps", "300"], "--wind-steps"),
+    (["--mode", "fast", "--duration", "10", "--record", "/nonexistent/dir/x.mcap"], "/nonexistent"),
+    (["--mode", "fast", "--duration", "10", "--domain-id", "500"], "--domain-id"),
+    (["--mode", "fast", "--duration", "10", "--excitation", "chirp", "--controller", "pd"],
+     "--excitation"),
+])
+def test_bad_value_one_line_exit_2_nothing_started(flags, words, tmp_path, capsys, no_spawn):
+    flags = [_bad_params(tmp_path) if f == "BAD" else f for f in flags]
+    assert launcher.launch_main(flags) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("fowt launch: error: "), err
+    assert words in err, err
+
+
+def test_existing_record_file_needs_overwrite(tmp_path, capsys, no_spawn):
+    target = tmp_path / "run.mcap"
+    target.write_bytes(b"x")
+    assert launcher.launch_main(["--mode", "fast", "--duration", "5", "--record", str(target)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+
+
+def test_print_commands(tmp_path, capsys, monkeypatch, no_spawn):
+    monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)
+    monkeypatch.setenv("ROS_LOCALHOST_ONLY", "1")
+    rc = launcher.launch_main(["--mode", "lockstep", "--duration", "30", "--hs", "4", "--tp", "9",
+                               "--heading", "45", "--wind-steps", "10:1", "--record",
+                               str(tmp_path / "r.mcap"), "--print-commands"])
+    assert rc == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert f"export ROS_DOMAIN_ID={launcher.DEFAULT_DOMAIN_ID}" in lines
+    assert "export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in lines
+    cmds = {line.rsplit("# ", 1)[1]: line for line in lines if "  # " in line}
+    assert list(cmds) == ["recorder", "disturbance", "controller", "plant"]
+    assert f"-m fowt_sim.recorder_node -o {tmp_path / 'r.mcap'}" in cmds["recorder"]
+    dist = cmds["disturbance"]
+    # typed for rcl: floats keep their point, strings are quoted, hs/tp replace the preset
+    for part in ("sea_state:=-1", "hs:=4.0", "heading:=45.0", "'wind_steps:=\"10:1\"'",
+                 "'mode:=\"lockstep\"'", "use_sim_time:=true", "duration:=30.0"):
+        assert part in dist, dist
+    assert "'law:=\"pd\"'" in cmds["controller"] and "period:=0.05" in cmds["controller"]
+    assert "wait_for_subscribers:=2" in cmds["plant"] and "duration:=30.0" in cmds["plant"]
+    env = launcher.child_env(7, "SUBNET")
+    assert env["ROS_DOMAIN_ID"] == "7" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
+    assert "ROS_LOCALHOST_ONLY" not in env
+
+
+def test_realtime_uses_wall_time_and_env_domain(capsys, monkeypatch, no_spawn):
+    monkeypatch.setenv("ROS_DOMAIN_ID", "17")
+    assert launcher.launch_main(["--mode", "realtime", "--duration", "5", "--print-commands"]) == 0
+    out = capsys.readouterr().out
+    assert "export ROS_DOMAIN_ID=17" in out
+    assert "use_sim_time:=false" in out and "use_sim_time:=true" not in out
+    assert "recorder" not in out and "wait_for_subscribers" not in out
+
+
+# ---------------------------------------------------------------------------- launch file
+
+
+def _stub_launch_modules(monkeypatch) -> None:
+    """Just enough of `launch` / `launch_ros` (not on PyPI) to run the launch file."""
+
+    class Action:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+
+    names = {
+        "launch": ["LaunchDescription"],
+        "launch.actions": ["DeclareLaunchArgument", "EmitEvent", "LogInfo", "OpaqueFunction",
+                           "RegisterEventHandler", "SetEnvironmentVariable"],
+        "launch.event_handlers": ["OnProcessExit"],
+        "launch.events": ["Shutdown"],
+        "launch_ros": [],
+        "launch_ros.actions": ["Node"],
+    }
+    for module, classes in names.items():
+        mod = types.ModuleType(module)
+        for cls in classes:
+            setattr(mod, cls, type(cls, (Action,), {}))
+        monkeypatch.setitem(sys.modules, module, mod)
+
+
+def _launch_graph(monkeypatch, **overrides):
+    _stub_launch_modules(monkeypatch)
+    namespace: dict = {}
+    exec(compile(LAUNCH_FILE.read_text(), str(LAUNCH_FILE), "exec"), namespace)
+    description = namespace["generate_launch_description"]()
+    entities = description.args[0]
+    declared = {e.args[0]: e.kwargs["default_value"] for e in entities
+                if type(e).__name__ == "DeclareLaunchArgument"}
+    opaque = [e for e in entities if type(e).__name__ == "OpaqueFunction"]
+    context = types.SimpleNamespace(launch_configurations={**declared, **overrides})
+    return declared, opaque[0].kwargs["function"](context)
+
+
+def test_launch_file_declares_the_arguments():
+    tree = ast.parse(LAUNCH_FILE.read_text())
+    names = {f.name for f in tree.body if isinstance(f, ast.FunctionDef)}
+    assert "generate_launch_description" in names
+    table = next(n.value for n in tree.body if isinstance(n, ast.Assign)
+                 and getattr(n.targets[0], "id", "") == "ARGUMENTS")
+    declared = {ast.literal_eval(t.elts[0]) for t in table.elts}
+    assert {"mode", "duration", "controller", "control_period", "dt", "record", "params_file",
+            "sea_state", "hs", "tp", "gamma", "heading", "waves", "wind", "wind_steps",
+            "turbulence", "seed", "domain_id", "discovery_range"} <= declared
+    # every argument but the environment ones is a flag of fowt launch
+    flags = {a.dest for a in launcher.build_parser()._actions}
+    assert declared - {"domain_id", "discovery_range", "params_file"} <= flags
+
+
+def test_launch_file_builds_the_same_graph(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    declared, actions = _launch_graph(monkeypatch, mode="lockstep", duration="60", heading="30",
+                                      record="run.mcap", controller="roll", domain_id="95")
+    nodes = {a.kwargs["executable"]: a.kwargs for a in actions if type(a).__name__ == "Node"}
+    assert set(nodes) == {"recorder", "disturbance", "controller", "plant"}
+    assert nodes["controller"]["package"] == "fowt_control"
+    assert nodes["recorder"]["arguments"] == ["-o", str(tmp_path / "run.mcap")]
+    dist = nodes["disturbance"]["parameters"][0]
+    assert dist["heading"] == 30.0 and isinstance(dist["heading"], float)
+    assert dist["use_sim_time"] is True and dist["sea_state"] == 6 and "hs" not in dist
+    plant = nodes["plant"]["parameters"][0]
+    assert plant["duration"] == 60.0 and plant["mode"] == "lockstep"
+    assert nodes["controller"]["parameters"][0]["law"] == "roll"
+    handlers = [a for a in actions if type(a).__name__ == "RegisterEventHandler"]
+    targets = [h.args[0].kwargs["target_action"].kwargs["executable"] for h in handlers]
+    assert "plant" in targets       # the plant's exit shuts the launch down
+    env = [a.args for a in actions if type(a).__name__ == "SetEnvironmentVariable"]
+    assert ("ROS_DOMAIN_ID", "95") in env
+
+
+def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
+    with pytest.raises(RuntimeError, match="--dt"):
+        _launch_graph(monkeypatch, mode="fast", duration="10", dt="-1")
+    with pytest.raises(RuntimeError, match="not_a_key"):
+        _launch_graph(monkeypatch, mode="fast", duration="10", params_file=_bad_params(tmp_path))
+
+
+# ---------------------------------------------------------------------------- real processes
+
+
+def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
+    t0 = time.monotonic()
+    run = Run(tmp_path, domain_id, "--mode", "lockstep", "--duration", "5", "--record", "run.mcap",
+              "--timeout", "60")
+    rc = run.finish(timeout=90)
+    out = run.stdout()
+    assert rc == 0, out[-3000:] + run.stderr()[-3000:]
+    assert "plant finished the duration" in out
+    for name in ("plant", "controller", "disturbance", "recorder"):
+        assert re.search(rf"^\[{name}\] ", out + run.stderr(), re.M), f"no output from {name}"
+    _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
+    data = (tmp_path / "run.mcap").read_bytes()
+    assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
+    assert time.monotonic() - t0 < 60
+
+
+def test_sigint_stops_every_child(tmp_path, domain_id):
+    run = Run(tmp_path, domain_id, "--mode", "realtime", "--duration", "120", "--record", "rt.mcap")
+    assert run.wait_for(r"\[launch\] started plant", 40), run.stdout() + run.stderr()
+    assert run.wait_for(r"\[plant\] ", 20), run.stdout() + run.stderr()
+    time.sleep(1.0)
+    children = run.children()
+    assert all(not _gone(pid) for pid in children.values()), children
+    run.proc.send_signal(signal.SIGINT)
+    rc = run.finish(timeout=30)
+    assert rc == 128 + signal.SIGINT, run.stdout()[-3000:] + run.stderr()[-3000:]
+    assert "FAILED" not in run.stderr(), run.stderr()
+    _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
+    data = (tmp_path / "rt.mcap").read_bytes()
+    assert data.endswith(MCAP_MAGIC)
+
+
+def test_a_failing_node_is_named_and_the_rest_stopped(tmp_path, domain_id):
+    run = Run(tmp_path, domain_id, "--mode", "realtime", "--duration", "120")
+    assert run.wait_for(r"\[controller\] ", 40), run.stdout() + run.stderr()
+    pid = run.children()["controller"]
+    segments = launcher.owned_shm_segments([pid])
+    os.kill(pid, signal.SIGKILL)
+    try:
+        rc = run.finish(timeout=30)
+    finally:
+        for path in segments:          # what the killed controller cannot remove itself
+            path.unlink(missing_ok=True)
+    assert rc == 1
+    err = run.stderr()
+    assert re.search(r"FAILED controller: exited with status -9", err), err
+    assert "failed: controller" in err and "FAILED plant" not in err
+    _assert_all_gone(run, {"disturbance", "controller", "plant"})
+
+
+STUBBORN_NODE = """
+import signal, sys, time
+import rclpy
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+node = rclpy.create_node("stubborn")
+print("up", flush=True)
+time.sleep(120)
+"""
+
+
+def test_a_node_that_ignores_signals_is_killed_and_its_shm_removed(tmp_path, domain_id, monkeypatch):
+    script = tmp_path / "stubborn.py"
+    script.write_text(STUBBORN_NODE)
+    for key, value in _env(domain_id).items():
+        monkeypatch.setenv(key, value)
+    child = launcher.Child("stubborn", [PYTHON, str(script)])
+    launcher.start(child, dict(os.environ))
+    assert child.first_line.wait(30), "stand-in node did not start"
+    segments = launcher.owned_shm_segments([child.proc.pid])
+    assert segments and all(p.exists() for p in segments if not p.name.startswith("sem."))
+    t0 = time.monotonic()
+    launcher.stop([child], sigint_grace=0.5, sigterm_grace=0.5)
+    assert time.monotonic() - t0 < 10
+    assert child.killed and "killed" in child.failure
+    assert _gone(child.proc.pid)
+    assert not [p for p in segments if p.exists()], segments
+
+
+def test_controller_none_leaves_the_commands_to_a_rig(capsys, monkeypatch, no_spawn):
+    assert launcher.launch_main(["--mode", "lockstep", "--duration", "5", "--controller", "none",
+                                 "--print-commands"]) == 0
+    out = capsys.readouterr().out
+    assert "controller" not in out and "fowt_sim.plant_node" in out
+    assert "wait_for_subscribers" not in out        # no local listener to wait for
+    _, actions = _launch_graph(monkeypatch, mode="realtime", duration="5", controller="none")
+    assert {a.kwargs["executable"] for a in actions if type(a).__name__ == "Node"} == {
+        "disturbance", "plant"}
