@@ -86,7 +86,7 @@ def _scalar_loop(r: int, p: int):
         lines.append(f"    db{i}, dt{i} = Du[{i}]")
         lines.append(f"    o{i} = off[{i}]")
     lines += [
-        "    md = [0.0] * %d" % p,
+        f"    md = [0.0] * {p}",
         "    ub = ut = 0.0",
         "    b_app, t_app = beta0, tau0",
         "    limited = 0",
