@@ -6,7 +6,6 @@ from pathlib import Path
 
 from fowt_sim.params import load_params
 
-from ..frequency import pitch_loop
 from ..laws import PAPER_GAIN, PitchPD
 from .common import CommandError, Parser, command, positive, print_json
 
@@ -44,33 +43,223 @@ def resolve_sea(args) -> tuple[float, float, float]:
     return (args.hs or preset.hs, args.tp or preset.tp, args.gamma or preset.gamma)
 
 
-@analysis("pitch-loop")
-def pitch_loop_command(argv):
-    p = base_parser("pitch-loop", "Open and closed pitch loop (Eq. 36) on a sea state (Fig. 12).")
-    sea_arguments(p)
-    p.add_argument("--kp", type=float, default=PAPER_GAIN, help="deg/deg (default 1.12)")
-    p.add_argument("--kd", type=float, default=PAPER_GAIN, help="deg/(deg/s) (default 1.12)")
-    args = p.parse_args(argv)
-    params = load_params(args.params)
-    hs, tp, gamma = resolve_sea(args)
-    result = pitch_loop(params, hs, tp, gamma, args.heading, PitchPD(kp=args.kp, kd=args.kd))
-    data = result.to_dict()
-    if args.plots:
-        Path(args.plots).mkdir(parents=True, exist_ok=True)
-        path = Path(args.plots) / "pitch_loop.png"
-        result.plot(path)
-        data["figures"] = [str(path)]
+def figure_dir(args) -> Path | None:
+    if not args.plots:
+        return None
+    path = Path(args.plots)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def emit(args, data: dict, lines: list[str]) -> int:
     if args.json:
         print_json(data)
     else:
-        ol, cl = data["open_loop"], data["closed_loop"]
-        print(f"open loop   damping {ol['damping_ratio']:.3f}  natural frequency "
-              f"{ol['natural_frequency_rad_s']:.3f} rad/s")
-        print(f"closed loop damping {cl['damping_ratio']:.3f}  natural frequency "
-              f"{cl['natural_frequency_rad_s']:.3f} rad/s")
-        print(f"pitch std closed/open {data['std_ratio']:.3f}   energy closed/open "
-              f"{data['energy_ratio']:.3f}")
+        print("\n".join(lines))
     return 0
+
+
+@analysis("frequency")
+def frequency_command(argv):
+    p = base_parser("frequency", "Wave PSD against the wave -> roll/pitch/yaw gains and the gyroscopic "
+                    "pitch -> yaw gain (Fig. 9); natural frequency and damping of every DoF.")
+    sea_arguments(p)
+    args = p.parse_args(argv)
+    from ..analysis import frequency_analysis
+
+    hs, tp, gamma = resolve_sea(args)
+    res = frequency_analysis(load_params(args.params), hs, tp, gamma, args.heading)
+    data = res.to_dict()
+    out = figure_dir(args)
+    if out:
+        res.plot(out / "frequency.png")
+        data["figures"] = [str(out / "frequency.png")]
+    lines = [f"wave spectral peak {data['spectral_peak_rad_s']:.3f} rad/s (Hs {hs} m, Tp {tp} s)"]
+    for dof, m in data["modes"].items():
+        lines.append(f"{dof:<6} natural frequency {m['natural_frequency_rad_s']:.4f} rad/s  "
+                     f"damping {m['damping_ratio']:.4f}")
+    for dof, r in data["resonances"].items():
+        lines.append(f"wave -> {dof:<5} resonance {r['resonance_rad_s']:.3f} rad/s "
+                     f"({r['ratio_to_spectral_peak']:.2f} x spectral peak), "
+                     f"peak {r['peak_gain_deg_per_m']:.3g} deg/m")
+    g = data["gyroscopic_pitch_to_yaw"]
+    lines.append("gyroscopic pitch -> yaw peaks at " + ", ".join(f"{w:.3f}" for w in g["peaks_rad_s"])
+                 + " rad/s")
+    return emit(args, data, lines)
+
+
+@analysis("root-locus")
+def root_locus_command(argv):
+    p = base_parser("root-locus", "Root locus of a roll or pitch loop (Figs. 10, 11), the Table 3 "
+                    "maximum gain and the closed-loop poles at it. Feedback u - u_nom = -K y.")
+    p.add_argument("--dof", choices=("roll", "pitch"), default="pitch")
+    p.add_argument("--actuator", choices=("blade-pitch", "generator-torque"), default="blade-pitch")
+    p.add_argument("--law", choices=("p", "pd"), default="pd",
+                   help="p: y = dof; pd: y = 0.7 dof_rate + 0.7 dof (Eq. 36)")
+    p.add_argument("--blade-pitch-margin", type=positive("blade-pitch-margin", 0, 90), default=8.0,
+                   help="actuator margin [deg] (default 8)")
+    p.add_argument("--torque-margin", type=positive("torque-margin", 0, 1e4), default=15.0,
+                   help="actuator margin [kN*m] (default 15)")
+    p.add_argument("--roll-range", type=positive("roll-range", 0, 90), default=10.0,
+                   help="desired roll range [deg] (default 10)")
+    p.add_argument("--pitch-range", type=positive("pitch-range", 0, 90), default=5.0,
+                   help="desired pitch range [deg] (default 5)")
+    args = p.parse_args(argv)
+    from ..analysis import root_locus
+
+    margin = args.blade_pitch_margin if args.actuator == "blade-pitch" else args.torque_margin
+    rng = args.roll_range if args.dof == "roll" else args.pitch_range
+    res = root_locus(load_params(args.params), args.dof, args.actuator, args.law, margin, rng)
+    data = res.to_dict()
+    out = figure_dir(args)
+    if out:
+        path = out / f"root_locus_{args.dof}_{args.actuator}_{args.law}.png"
+        res.plot(path)
+        data["figures"] = [str(path)]
+    o, c = data["open_loop"], data["closed_loop"]
+    lines = [f"{args.dof} via {args.actuator} ({args.law}): max gain {data['max_gain']:.3g} "
+             f"{data['gain_unit']} = {margin:g} / {rng:g}",
+             f"open loop   damping {o['damping_ratio']:.3f}  natural frequency "
+             f"{o['natural_frequency_rad_s']:.3f} rad/s",
+             f"closed loop damping {c['damping_ratio']:.3f}  natural frequency "
+             f"{c['natural_frequency_rad_s']:.3f} rad/s  "
+             f"(pole moved {100 * data['pole_shift_relative']:.1f}%)"]
+    return emit(args, data, lines)
+
+
+@analysis("pitch-loop")
+def pitch_loop_command(argv):
+    p = base_parser("pitch-loop", "Open and closed pitch loop (Eq. 36) on a sea state (Fig. 12): gains "
+                    "against the wave PSD, propagated energy density spectra and their integrals.")
+    sea_arguments(p)
+    p.add_argument("--kp", type=float, default=PAPER_GAIN, help="deg/deg (default 1.12)")
+    p.add_argument("--kd", type=float, default=PAPER_GAIN, help="deg/(deg/s) (default 1.12)")
+    p.add_argument("--spectra", help="write the Fig. 12 curves to this CSV")
+    args = p.parse_args(argv)
+    from ..analysis import pitch_loop_analysis
+
+    params = load_params(args.params)
+    hs, tp, gamma = resolve_sea(args)
+    res = pitch_loop_analysis(params, hs, tp, gamma, args.heading, PitchPD(kp=args.kp, kd=args.kd))
+    data = res.to_dict()
+    out = figure_dir(args)
+    if out:
+        res.plot(out / "pitch_loop.png")
+        data["figures"] = [str(out / "pitch_loop.png")]
+    if args.spectra:
+        from fowt_sim.io_tables import write_table
+
+        cols = res.spectra()
+        write_table(args.spectra, cols, {k: k.split("_", 1)[-1] for k in cols})
+        data["spectra"] = args.spectra
+    ol, cl = data["open_loop"], data["closed_loop"]
+    lines = [f"open loop   damping {ol['damping_ratio']:.3f}  natural frequency "
+             f"{ol['natural_frequency_rad_s']:.3f} rad/s   (paper 0.10, 0.52)",
+             f"closed loop damping {cl['damping_ratio']:.3f}  natural frequency "
+             f"{cl['natural_frequency_rad_s']:.3f} rad/s   (paper 0.27, 0.45)",
+             f"energy integral open {data['energy_open']:.4f}  closed {data['energy_closed']:.4f} m deg",
+             f"pitch std closed/open {data['std_ratio']:.3f} (paper 0.43)   energy closed/open "
+             f"{data['energy_ratio']:.3f} (paper ~0.5)",
+             f"blade pitch std {data['blade_pitch_std_deg']:.3f} deg "
+             f"(range +/-{data['blade_pitch_range_deg']:g})"]
+    return emit(args, data, lines)
+
+
+@analysis("compare")
+def compare_command(argv):
+    p = base_parser("compare", "Open vs closed run on the same disturbance (Figs. 13, 14): pitch std "
+                    "and ratio, blade pitch with its limits and the time fraction saturated.")
+    p.add_argument("run_open", metavar="RUN_OPEN", help="uncontrolled run (.csv, .npz, .mcap)")
+    p.add_argument("run_closed", metavar="RUN_CLOSED", help="controlled run (.csv, .npz, .mcap)")
+    p.add_argument("--t-from", type=float, default=0.0, help="ignore samples before this time [s]")
+    args = p.parse_args(argv)
+    from ..analysis import compare_runs, load_run
+
+    params = load_params(args.params)
+    beta0, rng = params.operating_point["blade_pitch"], params.actuators["blade_pitch_range"]
+    res = compare_runs(load_run(args.run_open), load_run(args.run_closed), (beta0 - rng, beta0 + rng),
+                       args.t_from, (args.run_open, args.run_closed))
+    data = res.to_dict()
+    out = figure_dir(args)
+    if out:
+        res.plot(out / "compare.png")
+        data["figures"] = [str(out / "compare.png")]
+    lines = [f"pitch std open {data['pitch_std_open_deg']:.3f} deg  "
+             f"closed {data['pitch_std_closed_deg']:.3f} deg"
+             f"  ratio {data['std_ratio']:.3f} (paper, linear model: 0.43)",
+             f"blade pitch limits {beta0 - rng:g} .. {beta0 + rng:g} deg, saturated "
+             f"{100 * data['blade_pitch_saturated_fraction']:.2f}% of the time"]
+    return emit(args, data, lines)
+
+
+@analysis("sweep")
+def sweep_command(argv):
+    p = base_parser("sweep", "Co-design sweep over the pitch PD gains and model coefficients, ranked by "
+                    "the propagated wave energy (Fig. 12 index) and blade-pitch use; Pareto front.")
+    sea_arguments(p)
+    p.add_argument("--kp", default="0:2.24:21", help="grid start:stop:count or a,b,c [deg/deg]")
+    p.add_argument("--kd", default="0:2.24:21", help="grid start:stop:count or a,b,c [deg/(deg/s)]")
+    p.add_argument("--coef", action="append", default=[], metavar="NAME=GRID",
+                   help="sweep a model coefficient too, e.g. G_psi_phidot=0:0.08:5 (repeatable)")
+    p.add_argument("--generator-sense", choices=("file", "same", "counter", "both"), default="file",
+                   help="generator rotation sense relative to the rotor (Eq. 7)")
+    p.add_argument("--energy-target", type=positive("energy-target", 0, 10), default=0.6,
+                   help="energy ratio a design must reach for the actuator ranking (default 0.6)")
+    p.add_argument("--top", type=int, default=10, help="designs listed per ranking")
+    p.add_argument("--out", help="write every design to this CSV/NPZ")
+    args = p.parse_args(argv)
+    import sys
+    import time
+
+    from ..analysis import parse_grid, sweep
+
+    coefs = {}
+    for item in args.coef:
+        name, sep, grid = item.partition("=")
+        if not sep:
+            raise CommandError(f"--coef {item!r}: use NAME=GRID")
+        coefs[name.strip()] = parse_grid(grid)
+    senses = {"file": (None,), "same": (False,), "counter": (True,), "both": (False, True)}
+    hs, tp, gamma = resolve_sea(args)
+    started = time.perf_counter()
+
+    def progress(done, total):
+        # Only long sweeps talk: a line on stderr at most every half second.
+        if total >= 2000 and (done == total or time.perf_counter() - progress.last > 0.5):
+            progress.last = time.perf_counter()
+            rate = done / max(progress.last - started, 1e-9)
+            end = "\n" if done == total else "\r"
+            print(f"sweep: {done}/{total} designs ({rate:.0f}/s)", end=end, file=sys.stderr, flush=True)
+
+    progress.last = started
+    res = sweep(load_params(args.params), parse_grid(args.kp), parse_grid(args.kd), coefs,
+                senses[args.generator_sense], hs, tp, gamma, args.heading, progress=progress,
+                energy_target=args.energy_target)
+    data = res.to_dict(top=args.top)
+    out = figure_dir(args)
+    if out:
+        res.plot(out / "sweep.png")
+        data["figures"] = [str(out / "sweep.png")]
+    if args.out:
+        from fowt_sim.io_tables import write_table
+
+        write_table(args.out, res.columns(), {"kp": "deg/deg", "kd": "deg/(deg/s)", "energy_pitch": "m deg",
+                                              "beta_std_deg": "deg", "pitch_std_deg": "deg"})
+        data["table"] = args.out
+    lines = [f"{data['n_designs']} designs ({data['n_stable']} stable) in {data['elapsed_s']:.2f} s "
+             f"({data['designs_per_s']:.0f} designs/s)"]
+    if data["paper_design"]:
+        d = data["paper_design"]
+        lines.append(f"paper's design kp = kd = 1.12: energy {d['energy_pitch']:.4f} m deg "
+                     f"(ratio {d['energy_ratio']:.3f}), blade pitch std {d['beta_std_deg']:.3f} deg")
+    for title, key in (("lowest energy", "ranking_energy"), ("least blade pitch", "ranking_actuator")):
+        lines.append(f"{title}:")
+        for d in data[key][:5]:
+            extra = "".join(f" {k}={d[k]:.4g}" for k in res.coefficient_names)
+            lines.append(f"  kp {d['kp']:.3f} kd {d['kd']:.3f}{extra}: energy ratio {d['energy_ratio']:.3f}, "
+                         f"blade pitch std {d['beta_std_deg']:.3f} deg, damping {d['pitch_damping']:.3f}")
+    lines.append(f"Pareto front: {len(data['pareto'])} designs")
+    return emit(args, data, lines)
 
 
 @command("fowt analyze")

@@ -1,0 +1,157 @@
+"""Figs. 10 and 11: root loci of the roll and pitch loops, Table 3's maximum gains and the
+closed-loop poles at those gains.
+
+Loop: u - u_nom = -K y with y = dof (law "p") or y = w_d dof_rate + w_p dof (law "pd",
+Eq. 36: w_d = w_p = 0.7), u the blade pitch [deg] or generator torque [kN*m], K in actuator
+units per deg. This negative-feedback form is python-control's root-locus convention
+(roots of 1 + K G(s)) and, in the model's sign convention, the stabilizing one for pitch.
+
+The locus comes from python-control's `root_locus_map` on the SISO transfer function
+actuator -> y (pole-zero cancellations removed with `minreal`, so modes the loop cannot see
+stay where they are). The poles at the maximum gain are those of the full 14-state model
+closed exactly (derivative feedthrough included) with `LinearModel.with_feedback`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+from fowt_sim.model import N_INPUTS, N_STATES, build_model, input_index, output_index
+from fowt_sim.params import ModelParams
+
+from ..frequency import dof_mode
+from ..laws import max_gain
+
+ACTUATORS = {"blade-pitch": "blade_pitch", "generator-torque": "generator_torque"}
+ACTUATOR_UNITS = {"blade_pitch": "deg", "generator_torque": "kN*m"}
+PD_WEIGHTS = (0.7, 0.7)  # Eq. (36): (rate, position) weights of the PD loop
+
+
+def loop_output(dof: str, law: str, weights=PD_WEIGHTS) -> dict[str, float]:
+    if law == "p":
+        return {dof: 1.0}
+    if law == "pd":
+        w_rate, w_pos = weights
+        return {f"{dof}_rate": w_rate, dof: w_pos}
+    raise ValueError(f"law: {law!r} is not p or pd")
+
+
+def feedback_for(actuator: str, output: dict[str, float], gain: float) -> np.ndarray:
+    """F (inputs x outputs) of u = -gain * sum(w * y)."""
+    F = np.zeros((N_INPUTS, N_STATES))
+    for name, w in output.items():
+        F[input_index(actuator), output_index(name)] = -gain * w
+    return F
+
+
+def siso(model, actuator: str, output: dict[str, float]):
+    """python-control transfer function actuator -> loop output, minimal."""
+    i = input_index(actuator)
+    C = np.zeros((1, N_STATES))
+    D = np.zeros((1, 1))
+    for name, w in output.items():
+        C += w * model.C[output_index(name)]
+        D += w * model.D[output_index(name), i]
+    tf = control.tf(control.ss(model.A, model.B[:, [i]], C, D))
+    return control.minreal(tf, tol=1e-7, verbose=False)
+
+
+def _mode(model, dof):
+    m = dof_mode(model, dof)
+    return {"natural_frequency_rad_s": m["natural_frequency"], "damping_ratio": m["damping_ratio"],
+            "pole": [m["pole"].real, m["pole"].imag]}
+
+
+@dataclass
+class RootLocusResult:
+    dof: str
+    actuator: str
+    law: str
+    weights: tuple
+    max_gain: float                 # actuator unit per deg (Table 3)
+    margin: float                   # actuator unit
+    desired_range: float            # deg
+    open_mode: dict
+    closed_mode: dict
+    pole_shift_relative: float      # |p_closed - p_open| / |p_open| of the dof's mode
+    loop: object = field(repr=False)            # control.TransferFunction
+    gains: np.ndarray = field(repr=False)
+    loci: np.ndarray = field(repr=False)        # (gains, branches) complex
+    open_poles: np.ndarray = field(repr=False)  # of the loop
+    zeros: np.ndarray = field(repr=False)
+    closed_poles: np.ndarray = field(repr=False)  # full model at max_gain
+    compare_p: np.ndarray | None = field(default=None, repr=False)  # P-law poles (Fig. 11)
+
+    @property
+    def unit(self) -> str:
+        return f"{ACTUATOR_UNITS[self.actuator]}/deg"
+
+    def locus_at(self, gain: float) -> np.ndarray:
+        return control.root_locus_map(self.loop, [gain]).loci[0]
+
+    def to_dict(self) -> dict:
+        def cplx(a):
+            return [[float(z.real), float(z.imag)] for z in a]
+
+        loop_cl = self.locus_at(self.max_gain)
+        # Every loop pole at the maximum gain must be a pole of the exactly closed full model.
+        match = max(float(np.min(abs(self.closed_poles - p))) for p in loop_cl) if len(loop_cl) else 0.0
+        return {
+            "dof": self.dof, "actuator": self.actuator, "law": self.law,
+            "loop": "u - u_nom = -K * y, y = " + " + ".join(
+                f"{w:g}*{n}" for n, w in loop_output(self.dof, self.law, self.weights).items()),
+            "max_gain": self.max_gain, "gain_unit": self.unit,
+            "actuator_margin": self.margin, "desired_range_deg": self.desired_range,
+            "kp": self.max_gain * (self.weights[1] if self.law == "pd" else 1.0),
+            "kd": self.max_gain * self.weights[0] if self.law == "pd" else 0.0,
+            "open_loop": self.open_mode, "closed_loop": self.closed_mode,
+            "pole_shift_relative": self.pole_shift_relative,
+            "loop_poles": cplx(self.open_poles), "loop_zeros": cplx(self.zeros),
+            "loop_poles_at_max_gain": cplx(loop_cl),
+            "closed_poles_full_model": cplx(self.closed_poles[self.closed_poles.imag >= 0]),
+            "locus_vs_state_space_max_error": match,
+            "p_law_poles_at_max_gain": None if self.compare_p is None else cplx(self.compare_p),
+        }
+
+    def plot(self, path=None):
+        from .locus_plot import plot_root_locus
+
+        return plot_root_locus(self, path)
+
+
+def root_locus(params: ModelParams, dof: str = "pitch", actuator: str = "blade-pitch",
+               law: str = "pd", margin: float | None = None, desired_range: float | None = None,
+               weights=PD_WEIGHTS, gain_span: float = 3.0, n_gains: int = 600) -> RootLocusResult:
+    """Locus of the dof loop through the actuator; max gain = margin / desired_range (Table 3).
+
+    Defaults (the paper's): margins +/-8 deg blade pitch, +/-15 kN*m generator torque; desired
+    ranges +/-10 deg roll, +/-5 deg pitch.
+    """
+    if dof not in ("roll", "pitch"):
+        raise ValueError(f"dof: {dof!r} is not roll or pitch")
+    act = ACTUATORS.get(actuator, actuator)
+    if act not in ACTUATOR_UNITS:
+        raise ValueError(f"actuator: {actuator!r} is not blade-pitch or generator-torque")
+    margin = margin if margin is not None else (8.0 if act == "blade_pitch" else 15.0)
+    desired_range = desired_range if desired_range is not None else (10.0 if dof == "roll" else 5.0)
+    k_max = max_gain(margin, desired_range)
+    model = build_model(params)
+    output = loop_output(dof, law, weights)
+    loop = siso(model, act, output)
+    gains = np.unique(np.concatenate([np.linspace(0.0, gain_span * k_max, n_gains), [k_max]]))
+    data = control.root_locus_map(loop, gains)
+    closed = model.with_feedback(feedback_for(act, output, k_max))
+    om, cm = _mode(model, dof), _mode(closed, dof)
+    p_open, p_closed = complex(*om["pole"]), complex(*cm["pole"])
+    compare_p = None
+    if law == "pd":
+        cl_p = model.with_feedback(feedback_for(act, loop_output(dof, "p"), k_max))
+        compare_p = np.array([complex(*_mode(cl_p, dof)["pole"])])
+    return RootLocusResult(
+        dof=dof, actuator=act, law=law, weights=tuple(weights), max_gain=k_max, margin=margin,
+        desired_range=desired_range, open_mode=om, closed_mode=cm,
+        pole_shift_relative=abs(p_closed - p_open) / abs(p_open), loop=loop, gains=data.gains,
+        loci=data.loci, open_poles=loop.poles(), zeros=loop.zeros(), closed_poles=closed.poles(),
+        compare_p=compare_p)

@@ -1,0 +1,92 @@
+"""Fig. 12 extended: the pitch loop of Eq. (36) on a sea state.
+
+Built on `fowt_control.frequency.pitch_loop` (same frequency grid, same full-model
+responses, so its numbers are reproduced exactly) and adds what Fig. 12 shows and the
+sweep ranks: the propagated energy density spectra S|H| (open, closed), their integrals
+(the paper's index) and where they peak, the gain peaks, and the blade-pitch activity
+the loop asks for (spectral std of beta - beta_nom, and the Gaussian estimate of the
+time fraction outside the actuator range).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from fowt_sim.model import build_model
+from fowt_sim.params import ModelParams
+from scipy.special import erfc
+
+from ..frequency import OMEGA, PitchLoopResult, closed_loop, pitch_loop, spectral_std
+from ..laws import PitchPD
+
+
+def gaussian_exceedance(std: float, limit: float) -> float:
+    """P(|x| > limit) for a zero-mean Gaussian of the given std (linear response to waves)."""
+    return float(erfc(limit / (np.sqrt(2.0) * std))) if std > 0 else 0.0
+
+
+@dataclass
+class PitchLoopAnalysis:
+    base: PitchLoopResult
+    beta_std: float              # deg, std of beta - beta_nom
+    beta_range: float            # deg, +/- actuator range
+    omega: np.ndarray = field(repr=False)
+    density_open: np.ndarray = field(repr=False)     # S |H| [m deg s/rad]
+    density_closed: np.ndarray = field(repr=False)
+    beta_gain: np.ndarray = field(repr=False)        # |H_wave->beta| [deg/m]
+
+    def to_dict(self) -> dict:
+        b, w = self.base, self.omega
+        out = b.to_dict()
+        out.update({
+            "wave_spectral_peak_rad_s": float(w[np.argmax(b.wave_psd)]),
+            "gain_peak_open": {"frequency_rad_s": float(w[np.argmax(b.gain_open)]),
+                               "gain_deg_per_m": float(b.gain_open.max())},
+            "gain_peak_closed": {"frequency_rad_s": float(w[np.argmax(b.gain_closed)]),
+                                 "gain_deg_per_m": float(b.gain_closed.max())},
+            "energy_density_open": {"integral_m_deg": b.energy_open,
+                                    "peak_rad_s": float(w[np.argmax(self.density_open)]),
+                                    "peak_m_deg_s_per_rad": float(self.density_open.max())},
+            "energy_density_closed": {"integral_m_deg": b.energy_closed,
+                                      "peak_rad_s": float(w[np.argmax(self.density_closed)]),
+                                      "peak_m_deg_s_per_rad": float(self.density_closed.max())},
+            "blade_pitch_std_deg": self.beta_std,
+            "blade_pitch_range_deg": self.beta_range,
+            "blade_pitch_saturation_fraction_gaussian": gaussian_exceedance(self.beta_std,
+                                                                            self.beta_range),
+            "paper": {"closed_loop_damping": 0.27, "closed_loop_natural_frequency_rad_s": 0.45,
+                      "open_loop_damping": 0.10, "open_loop_natural_frequency_rad_s": 0.52,
+                      "std_ratio": 0.43, "energy_ratio": 0.5},
+        })
+        return out
+
+    def spectra(self) -> dict[str, np.ndarray]:
+        """Columns for a CSV: the curves of Fig. 12."""
+        b = self.base
+        return {"omega_rad_s": self.omega, "wave_psd_m2s_per_rad": b.wave_psd,
+                "gain_open_deg_per_m": b.gain_open, "gain_closed_deg_per_m": b.gain_closed,
+                "density_open_m_deg_s_per_rad": self.density_open,
+                "density_closed_m_deg_s_per_rad": self.density_closed,
+                "blade_pitch_gain_deg_per_m": self.beta_gain}
+
+    def plot(self, path=None):
+        from .pitch_plot import plot_pitch_loop
+
+        return plot_pitch_loop(self, path)
+
+
+def pitch_loop_analysis(params: ModelParams, hs: float = 5.0, tp: float = 10.0, gamma: float = 3.3,
+                        heading_deg: float | None = None, law: PitchPD | None = None,
+                        omega: np.ndarray = OMEGA) -> PitchLoopAnalysis:
+    law = law or PitchPD()
+    base = pitch_loop(params, hs, tp, gamma, heading_deg, law, omega)
+    closed = closed_loop(build_model(params), law)
+    # beta - beta_nom = -(kp pitch + kd pitch_rate), both closed-loop responses to the wave.
+    H_beta = -(law.kp * closed.frequency_response(omega, "pitch", "wave", heading_deg)
+               + law.kd * closed.frequency_response(omega, "pitch_rate", "wave", heading_deg))
+    return PitchLoopAnalysis(
+        base=base, beta_std=spectral_std(base.wave_psd, H_beta, omega),
+        beta_range=params.actuators["blade_pitch_range"], omega=omega,
+        density_open=base.wave_psd * base.gain_open, density_closed=base.wave_psd * base.gain_closed,
+        beta_gain=np.abs(H_beta))

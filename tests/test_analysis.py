@@ -1,0 +1,161 @@
+"""Section 6 of the paper (Figs. 9-14, Table 3) on the default parameters: the numbers are the
+paper's, not this code's; every figure command writes a PNG whose axes carry units."""
+
+import json
+
+import numpy as np
+import pytest
+from fowt_control.analysis import compare_runs, frequency_analysis, load_run, pitch_loop_analysis, root_locus
+from fowt_control.commands.analyze import main as analyze
+from fowt_control.laws import PitchPD
+from fowt_sim.params import load_params
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import simulate
+
+SSN6_PEAK = 2 * np.pi / 10.0   # rad/s, JONSWAP peak of Tp = 10 s
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def freq(params):
+    return frequency_analysis(params)
+
+
+def axis_labels(fig):
+    return [lab for ax in fig.axes for lab in (ax.get_xlabel(), ax.get_ylabel()) if lab]
+
+
+def assert_units(fig):
+    labels = axis_labels(fig)
+    assert labels, "figure has no axis labels"
+    for lab in labels:
+        assert "[" in lab and lab.rstrip().endswith("]"), f"axis label without unit: {lab!r}"
+
+
+def test_pitch_mode_and_pd_closed_loop(params):
+    # Section 6.2: open loop 0.10 / 0.52 rad/s; PD of Eq. (36) 0.27 / 0.45 rad/s.
+    d = pitch_loop_analysis(params).to_dict()
+    assert d["open_loop"]["damping_ratio"] == pytest.approx(0.10, abs=0.01)
+    assert d["open_loop"]["natural_frequency_rad_s"] == pytest.approx(0.52, abs=0.01)
+    assert d["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    assert d["closed_loop"]["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
+    # SSN 6 ratios: pitch std 0.43, propagated energy about half (Fig. 12).
+    assert d["std_ratio"] == pytest.approx(0.43, abs=0.02)
+    assert d["energy_ratio"] == pytest.approx(0.5, abs=0.05)
+    # The closed loop's gain peak moves below the open loop's, away from the wave peak.
+    assert d["gain_peak_closed"]["frequency_rad_s"] < d["gain_peak_open"]["frequency_rad_s"] < SSN6_PEAK
+    # Blade pitch stays well inside +/-8 deg against waves alone ("saturating only rarely").
+    assert 3 * d["blade_pitch_std_deg"] < 8.0
+
+
+def test_resonances_against_ssn6_peak(freq):
+    # Fig. 9: roll and pitch resonate at the wave peak, yaw far below.
+    d = freq.to_dict()
+    assert d["spectral_peak_rad_s"] == pytest.approx(SSN6_PEAK, rel=0.01)
+    for dof in ("roll", "pitch"):
+        assert abs(d["resonances"][dof]["resonance_rad_s"] / SSN6_PEAK - 1) < 0.25
+    assert d["resonances"]["yaw"]["resonance_rad_s"] < SSN6_PEAK / 3
+    # Every DoF has a natural frequency and a damping ratio; the paper's pitch values.
+    assert set(d["modes"]) == {"surge", "sway", "heave", "roll", "pitch", "yaw", "rotor"}
+    assert d["modes"]["pitch"]["natural_frequency_rad_s"] == pytest.approx(np.sqrt(0.2678), rel=1e-6)
+    assert d["modes"]["pitch"]["damping_ratio"] == pytest.approx(0.1048 / (2 * np.sqrt(0.2678)), rel=1e-6)
+
+
+def test_gyroscopic_peaks_at_yaw_and_pitch(freq):
+    # "exhibits two minor peaks at the natural frequencies of yaw and pitch"
+    peaks = freq.to_dict()["gyroscopic_pitch_to_yaw"]["peaks_rad_s"]
+    w_yaw = freq.modes["yaw"]["natural_frequency_rad_s"]
+    w_pitch = freq.modes["pitch"]["natural_frequency_rad_s"]
+    assert any(abs(p / w_yaw - 1) < 0.05 for p in peaks)
+    assert any(abs(p / w_pitch - 1) < 0.05 for p in peaks)
+    # A secondary influence: below the direct wave -> pitch gain over the wave band.
+    band = (freq.omega > 0.4) & (freq.omega < 1.5)
+    assert np.all(freq.gyro_gain[band] < freq.gains["pitch"][band])
+
+
+@pytest.mark.parametrize("actuator,gain", [("blade-pitch", 0.8), ("generator-torque", 1.5)])
+def test_roll_loop_barely_moves(params, actuator, gain):
+    # Table 3 gains; Fig. 10: closed-loop poles "virtually overlapping" the open-loop ones.
+    r = root_locus(params, "roll", actuator, "p")
+    assert r.max_gain == pytest.approx(gain)
+    assert r.pole_shift_relative < 0.10
+    # The python-control locus at that gain agrees with the exactly closed full model.
+    assert r.to_dict()["locus_vs_state_space_max_error"] < 1e-8
+
+
+def test_pitch_loops_table3(params):
+    p = root_locus(params, "pitch", "blade-pitch", "p")
+    pd = root_locus(params, "pitch", "blade-pitch", "pd")
+    assert p.max_gain == pytest.approx(1.6) and pd.max_gain == pytest.approx(1.6)
+    assert p.closed_mode["damping_ratio"] == pytest.approx(0.4, abs=0.05)       # "approximately 0.4"
+    assert pd.closed_mode["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    assert pd.closed_mode["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
+    assert pd.to_dict()["kp"] == pytest.approx(1.12) and pd.to_dict()["kd"] == pytest.approx(1.12)
+    # Positive feedback (the other sign) would be the destabilizing one for pitch.
+    assert pd.pole_shift_relative > 0.1 and pd.closed_mode["pole"][0] < pd.open_mode["pole"][0]
+
+
+@pytest.fixture(scope="module")
+def runs(params, tmp_path_factory):
+    """Open and PD runs on one SSN 6 + 14 m/s disturbance, written as `fowt simulate --out` does."""
+    d = tmp_path_factory.mktemp("runs")
+    dt, n = 0.05, 24000
+    inputs = Scenario(ScenarioConfig(seed=3, duration=1200.0), params).inputs(n, dt)
+    op, act = params.operating_point, params.actuators
+    pd = PitchPD(beta_nom=op["blade_pitch"], beta_range=act["blade_pitch_range"],
+                 beta_rate=act["blade_pitch_rate"], tau_nom=op["generator_torque"])
+    simulate(params, inputs).save(d / "open.csv")
+    simulate(params, inputs, controller=pd).save(d / "closed.npz")
+    return d / "open.csv", d / "closed.npz"
+
+
+def test_compare_time_domain(params, runs):
+    c = compare_runs(load_run(runs[0]), load_run(runs[1]), (0.0, 16.0), t_from=100.0)
+    d = c.to_dict()
+    # Section 6.2 linear model: std ratio 0.43 (time domain within a few percent + wind).
+    assert d["std_ratio"] == pytest.approx(0.43, abs=0.06)
+    assert d["blade_pitch_saturated_fraction"] < 0.05        # "saturating only rarely"
+    assert np.all((c.beta_closed >= -1e-9) & (c.beta_closed <= 16 + 1e-9))
+
+
+def run_cli(argv, capsys):
+    assert analyze(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("argv,png", [
+    (["frequency"], "frequency.png"),
+    (["root-locus", "--dof", "roll", "--actuator", "generator-torque", "--law", "p"],
+     "root_locus_roll_generator-torque_p.png"),
+    (["root-locus", "--dof", "pitch", "--law", "pd"], "root_locus_pitch_blade-pitch_pd.png"),
+    (["pitch-loop"], "pitch_loop.png"),
+])
+def test_figure_commands(argv, png, tmp_path, capsys):
+    data = run_cli(argv + ["--json", "--plots", str(tmp_path)], capsys)
+    path = tmp_path / png
+    assert data["figures"] == [str(path)] and path.stat().st_size > 10_000
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_command(runs, tmp_path, capsys):
+    data = run_cli(["compare", str(runs[0]), str(runs[1]), "--t-from", "100", "--json", "--plots",
+                    str(tmp_path)], capsys)
+    assert data["blade_pitch_limits_deg"] == [0.0, 16.0]
+    assert (tmp_path / "compare.png").stat().st_size > 10_000
+
+
+def test_figures_carry_units(params, freq, runs):
+    c = compare_runs(load_run(runs[0]), load_run(runs[1]), (0.0, 16.0))
+    for res in (freq, root_locus(params, "pitch", "blade-pitch", "pd"), pitch_loop_analysis(params), c):
+        assert_units(res.plot())
+
+
+def test_bad_arguments_fail_in_one_line(capsys):
+    assert analyze(["root-locus", "--dof", "surge"]) == 2
+    assert analyze(["sweep", "--coef", "NOPE=0:1:3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("fowt analyze: error:") for e in err)
