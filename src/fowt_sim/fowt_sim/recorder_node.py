@@ -97,7 +97,7 @@ class Recorder(Node):
         reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
         latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
         qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
+            history=HistoryPolicy.KEEP_ALL, depth=SUBSCRIPTION_DEPTH,
             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
         offered = [qos_dict(
@@ -175,10 +175,9 @@ def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
 
 def record_main(argv=None, prog: str = "fowt record") -> int:
     """The `fowt record` command. Returns the exit status."""
-    from rclpy.utilities import remove_ros_args
-
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parse_args(remove_ros_args(["x"] + argv)[1:], prog)
+    ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
+    args = parse_args(argv[:len(argv) - len(ros_args)], prog)
     try:
         writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
                             max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
@@ -193,7 +192,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     context = rclpy.Context()
-    rclpy.init(args=["x"] + argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     node = None
     try:
@@ -206,12 +205,12 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
             executor.spin_once(timeout_sec=0.05)
         # drain what the middleware already holds
         last, quiet_since = -1, time.monotonic()
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.02)
             if node.received != last:
                 last, quiet_since = node.received, time.monotonic()
-            elif time.monotonic() - quiet_since > 0.2:
+            elif time.monotonic() - quiet_since > 0.3:
                 break
     finally:
         writer.close()

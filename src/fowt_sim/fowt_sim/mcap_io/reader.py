@@ -1,0 +1,344 @@
+"""Read rosbag2 MCAP recordings (a file or a split directory) without ROS.
+
+`iter_raw` yields the serialized messages (tolerating a file cut short by a killed
+recorder: everything up to its last complete chunk is read); `read_messages` decodes them
+with `mcap-ros2-support`; `read_run` turns a FOWT recording into time-aligned numpy arrays
+in the model's (paper's) units, aligned on the plant's pose stamps (simulated time).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap_ros2._dynamic import generate_dynamic
+
+from fowt_msgs_py import topics as T
+from fowt_msgs_py import units as U
+
+
+class RawMessage(NamedTuple):
+    topic: str
+    type: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+    sequence: int
+    channel: Channel
+    schema: Schema | None
+
+
+class MissingTopicsError(ValueError):
+    """The recording lacks topics needed for the requested data."""
+
+
+# ---------------------------------------------------------------------------- files
+def bag_files(path) -> list[Path]:
+    """The MCAP files of a recording: the file itself, or a split directory's files in order."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if path.is_dir():
+        meta = path / "metadata.yaml"
+        if meta.is_file():
+            info = yaml.safe_load(meta.read_text()) or {}
+            rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
+            files = [path / r for r in rel if (path / r).is_file()]
+            if files:
+                return files
+        files = sorted(path.glob("*.mcap"), key=_split_index)
+        if files:
+            return files
+        raise FileNotFoundError(f"no .mcap files in directory {path}")
+    raise FileNotFoundError(f"no such recording: {path}")
+
+
+def _split_index(p: Path):
+    stem = p.stem
+    tail = stem.rsplit("_", 1)[-1]
+    return (int(tail) if tail.isdigit() else math.inf, stem)
+
+
+def read_bag_metadata(path) -> dict:
+    """The `rosbag2` metadata record of the (last) file: rosbag2's BagMetadata as a dict."""
+    out: dict = {}
+    for f in bag_files(path):
+        with open(f, "rb") as fh:
+            try:
+                for md in SeekingReader(fh).iter_metadata():
+                    if md.name == "rosbag2":
+                        out = yaml.safe_load(md.metadata.get("serialized_metadata", "")) or {}
+            except Exception:  # noqa: BLE001 - truncated file: no metadata record
+                pass
+    return out
+
+
+def _iter_file(path: Path, topics: set[str] | None, log_time_order: bool) -> Iterator[RawMessage]:
+    with open(path, "rb") as fh:
+        complete = True
+        try:
+            reader = SeekingReader(fh)
+            reader.get_summary()
+        except Exception:  # noqa: BLE001 - no readable footer/summary: cut-short file
+            complete = False
+        if complete:
+            fh.seek(0)
+            reader = SeekingReader(fh)
+            for schema, channel, msg in reader.iter_messages(
+                    topics=list(topics) if topics is not None else None,
+                    log_time_order=log_time_order):
+                yield _raw(schema, channel, msg)
+            return
+        fh.seek(0)
+        yield from _iter_linear(fh, topics)
+
+
+def _iter_linear(fh, topics: set[str] | None) -> Iterator[RawMessage]:
+    """Linear scan of every complete record; stops quietly at the first incomplete one."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    records = StreamReader(fh, skip_magic=False).records
+    while True:
+        try:
+            rec = next(records)
+        except StopIteration:
+            return
+        except Exception:  # noqa: BLE001 - EndOfFile, bad length, bad CRC, zstd error...
+            return               # truncated or damaged tail: everything before it was yielded
+        if isinstance(rec, Schema):
+            schemas[rec.id] = rec
+        elif isinstance(rec, Channel):
+            channels[rec.id] = rec
+        elif isinstance(rec, Message):
+            ch = channels.get(rec.channel_id)
+            if ch is None or (topics is not None and ch.topic not in topics):
+                continue
+            yield _raw(schemas.get(ch.schema_id), ch, rec)
+
+
+def _raw(schema, channel, msg) -> RawMessage:
+    return RawMessage(channel.topic, schema.name if schema else "", msg.data, msg.log_time,
+                      msg.publish_time, msg.sequence, channel, schema)
+
+
+def iter_raw(path, topics: Iterable[str] | None = None, log_time_order: bool = True
+             ) -> Iterator[RawMessage]:
+    """Serialized messages of a file or split directory (file after file, each in log-time order)."""
+    sel = set(topics) if topics is not None else None
+    for f in bag_files(path):
+        yield from _iter_file(f, sel, log_time_order)
+
+
+def is_complete(path) -> bool:
+    """True if every file of the recording has its summary (was closed properly)."""
+    for f in bag_files(path):
+        with open(f, "rb") as fh:
+            try:
+                SeekingReader(fh).get_summary()
+            except Exception:  # noqa: BLE001
+                return False
+    return True
+
+
+def topic_counts(path) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for m in iter_raw(path, log_time_order=False):
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+    return counts
+
+
+class _Decoders:
+    def __init__(self):
+        self._cache: dict[tuple[str, bytes], Any] = {}
+
+    def __call__(self, m: RawMessage):
+        if m.schema is None or m.schema.encoding != "ros2msg" or m.channel.message_encoding != "cdr":
+            raise McapError(f"topic {m.topic}: not a ros2msg/cdr channel")
+        key = (m.schema.name, m.schema.data)
+        dec = self._cache.get(key)
+        if dec is None:
+            dec = generate_dynamic(m.schema.name, m.schema.data.decode())[m.schema.name]
+            self._cache[key] = dec
+        return dec(m.data)
+
+
+class DecodedMessage(NamedTuple):
+    topic: str
+    type: str
+    msg: Any
+    log_time_ns: int
+    publish_time_ns: int
+
+
+def read_messages(path, topics: Iterable[str] | None = None) -> Iterator[DecodedMessage]:
+    """Decoded messages (mcap-ros2-support dynamic types; attribute access like ROS messages)."""
+    decode = _Decoders()
+    for m in iter_raw(path, topics):
+        yield DecodedMessage(m.topic, m.type, decode(m), m.log_time_ns, m.publish_time_ns)
+
+
+# ---------------------------------------------------------------------------- FOWT runs
+COLUMN_UNITS = {
+    "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg", "yaw": "deg",
+    "surge_rate": "m/s", "sway_rate": "m/s", "heave_rate": "m/s",
+    "roll_rate": "deg/s", "pitch_rate": "deg/s", "yaw_rate": "deg/s",
+    "rotor_speed": "rpm", "blade_pitch": "deg", "generator_torque": "kN*m",
+    "wave_elevation": "m", "wave_elevation_rate": "m/s", "wave_heading": "deg",
+    "wind_speed": "m/s", "blade_pitch_cmd": "deg", "generator_torque_cmd": "kN*m",
+}
+REQUIRED_TOPICS = (T.PLATFORM_POSE.name, T.ROTOR_JOINTS.name, T.WAVE.name, T.WIND.name)
+OPTIONAL_TOPICS = (T.PLATFORM_TWIST.name, T.ACTUATOR_CMD.name)
+
+
+@dataclass
+class Run:
+    """Time-aligned signals of a run: `time` [s, simulated], `columns[name]` in paper units."""
+
+    time: np.ndarray
+    columns: dict[str, np.ndarray]
+    units: dict[str, str] = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def dt(self) -> float:
+        return float(np.median(np.diff(self.time))) if self.time.size > 1 else float("nan")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def __len__(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.columns)
+
+    def window(self, t0: float, t1: float) -> Run:
+        """Samples with t0 <= time < t1."""
+        sel = (self.time >= t0) & (self.time < t1)
+        return Run(self.time[sel], {k: v[sel] for k, v in self.columns.items()}, dict(self.units),
+                   self.source)
+
+    def to_csv(self, path) -> None:
+        """Header row `time [s]`, `name [unit]`, ...; one row per sample."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["time [s]"] + [f"{k} [{self.units.get(k, '')}]" for k in self.columns])
+            data = np.column_stack([self.time] + list(self.columns.values()))
+            for row in data:
+                w.writerow([repr(float(x)) for x in row])
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def quaternion_to_euler(x, y, z, w):
+    """(roll, pitch, yaw) [rad] of R = Rz(yaw) Ry(pitch) Rx(roll); works on arrays."""
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def _joint(msg, name: str, attr: str, default_index: int) -> float:
+    names = list(msg.name)
+    values = list(getattr(msg, attr))
+    i = names.index(name) if name in names else (default_index if not names else -1)
+    if i < 0 or i >= len(values):
+        return float("nan")
+    return float(values[i])
+
+
+def _hold(src_t: np.ndarray, src_v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Value at each t: exact stamp match or the latest earlier sample (NaN before the first)."""
+    order = np.argsort(src_t, kind="stable")
+    src_t, src_v = src_t[order], src_v[order]
+    idx = np.searchsorted(src_t, t + 1e-9, side="right") - 1
+    out = np.full(t.shape, np.nan)
+    ok = idx >= 0
+    out[ok] = src_v[idx[ok]]
+    return out
+
+
+def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
+    """A FOWT recording -> `Run` aligned on the platform pose stamps, in paper units.
+
+    Columns: surge, sway, heave [m]; roll, pitch, yaw [deg]; rotor_speed [rpm]; blade_pitch
+    [deg]; generator_torque [kN*m, HSS]; wave_elevation [m]; wave_elevation_rate [m/s];
+    wave_heading [deg]; wind_speed [m/s]; and where recorded the DoF rates (m/s, deg/s) and
+    the commanded blade_pitch_cmd [deg] / generator_torque_cmd [kN*m]. Disturbances and
+    commands are taken at the pose stamps (exact match or previous-value hold).
+    """
+    wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
+    series: dict[str, list] = {name: [] for name in wanted}
+    for m in read_messages(path, topics=wanted):
+        series[m.topic].append(m.msg)
+    missing = [t for t in require if not series.get(t)]
+    if missing:
+        present = sorted(topic_counts(path))
+        raise MissingTopicsError(
+            f"{path}: recording lacks {', '.join(missing)} (needed for the model's signals); "
+            f"it has: {', '.join(present) or 'no messages'}")
+
+    poses = series[T.PLATFORM_POSE.name]
+    t_pose = np.array([_stamp(m) for m in poses])
+    t, first = np.unique(t_pose, return_index=True)
+    poses = [poses[i] for i in first]
+    cols: dict[str, np.ndarray] = {}
+    p = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z,
+                   m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+                   m.pose.orientation.w] for m in poses], dtype=float).reshape(-1, 7)
+    cols["surge"], cols["sway"], cols["heave"] = p[:, 0], p[:, 1], p[:, 2]
+    roll, pitch, yaw = quaternion_to_euler(p[:, 3], p[:, 4], p[:, 5], p[:, 6])
+    cols["roll"], cols["pitch"], cols["yaw"] = (U.rad_to_deg(roll), U.rad_to_deg(pitch),
+                                                U.rad_to_deg(yaw))
+
+    def aligned(topic, extract):
+        msgs = series.get(topic) or []
+        if not msgs:
+            return None
+        st = np.array([_stamp(m) for m in msgs])
+        vals = np.array([extract(m) for m in msgs], dtype=float)
+        if vals.ndim == 1:
+            vals = vals[:, None]
+        return np.column_stack([_hold(st, vals[:, k], t) for k in range(vals.shape[1])])
+
+    tw = aligned(T.PLATFORM_TWIST.name, lambda m: (
+        m.twist.linear.x, m.twist.linear.y, m.twist.linear.z,
+        m.twist.angular.x, m.twist.angular.y, m.twist.angular.z))
+    if tw is not None:
+        cols["surge_rate"], cols["sway_rate"], cols["heave_rate"] = tw[:, 0], tw[:, 1], tw[:, 2]
+        cols["roll_rate"] = U.rad_to_deg(tw[:, 3])
+        cols["pitch_rate"] = U.rad_to_deg(tw[:, 4])
+        cols["yaw_rate"] = U.rad_to_deg(tw[:, 5])
+    js = aligned(T.ROTOR_JOINTS.name, lambda m: (
+        _joint(m, "rotor", "velocity", 0), _joint(m, "blade_pitch", "position", 1),
+        _joint(m, "generator", "effort", 2)))
+    if js is not None:
+        cols["rotor_speed"] = U.rad_s_to_rpm(js[:, 0])
+        cols["blade_pitch"] = U.rad_to_deg(js[:, 1])
+        cols["generator_torque"] = U.nm_to_knm(js[:, 2])
+    wave = aligned(T.WAVE.name, lambda m: (m.vector.x, m.vector.y, m.vector.z))
+    if wave is not None:
+        cols["wave_elevation"], cols["wave_elevation_rate"] = wave[:, 0], wave[:, 1]
+        cols["wave_heading"] = U.rad_to_deg(wave[:, 2])
+    wind = aligned(T.WIND.name, lambda m: m.vector.x)
+    if wind is not None:
+        cols["wind_speed"] = wind[:, 0]
+    cmd = aligned(T.ACTUATOR_CMD.name, lambda m: (
+        _joint(m, "blade_pitch", "position", 0), _joint(m, "generator", "effort", 1)))
+    if cmd is not None:
+        cols["blade_pitch_cmd"] = U.rad_to_deg(cmd[:, 0])
+        cols["generator_torque_cmd"] = U.nm_to_knm(cmd[:, 1])
+    return Run(t, cols, {k: COLUMN_UNITS[k] for k in cols}, str(path))

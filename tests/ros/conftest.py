@@ -1,0 +1,371 @@
+"""Shared fixtures for the ROS tests (real rclpy + DDS).
+
+Every pytest process claims its own ROS_DOMAIN_ID in 40-59 (an flock on
+/tmp/fowt_ros_domain_<id>.lock, held for the session), discovery stays on localhost, and
+message definitions come from the venv. `ros_env` is the environment for child processes
+(also applied to os.environ, for rclpy inside the test process). `kill_and_clean_shm`
+SIGKILLs a process and removes the Fast DDS shared-memory files it leaves behind.
+This module imports no rclpy, so collection never needs ROS.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import sys
+from pathlib import Path
+
+import pytest
+
+DOMAIN_IDS = range(40, 60)
+PYTHON = "/tmp/v/bin/python" if Path("/tmp/v/bin/python").exists() else sys.executable
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: long-running test (the full-length variants)")
+
+
+@pytest.fixture(scope="session")
+def ros_domain_id():
+    for did in DOMAIN_IDS:
+        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        try:
+            yield did
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+        return
+    pytest.skip("no free ROS_DOMAIN_ID in 40-59")
+
+
+@pytest.fixture(scope="session")
+def ros_env(ros_domain_id):
+    env = {
+        "ROS_DOMAIN_ID": str(ros_domain_id),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "AMENT_PREFIX_PATH": os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent),
+        "PYTHONUNBUFFERED": "1",
+    }
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    yield dict(os.environ)
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+def shm_files(pid: int) -> set[str]:
+    """The Fast DDS files in /dev/shm (segments, port segments, their semaphores) a process maps."""
+    out = set()
+    try:
+        maps = Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return out
+    for line in maps.splitlines():
+        parts = line.split()
+        if len(parts) >= 6 and parts[-1].startswith("/dev/shm/") and "fastrtps" in parts[-1]:
+            out.add(parts[-1])
+    try:
+        for fd in Path(f"/proc/{pid}/fd").iterdir():
+            try:
+                target = os.readlink(fd)
+            except OSError:
+                continue
+            if target.startswith("/dev/shm/") and "fastrtps" in target:
+                out.add(target)
+    except OSError:
+        pass
+    return out
+
+
+def _in_use(paths: set[str]) -> set[str]:
+    used = set()
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            used |= shm_files(int(proc.name)) & paths
+    return used
+
+
+_LEFT_BY_KILLED: set[str] = set()
+
+
+def clean_shm() -> None:
+    """Remove the files left by killed processes that no live process maps any more."""
+    files = {f for f in _LEFT_BY_KILLED if os.path.exists(f)}
+    for f in files - _in_use(files):
+        try:
+            os.unlink(f)
+        except OSError:
+            pass
+    _LEFT_BY_KILLED.intersection_update({f for f in files if os.path.exists(f)})
+
+
+def kill_and_clean_shm(proc) -> None:
+    """SIGKILL a subprocess.Popen and remove the Fast DDS shared-memory files it had mapped
+    (segments, their `_el` lock files, port segments and semaphores) once no live process
+    maps them; what peers still map is removed by `clean_shm` at the end of the test."""
+    files = shm_files(proc.pid)
+    for f in list(files):
+        base = os.path.basename(f)
+        if not f.endswith("_el") and not base.startswith("sem."):
+            files.add(f + "_el")
+        if base.startswith("fastrtps_port") and not f.endswith("_el"):
+            files.add(f"/dev/shm/sem.{base}_mutex")
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=10)
+    _LEFT_BY_KILLED.update(files)
+    clean_shm()
+
+
+@pytest.fixture(autouse=True)
+def _clean_shm_after_test():
+    yield
+    if _LEFT_BY_KILLED:
+        clean_shm()
+
+
+@pytest.fixture
+def kill_shm():
+    return kill_and_clean_shm
+
+
+# ----------------------------------------------------------------------------- runtime nodes
+# The plant / disturbance / controller tests: every test claims its own ROS_DOMAIN_ID in 60-89
+# (flock, released at teardown), starts the nodes as separate process groups and kills what is
+# left of them at teardown, removing the shared-memory segments of killed processes.
+NODE_DOMAIN_IDS = range(60, 90)
+NODE_MODULES = {"plant": "fowt_sim.plant_node", "disturbance": "fowt_sim.disturbance_node",
+                "controller": "fowt_control.controller_node"}
+
+
+@pytest.fixture
+def node_domain():
+    """(domain id, environment for child processes), one free id per test."""
+    for did in NODE_DOMAIN_IDS:
+        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent),
+                   PYTHONUNBUFFERED="1")
+        saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # for rclpy in this process
+        try:
+            yield did, env
+        finally:
+            if saved is None:
+                os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+            else:
+                os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+        return
+    pytest.skip("no free ROS_DOMAIN_ID in 60-89")
+
+
+class NodeProcesses:
+    """Start FOWT nodes (`python -m module --ros-args -p k:=v ...`) and clean them up."""
+
+    def __init__(self, env: dict, log_dir: Path):
+        self.env, self.log_dir, self.procs = env, log_dir, []
+
+    def start(self, node: str, **params):
+        import subprocess
+
+        args = [PYTHON, "-m", NODE_MODULES[node], "--ros-args"]
+        for key, value in params.items():
+            text = ("true" if value else "false") if isinstance(value, bool) else str(value)
+            args += ["-p", f"{key}:={text}"]
+        log = open(self.log_dir / f"{node}_{len(self.procs)}.log", "w+")
+        proc = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        proc.log = log
+        self.procs.append(proc)
+        return proc
+
+    def output(self, proc) -> str:
+        proc.log.flush()
+        proc.log.seek(0)
+        return proc.log.read()
+
+    def kill(self, proc) -> None:
+        """SIGKILL the node (its process group) and remove its shared-memory files."""
+        kill_and_clean_shm(proc)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+    def stop(self, proc, timeout: float = 10.0) -> int:
+        """SIGTERM, then SIGKILL if it does not exit in `timeout`; the exit code."""
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            try:
+                proc.wait(timeout=timeout)
+            except Exception:
+                self.kill(proc)
+        return proc.returncode
+
+    def close(self) -> None:
+        for proc in self.procs:
+            if proc.poll() is None:
+                self.stop(proc, timeout=5.0)
+            proc.log.close()
+
+
+@pytest.fixture
+def nodes(node_domain, tmp_path):
+    procs = NodeProcesses(node_domain[1], tmp_path)
+    yield procs
+    procs.close()
+
+
+@pytest.fixture
+def probe(node_domain):
+    """An rclpy node in this process on the test's domain (its own context), spun in a thread."""
+    p = Probe(node_domain[0])
+    yield p
+    p.close()
+
+
+class Probe:
+    """The test's own view of the graph: records plant outputs (pitch by stamp), joint
+    states and /diagnostics with receive times, publishes commands, sets parameters.
+    rclpy is imported here, not at module import."""
+
+    def __init__(self, domain_id: int):
+        import threading
+        import time
+
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.experimental import EventsExecutor
+        from rclpy.qos import HistoryPolicy, QoSProfile
+        from sensor_msgs.msg import JointState
+
+        from fowt_msgs_py import convert, topics
+
+        self.convert, self.topics, self.time = convert, topics, time
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("probe", context=self.context)
+        self.lock = threading.Lock()
+        self.pitch: dict[int, float] = {}          # stamp ns -> pitch deg
+        self.received: list[tuple[int, float]] = []  # (stamp ns, time.time() at receipt)
+        self.joints: list = []
+        # (Subscriptions are all made here: the EventsExecutor does not pick up ones added later.)
+        self.diagnostics: dict[str, list[tuple[float, dict]]] = {}
+        deep = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000)   # a test must not drop samples
+        self.node.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose, deep)
+        self.node.create_subscription(JointState, topics.ROTOR_JOINTS.name, self._on_joints, deep)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self._on_diag, 100)
+        self.commands: list = []                   # (stamp ns, message) of /fowt/cmd/actuators
+        self.node.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command, deep)
+        self.cmd_pub = self.node.create_publisher(JointState, topics.ACTUATOR_CMD.name,
+                                                  topics.qos_profile(topics.ACTUATOR_CMD))
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._running = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self._running:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _on_pose(self, msg):
+        o = msg.pose.orientation
+        pitch = self.convert.euler_from_quaternion(o.x, o.y, o.z, o.w)[1] * 180.0 / 3.141592653589793
+        stamp = self.convert.ns_from_stamp(msg.header.stamp)
+        now = self.time.time()
+        with self.lock:
+            self.pitch[stamp] = pitch
+            self.received.append((stamp, now))
+
+    def _on_joints(self, msg):
+        with self.lock:
+            self.joints.append((self.convert.ns_from_stamp(msg.header.stamp), list(msg.position),
+                                list(msg.velocity), list(msg.effort)))
+
+    def _on_command(self, msg):
+        with self.lock:
+            self.commands.append((self.convert.ns_from_stamp(msg.header.stamp), msg))
+
+    def _on_diag(self, msg):
+        now = self.time.time()
+        with self.lock:
+            for status in msg.status:
+                self.diagnostics.setdefault(status.name, []).append(
+                    (now, {kv.key: kv.value for kv in status.values}))
+
+    def last_diagnostics(self, name: str = "fowt plant") -> dict:
+        with self.lock:
+            entries = self.diagnostics.get(name, [])
+            return dict(entries[-1][1]) if entries else {}
+
+    def wait_for(self, predicate, timeout: float, poll: float = 0.05) -> bool:
+        end = self.time.monotonic() + timeout
+        while self.time.monotonic() < end:
+            if predicate():
+                return True
+            self.time.sleep(poll)
+        return bool(predicate())
+
+    def pose_count(self) -> int:
+        with self.lock:
+            return len(self.received)
+
+    def send_command(self, names, position, effort, stamp_ns: int | None = None):
+        from sensor_msgs.msg import JointState
+
+        msg = JointState(name=list(names), position=list(position), effort=list(effort))
+        msg.header.stamp = self.convert.stamp_from_ns(time_ns() if stamp_ns is None else stamp_ns)
+        self.cmd_pub.publish(msg)
+
+    def set_parameters(self, node_name: str, **values):
+        """SetParametersResult list from the node's set_parameters service (via rclpy's client)."""
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+
+        client = AsyncParameterClient(self.node, node_name)
+        if not client.wait_for_services(timeout_sec=10.0):
+            raise TimeoutError(f"{node_name}: no parameter services")
+        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        end = self.time.monotonic() + 10.0
+        while not future.done() and self.time.monotonic() < end:
+            self.time.sleep(0.01)
+        if not future.done():
+            raise TimeoutError(f"{node_name}: set_parameters did not answer")
+        return future.result().results
+
+    def close(self):
+        import rclpy
+
+        self._running = False
+        self.thread.join(timeout=2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def time_ns() -> int:
+    import time
+
+    return time.time_ns()
