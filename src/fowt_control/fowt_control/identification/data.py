@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
@@ -63,11 +64,16 @@ class Series:
                 from None
 
     def rate(self, name: str) -> np.ndarray:
-        """Time derivative of a column: the recorded rate if there is one, else central differences."""
+        """Time derivative of a column: the recorded rate if there is one, else a local cubic
+        fit over 0.5 s (Savitzky-Golay): a central difference of a noisy 100 Hz record would
+        turn 1% position noise into a velocity error as large as the motion itself."""
         recorded = RATE_OF.get(name) if name != "wave_elevation" else "wave_elevation_rate"
         if recorded in self.columns and np.all(np.isfinite(self.columns[recorded])):
             return self.columns[recorded]
-        return np.gradient(self.columns[name], self.time)
+        window = max(5, 2 * int(round(0.25 / self.dt)) + 1)
+        if window > len(self) or window <= 3:
+            return np.gradient(self.columns[name], self.time)
+        return savgol_filter(self.columns[name], window, 3, deriv=1, delta=self.dt)
 
     def index(self, t: float) -> int:
         """Index of the first sample at or after t (within half a step)."""
@@ -82,7 +88,8 @@ class Series:
         if not t1 > t0:
             raise DataError(f"{label} {t0:g}:{t1:g}: end must be after start")
         if t0 < lo - 1e-9 or t1 > hi + 1e-6:
-            raise DataError(f"{label} {t0:g}:{t1:g} s is outside the data ({lo:g} to {hi:g} s, {self.source})")
+            raise DataError(f"{label} {t0:g}:{t1:g} s is outside the data ({lo:g} to {hi:g} s, "
+                            f"{self.source})")
         if self.index(t1) - self.index(t0) < 20:
             raise DataError(f"{label} {t0:g}:{t1:g} s holds fewer than 20 samples at dt {self.dt:g} s")
         return float(t0), float(t1)
@@ -148,7 +155,10 @@ def load_series(source, wave_heading: float | None = None) -> Series:
         cols = source.columns()
         for name in ("surge", "sway", "heave", "roll", "pitch", "yaw"):
             cols[f"{name}_rate"] = np.asarray(source[f"{name}_rate"])
-        cols["rotor_acceleration"] = np.asarray(source["rotor_acceleration"])
+        # The rotor's velocity-level output (its name in RESULT_NAMES ends in "acceleration").
+        accel = [n for n in source.output_names if n.startswith("rotor") and "acceleration" in n]
+        if accel:
+            cols["rotor_acceleration"] = np.asarray(source[accel[0]])
         heading = wave_heading if wave_heading is not None else float(np.median(source["wave_heading"]))
         return from_columns(cols, "simulation", heading)
     path = Path(source)

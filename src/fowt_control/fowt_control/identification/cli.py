@@ -1,0 +1,86 @@
+"""`fowt identify RUN --train 0:600 --validate 600:1200 --out identified.yaml ...`"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from fowt_sim.params import ParameterError
+from fowt_sim.schema import DOFS
+
+from .arx import IdentificationError
+from .core import identify
+from .data import DataError, parse_window
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="fowt identify",
+        description="Identify Eqs. (26)-(32) from a run (ARX as in the paper, optionally refined by "
+                    "output error with a wave lag) and write a parameter file the plant loads.")
+    p.add_argument("run", help="run: .mcap (file or split directory), OpenFAST .out, .csv or .npz")
+    p.add_argument("--train", default="0:600", help="training window START:END [s] (default 0:600)")
+    p.add_argument("--validate", default="600:1200",
+                   help="validation window START:END [s] (default 600:1200)")
+    p.add_argument("--out", required=True, help="parameter file to write (YAML)")
+    p.add_argument("--method", choices=("arx", "oe", "both"), default="arx",
+                   help="arx: the paper's; oe/both: ARX then output-error refinement with a wave "
+                        "lag, both reported, OE kept where it validates better (default arx)")
+    p.add_argument("--prior", default=None,
+                   help="parameter file for the values not identified (default: the bundled one)")
+    p.add_argument("--dt-id", type=float, default=0.1,
+                   help="ARX sample time after decimation [s] (default 0.1)")
+    p.add_argument("--dofs", default=",".join(DOFS),
+                   help=f"equations to identify, comma separated (default all: {','.join(DOFS)})")
+    p.add_argument("--extra-terms", default="",
+                   help="coefficients to identify although the prior has them at 0, e.g. Th_theta_ydot")
+    p.add_argument("--no-lag", action="store_true", help="OE without the wave-excitation lag")
+    p.add_argument("--heading", type=float, default=None,
+                   help="wave heading [deg] if the run does not record it (default: the prior's)")
+    p.add_argument("--plots", metavar="DIR", help="write Figs. 6-8-style PNGs here")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    return p
+
+
+def identify_main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.dt_id <= 0:
+            raise DataError(f"--dt-id {args.dt_id}: must be > 0 s")
+        res = identify(
+            args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
+            method=args.method, prior=args.prior, dt_id=args.dt_id,
+            dofs=tuple(d for d in args.dofs.split(",") if d),
+            extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
+            fit_lag=not args.no_lag, heading=args.heading)
+        res.save(args.out)
+        plots = res.plot(args.plots) if args.plots else []
+    except (DataError, IdentificationError, ParameterError, OSError) as exc:
+        print(f"fowt identify: error: {exc}", file=sys.stderr)
+        return 2
+    for note in res.notes:
+        print(f"fowt identify: note: {note}", file=sys.stderr)
+    for dof, eqs in res.equations["arx"].items():
+        for note in eqs.notes:
+            if note not in res.notes:
+                print(f"fowt identify: {dof}: {note}", file=sys.stderr)
+    if args.json:
+        out = res.to_dict()
+        out["out"], out["plots"] = args.out, plots
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"identified {len(res.chosen)} equations from {res.series.source} in "
+              f"{res.timings['total']:.2f} s (ARX {res.timings['arx']:.2f} s, OE {res.timings['oe']:.2f} s)")
+        print("\nCoefficients (Eqs. 26-35):")
+        print(res.coefficient_table())
+        print("\nValidation:")
+        print(res.fit_table())
+        print(f"\nwrote {args.out}")
+        for path in plots:
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(identify_main())

@@ -1,0 +1,319 @@
+"""identify(): from a run to a parameter file, equation by equation (section 5.3).
+
+For each of Eqs. (26)-(32): the output is the DoF, the signals are those its TERMS name
+(effective wave with the Eq. (25) projection, wind, actuators, the other DoFs' measured
+positions/velocities); ARX (the paper's method) and optionally the output-error refinement
+with a wave lag. Which terms are identified: the DoF's own D and K, every term that is
+nonzero in the prior file (the paper's structure: a term the paper dropped stays 0) and any
+`extra_terms`; a term whose signal is not excited in the training window (steady wind in
+the OpenFAST reference run) keeps the prior value and is reported as kept.
+
+The equations are identified independently, driven by the measured coupling signals, then
+assembled into one parameter file (the prior's values for everything not identified) and
+the whole coupled model is re-simulated on the validation window with fowt_sim.simulate.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from fowt_sim.params import ModelParams, load_params
+from fowt_sim.schema import DOF_UNITS, DOFS
+
+from .arx import IdentificationError, arx
+from .data import DataError, Series, load_series
+from .equations import (
+    WAVE_DRIVEN,
+    EquationModel,
+    Signal,
+    equation_signals,
+    fit_percent,
+    op_value,
+    output_values,
+    own_terms,
+    rmse,
+    signal_values,
+    simulate_equation,
+)
+from .oe import oe
+
+CONST = Signal("const", None, "c")
+METHODS = ("arx", "oe", "both")
+
+
+@dataclass
+class EquationResult:
+    """One equation identified by one method, with its fits (validation: simulation)."""
+
+    dof: str
+    method: str                       # "arx", "oe", or "prior" (could not be identified)
+    model: EquationModel              # every coefficient of the equation (kept ones included)
+    identified: list[str]
+    kept: dict[str, str]              # term -> why it kept the prior value
+    ts: float
+    fit_train: float
+    fit_validate: float
+    rmse_validate: float
+    time_s: float
+    notes: list[str] = field(default_factory=list)
+    y_validate: np.ndarray | None = None
+    y_hat_validate: np.ndarray | None = None
+
+
+@dataclass
+class IdentificationResult:
+    series: Series
+    train: tuple[float, float]
+    validate: tuple[float, float]
+    prior: ModelParams
+    heading: float
+    methods: tuple[str, ...]
+    equations: dict[str, dict[str, EquationResult]]   # method -> dof -> result
+    chosen: dict[str, EquationResult]                  # per dof: the final equation
+    params: dict[str, ModelParams]                     # method -> file content ("final" too)
+    coupled: dict[str, dict]                           # method -> ValidationResult (coupled)
+    timings: dict[str, float]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def final(self) -> ModelParams:
+        return self.params["final"]
+
+    def final_method_label(self) -> str:
+        return "/".join(sorted({r.method.upper() for r in self.chosen.values()}))
+
+    def fits(self, method: str) -> dict[str, float]:
+        return {d: r.fit_validate for d, r in self.equations[method].items()}
+
+    def coefficient_table(self) -> str:
+        from .report import coefficient_table
+
+        return coefficient_table(self)
+
+    def fit_table(self) -> str:
+        from .report import fit_table
+
+        return fit_table(self)
+
+    def to_dict(self) -> dict:
+        from .report import result_dict
+
+        return result_dict(self)
+
+    def plot(self, directory) -> list[str]:
+        from .report import plot_result
+
+        return plot_result(self, directory)
+
+    def save(self, path, header: str = "") -> None:
+        from .report import save_identified
+
+        save_identified(self, path, header)
+
+
+def _excited(u: np.ndarray) -> bool:
+    scale = max(1.0, float(np.max(np.abs(u))))
+    return float(np.std(u)) > 1e-9 * scale
+
+
+def _structure(dof: str, prior: ModelParams, extra_terms, U_train, signals):
+    """(free terms, known term values, kept reasons) for one equation."""
+    coefs = prior.coefficients[dof]
+    own = own_terms(dof)
+    free = {n for n, v in coefs.items() if v != 0.0 and n not in own}
+    free |= {t for t in extra_terms if t in coefs}
+    kept: dict[str, str] = {}
+    for j, sig in enumerate(signals):
+        if sig.name == "const":
+            continue
+        if not _excited(U_train[:, j]):
+            if sig.name == "wave" and dof in WAVE_DRIVEN:
+                raise DataError(
+                    f"{dof}: too little excitation: its effective wave (Eq. 25) does not vary in the "
+                    "training window, and the wave drives this DoF (identify others with --dofs)")
+            for t in sig.terms:
+                if t in free:
+                    free.discard(t)
+                    kept[t] = f"{sig.name} not excited in the training window"
+    return free, kept
+
+
+def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str = "arx",
+             prior=None, dt_id: float = 0.1, dofs=DOFS, extra_terms=(), fit_lag: bool = True,
+             lag_max: float = 4.0, lag_tolerance: float = 0.1, heading: float | None = None,
+             coupled: bool = True, max_rel_stderr: float = 0.5) -> IdentificationResult:
+    """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s."""
+    if method not in METHODS:
+        raise DataError(f"--method {method!r}: use arx, oe or both")
+    t_start = time.perf_counter()
+    series = load_series(source)
+    prior = prior if isinstance(prior, ModelParams) else load_params(prior)
+    train = series.check_window(tuple(train), "--train")
+    validate = series.check_window(tuple(validate), "--validate")
+    unknown = [d for d in dofs if d not in DOFS]
+    if unknown:
+        raise DataError(f"--dofs: unknown DoF {unknown[0]!r} (use {', '.join(DOFS)})")
+    if heading is None:
+        heading = series.wave_heading if series.wave_heading is not None else \
+            prior.operating_point["wave_heading"]
+    methods = ("arx",) if method == "arx" else ("arx", "oe")
+    equations: dict[str, dict[str, EquationResult]] = {m: {} for m in methods}
+    notes: list[str] = []
+    timings = {"load": time.perf_counter() - t_start, "arx": 0.0, "oe": 0.0}
+    it0, it1 = series.index(train[0]), series.index(train[1])
+    iv0, iv1 = series.index(validate[0]), series.index(validate[1])
+
+    for dof in dofs:
+        signals = equation_signals(dof) + (CONST,)
+
+        def inputs(lag, dof=dof, signals=signals):
+            return np.column_stack([signal_values(series, dof, s.name, prior, heading, lag)
+                                    for s in signals])
+
+        U = inputs(0.0)
+        q, qdot = output_values(series, dof, prior)
+        if not _excited(q[it0:it1]):
+            raise DataError(f"{dof}: too little excitation: the output does not vary in the training "
+                            "window")
+        free, kept = _structure(dof, prior, extra_terms, U[it0:it1], signals)
+        free.add("c")
+        known = {t: prior.coefficients[dof][t] for t in kept}
+        own = own_terms(dof)
+        base = dict(prior.coefficients[dof])
+
+        def evaluate(model: EquationModel, dof=dof, signals=signals, q=q, qdot=qdot, inputs=inputs):
+            Ul = inputs(model.wave_lag)[:, :-1]
+            yt = simulate_equation(model, Ul[it0:it1], signals[:-1], series.dt, q[it0], qdot[it0])
+            yv = simulate_equation(model, Ul[iv0:iv1], signals[:-1], series.dt, q[iv0], qdot[iv0])
+            return fit_percent(q[it0:it1], yt), yv
+
+        # ARX, the paper's method.
+        t0 = time.perf_counter()
+        arx_notes: list[str] = []
+        try:
+            res = arx(q[it0:it1], U[it0:it1], signals, free, known, series.dt, dt_id, dof)
+            worst = {k: v for k, v in res.rel_stderr.items() if k in ("D", "K")}
+            if max(worst.values()) > max_rel_stderr:
+                name = own[0] if worst["D"] >= worst["K"] else own[1]
+                raise DataError(
+                    f"{dof}: too little excitation to identify {name} (relative standard error "
+                    f"{max(worst.values()):.0%} > {max_rel_stderr:.0%}); use a longer or richer "
+                    "training window")
+            coefs = dict(base)
+            coefs.update({k: v for k, v in res.values.items() if k != "c"})
+            coefs[own[0]], coefs[own[1]] = res.D, res.K
+            arx_model = EquationModel(dof, coefs, const=res.values.get("c", 0.0))
+            arx_method, ts = "arx", res.ts
+        except IdentificationError as exc:
+            arx_notes.append(f"ARX failed ({exc}); the prior's values are kept")
+            arx_model = EquationModel(dof, dict(base), const=_prior_const(prior, dof))
+            arx_method, ts = "prior", dt_id
+        fit_t, yv = evaluate(arx_model)
+        dt_arx = time.perf_counter() - t0
+        timings["arx"] += dt_arx
+        identified = sorted((free - {"c"}) | set(own)) if arx_method == "arx" else []
+        equations["arx"][dof] = EquationResult(
+            dof, arx_method, arx_model, identified, kept, ts, fit_t, fit_percent(q[iv0:iv1], yv),
+            rmse(q[iv0:iv1], yv), dt_arx, arx_notes, q[iv0:iv1] + op_value(prior, dof),
+            yv + op_value(prior, dof))
+
+        if "oe" in methods:
+            t0 = time.perf_counter()
+            # Start from ARX, or from the prior where ARX simulates worse on the training
+            # window (equation-error ARX is biased by measurement noise).
+            prior_model = EquationModel(dof, dict(base), const=0.0)
+            start = arx_model if equations["arx"][dof].fit_train >= evaluate(prior_model)[0] \
+                else prior_model
+            do_lag = fit_lag and any(s.name == "wave" and (set(s.terms) & free) for s in signals)
+            # OE simulates at no finer than 0.05 s: inputs block-averaged (the ZOH-consistent
+            # decimation, as for ARX), output sampled; 20 Hz resolves every pole here.
+            k = max(1, int(round(0.05 / series.dt)))
+            n_oe = (it1 - it0) // k
+
+            def oe_inputs(lag, inputs=inputs, k=k, n_oe=n_oe):
+                Ul = inputs(lag)[it0:it0 + n_oe * k, :-1]
+                return Ul.reshape(n_oe, k, -1).mean(axis=1)
+
+            r = oe(start, signals[:-1], sorted(free - {"c"}), oe_inputs, q[it0:it0 + n_oe * k:k],
+                   qdot[it0], series.dt * k, do_lag, lag_max=lag_max, lag_tolerance=lag_tolerance,
+                   decimate=max(1, int(round(0.1 / (series.dt * k)))))
+            fit_t, yv = evaluate(r.model)
+            dt_oe = time.perf_counter() - t0
+            timings["oe"] += dt_oe
+            oe_notes = [] if r.success else [f"least_squares: {r.message}"]
+            equations["oe"][dof] = EquationResult(
+                dof, "oe", r.model, sorted((free - {"c"}) | set(own)), kept, series.dt, fit_t,
+                fit_percent(q[iv0:iv1], yv), rmse(q[iv0:iv1], yv), dt_oe, oe_notes,
+                q[iv0:iv1] + op_value(prior, dof), yv + op_value(prior, dof))
+
+    chosen = {}
+    for dof in dofs:
+        a = equations["arx"][dof]
+        if "oe" in methods:
+            o = equations["oe"][dof]
+            if o.fit_validate >= a.fit_validate or not np.isfinite(a.fit_validate):
+                chosen[dof] = o
+            else:
+                note = (f"{dof}: OE validation fit {o.fit_validate:.1f}% is below ARX's "
+                        f"{a.fit_validate:.1f}%: the ARX equation is kept")
+                a.notes.append(note)
+                notes.append(note)
+                chosen[dof] = a
+        else:
+            chosen[dof] = a
+
+    params = {m: assemble(prior, {d: equations[m][d] for d in dofs}) for m in methods}
+    params["final"] = assemble(prior, chosen)
+    coupled_results = {}
+    if coupled:
+        from ..validation import validate as validate_model
+
+        t0 = time.perf_counter()
+        for m in list(methods) + ["final"]:
+            coupled_results[m] = validate_model(params[m], series, validate[0], validate[1])
+        timings["coupled"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - t_start
+    return IdentificationResult(series, train, validate, prior, heading, methods, equations, chosen,
+                                params, coupled_results, timings, notes)
+
+
+def _prior_const(prior: ModelParams, dof: str) -> float:
+    return 0.0
+
+
+def assemble(prior: ModelParams, results: dict[str, EquationResult]) -> ModelParams:
+    """A parameter file: the prior with the identified equations, wave lags and equilibrium.
+
+    Each equation's offset c moves its rest point: K q + c + (pos couplings) = 0 at the
+    operating-point inputs. The rest points of all DoFs are solved together (the pos:
+    couplings link them) and written as the file's operating_point offsets, so the plant,
+    which works in deviations from that point, starts at the data's equilibrium.
+    """
+    new = prior.copy()
+    for dof, r in results.items():
+        new.coefficients[dof] = {k: float(v) for k, v in r.model.coefficients.items()}
+        new.wave_lag[dof] = float(r.model.wave_lag)
+    # Rest point: for each DoF i, K_i q_i + sum_j P_ij q_j + c_i = 0 (P: pos couplings).
+    n = len(DOFS)
+    M = np.zeros((n, n))
+    c = np.zeros(n)
+    from fowt_sim.schema import TERMS
+
+    for i, dof in enumerate(DOFS):
+        for term in TERMS[dof]:
+            kind, _, other = term.source.partition(":")
+            if kind == "pos":
+                M[i, DOFS.index(other)] += new.coefficients[dof][term.name]
+        if dof in results:
+            c[i] = results[dof].model.const
+    if np.any(c):
+        shift = np.linalg.solve(M, -c)
+        for i, dof in enumerate(DOFS):
+            key = "rotor_speed" if dof == "rotor" else dof
+            new.operating_point[key] = float(prior.operating_point[key] + shift[i])
+    return new
+
+
+__all__ = ["identify", "IdentificationResult", "EquationResult", "assemble", "DOF_UNITS"]

@@ -1,0 +1,128 @@
+"""Round trip: simulate the default model with the Fig. 4 excitation, identify, compare.
+
+The reference values are the coefficients of the default file (the paper's Eqs. (33)-(35)
+for roll, pitch, yaw; the derived NREL values for surge, sway, heave, rotor), i.e. the
+physics that generated the data, not anything the identification computes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fowt_control.identification import DataError, identify
+from fowt_control.identification.cli import identify_main
+from fowt_sim.params import load_params
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import CSV_COLUMNS, simulate
+
+DT, N = 0.01, 120_000          # 1200 s at 100 Hz
+# Dominant coefficients of every equation and the tolerance each must be recovered within.
+# 5% is the issue's bound; the rotor's fast generator-current pole (2 rad/s) at the 0.1 s
+# identification step carries the largest ZOH-averaging error (about 1.5%).
+DOMINANT = {
+    "surge": {"D_x": 0.05, "K_x": 0.05, "Fh_dx": 0.05, "Fa_vx": 0.05},
+    "sway": {"D_y": 0.05, "K_y": 0.05, "Fh_dy": 0.05},
+    "heave": {"D_z": 0.05, "K_z": 0.05, "Fh_dz": 0.05, "Fh_kz": 0.05},
+    "roll": {"D_theta": 0.05, "K_theta": 0.05, "Th_dtheta": 0.05},
+    "pitch": {"D_phi": 0.05, "K_phi": 0.05, "Fd_phi": 0.05, "Fk_phi": 0.05, "Ta_phi_v": 0.05,
+              "Ta_dphi": 0.05, "Ta_kphi": 0.05},
+    "yaw": {"D_psi": 0.05, "K_psi": 0.05, "Fd_psi": 0.05, "Fk_psi": 0.05, "G_psi_phidot": 0.05,
+            "C_psi_wdot": 0.05},
+    "rotor": {"L_w": 0.05, "D_w": 0.05, "Ta_v": 0.05, "Ta_w_phidot": 0.05, "T_kbeta": 0.05,
+              "T_e": 0.05},
+}
+
+
+@pytest.fixture(scope="module")
+def default():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def run(default):
+    cfg = ScenarioConfig(excitation="chirp", wind_steps=((300.0, 1.0), (700.0, -1.5), (1000.0, 0.5)),
+                         seed=1)
+    return simulate(default, Scenario(cfg, default).inputs(N, DT), apply_limits=False)
+
+
+@pytest.fixture(scope="module")
+def identified(run, default):
+    return identify(run, (0, 600), (600, 1200), method="arx", prior=default)
+
+
+def test_round_trip_coefficients(identified, default):
+    for dof, tolerances in DOMINANT.items():
+        got = identified.equations["arx"][dof].model.coefficients
+        for name, tol in tolerances.items():
+            true = default.coefficients[dof][name]
+            assert got[name] == pytest.approx(true, rel=tol), f"{dof}.{name}: {got[name]} vs {true}"
+
+
+def test_round_trip_fits_and_resimulation(identified, tmp_path):
+    for dof, eq in identified.equations["arx"].items():
+        assert eq.method == "arx"
+        assert eq.fit_validate >= 90.0, (dof, eq.fit_validate)
+    # The written file, loaded as the plant loads it, reproduces the validation window.
+    path = tmp_path / "identified.yaml"
+    identified.save(path)
+    params = load_params(path)
+    from fowt_control.validation import validate
+
+    coupled = validate(params, identified.series, 600.0, 1200.0)
+    for dof, eq in identified.equations["arx"].items():
+        key = "rotor_speed" if dof == "rotor" else dof
+        assert coupled.fits[key].fit >= 90.0, (dof, coupled.fits[key].fit)
+        # same fit within a couple of points as each equation alone (or better: the coupled
+        # model's own couplings are noise-free where the measured ones are differentiated)
+        assert coupled.fits[key].fit >= eq.fit_validate - 2.0, (dof, coupled.fits[key].fit)
+    assert params.validation["train_s"] == [0.0, 600.0]
+
+
+def test_measurement_noise_degrades_gracefully(run, default):
+    """White noise of 2% of each output's std on every measured DoF. Equation-error ARX is
+    biased by noise on the output (the 2nd difference of y at a 0.1 s step is ~1% of y), so
+    noisy data are identified at --dt-id 0.5 s: against the noisy record the validation fit
+    drops by at most 5 points from its noise-free value (measured: 2-4), the coefficients stay within 5%."""
+    rng = np.random.default_rng(7)
+    cols = run.columns()
+    noisy = dict(cols)
+    for name in CSV_COLUMNS[1:8]:
+        noisy[name] = cols[name] + 0.02 * np.std(cols[name]) * rng.standard_normal(N)
+    kwargs = dict(method="arx", prior=default, dofs=("heave", "roll", "pitch", "rotor"),
+                  coupled=False, dt_id=0.5)
+    clean = identify(cols, (0, 600), (600, 1200), **kwargs)
+    res = identify(noisy, (0, 600), (600, 1200), **kwargs)
+    for dof, eq in res.equations["arx"].items():
+        drop = clean.equations["arx"][dof].fit_validate - eq.fit_validate
+        assert drop <= 5.0, (dof, drop)
+        assert eq.fit_validate >= 93.0, (dof, eq.fit_validate)
+    for dof, name in (("pitch", "K_phi"), ("pitch", "Fd_phi"), ("roll", "K_theta"),
+                      ("roll", "Th_dtheta"), ("heave", "K_z")):
+        assert res.equations["arx"][dof].model.coefficients[name] == pytest.approx(
+            default.coefficients[dof][name], rel=0.05), name
+
+
+def test_too_little_excitation(default):
+    t = np.arange(20000) * DT
+    flat = {"time": t, **{c: np.zeros_like(t) for c in CSV_COLUMNS[1:]}}
+    flat.update(wind_speed=np.full_like(t, 14.0), blade_pitch=np.full_like(t, 8.0),
+                generator_torque=np.full_like(t, 43.09), rotor_speed=np.full_like(t, 12.1))
+    flat["pitch"] = 0.1 * np.sin(0.5 * t)        # moves, but nothing that drives it does
+    with pytest.raises(DataError, match="too little excitation"):
+        identify(flat, (0, 100), (100, 200), dofs=("pitch",), prior=default)
+
+
+def test_cli_csv_round_trip_and_errors(run, tmp_path, capsys):
+    csv = tmp_path / "run.csv"
+    run.save(csv)
+    out = tmp_path / "id.yaml"
+    assert identify_main([str(csv), "--train", "0:600", "--validate", "600:1200", "--out", str(out),
+                          "--dofs", "pitch,roll", "--json"]) == 0
+    params = load_params(out)
+    assert params.coefficients["pitch"]["K_phi"] == pytest.approx(-0.2678, rel=0.02)
+    capsys.readouterr()
+    assert identify_main([str(csv), "--train", "0:600", "--validate", "600:1500",
+                          "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "outside the data" in err[0] and "Traceback" not in err[0]
+    assert identify_main([str(tmp_path / "missing.out"), "--out", str(out)]) == 2

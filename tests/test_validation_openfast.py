@@ -1,0 +1,103 @@
+"""Fidelity against the real OpenFAST reference run (issue 6): identify and validate.
+
+Train 200-700 s, validate 700-1200 s. The numbers compared against are the paper's Eqs.
+(33)-(34) and the thresholds of the issue; skipped when the reference run is absent.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from fowt_control.identification import identify
+from fowt_control.validation import validate, validate_main
+from fowt_sim.params import load_params
+
+ROOT = Path(__file__).resolve().parents[1]
+CANDIDATES = [Path("/work/shared/reference/openfast_itibarge"),
+              ROOT.parent / "shared" / "reference" / "openfast_itibarge"]
+REF_DIR = next((p for p in CANDIDATES if (p / "ITIBarge_chirp.out").exists()), None)
+pytestmark = pytest.mark.skipif(REF_DIR is None, reason="OpenFAST reference run not found in "
+                                "/work/shared/reference or ../shared/reference")
+PAPER_PITCH = {"D_phi": -0.1048, "K_phi": -0.2678, "Fd_phi": 0.4314}     # Eq. (34)
+PAPER_ROLL = {"K_theta": -0.2819, "Th_dtheta": -0.5280}                 # Eq. (33)
+
+
+@pytest.fixture(scope="module")
+def ref():
+    return REF_DIR / "ITIBarge_chirp.out"
+
+
+@pytest.fixture(scope="module")
+def res(ref):
+    return identify(ref, (200, 700), (700, 1200), method="oe",
+                    dofs=("heave", "roll", "pitch", "rotor"))
+
+
+def test_oe_validation_fits(res):
+    oe = res.equations["oe"]
+    assert oe["pitch"].fit_validate >= 85.0
+    assert oe["heave"].fit_validate >= 80.0
+    assert oe["roll"].fit_validate >= 62.0
+    # The coupled model, re-simulated with the written parameters, holds the same fits.
+    coupled = res.coupled["final"].fits
+    assert coupled["pitch"].fit >= 85.0 and coupled["heave"].fit >= 80.0 and coupled["roll"].fit >= 62.0
+
+
+def test_oe_recovers_the_papers_coefficients(res):
+    pitch = res.equations["oe"]["pitch"].model.coefficients
+    roll = res.equations["oe"]["roll"].model.coefficients
+    for name, value in PAPER_PITCH.items():
+        assert pitch[name] == pytest.approx(value, rel=0.10), name
+    for name, value in PAPER_ROLL.items():
+        assert roll[name] == pytest.approx(value, rel=0.10), name
+    # The lag is a delay (the reported elevation leads the excitation), never a lead.
+    assert all(res.equations["oe"][d].model.wave_lag >= 0 for d in res.chosen)
+
+
+def test_arx_reported_and_oe_never_worse(res):
+    arx, oe = res.equations["arx"], res.equations["oe"]
+    # The paper's plain ARX lands where plain scripts did (pitch 68%, roll 60%, heave 73%).
+    assert arx["pitch"].fit_validate == pytest.approx(68.0, abs=3.0)
+    assert arx["roll"].fit_validate == pytest.approx(60.0, abs=3.0)
+    assert arx["heave"].fit_validate == pytest.approx(73.0, abs=3.0)
+    for dof, chosen in res.chosen.items():
+        assert chosen.fit_validate >= max(arx[dof].fit_validate, oe[dof].fit_validate) - 1e-9
+    # Wind is steady in this run: its terms keep the prior's values and say so.
+    assert "Ta_phi_v" in oe["pitch"].kept
+    assert oe["pitch"].model.coefficients["Ta_phi_v"] == 0.0214
+    table = res.coefficient_table()
+    assert "ARX" in table and "OE" in table and "kept" in table
+
+
+def test_paper_model_against_openfast(ref):
+    """Eq. (34) as printed, driven by the run's inputs: pitch std within 1% of OpenFAST's
+    (issue 6), fluctuation fit about 32%, about 70% with a 0.9 s wave delay."""
+    paper = load_params("nrel5mw_itibarge.yaml")
+    res = validate(paper, ref, 200.0)
+    assert res.fits["pitch"].std_ratio == pytest.approx(1.0, abs=0.01)
+    assert res.fits["pitch"].fit_fluctuation == pytest.approx(32.0, abs=3.0)
+    lagged = paper.copy()
+    lagged.wave_lag["pitch"] = 0.9
+    assert validate(lagged, ref, 200.0).fits["pitch"].fit_fluctuation == pytest.approx(70.0, abs=3.0)
+    # The derived heave overshoots: std 1.6-1.8x the wave's where OpenFAST shows 0.9x.
+    assert res.fits["heave"].std_ratio > 1.5
+
+
+def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
+    params = load_params("nrel5mw_itibarge_openfast.yaml")
+    assert params.validation["train_s"] == [200.0, 700.0]
+    assert params.wave_lag["pitch"] > 0
+    plots = tmp_path / "plots"
+    assert validate_main([str(ref), "--params", "nrel5mw_itibarge_openfast.yaml", "--from", "700",
+                          "--plots", str(plots), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["fits"]["pitch"]["fit_percent"] >= 85.0
+    assert out["fits"]["heave"]["fit_percent"] >= 80.0
+    assert sorted(p.name for p in plots.iterdir()) == [
+        "validation_psd.png", "validation_rotational.png", "validation_rotor.png",
+        "validation_translational.png"]
+    assert validate_main([str(ref), "--params", "nrel5mw_itibarge.yaml", "--from", "1300"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "outside the data" in err[0]
