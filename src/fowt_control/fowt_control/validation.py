@@ -25,6 +25,8 @@ from fowt_sim.schema import DOF_UNITS, DOFS, STATE_NAMES
 from fowt_sim.simulate import RunInputs, simulate
 from scipy.signal import welch
 
+from fowt_control.commands.common import Parser, command
+
 from .identification.data import DataError, Series, load_series
 
 SIGNALS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -194,7 +196,7 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="fowt validate",
         description="Drive the model with a run's inputs (waves, wind, blade pitch, generator torque; "
                     "limits off) and compare every DoF and the rotor speed with the run.")
@@ -207,9 +209,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="wave heading [deg] if the run does not record it (default: the file's)")
     p.add_argument("--plots", metavar="DIR", help="write overlay and PSD PNGs here")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
     return p
 
 
+@command("fowt validate")
 def validate_main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -218,6 +222,8 @@ def validate_main(argv=None) -> int:
     except (DataError, ParameterError, ValueError, OSError) as exc:
         print(f"fowt validate: error: {exc}", file=sys.stderr)
         return 2
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
     if args.json:
         out = res.to_dict()
         out["plots"] = plots

@@ -26,9 +26,8 @@ from .schema import DOFS, STATE_NAMES
 BLOCK = 32
 
 # Output names of a result (STATE_NAMES with the rotor spelled out).
-RESULT_NAMES = tuple(
-    n.replace("rotor_rate", "rotor_acceleration").replace("rotor", "rotor_speed")
-    if n.startswith("rotor") else n for n in STATE_NAMES)
+RESULT_NAMES = tuple({"rotor_rate": "rotor_acceleration", "rotor": "rotor_speed"}.get(n, n)
+                     for n in STATE_NAMES)
 CSV_COLUMNS = ("time", "surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed",
                "wave_elevation", "wave_elevation_rate", "wind_speed", "blade_pitch",
                "generator_torque")

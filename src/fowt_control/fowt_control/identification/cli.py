@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from fowt_sim.params import ParameterError
 from fowt_sim.schema import DOFS
+
+from fowt_control.commands.common import Parser, command
 
 from .arx import IdentificationError
 from .core import identify
@@ -15,7 +18,7 @@ from .data import DataError, parse_window
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="fowt identify",
         description="Identify Eqs. (26)-(32) from a run (ARX as in the paper, optionally refined by "
                     "output error with a wave lag) and write a parameter file the plant loads.")
@@ -40,9 +43,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="wave heading [deg] if the run does not record it (default: the prior's)")
     p.add_argument("--plots", metavar="DIR", help="write Figs. 6-8-style PNGs here")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
     return p
 
 
+@command("fowt identify")
 def identify_main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -65,6 +70,8 @@ def identify_main(argv=None) -> int:
         for note in eqs.notes:
             if note not in res.notes:
                 print(f"fowt identify: {dof}: {note}", file=sys.stderr)
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
     if args.json:
         out = res.to_dict()
         out["out"], out["plots"] = args.out, plots
