@@ -38,12 +38,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from fowt_msgs_py import convert, topics
-from fowt_msgs_py.units import RPM_TO_RAD_S
+from fowt_msgs_py import convert, topics, units
 
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
 from .params import DEFAULT_PARAMS, ParameterError, load_params
@@ -53,6 +53,7 @@ from .realtime import DeadlineScheduler, TimingStats
 MODES = ("realtime", "fast", "lockstep")
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 NS = convert.NS
+FAST_DEPTH = 2000          # writer history of the outputs in fast/lockstep (see _output_qos)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -139,8 +140,11 @@ def make_executor():
 
 def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
     def spin():
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
+        try:
+            while not stop and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
+        except ExternalShutdownException:
+            pass
 
     thread = threading.Thread(target=spin, name="executor", daemon=True)
     thread.start()
@@ -162,10 +166,13 @@ def run(node_factory, name: str, argv=None) -> int:
         executor = make_executor()
         executor.add_node(node)
         spinner = spin_in_thread(executor, stop)
-        code = node.run()
-        stop.event.set()
-        spinner.join(timeout=2.0)
-        return code
+        try:
+            return node.run()
+        finally:
+            # Also on an exception: stop the executor thread before the node is destroyed, or
+            # the process hangs instead of exiting non-zero.
+            stop.event.set()
+            spinner.join(timeout=2.0)
     finally:
         if node is not None:
             node.destroy_node()
@@ -320,11 +327,11 @@ class PlantNode(Node):
 
         qos = topics.qos_profile
         self.pub_pose = self.create_publisher(PoseStamped, topics.PLATFORM_POSE.name,
-                                              qos(topics.PLATFORM_POSE))
+                                              self._output_qos(topics.PLATFORM_POSE))
         self.pub_twist = self.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name,
-                                               qos(topics.PLATFORM_TWIST))
+                                               self._output_qos(topics.PLATFORM_TWIST))
         self.pub_joints = self.create_publisher(JointState, topics.ROTOR_JOINTS.name,
-                                                qos(topics.ROTOR_JOINTS))
+                                                self._output_qos(topics.ROTOR_JOINTS))
         self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, qos(topics.CLOCK))
                           if self.mode != "realtime" else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
@@ -334,9 +341,20 @@ class PlantNode(Node):
         self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
                                  qos(topics.ACTUATOR_CMD))
         self._clock_msg = Clock()
+        self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self.get_logger().info(
             f"{self.mode} mode, dt {self.dt:g} s, control period {self.control_period:g} s, "
             f"parameters {self.model_params.source or p['params_file']}")
+
+    def _output_qos(self, topic):
+        """The topic table's QoS; faster than real time with a deeper writer history. A reliable
+        keep-last writer drops its oldest unacknowledged sample when the history is full, so a
+        reader that lags 100 samples (a recorder, a test, 1 s of real time but only tens of
+        milliseconds at 50x) would lose some. Depth is not part of QoS matching."""
+        profile = topics.qos_profile(topic)
+        if self.mode != "realtime":
+            profile.depth = max(profile.depth, FAST_DEPTH)
+        return profile
 
     # -- parameters
     def _cross_check(self, new: dict, current: dict) -> str | None:
@@ -416,6 +434,7 @@ class PlantNode(Node):
             self.t0_ns = (now_ns // grid + 2) * grid
             self.scheduler.start(time.monotonic() + (self.t0_ns - now_ns) / NS)
         n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
+        self.run_start = time.monotonic()
         next_diag = time.monotonic() + self.diag_period
         self.wall_start = None
         while not self.stop:
@@ -431,7 +450,7 @@ class PlantNode(Node):
             stamp_ns = self.t0_ns + k * self.dt_ns
             every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
             tick = k % every == 0
-            y = self.plant.outputs()
+            y = self.plant.outputs().tolist()
             self._publish(y, stamp_ns, tick)
             wave, wind = self._disturbance(k, stamp_ns)
             command = self._command(k, stamp_ns, tick, y)
@@ -451,7 +470,7 @@ class PlantNode(Node):
             pub.wait_for_all_acked(Duration(seconds=2.0))
         done = n_end is not None and self.plant.step_count >= n_end
         self.get_logger().info(f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
-                               f"({self.plant.time:g} s simulated)")
+                               f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
         return 0
 
     def _pace(self, k: int) -> None:
@@ -474,14 +493,14 @@ class PlantNode(Node):
                 self.sent_at[stamp_ns] = time.perf_counter()
                 if len(self.sent_at) > 64:
                     self.sent_at.pop(min(self.sent_at))
-        self.pub_pose.publish(convert.pose_from_outputs(y, stamp))
-        self.pub_twist.publish(convert.twist_from_outputs(y, stamp))
+        self.pub_pose.publish(convert.pose_from_outputs(y, stamp, out=self._pose_msg))
+        self.pub_twist.publish(convert.twist_from_outputs(y, stamp, out=self._twist_msg))
         beta = self.plant.beta
         rate = (beta - self.beta_prev) / self.dt
         self.beta_prev = beta
         self.pub_joints.publish(convert.joints_from_outputs(
-            y, beta, rate, self.plant.tau, self.azimuth, self.gearbox, stamp))
-        self.azimuth = math.fmod(self.azimuth + y[13] * RPM_TO_RAD_S * self.dt, 2.0 * math.pi)
+            y, beta, rate, self.plant.tau, self.azimuth, self.gearbox, stamp, out=self._joints_msg))
+        self.azimuth = math.fmod(self.azimuth + y[13] * units.RPM_TO_RAD_S * self.dt, 2.0 * math.pi)
         self._last_outputs = (y, stamp_ns)
 
     def _republish(self, stamp_ns: int) -> None:
@@ -536,8 +555,10 @@ class PlantNode(Node):
             now = time.monotonic() if self.mode == "realtime" else (stamp_ns - self.t0_ns) / NS
             with self.cond:
                 value, said = sup.current(now)
-            if said:
-                (self.get_logger().warning if sup.state == "fallback" else self.get_logger().info)(said)
+            if said and sup.state == "fallback":
+                self.get_logger().warning(said)
+            elif said:      # (rclpy refuses one call site logging at two severities)
+                self.get_logger().info(said)
             return value
         if not tick:
             return self._held
@@ -585,9 +606,14 @@ class PlantNode(Node):
         return None
 
     # -- diagnostics
+    def _rtf(self) -> float:
+        wall = time.monotonic() - getattr(self, "run_start", time.monotonic())
+        return self.plant.time / wall if wall > 0 else 0.0
+
     def _publish_diagnostics(self) -> None:
         sup = self.commands
-        values = {"mode": self.mode, "step_count": self.plant.step_count, "sim_time": self.plant.time}
+        values = {"mode": self.mode, "step_count": self.plant.step_count, "sim_time": self.plant.time,
+                  "real_time_factor": self._rtf()}
         if self.mode == "realtime":
             s = self.scheduler.summary()
             values.update({"overruns": s["overruns"],
@@ -609,7 +635,7 @@ class PlantNode(Node):
                        "limited_blade_pitch_rate": self.limited[BETA_RATE],
                        "limited_generator_torque_range": self.limited[TAU_RANGE],
                        "limited_generator_torque_rate": self.limited[TAU_RATE]})
-        finite = all(math.isfinite(v) for v in self.plant.outputs())
+        finite = all(math.isfinite(v) for v in self.plant.outputs().tolist())
         values["state_finite"] = finite
         level, message = 0, "ok"
         if sup.state == "fallback":

@@ -1,0 +1,136 @@
+"""The disturbance node: wave (elevation, rate, heading) and hub wind from the core's Scenario.
+
+realtime: one sample per `dt` on absolute wall-clock deadlines, stamped with the deadline
+(system time) and evaluated at the time since start.
+fast / lockstep: follows the plant's /clock. The disturbance does not depend on the
+plant, so on /clock t it publishes every sample up to t + `lead` not yet sent, stamped
+k*dt; the plant buffers them by stamp and never waits for this node after the start. A
+/clock value that does not advance means the plant is stuck waiting for it: the
+samples from there on are sent again (this covers samples published before discovery).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from fowt_msgs_py import convert, topics
+
+from .params import DEFAULT_PARAMS, load_params
+from .plant_node import MODES, Spec, StopFlag, declare_all, refuse, run
+from .realtime import DeadlineScheduler
+from .scenario import Scenario, ScenarioConfig, parse_steps
+
+NS = convert.NS
+
+DISTURBANCE_PARAMETERS = {
+    "params_file": Spec(DEFAULT_PARAMS, "model parameter file (operating point)", read_only=True),
+    "dt": Spec(0.01, "sample period [s] (the plant's dt)", 1e-4, 1.0, read_only=True),
+    "mode": Spec("realtime", "realtime | fast | lockstep", choices=MODES, read_only=True),
+    "sea_state": Spec(6, "Douglas sea state 0-9; -1 = use hs and tp", -1, 9, read_only=True),
+    "hs": Spec(0.0, "significant wave height [m] (0 = from the sea state)", 0.0, 30.0, read_only=True),
+    "tp": Spec(0.0, "peak period [s] (0 = from the sea state)", 0.0, 30.0, read_only=True),
+    "gamma": Spec(0.0, "JONSWAP peak shape (0 = from the sea state, else 3.3)", 0.0, 10.0,
+                  read_only=True),
+    "heading": Spec(30.0, "wave heading [deg]", -360.0, 360.0, read_only=True),
+    "waves": Spec("irregular", "irregular | regular | none", choices=("irregular", "regular", "none"),
+                  read_only=True),
+    "wind": Spec(14.0, "mean hub wind [m/s]", 0.0, 40.0, read_only=True),
+    "wind_steps": Spec("", "wind steps 't:delta,...' [s:m/s]", read_only=True),
+    "turbulence": Spec("", "Kaimal turbulence IEC class: '' (none), A, B or C",
+                       choices=("", "A", "B", "C"), read_only=True),
+    "seed": Spec(0, "random seed", 0, 2**31 - 1, read_only=True),
+    "duration": Spec(1200.0, "span the random components repeat over [s] (>= the run)",
+                     1.0, 1e6, read_only=True),
+    "wave_file": Spec("", "CSV with time, wave_elevation[, wave_elevation_rate] (replaces waves)",
+                      read_only=True),
+    "wind_file": Spec("", "CSV with time, wind_speed (replaces wind)", read_only=True),
+    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s]", 0.0, 10.0),
+}
+
+
+def scenario_config(p: dict) -> ScenarioConfig:
+    """ScenarioConfig from the node's parameters (0 / '' = not given)."""
+    return ScenarioConfig(
+        sea_state=None if p["sea_state"] < 0 else p["sea_state"],
+        hs=p["hs"] or None, tp=p["tp"] or None, gamma=p["gamma"] or None,
+        heading=p["heading"], wave=p["waves"], wind=p["wind"],
+        wind_steps=parse_steps(p["wind_steps"]), turbulence=p["turbulence"] or None,
+        seed=p["seed"], duration=p["duration"],
+        wave_file=p["wave_file"] or None, wind_file=p["wind_file"] or None)
+
+
+class DisturbanceNode(Node):
+    def __init__(self, stop: StopFlag):
+        super().__init__("disturbance")
+        self.stop = stop
+        p = declare_all(self, DISTURBANCE_PARAMETERS)
+        # Scenario refuses a bad configuration (ValueError naming the option) before any publisher.
+        self.scenario = Scenario(scenario_config(p), load_params(p["params_file"]))
+        self.mode, self.dt = p["mode"], p["dt"]
+        self.dt_ns = int(round(self.dt * NS))
+        self.lead_steps = int(round(p["lead"] / self.dt))
+        self.add_on_set_parameters_callback(self._on_set)
+        qos = topics.qos_profile
+        self.pub_wave = self.create_publisher(Vector3Stamped, topics.WAVE.name, qos(topics.WAVE))
+        self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name, qos(topics.WIND))
+        self.next_k = 0          # first sample not yet published
+        self.clock_k = -1        # last /clock step seen
+        if self.mode != "realtime":
+            self.create_subscription(Clock, topics.CLOCK.name, self._on_clock, qos(topics.CLOCK))
+        self.get_logger().info(f"{self.mode} mode, dt {self.dt:g} s, seed {p['seed']}")
+
+    def _on_set(self, params):
+        result = refuse(DISTURBANCE_PARAMETERS, params)
+        if result.successful:
+            for prm in params:
+                if prm.name == "lead":
+                    self.lead_steps = int(round(prm.value / self.dt))
+        return result
+
+    def publish_sample(self, k: int, stamp_ns: int) -> None:
+        t = k * self.dt                       # the batch grid's time, exactly
+        elevation, rate, heading = self.scenario.wave(t)
+        stamp = convert.stamp_from_ns(stamp_ns)
+        self.pub_wave.publish(convert.wave_msg(elevation, rate, heading, stamp))
+        self.pub_wind.publish(convert.wind_msg(self.scenario.wind(t), stamp))
+
+    def _on_clock(self, msg: Clock) -> None:
+        k = int(round(convert.ns_from_stamp(msg.clock) / self.dt_ns))
+        if k <= self.clock_k:                 # the plant is waiting: send again from k
+            self.next_k = k
+        self.clock_k = k
+        last = k + self.lead_steps
+        while self.next_k <= last:
+            self.publish_sample(self.next_k, self.next_k * self.dt_ns)
+            self.next_k += 1
+
+    def run(self) -> int:
+        if self.mode != "realtime":
+            while not self.stop:
+                self.stop.event.wait(0.1)
+            return 0
+        scheduler = DeadlineScheduler(self.dt)
+        now_ns = time.time_ns()
+        t0_ns = (now_ns // self.dt_ns + 2) * self.dt_ns
+        scheduler.start(time.monotonic() + (t0_ns - now_ns) / NS)
+        while not self.stop:
+            k = scheduler.k
+            scheduler.wait(idle=lambda left: self.stop.event.wait(min(left, 0.1)))
+            if self.stop:
+                break
+            self.publish_sample(k, t0_ns + k * self.dt_ns)
+        return 0
+
+
+def main(argv=None) -> int:
+    return run(DisturbanceNode, "disturbance", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

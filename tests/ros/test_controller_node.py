@@ -1,0 +1,52 @@
+"""The controller node over DDS: answers control ticks only, stamped with the plant stamp,
+with the law's numbers; a repeated stamp gets the cached answer. ~10 s."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+RAD = math.pi / 180
+
+
+def outputs(pitch_rate, pitch):
+    y = [0.0] * 14
+    y[8], y[9], y[13] = pitch_rate, pitch, 12.1
+    return y
+
+
+def test_pd_controller_answers_ticks(nodes, probe):
+    from fowt_control.laws import PitchPD
+    from geometry_msgs.msg import PoseStamped, TwistStamped
+
+    from fowt_msgs_py import convert, topics
+
+    pub_pose = probe.node.create_publisher(PoseStamped, topics.PLATFORM_POSE.name, 100)
+    pub_twist = probe.node.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name, 100)
+    proc = nodes.start("controller", law="pd", period=0.05)
+    assert probe.wait_for(lambda: pub_pose.get_subscription_count() and pub_twist.get_subscription_count(),
+                          timeout=30)
+    assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 2, timeout=30)
+    time.sleep(0.5)
+    law = PitchPD(period=0.05)
+    expected = {}
+    steps = [(k, 0.3 * math.sin(0.7 * k), 1.5 * math.cos(0.3 * k)) for k in range(11)]
+    for k, rate, pitch in steps + [steps[10]]:         # the last tick is announced twice
+        stamp_ns = k * 10_000_000
+        y = outputs(rate, pitch)
+        stamp = convert.stamp_from_ns(stamp_ns)
+        pub_pose.publish(convert.pose_from_outputs(y, stamp))
+        pub_twist.publish(convert.twist_from_outputs(y, stamp))
+        if k % 5 == 0 and stamp_ns not in expected:
+            expected[stamp_ns] = law.update(stamp_ns * 1e-9, [rate, pitch])
+        time.sleep(0.02)
+    assert probe.wait_for(lambda: len(probe.commands) >= 4, timeout=5)
+    time.sleep(0.3)
+    with probe.lock:
+        commands = [(s, convert.command_from_msg(m)) for s, m in probe.commands if m.name[0] == "blade_pitch"]
+    assert [s for s, _ in commands] == [0, 50_000_000, 100_000_000, 100_000_000]
+    for stamp_ns, value in commands:
+        assert value == pytest.approx(expected[stamp_ns], abs=1e-9)
+    assert nodes.stop(proc) == 0

@@ -1,0 +1,54 @@
+"""Lockstep closed loop over DDS (plant, disturbance and controller in separate processes)
+against the core's batch simulation of the same seed, and run-to-run determinism.
+
+Wall time on the 2-core dev machine: about 2 x 25 s for the two 300 s runs.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 300.0)), 0.05, 7
+N = int(round(DURATION / DT))
+
+
+def run_lockstep(nodes, probe) -> np.ndarray:
+    with probe.lock:
+        probe.pitch.clear()
+        probe.received.clear()
+    disturbance = nodes.start("disturbance", mode="lockstep", seed=SEED, dt=DT, turbulence="B")
+    controller = nodes.start("controller", law="pd", period=PERIOD)
+    plant = nodes.start("plant", mode="lockstep", dt=DT, duration=DURATION, control_period=PERIOD,
+                        wait_for_subscribers=2)
+    code = plant.wait(timeout=240)
+    assert code == 0, nodes.output(plant)
+    probe.wait_for(lambda: probe.pose_count() >= N, timeout=10)
+    for proc in (controller, disturbance):
+        assert nodes.stop(proc) == 0, nodes.output(proc)
+    with probe.lock:
+        stamps = sorted(probe.pitch)
+        missing = sorted(set(k * int(DT * 1e9) for k in range(N)) - set(stamps))
+        assert not missing, f"{len(missing)} plant steps missing, first {missing[:5]}, last {missing[-5:]}"
+        assert len(stamps) == N
+        return np.array([probe.pitch[s] for s in stamps])
+
+
+def test_lockstep_matches_batch_and_repeats(nodes, probe):
+    from fowt_control.laws import PitchPD
+    from fowt_sim.params import load_params
+    from fowt_sim.scenario import Scenario, ScenarioConfig
+    from fowt_sim.simulate import simulate
+
+    first = run_lockstep(nodes, probe)
+    params = load_params("nrel5mw_itibarge.yaml")
+    inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(N, DT)
+    batch = simulate(params, inputs, controller=PitchPD(period=PERIOD))["pitch"]
+    assert np.std(batch) > 0.1                     # a real trajectory, not a flat line
+    np.testing.assert_allclose(first, batch, rtol=0, atol=1e-9)
+    second = run_lockstep(nodes, probe)
+    assert np.array_equal(first, second)
+    diag = probe.last_diagnostics()
+    assert diag["watchdog"] == "ok" and diag["commands_rejected"] == "0"
+    assert int(diag["round_trips"]) >= N // 5

@@ -1,0 +1,40 @@
+"""Realtime mode, 60 s at 100 Hz with the disturbance and the controller: the step count and
+the deadline statistics the plant publishes against the step times this test observes.
+Loose on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~65 s."""
+
+from __future__ import annotations
+
+import numpy as np
+
+DT, DURATION = 0.01, 60.0
+
+
+def test_realtime_steps_and_deadline_statistics(nodes, probe):
+    nodes.start("disturbance", mode="realtime", dt=DT)
+    nodes.start("controller", law="pd", period=0.05)
+    plant = nodes.start("plant", mode="realtime", dt=DT, duration=DURATION, diagnostics_period=1.0)
+    assert plant.wait(timeout=DURATION + 60) == 0, nodes.output(plant)
+    assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == "6000", timeout=5)
+    diag = probe.last_diagnostics()
+    with probe.lock:
+        received = np.array(probe.received, dtype=float)
+    assert int(diag["step_count"]) == 6000
+    # The probe may join a moment after step 0 (realtime does not wait for discovery), so the
+    # wall-clock check runs over the steps it saw: as many steps as 100 Hz gives in that time.
+    stamps, arrival = received[:, 0] * 1e-9, received[:, 1]
+    assert np.all(np.diff(stamps) > 0)
+    n, span = len(received), arrival[-1] - arrival[0]
+    assert n > 5000, n
+    assert abs(n - (span / DT + 1)) < 0.01 * n, (n, span)
+    assert abs((stamps[-1] - stamps[0]) - span) < 0.01 * span
+    observed_ms = (arrival - stamps) * 1e3
+    observed_p50, observed_p99 = np.percentile(observed_ms, [50, 99])
+    latency_p50, latency_p99 = float(diag["latency_p50_ms"]), float(diag["latency_p99_ms"])
+    # The plant's own lateness is part of what the test observes, delivery adds the rest.
+    assert observed_p50 >= latency_p50 - 0.5
+    assert abs(observed_p99 - latency_p99) < 5.0, (observed_p99, latency_p99)
+    jitter_obs = np.abs(np.diff(arrival) - DT) * 1e3
+    assert abs(np.percentile(jitter_obs, 99) - float(diag["jitter_p99_ms"])) < 5.0
+    assert int(diag["overruns"]) <= int(diag["step_count"])
+    assert diag["watchdog"] == "ok"                  # the controller answered throughout
+    assert int(diag["commands_received"]) > 1000

@@ -1,0 +1,76 @@
+"""fowt_sim.realtime: deadline scheduling and timing statistics, on a simulated clock."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fowt_sim.realtime import DeadlineScheduler, TimingStats
+
+
+class FakeClock:
+    """A clock that advances by `tick` per reading, and by what an idle wait asks for."""
+
+    def __init__(self, tick=1e-6):
+        self.t, self.tick = 100.0, tick
+
+    def __call__(self):
+        self.t += self.tick
+        return self.t
+
+    def idle(self, left):
+        self.t += left
+
+
+def test_stats_percentiles_and_window():
+    stats = TimingStats(window=100)
+    assert stats.summary() == {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    for v in range(1000):
+        stats.add(float(v))
+    s = stats.summary()
+    assert stats.count == 1000 and s["max"] == 999.0          # max over the whole run
+    assert s["p50"] == pytest.approx(np.percentile(np.arange(900, 1000), 50))   # window: last 100
+    assert stats.share_above(989.5) == pytest.approx(0.10)
+
+
+def test_absolute_deadlines_do_not_drift():
+    clock = FakeClock(tick=1e-5)
+    sched = DeadlineScheduler(0.01, spin_margin=0.0001, clock=clock)
+    sched.start()
+    t0 = sched.t0
+    for _ in range(1000):
+        late = sched.wait(idle=clock.idle)
+        assert 0 <= late < 1e-4
+    assert sched.k == 1000
+    assert clock.t == pytest.approx(t0 + 999 * 0.01, abs=1e-4)
+    assert sched.overruns == 0
+    s = sched.summary()
+    assert s["latency_max_ms"] < 0.1 and s["jitter_p99_ms"] < 0.1 and s["late_2ms_share"] == 0
+
+
+def test_late_steps_are_counted_and_do_not_shift_the_grid():
+    clock = FakeClock()
+    sched = DeadlineScheduler(0.01, clock=clock)
+    sched.start()
+    sched.wait(idle=clock.idle)
+    clock.t += 0.025                     # a step's work overran two deadlines
+    late = sched.wait(idle=clock.idle)
+    assert late == pytest.approx(0.015, abs=1e-4)
+    assert sched.overruns == 1
+    late = sched.wait(idle=clock.idle)   # the next deadline is still t0 + 2*period: late too
+    assert late == pytest.approx(0.005, abs=1e-4)
+    sched.wait(idle=clock.idle)
+    assert sched.latency.samples()[-1] < 0.1  # back on the grid
+    assert sched.summary()["latency_max_ms"] == pytest.approx(15.0, abs=0.1)
+
+
+def test_real_clock_short_run():
+    sched = DeadlineScheduler(0.002)
+    sched.start()
+    for _ in range(50):
+        sched.wait()
+    assert sched.k == 50 and sched.latency.count == 50      # no timing threshold here
+
+
+def test_bad_period():
+    with pytest.raises(ValueError):
+        DeadlineScheduler(0.0)
