@@ -19,7 +19,7 @@ import sys
 
 from diagnostic_msgs.msg import DiagnosticArray
 from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.plant_node import Spec, StopFlag, declare_all, refuse, run
+from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, refuse, run
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -82,7 +82,8 @@ class ControllerNode(Node):
         self._configure(self.values)
         self.add_on_set_parameters_callback(self._on_set)
         qos = topics.qos_profile
-        self.pub_cmd = self.create_publisher(JointState, topics.ACTUATOR_CMD.name, qos(topics.ACTUATOR_CMD))
+        self.pub_cmd = self.create_publisher(JointState, topics.ACTUATOR_CMD.name,
+                                             deep_qos(topics.ACTUATOR_CMD, "fast"))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
         self.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose,

@@ -252,7 +252,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "control_period": args.control_period, "command_timeout": args.command_timeout,
             # step 0 waits until the controller (and the recorder) listen: nothing is lost
             "wait_for_subscribers": ((args.controller != "none") + bool(args.record)) or None
-            if sim_time else None},
+            if sim_time else None,
+            "wait_for_recorder": "fowt_recorder" if args.record else None},
     }
 
 

@@ -54,6 +54,34 @@ MODES = ("realtime", "fast", "lockstep")
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 NS = convert.NS
 FAST_DEPTH = 2000          # writer history of the outputs in fast/lockstep (see _output_qos)
+ACK_EVERY = FAST_DEPTH // 4
+
+
+def deep_qos(topic, mode: str):
+    """The topic table's QoS; faster than real time with a deeper writer history. A reliable
+    keep-last writer drops its oldest unacknowledged sample when the history is full, so a
+    reader that lags (a recorder, a test) would lose samples. Depth is not part of QoS matching."""
+    profile = topics.qos_profile(topic)
+    if mode != "realtime":
+        profile.depth = max(profile.depth, FAST_DEPTH)
+    return profile
+
+
+class AckGate:
+    """Flow control faster than real time: every `every` publishes, wait until every reliable
+    reader acknowledged all samples. With a history deeper than `every` no unacknowledged
+    sample is ever overwritten, so the run slows to its slowest reliable reader (a recorder)
+    instead of losing its data."""
+
+    def __init__(self, publishers, every: int = ACK_EVERY, timeout_s: float = 30.0):
+        self.publishers, self.every, self.count = publishers, every, 0
+        self.timeout = Duration(seconds=timeout_s)
+
+    def tick(self) -> None:
+        self.count += 1
+        if self.count % self.every == 0:
+            for pub in self.publishers:
+                pub.wait_for_all_acked(self.timeout)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -283,6 +311,9 @@ PLANT_PARAMETERS = {
     "diagnostics_period": Spec(1.0, "period of /diagnostics [wall s]", 0.01, 3600.0),
     "wait_for_subscribers": Spec(0, "fast/lockstep: wait (up to 30 s) until the pose topic has this "
                                  "many subscribers before step 0", 0, 100, read_only=True),
+    "wait_for_recorder": Spec("", "node name of a recorder that must subscribe to every published "
+                              "topic of the graph before step 0 (up to 30 s); empty: none",
+                              read_only=True),
 }
 
 
@@ -315,6 +346,7 @@ class PlantNode(Node):
         self.control_period = p["control_period"]
         self.diag_period = p["diagnostics_period"]
         self.wait_subs = p["wait_for_subscribers"]
+        self.wait_recorder = p["wait_for_recorder"]
         self.scheduler = DeadlineScheduler(self.dt)
         self.t0_ns = 0
         self.azimuth = 0.0
@@ -332,7 +364,7 @@ class PlantNode(Node):
                                                self._output_qos(topics.PLATFORM_TWIST))
         self.pub_joints = self.create_publisher(JointState, topics.ROTOR_JOINTS.name,
                                                 self._output_qos(topics.ROTOR_JOINTS))
-        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, qos(topics.CLOCK))
+        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, self._output_qos(topics.CLOCK))
                           if self.mode != "realtime" else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
@@ -340,6 +372,8 @@ class PlantNode(Node):
         self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
         self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
                                  qos(topics.ACTUATOR_CMD))
+        self.ack_gate = AckGate([self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock]) \
+            if self.mode != "realtime" else None
         self._clock_msg = Clock()
         self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self.get_logger().info(
@@ -347,14 +381,7 @@ class PlantNode(Node):
             f"parameters {self.model_params.source or p['params_file']}")
 
     def _output_qos(self, topic):
-        """The topic table's QoS; faster than real time with a deeper writer history. A reliable
-        keep-last writer drops its oldest unacknowledged sample when the history is full, so a
-        reader that lags 100 samples (a recorder, a test, 1 s of real time but only tens of
-        milliseconds at 50x) would lose some. Depth is not part of QoS matching."""
-        profile = topics.qos_profile(topic)
-        if self.mode != "realtime":
-            profile.depth = max(profile.depth, FAST_DEPTH)
-        return profile
+        return deep_qos(topic, self.mode)
 
     # -- parameters
     def _cross_check(self, new: dict, current: dict) -> str | None:
@@ -426,6 +453,8 @@ class PlantNode(Node):
             while (self.pub_pose.get_subscription_count() < self.wait_subs and not self.stop
                    and time.monotonic() < deadline):
                 time.sleep(0.01)
+        if self.wait_recorder:
+            self._wait_for_recorder(self.wait_recorder)
         if self.mode == "realtime":
             # Stamps = deadlines in system time, starting on a multiple of the control period so
             # that every node agrees on which stamps are control ticks.
@@ -452,6 +481,8 @@ class PlantNode(Node):
             tick = k % every == 0
             y = self.plant.outputs().tolist()
             self._publish(y, stamp_ns, tick)
+            if self.ack_gate:
+                self.ack_gate.tick()
             wave, wind = self._disturbance(k, stamp_ns)
             command = self._command(k, stamp_ns, tick, y)
             if command is None:      # stopped while waiting
@@ -472,6 +503,22 @@ class PlantNode(Node):
         self.get_logger().info(f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
                                f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
         return 0
+
+    def _wait_for_recorder(self, name: str, timeout_s: float = 30.0) -> None:
+        """Until `name` subscribes to every topic that has a publisher: a recording then holds
+        the run from its first message (the disturbance publishes only after /clock starts)."""
+        wanted = [t.name for t in topics.ALL_TOPICS if t.name != topics.DIAGNOSTICS.name]
+        deadline = time.monotonic() + timeout_s
+        while not self.stop:
+            missing = [n for n in wanted if self.count_publishers(n) > 0 and not any(
+                info.node_name == name for info in self.get_subscriptions_info_by_topic(n))]
+            if not missing:
+                time.sleep(0.2)      # graph info first, endpoint matching right behind it
+                return
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f"recorder {name!r} not subscribed to {', '.join(missing)}")
+                return
+            time.sleep(0.02)
 
     def _pace(self, k: int) -> None:
         if self.wall_start is None:

@@ -21,6 +21,8 @@ def build_parser() -> Parser:
     p = Parser(prog="fowt experiment", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/experiment", help="output directory")
     p.add_argument("--duration", type=positive("duration", 60, 7200), default=1200.0, help="[s]")
+    p.add_argument("--dt", type=positive("dt", 0, 0.1), default=0.05,
+                   help="plant step and control period [s] (default 0.05, the reference run's output step)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--method", choices=("arx", "oe", "both"), default="arx")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
@@ -49,6 +51,7 @@ def main(argv):
 
     start = _step(f"1/4 excite and record {args.duration:.0f} s through ROS 2 (lockstep) -> {bag}")
     launch = ["--mode", "lockstep", "--duration", str(args.duration), "--controller", "chirp",
+              "--dt", str(args.dt), "--control-period", str(args.dt),
               "--sea-state", "6", "--heading", "30", "--wind", "14", "--wind-steps", WIND_STEPS,
               "--seed", str(args.seed), "--record", str(bag), "--overwrite"]
     if args.domain_id is not None:
@@ -61,7 +64,7 @@ def main(argv):
 
     start = _step("2/4 identify Eqs. (26)-(32) by ARX (train first half, validate second half)")
     code = identify_main([str(bag), "--train", f"0:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
-                          "--method", args.method, "--out", str(out / "identified.yaml"),
+                          "--method", args.method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
                           "--plots", str(out / "plots"), "--summary", str(out / "identification.json")])
     if code != 0:
         return code
