@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from fowt_msgs_py import convert, topics
 
 from .params import DEFAULT_PARAMS, load_params
-from .plant_node import MODES, AckGate, Spec, StopFlag, declare_all, deep_qos, refuse, run
+from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
 
@@ -79,7 +79,6 @@ class DisturbanceNode(Node):
         mode = self.get_parameter("mode").value
         self.pub_wave = self.create_publisher(Vector3Stamped, topics.WAVE.name, deep_qos(topics.WAVE, mode))
         self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name, deep_qos(topics.WIND, mode))
-        self.ack_gate = AckGate([self.pub_wave, self.pub_wind]) if mode != "realtime" else None
         self.next_k = 0          # first sample not yet published
         self.clock_k = -1        # last /clock step seen
         if self.mode != "realtime":
@@ -100,8 +99,6 @@ class DisturbanceNode(Node):
         stamp = convert.stamp_from_ns(stamp_ns)
         self.pub_wave.publish(convert.wave_msg(elevation, rate, heading, stamp))
         self.pub_wind.publish(convert.wind_msg(self.scenario.wind(t), stamp))
-        if self.ack_gate:
-            self.ack_gate.tick()
 
     def _on_clock(self, msg: Clock) -> None:
         k = int(round(convert.ns_from_stamp(msg.clock) / self.dt_ns))

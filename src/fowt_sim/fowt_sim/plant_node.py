@@ -40,6 +40,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -53,35 +54,20 @@ from .realtime import DeadlineScheduler, TimingStats
 MODES = ("realtime", "fast", "lockstep")
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 NS = convert.NS
-FAST_DEPTH = 2000          # writer history of the outputs in fast/lockstep (see _output_qos)
-ACK_EVERY = FAST_DEPTH // 4
+FAST_DEPTH = 2000          # writer history of the outputs in fast/lockstep (see deep_qos)
 
 
 def deep_qos(topic, mode: str):
-    """The topic table's QoS; faster than real time with a deeper writer history. A reliable
-    keep-last writer drops its oldest unacknowledged sample when the history is full, so a
-    reader that lags (a recorder, a test) would lose samples. Depth is not part of QoS matching."""
+    """The topic table's QoS; faster than real time with KEEP_ALL history. A reliable keep-last
+    writer drops its oldest unacknowledged sample when its history is full, so a reader that
+    lags (a recorder, a test) would lose samples; a keep-all writer blocks instead, and the run
+    slows to its slowest reliable reader. Realtime keeps keep-last: a slow reader must not
+    stall the real-time loop. History is not part of QoS matching."""
     profile = topics.qos_profile(topic)
     if mode != "realtime":
+        profile.history = HistoryPolicy.KEEP_ALL
         profile.depth = max(profile.depth, FAST_DEPTH)
     return profile
-
-
-class AckGate:
-    """Flow control faster than real time: every `every` publishes, wait until every reliable
-    reader acknowledged all samples. With a history deeper than `every` no unacknowledged
-    sample is ever overwritten, so the run slows to its slowest reliable reader (a recorder)
-    instead of losing its data."""
-
-    def __init__(self, publishers, every: int = ACK_EVERY, timeout_s: float = 30.0):
-        self.publishers, self.every, self.count = publishers, every, 0
-        self.timeout = Duration(seconds=timeout_s)
-
-    def tick(self) -> None:
-        self.count += 1
-        if self.count % self.every == 0:
-            for pub in self.publishers:
-                pub.wait_for_all_acked(self.timeout)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -372,8 +358,6 @@ class PlantNode(Node):
         self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
         self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
                                  qos(topics.ACTUATOR_CMD))
-        self.ack_gate = AckGate([self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock]) \
-            if self.mode != "realtime" else None
         self._clock_msg = Clock()
         self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self.get_logger().info(
@@ -481,8 +465,6 @@ class PlantNode(Node):
             tick = k % every == 0
             y = self.plant.outputs().tolist()
             self._publish(y, stamp_ns, tick)
-            if self.ack_gate:
-                self.ack_gate.tick()
             wave, wind = self._disturbance(k, stamp_ns)
             command = self._command(k, stamp_ns, tick, y)
             if command is None:      # stopped while waiting
