@@ -11,6 +11,7 @@ import sys
 import time
 
 import numpy as np
+
 from fowt_control.laws import PitchPD
 from fowt_sim.disturbances import IrregularWaves
 from fowt_sim.params import load_params

@@ -10,6 +10,7 @@ import time
 import timeit
 
 import numpy as np
+
 from fowt_sim.disturbances import (
     HubWind,
     blade_pitch_chirp,

@@ -15,6 +15,7 @@ import platform
 import time
 
 import numpy as np
+
 from fowt_control.analysis import sweep
 from fowt_sim.params import load_params
 

@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+
 from fowt_control.analysis import compare_runs, frequency_analysis, load_run, pitch_loop_analysis, root_locus
 from fowt_control.commands.analyze import main as analyze
 from fowt_control.laws import PitchPD

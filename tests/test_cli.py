@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from fowt_sim.io_tables import read_table
 
 

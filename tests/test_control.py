@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
 from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, max_gain
 from fowt_sim.model import build_model

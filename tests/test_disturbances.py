@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
+from scipy.signal import welch
+
 from fowt_sim.disturbances import (
     SEA_STATES,
     ChirpSegments,
@@ -24,8 +27,6 @@ from fowt_sim.disturbances import (
     kaimal_spectrum,
     sea_state,
 )
-from scipy.integrate import quad
-from scipy.signal import welch
 
 G = 9.80665
 REFERENCE = Path("/work/shared/reference/openfast_itibarge/ITIBarge_chirp.out")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from fowt_control.identification import DataError, identify
 from fowt_control.identification.cli import identify_main
 from fowt_sim.params import load_params

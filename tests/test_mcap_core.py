@@ -10,12 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fowt_sim.mcap_io import reader as R
-from fowt_sim.mcap_io.schema import SEPARATOR, find_msg_file, message_definition, msg_dependencies
-from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.reader import read_ros2_messages
+
+from fowt_sim.mcap_io import reader as R
+from fowt_sim.mcap_io.schema import SEPARATOR, find_msg_file, message_definition, msg_dependencies
+from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
 SHARE = Path(sys.prefix) / "share"
 

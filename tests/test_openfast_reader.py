@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fowt_control.identification.data import DataError, load_series, parse_window
 from fowt_sim.openfast import OpenFastError, read_out
 

@@ -4,6 +4,7 @@ import math
 
 import pytest
 import yaml
+
 from fowt_sim.params import ParameterError, default_params_path, load_params, save_params
 from fowt_sim.schema import DOFS, TERMS
 

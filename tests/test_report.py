@@ -6,6 +6,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+
 from fowt_control.report import report_main
 from fowt_sim.params import default_params_path
 

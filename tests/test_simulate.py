@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from fowt_control.frequency import pitch_loop
 from fowt_control.laws import PitchPD
 from fowt_sim.params import load_params

@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+
 from fowt_control.analysis import parse_grid, sweep
 from fowt_control.commands.analyze import main as analyze
 from fowt_control.frequency import closed_loop, dof_mode, pitch_loop

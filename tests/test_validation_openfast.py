@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from fowt_control.identification import identify
 from fowt_control.validation import validate, validate_main
 from fowt_sim.params import load_params

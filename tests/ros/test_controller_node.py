@@ -18,9 +18,9 @@ def outputs(pitch_rate, pitch):
 
 
 def test_pd_controller_answers_ticks(nodes, probe):
-    from fowt_control.laws import PitchPD
     from geometry_msgs.msg import PoseStamped, TwistStamped
 
+    from fowt_control.laws import PitchPD
     from fowt_msgs_py import convert, topics
 
     pub_pose = probe.node.create_publisher(PoseStamped, topics.PLATFORM_POSE.name, 100)

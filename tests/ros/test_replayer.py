@@ -25,9 +25,10 @@ T0 = 1_700_000_000_000_000_000
 def write_recording(path, topics=("/fowt/wave", "/fowt/wind"), rate=100.0, duration=1.5,
                     stagger_ns=3_000_000):
     """A recording made by the core writer with rclpy-serialized Vector3Stamped messages."""
-    from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
     from geometry_msgs.msg import Vector3Stamped
     from rclpy.serialization import serialize_message
+
+    from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
     w = McapWriter(path)
     for t in topics:
@@ -52,9 +53,10 @@ def write_recording(path, topics=("/fowt/wave", "/fowt/wind"), rate=100.0, durat
 # ----------------------------------------------------------------------------- helper process
 def listen_main(argv) -> int:
     import rclpy
-    from fowt_sim.mcap_io.schema import get_message_class
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from fowt_sim.mcap_io.schema import get_message_class
 
     p = argparse.ArgumentParser()
     p.add_argument("--topics", nargs="+", required=True, help="topic=type")

@@ -18,16 +18,16 @@ from __future__ import annotations
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray
-from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, refuse, run
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.schema import STATE_NAMES
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled
 from fowt_msgs_py import convert, topics
+from fowt_sim.params import DEFAULT_PARAMS, load_params
+from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, refuse, run
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.schema import STATE_NAMES
 
 NS = convert.NS
 WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time

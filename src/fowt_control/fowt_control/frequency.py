@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from fowt_sim.model import N_INPUTS, N_STATES, LinearModel, build_model, input_index, output_index
 from fowt_sim.params import ModelParams
 

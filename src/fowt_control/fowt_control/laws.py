@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from fowt_sim.closed_loop import LinearLaw
 
 PAPER_GAIN = 8 / 5 * 0.7     # Eq. (36)

@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+
 from fowt_sim.params import default_params_path, load_params
 from fowt_sim.schema import DOFS
 

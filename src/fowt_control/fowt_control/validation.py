@@ -17,15 +17,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import welch
+
+from fowt_control.commands.common import Parser, command
 from fowt_sim.effective_wave import effective_waves
 from fowt_sim.model import build_model
 from fowt_sim.params import ModelParams, ParameterError, load_params
 from fowt_sim.plant import output_offsets
 from fowt_sim.schema import DOF_UNITS, DOFS, STATE_NAMES
 from fowt_sim.simulate import RunInputs, simulate
-from scipy.signal import welch
-
-from fowt_control.commands.common import Parser, command
 
 from .identification.data import DataError, Series, load_series
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -32,8 +33,8 @@ class ScenarioConfig:
     excitation: str = "none"           # none | chirp
     seed: int = 0
     duration: float = 1200.0           # s, the span the random components repeat over (>= run)
-    wave_file: str | None = None       # CSV with time, wave_elevation[, wave_elevation_rate]
-    wind_file: str | None = None       # CSV with time, wind_speed
+    wave_file: str | None = None       # CSV (time, wave_elevation[, wave_elevation_rate]) or MCAP
+    wind_file: str | None = None       # CSV (time, wind_speed) or a recorded MCAP
     ramp: float = 10.0                 # s, waves fade in (no velocity jump at t = 0)
     extra: dict = field(default_factory=dict)
 
@@ -65,8 +66,8 @@ class Scenario:
         self.beta0, self.tau0 = op["blade_pitch"], op["generator_torque"]
         span = config.duration + 10.0
         if config.wave_file:
-            self._wave = dist.CsvSeries(config.wave_file, "wave_elevation")
-            self._wave_rate = _rate_series(dist, config.wave_file, self._wave)
+            self._wave = file_series(config.wave_file, "wave_elevation")
+            self._wave_rate = file_series(config.wave_file, "wave_elevation_rate", required=False)
         elif config.wave == "none":
             self._wave = self._wave_rate = None
         else:
@@ -78,7 +79,7 @@ class Scenario:
                                             seed=config.seed, duration=span)
             self._wave, self._wave_rate = waves, None
         if config.wind_file:
-            self._wind = dist.CsvSeries(config.wind_file, "wind_speed")
+            self._wind = file_series(config.wind_file, "wind_speed")
         else:
             self._wind = dist.HubWind(mean=config.wind, steps=tuple(config.wind_steps),
                                       turbulence=config.turbulence, seed=config.seed + 1,
@@ -172,10 +173,27 @@ def _pair(sampled, rate_series, t):
     return sampled, rate
 
 
-def _rate_series(dist, path, elevation):
+def file_series(path: str, column: str, required: bool = True):
+    """One recorded signal as a replayable series: a CSV column or a signal of an MCAP
+    recording (decoded by the ROS-free reader), so the same disturbance sequence can be run
+    again against another controller."""
+    from .disturbances import CsvSeries
+
+    if str(path).endswith(".mcap") or Path(path).is_dir():
+        from .mcap_io.reader import read_run
+
+        run = read_run(path)
+        values = run.columns.get(column)
+        if values is None or not np.all(np.isfinite(values)):
+            if required:
+                raise ValueError(f"{path}: no complete {column} signal in the recording")
+            return None
+        return CsvSeries.from_arrays(run.time, values, name=column)
     try:
-        return dist.CsvSeries(path, "wave_elevation_rate")
+        return CsvSeries(path, column)
     except ValueError:
+        if required:
+            raise
         return None
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
+
 from fowt_sim.model import N_INPUTS, N_STATES, build_model, input_index, output_index
 from fowt_sim.params import ModelParams
 

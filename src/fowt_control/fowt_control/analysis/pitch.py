@@ -13,9 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import erfc
+
 from fowt_sim.model import build_model
 from fowt_sim.params import ModelParams
-from scipy.special import erfc
 
 from ..frequency import OMEGA, PitchLoopResult, closed_loop, pitch_loop, spectral_std
 from ..laws import PitchPD

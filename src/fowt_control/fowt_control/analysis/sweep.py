@@ -26,10 +26,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import erfc
+
 from fowt_sim.model import build_model, input_index, output_index
 from fowt_sim.params import ModelParams, ParameterError
 from fowt_sim.schema import DOFS
-from scipy.special import erfc
 
 from ..frequency import OMEGA, sea_spectrum
 from ..laws import PAPER_GAIN

@@ -7,10 +7,9 @@ import json
 import sys
 from pathlib import Path
 
+from fowt_control.commands.common import Parser, command
 from fowt_sim.params import ParameterError
 from fowt_sim.schema import DOFS
-
-from fowt_control.commands.common import Parser, command
 
 from .arx import IdentificationError
 from .core import identify

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from fowt_sim.params import ModelParams, load_params
 from fowt_sim.schema import DOF_UNITS, DOFS
 

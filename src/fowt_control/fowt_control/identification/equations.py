@@ -20,11 +20,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import expm
+from scipy.signal import lfilter
+
 from fowt_sim.effective_wave import delay, projection_factors
 from fowt_sim.params import ModelParams
 from fowt_sim.schema import TERMS
-from scipy.linalg import expm
-from scipy.signal import lfilter
 
 from .data import Series
 

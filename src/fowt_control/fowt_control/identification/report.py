@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+
 from fowt_sim.params import save_params
 from fowt_sim.schema import DOF_UNITS, DOFS, TERMS
 
