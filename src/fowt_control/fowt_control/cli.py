@@ -11,7 +11,8 @@ import sys
 
 COMMANDS = {
     "simulate": ("fowt_control.commands.simulate", "main", "headless batch run of the model"),
-    "analyze": ("fowt_control.commands.analyze", "main", "section 6 analyses: frequency, root-locus, pitch-loop, compare, sweep"),
+    "analyze": ("fowt_control.commands.analyze", "main",
+                "section 6: frequency, root-locus, pitch-loop, compare, sweep"),
     "launch": ("fowt_sim.launcher", "launch_main", "start the ROS 2 graph as processes"),
     "record": ("fowt_sim.recorder_node", "record_main", "record topics to a rosbag2 MCAP"),
     "replay": ("fowt_sim.replayer_node", "replay_main", "publish an MCAP's messages again"),
