@@ -1,6 +1,6 @@
 """Identification and validation timings (prints a table; not a test).
 
-    /tmp/v/bin/python bench/bench_identify.py
+    .venv/bin/python bench/bench_identify.py
 """
 
 from __future__ import annotations
@@ -15,8 +15,7 @@ from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-REF = next((p / "ITIBarge_chirp.out" for p in (Path("/work/shared/reference/openfast_itibarge"),
-            ROOT.parent / "shared" / "reference" / "openfast_itibarge")
+REF = next((p / "ITIBarge_chirp.out" for p in (ROOT.parent / "shared" / "reference" / "openfast_itibarge",)
             if (p / "ITIBarge_chirp.out").exists()), None)
 OPENFAST_WALL_S = 246.0      # the reference run's README: 1200 s simulated
 

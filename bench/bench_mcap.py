@@ -1,6 +1,6 @@
 """MCAP benchmark: core writer throughput, recorder throughput with nothing lost, replay timing.
 
-    /tmp/v/bin/python bench/bench_mcap.py [--quick]
+    .venv/bin/python bench/bench_mcap.py [--quick]
 
 Uses real DDS on localhost with a ROS_DOMAIN_ID claimed in 40-59 (same flock scheme as
 tests/ros/conftest.py). The recorder and the publisher (tests/ros/test_recorder.py publish)
@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PYTHON = "/tmp/v/bin/python" if Path("/tmp/v/bin/python").exists() else sys.executable
+PYTHON = sys.executable
 PUBLISHER = ROOT / "tests" / "ros" / "test_recorder.py"
 
 
@@ -101,7 +101,7 @@ def main() -> None:
     a = ap.parse_args()
     did, lock = claim_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH", "/tmp/v"))
+               AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH", sys.prefix))
     os.environ.update(env)
     rows = [("core writer (in-process, 100 B payloads)", f"{core_writer_rate():,.0f} msg/s", "")]
     duration = 3.0 if a.quick else 8.0

@@ -6,7 +6,7 @@ of fast and lockstep with the full graph (disturbance + plant + controller) at t
 exchange, and lockstep closed loop with a 20 Hz control period. Every number is the
 plant's own /diagnostics at the end of its run.
 
-    /tmp/v/bin/python bench/bench_ros.py [--domain 88] [--scale 1.0]
+    .venv/bin/python bench/bench_ros.py [--domain 88] [--scale 1.0]
 
 Targets (issue 3): round trip p99 < 1 ms; 100 Hz jitter p99 < 1 ms with >= 99% of steps
 within 2 ms; fast / lockstep >= 10x real time at 100 Hz; lockstep closed loop >= 50x at 20 Hz.

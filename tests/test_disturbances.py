@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 from scipy.signal import welch
+from support import REFERENCE_OUT
 
 from fowt_sim.disturbances import (
     SEA_STATES,
@@ -29,7 +30,7 @@ from fowt_sim.disturbances import (
 )
 
 G = 9.80665
-REFERENCE = Path("/work/shared/reference/openfast_itibarge/ITIBarge_chirp.out")
+REFERENCE = REFERENCE_OUT
 
 
 def m0(hs=5.0, tp=10.0, gamma=3.3):

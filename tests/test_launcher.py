@@ -9,7 +9,6 @@ group that nothing is left behind.
 from __future__ import annotations
 
 import ast
-import fcntl
 import os
 import re
 import signal
@@ -20,12 +19,13 @@ import types
 from pathlib import Path
 
 import pytest
+from support import claim_domain_id
 
 from fowt_sim import launcher
 
 REPO = Path(__file__).resolve().parent.parent
 LAUNCH_FILE = REPO / "src" / "fowt_sim" / "launch" / "fowt_sim.launch.py"
-PYTHON = "/tmp/v/bin/python" if Path("/tmp/v/bin/python").exists() else sys.executable
+PYTHON = sys.executable
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 STARTED = re.compile(r"\[launch\] started (\w+) \(pid (\d+)\)")
 
@@ -35,18 +35,8 @@ STARTED = re.compile(r"\[launch\] started (\w+) \(pid (\d+)\)")
 
 @pytest.fixture
 def domain_id():
-    for did in range(90, 102):
-        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
-            continue
+    with claim_domain_id(range(90, 102)) as did:
         yield did
-        fcntl.flock(fh, fcntl.LOCK_UN)
-        fh.close()
-        return
-    pytest.skip("no free ROS_DOMAIN_ID in 90-101")
 
 
 def _env(did: int) -> dict:

@@ -6,16 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import HAVE_REFERENCE, REFERENCE_DIR, needs_reference
 
 from fowt_control.identification.data import DataError, load_series, parse_window
 from fowt_sim.openfast import OpenFastError, read_out
 
-ROOT = Path(__file__).resolve().parents[1]
-CANDIDATES = [Path("/work/shared/reference/openfast_itibarge"),
-              ROOT.parent / "shared" / "reference" / "openfast_itibarge"]
-REF_DIR = next((p for p in CANDIDATES if (p / "ITIBarge_chirp.out").exists()), None)
-needs_ref = pytest.mark.skipif(REF_DIR is None, reason="OpenFAST reference run not found in "
-                               "/work/shared/reference or ../shared/reference")
+REF_DIR = REFERENCE_DIR if HAVE_REFERENCE else None
+needs_ref = needs_reference
 
 CHANNELS = ["Time", "Wind1VelX", "PtfmSurge", "PtfmSway", "PtfmHeave", "PtfmRoll", "PtfmPitch",
             "PtfmYaw", "RotSpeed", "BldPitch1", "GenTq", "GenPwr", "Wave1Elev", "RtVAvgxh"]

@@ -7,20 +7,16 @@ Train 200-700 s, validate 700-1200 s. The numbers compared against are the paper
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
+from support import HAVE_REFERENCE, REFERENCE_DIR, needs_reference
 
 from fowt_control.identification import identify
 from fowt_control.validation import validate, validate_main
 from fowt_sim.params import load_params
 
-ROOT = Path(__file__).resolve().parents[1]
-CANDIDATES = [Path("/work/shared/reference/openfast_itibarge"),
-              ROOT.parent / "shared" / "reference" / "openfast_itibarge"]
-REF_DIR = next((p for p in CANDIDATES if (p / "ITIBarge_chirp.out").exists()), None)
-pytestmark = pytest.mark.skipif(REF_DIR is None, reason="OpenFAST reference run not found in "
-                                "/work/shared/reference or ../shared/reference")
+REF_DIR = REFERENCE_DIR if HAVE_REFERENCE else None
+pytestmark = needs_reference
 PAPER_PITCH = {"D_phi": -0.1048, "K_phi": -0.2678, "Fd_phi": 0.4314}     # Eq. (34)
 PAPER_ROLL = {"K_theta": -0.2819, "Th_dtheta": -0.5280}                 # Eq. (33)
 

@@ -10,7 +10,6 @@ This module imports no rclpy, so collection never needs ROS.
 
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
 import sys
@@ -19,7 +18,11 @@ from pathlib import Path
 import pytest
 
 DOMAIN_IDS = range(40, 60)
-PYTHON = "/tmp/v/bin/python" if Path("/tmp/v/bin/python").exists() else sys.executable
+# The test modules here also run as child scripts (publishers): find support.py without pytest.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from support import claim_domain_id  # noqa: E402
+
+PYTHON = sys.executable
 
 
 def pytest_configure(config):
@@ -28,20 +31,8 @@ def pytest_configure(config):
 
 @pytest.fixture(scope="session")
 def ros_domain_id():
-    for did in DOMAIN_IDS:
-        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
-            continue
-        try:
-            yield did
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-            fh.close()
-        return
-    pytest.skip("no free ROS_DOMAIN_ID in 40-59")
+    with claim_domain_id(DOMAIN_IDS) as did:
+        yield did
 
 
 @pytest.fixture(scope="session")
@@ -150,13 +141,7 @@ NODE_MODULES = {"plant": "fowt_sim.plant_node", "disturbance": "fowt_sim.disturb
 @pytest.fixture
 def node_domain():
     """(domain id, environment for child processes), one free id per test."""
-    for did in NODE_DOMAIN_IDS:
-        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
-            continue
+    with claim_domain_id(NODE_DOMAIN_IDS) as did:
         env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent),
                    PYTHONUNBUFFERED="1")
@@ -169,10 +154,7 @@ def node_domain():
                 os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
             else:
                 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
-            fcntl.flock(fh, fcntl.LOCK_UN)
-            fh.close()
-        return
-    pytest.skip("no free ROS_DOMAIN_ID in 60-89")
+
 
 
 class NodeProcesses:

@@ -24,7 +24,7 @@
 #   yaw            -15.7        0.2    3.1947 deg       0.170
 #   rotor_speed    -51.0       -8.3    1.2380 rpm       1.158
 #   fit-mean: the fit of the fluctuations (both means removed), for a model whose operating point is not the run's mean
-# Identified from /work/shared/reference/openfast_itibarge/ITIBarge_chirp.out
+# Identified from ../shared/reference/openfast_itibarge/ITIBarge_chirp.out
 # train 200-700 s, validate 700-1200 s, methods arx, oe
 #
 # Validation fit % (each equation simulated with measured couplings):
@@ -41,7 +41,7 @@ name: NREL 5-MW on the ITI barge, identified (ARX/OE/PRIOR) from ITIBarge_chirp.
 provenance: identified by fowt identify (arx+oe) from ITIBarge_chirp.out, train 200-700 s; unidentified
   values from nrel5mw_itibarge.yaml
 validation:
-  source: /work/shared/reference/openfast_itibarge/ITIBarge_chirp.out
+  source: ../shared/reference/openfast_itibarge/ITIBarge_chirp.out
   train_s:
   - 200.0
   - 700.0
