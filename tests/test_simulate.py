@@ -148,3 +148,19 @@ def test_linear_fast_path_equals_the_step_loop(params):
     single = simulate(params, seas[1], PitchPD())
     assert single.limit_steps["limited_runs"] == 0
     assert np.max(abs(single.outputs - simulate(params, seas[1], LoopOnly()).outputs)) < 1e-9
+
+
+def test_heading_change_mid_run_matches_the_batch(params):
+    inputs = chirp_inputs(params, 60.0)
+    heading = np.where(np.arange(inputs.n_steps) < 3000, 30.0, 75.0)
+    inputs.wave_heading = heading
+    batch = simulate(params, inputs)
+    plant = Plant(params, inputs.dt)
+    Y = np.empty((inputs.n_steps, 14))
+    for k in range(inputs.n_steps):
+        Y[k] = plant.outputs()
+        plant.step(inputs.wave_elevation[k], heading[k], inputs.wind_speed[k], inputs.blade_pitch[k],
+                   inputs.generator_torque[k])
+    assert np.max(abs(Y - batch.outputs)) < 1e-9
+    steady = simulate(params, chirp_inputs(params, 60.0))
+    assert np.max(abs(batch["roll"][3100:] - steady["roll"][3100:])) > 0.1    # the heading mattered

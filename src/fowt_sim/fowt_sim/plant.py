@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .actuators import ActuatorLimits
-from .effective_wave import WaveDelayLine
+from .effective_wave import WaveDelayLine, projection_matrix
 from .model import N_INPUTS, N_STATES, build_model, input_index
 from .params import ModelParams
 from .schema import DOFS, STATE_NAMES, pos_index, vel_index
@@ -45,34 +45,41 @@ class Plant:
         self._offsets = output_offsets(params)
         self._wind0, self._beta0, self._tau0 = op["wind_speed"], op["blade_pitch"], op["generator_torque"]
         # [x; v] lives in one buffer: after a step it holds x_{k+1} and v_k, exactly what
-        # y_{k+1} = C x_{k+1} + D v_k needs, so a step is one matmul and no copies.
-        d = self.discrete
-        self._step_matrix = np.hstack([d.Ad, d.Bd])
-        self._output_matrix = np.hstack([d.C, d.D])
-        self._xv = np.zeros(N_STATES + N_INPUTS)
-        self._x_next = np.zeros(N_STATES)
+        # y_{k+1} = C x_{k+1} + D v_k needs, so a step is one matmul and no copies. With no
+        # wave lag and one heading the seven effective waves are multiples of the raw
+        # elevation, so v shrinks to (elevation, wind, blade pitch, torque): the "compact"
+        # layout. A heading change switches to the full layout for good (exact either way).
         self._gyro = [(vel_index(g.target), vel_index(g.source), g.coef / op["rotor_speed"])
                       for g in self.model.gyro_nonlinear]
         self._w_index = pos_index("rotor")
+        self._x_next = np.zeros(N_STATES)
         self.reset()
 
+    def _layout(self, compact: bool, heading: float) -> None:
+        d = self.discrete
+        B, D = d.Bd, d.D
+        if compact:
+            factors = projection_matrix(heading)
+            B = np.column_stack([B[:, :N_WAVE] @ factors, B[:, N_WAVE:]])
+            D = np.column_stack([D[:, :N_WAVE] @ factors, D[:, N_WAVE:]])
+        self._compact, self._heading = compact, heading
+        self._step_matrix = np.hstack([d.Ad, B])
+        self._output_matrix = np.hstack([d.C, D])
+
     def reset(self, x0: np.ndarray | None = None) -> None:
-        self._xv[:] = 0.0
+        self._delay = WaveDelayLine(self.params.wave_lag, self.dt)
+        self._layout(not self._delay.active, self.op["wave_heading"])
+        self._xv = np.zeros(N_STATES + (4 if self._compact else N_INPUTS))
         if x0 is not None:
             self._xv[:N_STATES] = x0
         self.step_count = 0
         self.beta = self.op["blade_pitch"]
         self.tau = self.op["generator_torque"]
         self.last_flags = 0
-        self._delay = WaveDelayLine(self.params.wave_lag, self.dt)
 
     @property
     def x(self) -> np.ndarray:
         return self._xv[:N_STATES]
-
-    @property
-    def v_prev(self) -> np.ndarray:
-        return self._xv[N_STATES:]
 
     @property
     def time(self) -> float:
@@ -98,17 +105,31 @@ class Plant:
         self.beta, self.tau = blade_pitch, generator_torque
         if self._gyro:
             accel = self._gyro_accel()
+        if self._compact and wave_heading != self._heading:
+            self._expand(wave_heading)
         xv = self._xv
-        xv[N_STATES:N_STATES + N_WAVE] = self._delay.push(wave_elevation, wave_heading)
-        xv[N_STATES + I_WIND] = wind_speed - self._wind0
-        xv[N_STATES + I_BETA] = blade_pitch - self._beta0
-        xv[N_STATES + I_TAU] = generator_torque - self._tau0
+        commands = (wind_speed - self._wind0, blade_pitch - self._beta0, generator_torque - self._tau0)
+        if self._compact:
+            xv[N_STATES:] = (wave_elevation, *commands)
+        else:
+            xv[N_STATES:N_STATES + N_WAVE] = self._delay.push(wave_elevation, wave_heading)
+            xv[N_STATES + N_WAVE:] = commands
         np.dot(self._step_matrix, xv, out=self._x_next)
         xv[:N_STATES] = self._x_next
         if self._gyro:
             xv[:N_STATES] += self.discrete.Bd_accel @ accel
         self.step_count += 1
         return self.last_flags
+
+    def _expand(self, heading: float) -> None:
+        """Leave the compact layout: the last input, re-expressed as effective waves."""
+        old = self._xv
+        self._xv = np.zeros(N_STATES + N_INPUTS)
+        self._xv[:N_STATES] = old[:N_STATES]
+        self._xv[N_STATES:N_STATES + N_WAVE] = projection_matrix(self._heading) * old[N_STATES]
+        self._xv[N_STATES + N_WAVE:] = old[N_STATES + 1:]
+        self._delay.push(old[N_STATES], self._heading)
+        self._layout(False, heading)
 
     def _gyro_accel(self) -> np.ndarray:
         # rotor_speed_scaled: the part of G * (w0 + w)/w0 * rate beyond the linear G * rate,
