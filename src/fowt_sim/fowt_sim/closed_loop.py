@@ -155,7 +155,7 @@ class _LTI:
     D: np.ndarray
 
 
-def linear_commands(disc, law: LinearLaw, rows, offsets, Vd, x0, op):
+def linear_commands(disc, law: LinearLaw, rows, offsets, V, x0, op):
     """Unlimited closed-loop commands of every run: (S, N) blade pitch and torque (absolute).
 
     State [x; u_prev; 1] (u_prev: the commands held over the last step, as deviations),
@@ -185,12 +185,12 @@ def linear_commands(disc, law: LinearLaw, rows, offsets, Vd, x0, op):
     B[n:n + 2, md:] = K @ Dmd
     C = np.zeros((2, n + 3))
     C[:, n:n + 2] = np.eye(2)
-    S, N, _ = Vd.shape
-    V = np.zeros((S, N + 1, 2 * md))
-    V[:, :N, :md] = Vd[:, :, :md]
-    V[:, 1:, md:] = Vd[:, :, :md]
+    S, N, _ = V.shape
+    lifted = np.zeros((S, N + 1, 2 * md))          # [d_k; d_{k-1}]; V's command columns unused
+    lifted[:, :N, :md] = V[:, :, :md]
+    lifted[:, 1:, md:] = V[:, :, :md]
     s0 = np.zeros((S, n + 3))
     s0[:, :n] = x0
     s0[:, n + 2] = 1.0
-    U = lsim_lifted(_LTI(A, B, C, np.zeros((2, 2 * md))), V, s0)[:, 1:]   # state at k+1 holds u_k
+    U = lsim_lifted(_LTI(A, B, C, np.zeros((2, 2 * md))), lifted, s0)[:, 1:]   # state k+1 holds u_k
     return U[..., 0] + u_op[0], U[..., 1] + u_op[1]

@@ -145,8 +145,11 @@ def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None
     p = len(rows)
     L = BLOCK
     nb = -(-N // L)
-    Vp = np.zeros((S, nb * L, m))
-    Vp[:, :N] = V
+    if nb * L == N and V.flags.c_contiguous:
+        Vp = V                                   # a view: no copy of a large batch
+    else:
+        Vp = np.zeros((S, nb * L, m))
+        Vp[:, :N] = V
 
     powers = [np.eye(n)]
     for _ in range(L):
@@ -160,23 +163,22 @@ def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None
     O = np.stack([Cy @ powers[j] for j in range(L)])              # (L, p, n)
     R = np.concatenate([powers[L - 1 - i] @ disc.Bd for i in range(L)], axis=1)  # (n, L m)
 
-    blocks = Vp.reshape(S, nb, L * m)
-    drive = blocks @ R.T                                          # (S, nb, n)
-    starts = np.empty((S, nb, n))
-    x = np.zeros((S, n)) if x0 is None else np.broadcast_to(x0, (S, n)).astype(float)
+    # Every product is one 2-D GEMM over all runs and blocks at once.
+    blocks = Vp.reshape(S * nb, L * m)
+    drive = (blocks @ R.T).reshape(S, nb, n)
+    starts = np.empty((nb, S, n))
+    x = np.zeros((S, n)) if x0 is None else np.array(np.broadcast_to(x0, (S, n)), dtype=float)
     AL_T = powers[L].T
     for b in range(nb):
-        starts[:, b] = x
+        starts[b] = x
         x = x @ AL_T + drive[:, b]
-    Y = (starts @ O.reshape(L * p, n).T + blocks @ T.reshape(L * p, L * m).T).reshape(S, nb, L, p)
-    Y[:, 1:, 0] += V_last(Vp, nb, L) @ Dy.T                       # y at a block start reads v_{k0-1}
+    starts = starts.transpose(1, 0, 2).reshape(S * nb, n)
+    Y = starts @ O.reshape(L * p, n).T
+    Y += blocks @ T.reshape(L * p, L * m).T
+    Y = Y.reshape(S, nb, L, p)
+    Y[:, 1:, 0] += Vp[:, L - 1:(nb - 1) * L:L] @ Dy.T            # y at a block start reads v_{k0-1}
     Y = Y.reshape(S, nb * L, p)[:, :N]
     return Y[0] if single else Y
-
-
-def V_last(Vp: np.ndarray, nb: int, L: int) -> np.ndarray:
-    """The last input of every block but the final one: (S, nb-1, m)."""
-    return Vp[:, L - 1:(nb - 1) * L:L]
 
 
 def input_model(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
@@ -254,15 +256,13 @@ def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, contro
     limits = ActuatorLimits.from_params(params) if apply_limits else None
     every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
     S, N, _ = V.shape
-    Vd = V.copy()
-    Vd[:, :, -2:] = 0.0
     x0 = np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))
     law = getattr(controller, "linear", lambda: None)() if every == 1 else None
     beta, tau = np.empty((S, N)), np.empty((S, N))
     todo = np.arange(S)
     info = {"linear_fast_path": False}
     if law is not None:
-        beta, tau = linear_commands(disc, law, rows, offsets, Vd, x0, op)
+        beta, tau = linear_commands(disc, law, rows, offsets, V, x0, op)
         ok = law.within(beta, tau, dt) & (
             limits.within_each(beta, tau, op["blade_pitch"], op["generator_torque"], dt)
             if limits else True)
@@ -271,8 +271,9 @@ def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, contro
     if len(todo):
         Vb, Ar, Br, Cr = observable_part(disc, rows)
         Dm = disc.D[rows]
-        reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd[todo] @ Br.T,
-                              Md=Vd[todo] @ Dm.T, offsets=offsets, z0=x0[todo] @ Vb)
+        Vd = V[todo][:, :, :-2]                  # the disturbance columns
+        reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd @ Br[:, :-2].T,
+                              Md=Vd @ Dm[:, :-2].T, offsets=offsets, z0=x0[todo] @ Vb)
         controller.reset()
         run = reduced.run_scalar if len(todo) == 1 else reduced.run_batch
         b, t, more = run(controller, limits, every, dt, op)
