@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-DOMAIN_IDS = range(40, 60)
+DOMAIN_IDS = range(43, 60)     # 42 is the Makefile's default for `make run`
 # The test modules here also run as child scripts (publishers): find support.py without pytest.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from support import claim_domain_id  # noqa: E402

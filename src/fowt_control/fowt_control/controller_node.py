@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled
 from fowt_msgs_py import convert, topics
 from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, refuse, run
+from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 
@@ -160,7 +160,8 @@ class ControllerNode(Node):
             self.ticks += 1
         else:
             return                                   # older than what we answered: stale
-        self.pub_cmd.publish(convert.command_msg(*self.answer, convert.stamp_from_ns(stamp)))
+        publish_waiting(self.pub_cmd, convert.command_msg(*self.answer, convert.stamp_from_ns(stamp)),
+                        self.get_logger())
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from fowt_msgs_py import convert, topics
 
 from .params import DEFAULT_PARAMS, load_params
-from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, refuse, run
+from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
 
@@ -97,8 +97,8 @@ class DisturbanceNode(Node):
         t = k * self.dt                       # the batch grid's time, exactly
         elevation, rate, heading = self.scenario.wave(t)
         stamp = convert.stamp_from_ns(stamp_ns)
-        self.pub_wave.publish(convert.wave_msg(elevation, rate, heading, stamp))
-        self.pub_wind.publish(convert.wind_msg(self.scenario.wind(t), stamp))
+        publish_waiting(self.pub_wave, convert.wave_msg(elevation, rate, heading, stamp), self.get_logger())
+        publish_waiting(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp), self.get_logger())
 
     def _on_clock(self, msg: Clock) -> None:
         k = int(round(convert.ns_from_stamp(msg.clock) / self.dt_ns))

@@ -37,6 +37,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -68,6 +69,27 @@ def deep_qos(topic, mode: str):
         profile.history = HistoryPolicy.KEEP_ALL
         profile.depth = max(profile.depth, FAST_DEPTH)
     return profile
+
+
+def publish_waiting(pub, msg, logger=None, patience_s: float = 30.0) -> bool:
+    """Publish on a KEEP_ALL writer. When a reliable reader has left the history full for
+    Fast DDS's blocking time (100 ms; a recorder writing a chunk, a busy core), publish
+    fails: that is backpressure, so wait and try again. After `patience_s` (a reader that
+    died without leaving) the sample is dropped with an error, and the run goes on."""
+    deadline = None
+    while True:
+        try:
+            pub.publish(msg)
+            return True
+        except RCLError:
+            now = time.monotonic()
+            deadline = deadline or now + patience_s
+            if now > deadline:
+                if logger:
+                    logger.error(f"{pub.topic_name}: a reliable reader acknowledged nothing for "
+                                 f"{patience_s:g} s; sample dropped", throttle_duration_sec=5.0)
+                return False
+            time.sleep(0.002)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -358,6 +380,9 @@ class PlantNode(Node):
         self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
         self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
                                  qos(topics.ACTUATOR_CMD))
+        logger = self.get_logger()
+        self._send = ((lambda pub, msg: publish_waiting(pub, msg, logger)) if self.mode != "realtime"
+                      else (lambda pub, msg: pub.publish(msg)))
         self._clock_msg = Clock()
         self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self.get_logger().info(
@@ -516,18 +541,18 @@ class PlantNode(Node):
         stamp = convert.stamp_from_ns(stamp_ns)
         if self.pub_clock is not None:
             self._clock_msg.clock = stamp
-            self.pub_clock.publish(self._clock_msg)
+            self._send(self.pub_clock, self._clock_msg)
         if tick:
             with self.cond:
                 self.sent_at[stamp_ns] = time.perf_counter()
                 if len(self.sent_at) > 64:
                     self.sent_at.pop(min(self.sent_at))
-        self.pub_pose.publish(convert.pose_from_outputs(y, stamp, out=self._pose_msg))
-        self.pub_twist.publish(convert.twist_from_outputs(y, stamp, out=self._twist_msg))
+        self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
+        self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
         beta = self.plant.beta
         rate = (beta - self.beta_prev) / self.dt
         self.beta_prev = beta
-        self.pub_joints.publish(convert.joints_from_outputs(
+        self._send(self.pub_joints, convert.joints_from_outputs(
             y, beta, rate, self.plant.tau, self.azimuth, self.gearbox, stamp, out=self._joints_msg))
         self.azimuth = math.fmod(self.azimuth + y[13] * units.RPM_TO_RAD_S * self.dt, 2.0 * math.pi)
         self._last_outputs = (y, stamp_ns)
@@ -537,10 +562,10 @@ class PlantNode(Node):
         stamp = convert.stamp_from_ns(stamp_ns)
         if self.pub_clock is not None:
             self._clock_msg.clock = stamp
-            self.pub_clock.publish(self._clock_msg)
+            self._send(self.pub_clock, self._clock_msg)
         y = self._last_outputs[0]
-        self.pub_pose.publish(convert.pose_from_outputs(y, stamp))
-        self.pub_twist.publish(convert.twist_from_outputs(y, stamp))
+        self._send(self.pub_pose, convert.pose_from_outputs(y, stamp))
+        self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
 
     def _disturbance(self, k: int, stamp_ns: int):
         """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting), fast (briefly
