@@ -111,9 +111,9 @@ def write_fowt(path, n=200, dt=0.01, cmd_every=5, topics=None, **kw):
             "/fowt/platform/twist": {"header": header(t), "twist": {
                 "linear": {"x": 1.0, "y": -1.0, "z": 0.1}, "angular": {"x": 0.0, "y": 0.01, "z": 0.0}}},
             "/fowt/rotor/joint_states": {"header": header(t), "name": ["rotor", "blade_pitch", "generator"],
-                                         "position": [t, math.radians(5.0), 97 * t],
+                                         "position": [t, math.radians(5.0 + 0.01 * i), 97 * t],
                                          "velocity": [12.1 * math.pi / 30, 0.0, 0.0],
-                                         "effort": [0.0, 0.0, 43093.55]},
+                                         "effort": [0.0, 0.0, 43093.55 + 10.0 * i]},
             "/fowt/wave": vec3(t, 0.5 * math.sin(t), 0.5 * math.cos(t), math.radians(30.0)),
             "/fowt/wind": vec3(t, 14.0 + i, 0.0, 0.0),
         }
@@ -136,7 +136,7 @@ def test_written_file_reads_back_with_mcap_ros2(tmp_path):
     assert wind[3].ros_msg.header.stamp.nanosec == 30_000_000
     assert wind[3].log_time_ns - wind[3].publish_time_ns == 1000
     js = [m.ros_msg for m in msgs if m.channel.topic == "/fowt/rotor/joint_states"]
-    assert list(js[7].name) == ["rotor", "blade_pitch", "generator"] and js[7].effort[2] == 43093.55
+    assert list(js[7].name) == ["rotor", "blade_pitch", "generator"] and js[7].effort[2] == 43093.55 + 70.0
     with open(path, "rb") as fh:
         r = make_reader(fh)
         assert r.get_header().profile == "ros2"
@@ -242,8 +242,11 @@ def test_read_run_aligns_in_paper_units(tmp_path):
     np.testing.assert_allclose(run["pitch"], np.degrees(0.001 * np.arange(200)), atol=1e-9)
     np.testing.assert_allclose(run["roll"], 0.0, atol=1e-12)
     np.testing.assert_allclose(run["rotor_speed"], 12.1)
-    np.testing.assert_allclose(run["blade_pitch"], 5.0)
-    np.testing.assert_allclose(run["generator_torque"], 43.09355)
+    # the joint state at t_k carries what was applied over [t_k-1, t_k); a run's column k is
+    # the input over [t_k, t_k+1): the reader moves the actuators one sample earlier
+    lead = np.minimum(np.arange(200) + 1, 199)
+    np.testing.assert_allclose(run["blade_pitch"], 5.0 + 0.01 * lead, atol=1e-9)
+    np.testing.assert_allclose(run["generator_torque"], 43.09355 + 0.01 * lead, atol=1e-9)
     np.testing.assert_allclose(run["wave_heading"], 30.0)
     np.testing.assert_allclose(run["wave_elevation"], 0.5 * np.sin(run.time), atol=1e-12)
     np.testing.assert_allclose(run["wind_speed"], 14.0 + np.arange(200))

@@ -22,7 +22,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled
+from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
@@ -56,6 +56,10 @@ CONTROLLER_PARAMETERS = {
 }
 
 
+FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_ref",
+             "beta_range": "beta_range", "beta_rate": "beta_rate"}
+
+
 def build_law(p: dict):
     """The control law of the parameters (ValueError with the reason if they don't fit)."""
     period = p["period"] or None
@@ -78,12 +82,26 @@ class ControllerNode(Node):
     def __init__(self, stop: StopFlag):
         super().__init__("controller")
         self.stop = stop
-        self.values = declare_all(self, CONTROLLER_PARAMETERS)
+        # The parameter file gives the nominal actuators, limits and pitch set point; a value
+        # given on the command line (or set later) overrides it.
+        specs = dict(CONTROLLER_PARAMETERS)
+        file_spec = specs.pop("params_file")
+        params_file = self.declare_parameter("params_file", file_spec.default,
+                                             file_spec.descriptor("params_file")).value
+        settings = nominal_settings(load_params(params_file))
+        for name, key in FROM_FILE.items():
+            old = specs[name]
+            specs[name] = Spec(float(settings[key]), old.description + " (default: the parameter file's)",
+                               old.low, old.high)
+        self.values = dict(declare_all(self, specs), params_file=params_file)
         self._configure(self.values)
         self.add_on_set_parameters_callback(self._on_set)
         qos = topics.qos_profile
+        # On sim time (fast, lockstep) the command writer keeps every sample (see deep_qos);
+        # in realtime a slow reader must not block the controller.
+        self.mode = "fast" if self.get_parameter("use_sim_time").value else "realtime"
         self.pub_cmd = self.create_publisher(JointState, topics.ACTUATOR_CMD.name,
-                                             deep_qos(topics.ACTUATOR_CMD, "fast"))
+                                             deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
         self.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose,
@@ -160,8 +178,11 @@ class ControllerNode(Node):
             self.ticks += 1
         else:
             return                                   # older than what we answered: stale
-        publish_waiting(self.pub_cmd, convert.command_msg(*self.answer, convert.stamp_from_ns(stamp)),
-                        self.get_logger())
+        msg = convert.command_msg(*self.answer, convert.stamp_from_ns(stamp))
+        if self.mode == "realtime":
+            self.pub_cmd.publish(msg)
+        else:
+            publish_waiting(self.pub_cmd, msg, self.get_logger())
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,

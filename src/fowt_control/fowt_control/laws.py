@@ -70,10 +70,7 @@ class PitchPD:
     def update(self, t, y):
         rate, pitch = y
         beta = self.beta_nom - self.kd * rate - self.kp * (pitch - self.pitch_ref)
-        if self._last is not None:
-            step = self.beta_rate * (t - self._t_last)
-            beta = _clip(beta, self._last - step, self._last + step)
-        beta = _clip(beta, self._sat.low, self._sat.high)
+        beta = self._sat(beta, self._last, None if self._t_last is None else t - self._t_last)
         self._last, self._t_last = beta, t
         return beta, self.tau_nom
 
@@ -164,6 +161,14 @@ class Scheduled:
 
     def update(self, t, y):
         return float(self.blade_pitch(t)), float(self.generator_torque(t))
+
+
+def nominal_settings(params) -> dict:
+    """A parameter file's operating point and actuator limits as the laws' keyword values."""
+    op, act = params.operating_point, params.actuators
+    return {"beta_nom": op["blade_pitch"], "tau_nom": op["generator_torque"], "pitch_ref": op["pitch"],
+            "beta_range": act["blade_pitch_range"], "beta_rate": act["blade_pitch_rate"],
+            "torque_range": act["generator_torque_range"], "torque_rate": act["generator_torque_rate"]}
 
 
 def max_gain(actuator_margin: float, desired_range: float) -> float:

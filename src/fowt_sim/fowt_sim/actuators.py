@@ -3,7 +3,6 @@ batch simulator and the plant node so both limit a command the same way."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,16 +75,3 @@ class ActuatorLimits:
         tau = np.clip(np.clip(tau, tau_prev - self.tau_rate * dt, tau_prev + self.tau_rate * dt),
                       self.tau_min, self.tau_max)
         return beta, tau
-
-
-def check_command(name: str, value, low: float = -math.inf, high: float = math.inf) -> float:
-    """A command value as float, or ValueError naming the field and the allowed range."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: not a number ({value!r})") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {value}")
-    if not low <= value <= high:
-        raise ValueError(f"{name}: {value} outside the accepted range [{low}, {high}]")
-    return value

@@ -58,7 +58,7 @@ class WaveDelayLine:
         self._heading = None
 
     def push(self, zeta: float, heading_deg: float) -> np.ndarray:
-        if heading_deg != self._heading:   # headings change rarely: keep the factors
+        if self._heading is None or abs(heading_deg - self._heading) > 1e-9:   # rare: keep the factors
             self._heading, self._factors = heading_deg, projection_matrix(heading_deg)
         projected = self._factors * zeta
         if not self.active:

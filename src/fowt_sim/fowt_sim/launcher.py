@@ -222,6 +222,18 @@ def child_env(domain_id: int, discovery_range: str, base: dict | None = None) ->
     return env
 
 
+def recorded_topics(args):
+    """The topics the launched graph publishes, which a recording must hold from the start."""
+    from fowt_msgs_py import topics
+
+    graph = [topics.PLATFORM_POSE, topics.PLATFORM_TWIST, topics.ROTOR_JOINTS, topics.WAVE, topics.WIND]
+    if args.mode != "realtime":
+        graph.append(topics.CLOCK)
+    if args.controller != "none":
+        graph.append(topics.ACTUATOR_CMD)
+    return graph
+
+
 def node_parameters(args, params_file: str) -> dict[str, dict]:
     """ROS parameters of each node (None: leave the node's default); shared with the launch file."""
     sim_time = args.mode != "realtime"      # fast/lockstep: the plant's /clock is the time
@@ -253,7 +265,9 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             # step 0 waits until the controller (and the recorder) listen: nothing is lost
             "wait_for_subscribers": ((args.controller != "none") + bool(args.record)) or None
             if sim_time else None,
-            "wait_for_recorder": "fowt_recorder" if args.record else None},
+            "wait_for_recorder": "fowt_recorder" if args.record else None,
+            # the disturbance and controller may still be starting: name their topics too
+            "wait_for_topics": ",".join(t.name for t in recorded_topics(args)) if args.record else None},
     }
 
 
@@ -459,8 +473,8 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
             time.sleep(0.05)
         if interrupted["signal"]:
             say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
-        stop(children)
     finally:
+        stop(children)      # also when starting one failed: none of them is left behind
         for s, h in old.items():
             signal.signal(s, h)
     failed = [c for c in children if c.failure]

@@ -105,7 +105,8 @@ class Plant:
         self.beta, self.tau = blade_pitch, generator_torque
         if self._gyro:
             accel = self._gyro_accel()
-        if self._compact and wave_heading != self._heading:
+        # (a heading that went through radians differs in the last bits: not a change)
+        if self._compact and abs(wave_heading - self._heading) > 1e-9:
             self._expand(wave_heading)
         xv = self._xv
         commands = (wind_speed - self._wind0, blade_pitch - self._beta0, generator_torque - self._tau0)

@@ -209,6 +209,7 @@ def run(node_factory, name: str, argv=None) -> int:
             # the process hangs instead of exiting non-zero.
             stop.event.set()
             spinner.join(timeout=2.0)
+            executor.shutdown(timeout_sec=1.0)
     finally:
         if node is not None:
             node.destroy_node()
@@ -322,6 +323,8 @@ PLANT_PARAMETERS = {
     "wait_for_recorder": Spec("", "node name of a recorder that must subscribe to every published "
                               "topic of the graph before step 0 (up to 30 s); empty: none",
                               read_only=True),
+    "wait_for_topics": Spec("", "comma-separated topics the recorder must have subscribed to "
+                            "(default: every topic that has a publisher at the start)", read_only=True),
 }
 
 
@@ -338,7 +341,7 @@ class PlantNode(Node):
         self.dt_ns = int(round(self.dt * NS))
         self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
         op = self.model_params.operating_point
-        self.gearbox = float(self.model_params.gyroscopic.get("gearbox_ratio", 1.0))
+        self.gearbox = float(self.model_params.gyroscopic["gearbox_ratio"])
         self.commands = CommandSupervisor((op["blade_pitch"], op["generator_torque"]),
                                           p["command_timeout"])
         self.wave = StampBuffer()
@@ -355,6 +358,7 @@ class PlantNode(Node):
         self.diag_period = p["diagnostics_period"]
         self.wait_subs = p["wait_for_subscribers"]
         self.wait_recorder = p["wait_for_recorder"]
+        self.wait_topics = p["wait_for_topics"]
         self.scheduler = DeadlineScheduler(self.dt)
         self.t0_ns = 0
         self.azimuth = 0.0
@@ -442,7 +446,7 @@ class PlantNode(Node):
             sent = self.sent_at.pop(stamp, None)
             if sent is not None:
                 self.round_trip.add((time.perf_counter() - sent) * 1e3)
-            self.commands.offer(stamp, value, self._now_for_watchdog(stamp))
+            self.commands.offer(stamp, value, self._now_for_watchdog(stamp), reason)
             self.cond.notify()
         if value is None:
             self.get_logger().warning(f"rejected {reason}; keeping the last good command "
@@ -512,12 +516,14 @@ class PlantNode(Node):
         return 0
 
     def _wait_for_recorder(self, name: str, timeout_s: float = 30.0) -> None:
-        """Until `name` subscribes to every topic that has a publisher: a recording then holds
-        the run from its first message (the disturbance publishes only after /clock starts)."""
-        wanted = [t.name for t in topics.ALL_TOPICS if t.name != topics.DIAGNOSTICS.name]
+        """Until `name` subscribes to every topic of `wait_for_topics` (default: each topic that
+        has a publisher now): a recording then holds the run from its first message (the
+        disturbance and the controller publish only after /clock starts)."""
+        listed = [t for t in self.wait_topics.split(",") if t]
+        wanted = listed or [t.name for t in topics.ALL_TOPICS if t.name != topics.DIAGNOSTICS.name]
         deadline = time.monotonic() + timeout_s
         while not self.stop:
-            missing = [n for n in wanted if self.count_publishers(n) > 0 and not any(
+            missing = [n for n in wanted if (n in listed or self.count_publishers(n) > 0) and not any(
                 info.node_name == name for info in self.get_subscriptions_info_by_topic(n))]
             if not missing:
                 time.sleep(0.2)      # graph info first, endpoint matching right behind it

@@ -8,7 +8,7 @@ from fowt_sim.params import load_params
 from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.simulate import CSV_COLUMNS, simulate
 
-from ..laws import Nominal, PitchPD, RollLoop
+from ..laws import Nominal, PitchPD, RollLoop, nominal_settings
 from .common import Parser, command, positive, print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -31,20 +31,18 @@ def build_parser() -> Parser:
 
 
 def make_controller(name: str, params, period):
-    op = params.operating_point
-    act = params.actuators
+    """The law behind --controller, with the file's operating point and actuator limits."""
+    n = nominal_settings(params)
     if name == "pd":
-        return PitchPD(beta_nom=op["blade_pitch"], beta_range=act["blade_pitch_range"],
-                       beta_rate=act["blade_pitch_rate"], tau_nom=op["generator_torque"],
-                       pitch_ref=op["pitch"], period=period)
+        return PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
+                       tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
     if name == "roll-pitch":
-        return RollLoop("blade_pitch", kp=0.8, beta_nom=op["blade_pitch"], tau_nom=op["generator_torque"],
-                        margin=act["blade_pitch_range"], rate=act["blade_pitch_rate"], period=period)
+        return RollLoop("blade_pitch", kp=0.8, beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
+                        margin=n["beta_range"], rate=n["beta_rate"], period=period)
     if name == "roll-torque":
-        return RollLoop("generator_torque", kp=1.5, beta_nom=op["blade_pitch"],
-                        tau_nom=op["generator_torque"], margin=act["generator_torque_range"],
-                        rate=act["generator_torque_rate"], period=period)
-    return None if name == "off" else Nominal(op["blade_pitch"], op["generator_torque"])
+        return RollLoop("generator_torque", kp=1.5, beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
+                        margin=n["torque_range"], rate=n["torque_rate"], period=period)
+    return None if name == "off" else Nominal(n["beta_nom"], n["tau_nom"])
 
 
 @command("fowt simulate")

@@ -243,6 +243,11 @@ def _stamp(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+def _lead_one(values: np.ndarray) -> np.ndarray:
+    """values[k+1] at k; the last sample holds."""
+    return np.concatenate([values[1:], values[-1:]]) if len(values) else values
+
+
 def quaternion_to_euler(x, y, z, w):
     """(roll, pitch, yaw) [rad] of R = Rz(yaw) Ry(pitch) Rx(roll); works on arrays."""
     roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
@@ -327,8 +332,11 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
         _joint(m, "generator", "effort", 2)))
     if js is not None:
         cols["rotor_speed"] = U.rad_s_to_rpm(js[:, 0])
-        cols["blade_pitch"] = U.rad_to_deg(js[:, 1])
-        cols["generator_torque"] = U.nm_to_knm(js[:, 2])
+        # The joint state stamped t_k carries the actuators applied over [t_k-1, t_k) (the
+        # plant publishes before it takes the step's command); a run's column k is the
+        # input held over [t_k, t_k+1), as in the batch simulator: one sample earlier.
+        cols["blade_pitch"] = _lead_one(U.rad_to_deg(js[:, 1]))
+        cols["generator_torque"] = _lead_one(U.nm_to_knm(js[:, 2]))
     wave = aligned(T.WAVE.name, lambda m: (m.vector.x, m.vector.y, m.vector.z))
     if wave is not None:
         cols["wave_elevation"], cols["wave_elevation_rate"] = wave[:, 0], wave[:, 1]
