@@ -74,8 +74,7 @@ def build_law(p: dict):
         return Nominal(beta_nom=p["beta_nom"], tau_nom=p["tau_nom"], period=period)
     scenario = Scenario(ScenarioConfig(wave="none", excitation="chirp", seed=p["seed"],
                                        duration=p["duration"]), load_params(p["params_file"]))
-    return Scheduled(blade_pitch=lambda t: scenario.commands(t)[0],
-                     generator_torque=lambda t: scenario.commands(t)[1], period=period)
+    return Scheduled(scenario.commands, period=period)
 
 
 class ControllerNode(Node):

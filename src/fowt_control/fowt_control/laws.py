@@ -149,10 +149,10 @@ class Nominal:
 
 @dataclass
 class Scheduled:
-    """Open-loop command signals as functions of time, e.g. the chirps of Fig. 4."""
+    """Open-loop command signals as a function of time, e.g. the chirps of Fig. 4:
+    `commands(t) -> (blade_pitch deg, generator_torque kN*m)`."""
 
-    blade_pitch: object               # callable t -> deg
-    generator_torque: object          # callable t -> kN*m
+    commands: object
     period: float | None = None
     measured: tuple = ("pitch",)
 
@@ -160,7 +160,8 @@ class Scheduled:
         pass
 
     def update(self, t, y):
-        return float(self.blade_pitch(t)), float(self.generator_torque(t))
+        beta, tau = self.commands(t)
+        return float(beta), float(tau)
 
 
 def nominal_settings(params) -> dict:
