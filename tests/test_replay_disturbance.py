@@ -53,3 +53,15 @@ def test_recorded_waves_and_wind_drive_a_new_run_identically(tmp_path):
     reference = simulate(params, original, PitchPD())
     assert np.max(abs(closed["pitch"] - reference["pitch"])) < 1e-9
     assert closed["pitch"][400:].std() < 0.6 * open_loop["pitch"][400:].std()
+
+
+def test_wave_file_without_rate_gives_the_same_slope_per_step_and_in_batch(tmp_path):
+    t = np.arange(0.0, 100.0, DT)
+    path = tmp_path / "waves.csv"
+    np.savetxt(path, np.column_stack([t, np.sin(0.6 * t)]), delimiter=",",
+               header="time,wave_elevation", comments="")
+    scenario = Scenario(ScenarioConfig(wave_file=str(path), duration=100.0), load_params())
+    batch = scenario.inputs(len(t), DT)
+    per_step = np.array([scenario.wave(tk)[1] for tk in t[:400]])
+    assert np.max(abs(per_step - batch.wave_elevation_rate[:400])) < 1e-12
+    assert np.max(abs(batch.wave_elevation_rate[10:-10] - 0.6 * np.cos(0.6 * t[10:-10]))) < 1e-3

@@ -68,6 +68,9 @@ class Scenario:
         if config.wave_file:
             self._wave = file_series(config.wave_file, "wave_elevation")
             self._wave_rate = file_series(config.wave_file, "wave_elevation_rate", required=False)
+            if self._wave_rate is None:      # no recorded rate: the file's own slope, both paths
+                self._wave_rate = dist.CsvSeries.from_arrays(
+                    self._wave.t, np.gradient(self._wave.values, self._wave.t), "wave_elevation_rate")
         elif config.wave == "none":
             self._wave = self._wave_rate = None
         else:
