@@ -164,3 +164,12 @@ def test_heading_change_mid_run_matches_the_batch(params):
     assert np.max(abs(Y - batch.outputs)) < 1e-9
     steady = simulate(params, chirp_inputs(params, 60.0))
     assert np.max(abs(batch["roll"][3100:] - steady["roll"][3100:])) > 0.1    # the heading mattered
+
+
+def test_closed_loop_with_couplings_into_pitch_equals_the_plant(params):
+    """Pitch reading yaw (gyroscopic) and surge: the step loop runs on more states, still exact."""
+    coupled = params.with_coefficients(G_phi_psidot=0.02, Fh_phi_xdot=0.01)
+    inputs = chirp_inputs(coupled, 120.0, sea_state=8)
+    batch = simulate(coupled, inputs, controller=LoopOnly())
+    assert np.max(abs(batch.outputs - step_through(coupled, inputs, LoopOnly()))) < 1e-9
+    assert batch.blade_pitch.max() > 15.9          # the limits acted: the step loop ran

@@ -228,17 +228,19 @@ def _limit_open_loop(limits: ActuatorLimits, beta, tau, op, dt):
 
 
 def observable_part(disc: DiscreteModel, rows) -> tuple:
-    """Orthonormal basis Vb of the part of the state the outputs `rows` can see, and the
-    reduced (Ar, Br, Cr): z = Vb^T x, exact because that subspace is Ad^T-invariant."""
-    Cm = disc.C[rows]
-    blocks, M = [], Cm
-    for _ in range(N_STATES):
-        blocks.append(M)
-        M = M @ disc.Ad
-    _, s, vt = np.linalg.svd(np.vstack(blocks))
-    r = int(np.sum(s > 1e-10 * s[0]))
-    Vb = vt[:r].T
-    return Vb, Vb.T @ disc.Ad @ Vb, Vb.T @ disc.Bd, Cm @ Vb
+    """The states the outputs `rows` depend on (the DoFs their equations reach through the
+    couplings), and the model on them: z = Vb^T x with Vb a selection of identity columns.
+    Exact: no state outside the set drives one inside it, so Ad keeps that block structure."""
+    A = disc.continuous.A
+    needed = set(np.flatnonzero(np.any(disc.C[rows] != 0, axis=0)))
+    frontier = list(needed)
+    while frontier:
+        reached = set(np.flatnonzero(A[frontier].any(axis=0))) - needed
+        needed |= reached
+        frontier = list(reached)
+    keep = sorted(needed)
+    Vb = np.eye(N_STATES)[:, keep]
+    return Vb, disc.Ad[np.ix_(keep, keep)], disc.Bd[keep], disc.C[rows][:, keep]
 
 
 def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controller: Controller,
@@ -291,6 +293,8 @@ def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | No
     disc, V = input_model(model.discretize(inputs.dt), params, inputs)
     op = params.operating_point
     info = {}
+    names = RESULT_NAMES if outputs is None else tuple(outputs)
+    rows = [RESULT_NAMES.index(n) for n in names]
     if controller is not None:
         beta, tau, info = _closed_loop(disc, params, V, controller, apply_limits, x0)
     else:
@@ -302,8 +306,6 @@ def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | No
                 beta[s], tau[s] = _limit_open_loop(limits, beta[s], tau[s], op, inputs.dt)
     V[:, :, -2] = beta - op["blade_pitch"]
     V[:, :, -1] = tau - op["generator_torque"]
-    names = RESULT_NAMES if outputs is None else tuple(outputs)
-    rows = np.array([RESULT_NAMES.index(n) for n in names])
     Y = lsim_lifted(disc, V, x0, rows) + output_offsets(params)[rows]
     single = inputs.n_runs is None
     if single:
