@@ -76,9 +76,10 @@ class DisturbanceNode(Node):
         self.lead_steps = int(round(p["lead"] / self.dt))
         self.add_on_set_parameters_callback(self._on_set)
         qos = topics.qos_profile
-        mode = self.get_parameter("mode").value
-        self.pub_wave = self.create_publisher(Vector3Stamped, topics.WAVE.name, deep_qos(topics.WAVE, mode))
-        self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name, deep_qos(topics.WIND, mode))
+        self.pub_wave = self.create_publisher(Vector3Stamped, topics.WAVE.name,
+                                              deep_qos(topics.WAVE, self.mode))
+        self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name,
+                                              deep_qos(topics.WIND, self.mode))
         self.next_k = 0          # first sample not yet published
         self.clock_k = -1        # last /clock step seen
         if self.mode != "realtime":

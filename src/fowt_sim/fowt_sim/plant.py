@@ -75,6 +75,7 @@ class Plant:
         self.step_count = 0
         self.beta = self.op["blade_pitch"]
         self.tau = self.op["generator_torque"]
+        self.beta_rate = 0.0
         self.last_flags = 0
 
     @property
@@ -102,6 +103,7 @@ class Plant:
         if self.apply_limits:
             blade_pitch, generator_torque, self.last_flags = self.limits.apply(
                 blade_pitch, generator_torque, self.beta, self.tau, self.dt)
+        self.beta_rate = (blade_pitch - self.beta) / self.dt     # deg/s over this step
         self.beta, self.tau = blade_pitch, generator_torque
         if self._gyro:
             accel = self._gyro_accel()

@@ -355,6 +355,7 @@ class PlantNode(Node):
         self.limited_steps = 0
         self.duration, self.rtf = p["duration"], p["real_time_factor"]
         self.control_period = p["control_period"]
+        self._derive_counts()
         self.diag_period = p["diagnostics_period"]
         self.wait_subs = p["wait_for_subscribers"]
         self.wait_recorder = p["wait_for_recorder"]
@@ -362,7 +363,6 @@ class PlantNode(Node):
         self.scheduler = DeadlineScheduler(self.dt)
         self.t0_ns = 0
         self.azimuth = 0.0
-        self.beta_prev = self.plant.beta
         self.wall_start = None
         self._held = self.commands.fallback
         self._fallback_stamp = -1
@@ -406,6 +406,11 @@ class PlantNode(Node):
                 return f"control_period: {period} s is not a multiple of dt {dt} s"
         return None
 
+    def _derive_counts(self) -> None:
+        """Step counts of the duration and control period (not recomputed every step)."""
+        self.n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
+        self.every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
+
     def _on_set(self, params) -> SetParametersResult:
         result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, {"dt": self.dt}))
         if result.successful:
@@ -415,8 +420,10 @@ class PlantNode(Node):
                     self.wall_start = None           # re-anchor the pacing
                 elif prm.name == "duration":
                     self.duration = prm.value
+                    self._derive_counts()
                 elif prm.name == "control_period":
                     self.control_period = prm.value
+                    self._derive_counts()
                 elif prm.name == "command_timeout":
                     self.commands.timeout = prm.value
                 elif prm.name == "apply_limits":
@@ -475,23 +482,19 @@ class PlantNode(Node):
             now_ns = time.time_ns()
             self.t0_ns = (now_ns // grid + 2) * grid
             self.scheduler.start(time.monotonic() + (self.t0_ns - now_ns) / NS)
-        n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
         self.run_start = time.monotonic()
         next_diag = time.monotonic() + self.diag_period
         self.wall_start = None
         while not self.stop:
             k = self.plant.step_count
-            if self.duration > 0:
-                n_end = int(round(self.duration / self.dt))
-            if n_end is not None and self.duration > 0 and k >= n_end:
+            if self.n_end is not None and k >= self.n_end:
                 break
             if self.mode == "realtime":
                 self.scheduler.wait()
             elif self.mode == "fast" and self.rtf > 0:
                 self._pace(k)
             stamp_ns = self.t0_ns + k * self.dt_ns
-            every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
-            tick = k % every == 0
+            tick = k % self.every == 0
             y = self.plant.outputs().tolist()
             self._publish(y, stamp_ns, tick)
             wave, wind = self._disturbance(k, stamp_ns)
@@ -510,7 +513,7 @@ class PlantNode(Node):
         self._publish_diagnostics()
         for pub in (self.pub_pose, self.pub_diag):
             pub.wait_for_all_acked(Duration(seconds=2.0))
-        done = n_end is not None and self.plant.step_count >= n_end
+        done = self.n_end is not None and self.plant.step_count >= self.n_end
         self.get_logger().info(f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
                                f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
         return 0
@@ -555,12 +558,11 @@ class PlantNode(Node):
                     self.sent_at.pop(min(self.sent_at))
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
-        beta = self.plant.beta
-        rate = (beta - self.beta_prev) / self.dt
-        self.beta_prev = beta
         self._send(self.pub_joints, convert.joints_from_outputs(
-            y, beta, rate, self.plant.tau, self.azimuth, self.gearbox, stamp, out=self._joints_msg))
-        self.azimuth = math.fmod(self.azimuth + y[13] * units.RPM_TO_RAD_S * self.dt, 2.0 * math.pi)
+            y, self.plant.beta, self.plant.beta_rate, self.plant.tau, self.azimuth, self.gearbox, stamp,
+            out=self._joints_msg))
+        self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * self.dt,
+                                 2.0 * math.pi)
         self._last_outputs = (y, stamp_ns)
 
     def _republish(self, stamp_ns: int) -> None:
