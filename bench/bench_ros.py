@@ -3,8 +3,12 @@
 Prints one table: plant -> controller -> plant round trip, realtime deadline latency and
 jitter at 100 Hz and 1 kHz with the share of steps later than 2 ms, the real-time factor
 of fast and lockstep with the full graph (disturbance + plant + controller) at the 100 Hz
-exchange, and lockstep closed loop with a 20 Hz control period. Every number is the
-plant's own /diagnostics at the end of its run.
+exchange, and lockstep closed loop with a 20 Hz control period, with the graph exchanging
+every plant step (100 Hz) and at the control rate (`--exchange-period 0.05`: outputs,
+/clock and disturbance at 20 Hz, the plant stepping at 100 Hz). Every number is the
+plant's own /diagnostics at the end of its run. The baseline, measured in the same run,
+is a plain rclpy ping-pong between two processes (PoseStamped out, JointState back,
+EventsExecutor, back to back): the floor for one exchange on this machine.
 
     .venv/bin/python bench/bench_ros.py [--domain 88] [--scale 1.0]
 
@@ -85,14 +89,17 @@ class Diagnostics:
         rclpy.shutdown(context=self.ctx)
 
 
-def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controller=True):
+def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controller=True,
+              publish_period=0.0, disturbance_period=0.0):
     diag.last = {}
-    procs = [start(env, "disturbance", mode=mode, dt=dt)]
+    procs = [start(env, "disturbance", mode=mode, dt=disturbance_period or dt)]
     if controller:
         procs.append(start(env, "controller", law="pd", period=control_period))
     time.sleep(2.0)     # let discovery settle before the plant's step 0 (realtime has no wait)
     plant = start(env, "plant", mode=mode, dt=dt, duration=float(duration),
-                  control_period=control_period, wait_for_subscribers=1 if controller else 0)
+                  control_period=control_period, publish_period=publish_period,
+                  disturbance_period=disturbance_period,
+                  wait_for_subscribers=1 if controller else 0)
     plant.wait(timeout=duration * 20 + 120)
     time.sleep(0.5)
     for p in procs:
@@ -100,7 +107,78 @@ def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controlle
     return dict(diag.last)
 
 
+def ping_pong(env, n: int = 2000) -> tuple[float, float]:
+    """p50, p99 [ms] of a plain rclpy round trip to a child process that echoes."""
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    child = subprocess.Popen([PYTHON, __file__, "--pong"], env=env, start_new_session=True)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+    node = rclpy.create_node("ping", context=ctx)
+    pub = node.create_publisher(PoseStamped, "/bench/ping", 10)
+    got, times = [], []
+    node.create_subscription(JointState, "/bench/pong", lambda m: got.append(time.perf_counter()), 10)
+    ex = EventsExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        deadline = time.monotonic() + 30
+        while not (pub.get_subscription_count() and node.count_publishers("/bench/pong")):
+            ex.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise RuntimeError("ping-pong child not discovered")
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+        msg = PoseStamped()
+        for _ in range(n):
+            got.clear()
+            sent = time.perf_counter()
+            pub.publish(msg)
+            while not got:
+                ex.spin_once(timeout_sec=1.0)
+            times.append((got[0] - sent) * 1e3)
+    finally:
+        stop(child)
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    p = sorted(times[n // 10:])
+    return p[len(p) // 2], p[int(0.99 * len(p))]
+
+
+def pong() -> int:
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    rclpy.init()
+    node = rclpy.create_node("pong")
+    pub = node.create_publisher(JointState, "/bench/pong", 10)
+
+    def echo(msg):
+        out = JointState()
+        out.header = msg.header
+        out.position = [0.0, 0.0]
+        pub.publish(out)
+
+    node.create_subscription(PoseStamped, "/bench/ping", echo, 10)
+    ex = EventsExecutor()
+    ex.add_node(node)
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    return 0
+
+
 def main() -> int:
+    if sys.argv[1:] == ["--pong"]:
+        return pong()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--domain", type=int, default=88, help="ROS_DOMAIN_ID (60-89)")
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every run's duration")
@@ -112,16 +190,22 @@ def main() -> int:
     s = args.scale
     rows = []
     try:
+        p50, p99 = ping_pong(env)
+        rows.append(("baseline: plain rclpy ping-pong, two processes, back to back",
+                     f"p50 {p50:.3f} ms, p99 {p99:.3f} ms", ""))
         d = run_graph(env, diag, "lockstep", 60 * s, control_period=0.01)
         rows.append(("round trip plant->controller->plant (lockstep, every step)",
                      f"p50 {d.get('round_trip_p50_ms')} ms, p99 {d.get('round_trip_p99_ms')} ms "
                      f"({d.get('round_trips')} trips)", "p99 < 1 ms"))
         rows.append(("lockstep RTF, full graph, 100 Hz exchange (control every step)",
                      f"{float(d.get('real_time_factor', 'nan')):.1f}x", ">= 10x"))
-        d = run_graph(env, diag, "lockstep", 120 * s, control_period=0.05)
-        rows.append(("lockstep closed loop RTF, 20 Hz control",
-                     f"{float(d.get('real_time_factor', 'nan')):.1f}x (round trip p50 "
-                     f"{d.get('round_trip_p50_ms')} / p99 {d.get('round_trip_p99_ms')} ms)", ">= 50x"))
+        for exchange, label, target in ((0.0, "100 Hz exchange", ""),
+                                        (0.05, "20 Hz exchange (--exchange-period 0.05)", ">= 50x")):
+            d = run_graph(env, diag, "lockstep", 120 * s, control_period=0.05, publish_period=exchange,
+                          disturbance_period=exchange)
+            rows.append((f"lockstep closed loop RTF, 20 Hz control, {label}",
+                         f"{float(d.get('real_time_factor', 'nan')):.1f}x (round trip p50 "
+                         f"{d.get('round_trip_p50_ms')} / p99 {d.get('round_trip_p99_ms')} ms)", target))
         d = run_graph(env, diag, "fast", 120 * s, control_period=0.01)
         rows.append(("fast RTF, full graph, 100 Hz exchange",
                      f"{float(d.get('real_time_factor', 'nan')):.1f}x", ">= 10x"))

@@ -130,6 +130,10 @@ def _bad_params(tmp_path: Path) -> str:
     (["--mode", "fast", "--duration", "10", "--controller", "pid"], "--controller"),
     (["--mode", "fast", "--duration", "10", "--control-period", "0.001"], "--control-period"),
     (["--mode", "lockstep", "--duration", "10", "--real-time-factor", "2"], "--real-time-factor"),
+    (["--mode", "lockstep", "--duration", "10", "--exchange-period", "0.015"],
+     "--exchange-period: 0.015 s is not a multiple of --dt"),
+    (["--mode", "lockstep", "--duration", "10", "--exchange-period", "0.02"],
+     "--control-period: 0.05 s is not a multiple of --exchange-period"),
     (["--mode", "fast", "--duration", "10", "--params", "/nonexistent.yaml"], "/nonexistent.yaml"),
     (["--mode", "fast", "--duration", "10", "--params", "BAD"], "not_a_key"),
     (["--mode", "fast", "--duration", "10", "--hs", "4"], "--hs"),
@@ -179,6 +183,14 @@ def test_print_commands(tmp_path, capsys, monkeypatch, no_spawn):
     env = launcher.child_env(7, "SUBNET")
     assert env["ROS_DOMAIN_ID"] == "7" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
     assert "ROS_LOCALHOST_ONLY" not in env
+
+
+def test_exchange_period_reaches_plant_and_disturbance(capsys, no_spawn):
+    assert launcher.launch_main(["--mode", "lockstep", "--duration", "30", "--exchange-period", "0.05",
+                                 "--print-commands"]) == 0
+    cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
+    assert "publish_period:=0.05" in cmds["plant"] and "disturbance_period:=0.05" in cmds["plant"]
+    assert "dt:=0.01" in cmds["plant"] and "dt:=0.05" in cmds["disturbance"]
 
 
 def test_realtime_uses_wall_time_and_env_domain(capsys, monkeypatch, no_spawn):

@@ -52,3 +52,37 @@ def test_lockstep_matches_batch_and_repeats(nodes, probe):
     diag = probe.last_diagnostics()
     assert diag["watchdog"] == "ok" and diag["commands_rejected"] == "0"
     assert int(diag["round_trips"]) >= N // 5
+
+
+def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):
+    """Exchange at 20 Hz (outputs, /clock and disturbance every 0.05 s) while the plant steps
+    at 100 Hz: the published pitch equals the batch run on the disturbance held for 0.05 s."""
+    from fowt_control.laws import PitchPD
+    from fowt_sim.params import load_params
+    from fowt_sim.scenario import Scenario, ScenarioConfig
+    from fowt_sim.simulate import RunInputs, simulate
+
+    duration, every = 60.0, int(round(PERIOD / DT))
+    n = int(round(duration / DT))
+    with probe.lock:
+        probe.pitch.clear()
+    disturbance = nodes.start("disturbance", mode="lockstep", seed=SEED, dt=PERIOD, turbulence="B")
+    controller = nodes.start("controller", law="pd", period=PERIOD)
+    plant = nodes.start("plant", mode="lockstep", dt=DT, duration=duration, control_period=PERIOD,
+                        publish_period=PERIOD, disturbance_period=PERIOD, wait_for_subscribers=2)
+    assert plant.wait(timeout=120) == 0, nodes.output(plant)
+    probe.wait_for(lambda: probe.pose_count() >= n // every, timeout=10)
+    for proc in (controller, disturbance):
+        assert nodes.stop(proc) == 0, nodes.output(proc)
+    with probe.lock:
+        stamps = sorted(probe.pitch)
+        published = np.array([probe.pitch[s] for s in stamps])
+    assert stamps == [k * int(PERIOD * 1e9) for k in range(n // every)]   # the 20 Hz grid only
+
+    params = load_params("nrel5mw_itibarge.yaml")
+    coarse = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n // every, PERIOD)
+    held = RunInputs(DT, np.repeat(coarse.wave_elevation, every), np.repeat(coarse.wind_speed, every),
+                     np.full(n, 8.0), np.full(n, 43.09), coarse.wave_heading)
+    batch = simulate(params, held, controller=PitchPD(period=PERIOD))["pitch"][::every]
+    assert np.std(batch) > 0.1
+    np.testing.assert_allclose(published, batch, rtol=0, atol=1e-9)

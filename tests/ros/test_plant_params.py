@@ -13,6 +13,9 @@ import pytest
     ("plant", {"dt": 5.0}, "dt"),
     ("plant", {"mode": "turbo"}, "mode"),
     ("plant", {"control_period": 0.015}, "not a multiple of dt"),
+    ("plant", {"publish_period": 0.015}, "publish_period: 0.015 s is not a multiple of dt"),
+    ("plant", {"publish_period": 0.02, "control_period": 0.05}, "not a multiple of publish_period"),
+    ("plant", {"disturbance_period": 0.013}, "disturbance_period: 0.013 s is not a multiple of dt"),
     ("disturbance", {"turbulence": "Z"}, "turbulence"),
     ("controller", {"law": "lqr"}, "law"),
 ])

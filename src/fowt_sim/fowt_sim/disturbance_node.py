@@ -81,7 +81,7 @@ class DisturbanceNode(Node):
         self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name,
                                               deep_qos(topics.WIND, self.mode))
         self.next_k = 0          # first sample not yet published
-        self.clock_k = -1        # last /clock step seen
+        self.clock_ns = -1       # last /clock seen
         if self.mode != "realtime":
             self.create_subscription(Clock, topics.CLOCK.name, self._on_clock, qos(topics.CLOCK))
         self.get_logger().info(f"{self.mode} mode, dt {self.dt:g} s, seed {p['seed']}")
@@ -102,10 +102,11 @@ class DisturbanceNode(Node):
         publish_waiting(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp), self.get_logger())
 
     def _on_clock(self, msg: Clock) -> None:
-        k = int(round(convert.ns_from_stamp(msg.clock) / self.dt_ns))
-        if k <= self.clock_k:                 # the plant is waiting: send again from k
+        clock_ns = convert.ns_from_stamp(msg.clock)
+        k = clock_ns // self.dt_ns            # the sample holding at the plant's time
+        if clock_ns <= self.clock_ns:         # the plant is waiting: send again from k
             self.next_k = k
-        self.clock_k = k
+        self.clock_ns = clock_ns
         last = k + self.lead_steps
         while self.next_k <= last:
             self.publish_sample(self.next_k, self.next_k * self.dt_ns)

@@ -1,7 +1,8 @@
 """`fowt launch`: the ROS 2 graph as separate processes, supervised without ROS.
 
     fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp|none]
-                [--control-period S] [--record FILE.mcap [--overwrite]] [--params FILE] [--dt S]
+                [--control-period S] [--exchange-period S] [--record FILE.mcap [--overwrite]]
+                [--params FILE] [--dt S]
                 [--real-time-factor X] [--command-timeout S] [--domain-id N]
                 [--discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT] [--timeout S]
                 [--print-commands] + the disturbance flags of fowt simulate
@@ -73,6 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-period", type=float, default=0.05, metavar="S",
                    help="controller period [s] (default 0.05)")
     p.add_argument("--dt", type=float, default=0.01, metavar="S", help="plant step [s] (default 0.01)")
+    p.add_argument("--exchange-period", type=float, default=0.0, metavar="S",
+                   help="period of the messages between the nodes: plant outputs, /clock, wave and "
+                        "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
+                        "that divides --control-period; the plant still steps at --dt "
+                        "(default: --dt, every step)")
     p.add_argument("--real-time-factor", type=float, default=0.0, metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
     p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
@@ -168,6 +174,14 @@ def validate(args) -> tuple[str, int]:
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
         # a control tick is a plant step whose stamp is a multiple of the period
         raise UsageError(f"--control-period: {args.control_period} s is not a multiple of --dt {args.dt} s")
+    if args.exchange_period:
+        _positive(args, "exchange_period", "--exchange-period", 10.0)
+        for name, value, base, base_name in (("--exchange-period", args.exchange_period, args.dt, "--dt"),
+                                             ("--control-period", args.control_period,
+                                              args.exchange_period, "--exchange-period")):
+            ratio = value / base
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+                raise UsageError(f"{name}: {value} s is not a multiple of {base_name} {base} s")
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
         raise UsageError(f"--real-time-factor: {args.real_time_factor} must be >= 0 (0: as fast as possible)")
     if args.real_time_factor > 0 and args.mode != "fast":
@@ -253,7 +267,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             # the same seed gives the same waves and wind
             "duration": max(float(args.duration), 1.0),
             "wave_file": args.wave_file, "wind_file": args.wind_file,
-            "params_file": params_file, "dt": args.dt, "mode": args.mode, "use_sim_time": sim_time},
+            "params_file": params_file, "dt": args.exchange_period or args.dt, "mode": args.mode,
+            "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
@@ -262,6 +277,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "params_file": params_file, "dt": args.dt, "mode": args.mode,
             "real_time_factor": args.real_time_factor, "duration": args.duration,
             "control_period": args.control_period, "command_timeout": args.command_timeout,
+            "publish_period": args.exchange_period or None,
+            "disturbance_period": args.exchange_period or None,
             # step 0 waits until the controller (and the recorder) listen: nothing is lost
             "wait_for_subscribers": ((args.controller != "none") + bool(args.record)) or None
             if sim_time else None,

@@ -1,8 +1,9 @@
 """The plant node: the core's `Plant` stepped on ROS 2 topics.
 
 Every step k publishes the outputs y_k stamped t_k (pose, twist, rotor joints, and
-`/clock` in fast/lockstep), then takes the disturbance and the command for
-[t_k, t_k+1) and calls `Plant.step` (plant.py's timing convention).
+`/clock` in fast/lockstep; with `publish_period` only every that many seconds and at
+every control tick), then takes the disturbance and the command for [t_k, t_k+1) and
+calls `Plant.step` (plant.py's timing convention).
 
 Modes (parameter `mode`, fixed at start):
 - realtime: steps on absolute wall-clock deadlines (realtime.DeadlineScheduler) in
@@ -201,14 +202,20 @@ def run(node_factory, name: str, argv=None) -> int:
             return 2
         executor = make_executor()
         executor.add_node(node)
-        spinner = spin_in_thread(executor, stop)
+        # A node that waits for its messages step by step spins its executor itself (no thread
+        # hand-off on the round trip); the others get an executor thread.
+        own = getattr(node, "spins_itself", False)
+        if own:
+            node.executor_here = executor
+        spinner = None if own else spin_in_thread(executor, stop)
         try:
             return node.run()
         finally:
             # Also on an exception: stop the executor thread before the node is destroyed, or
             # the process hangs instead of exiting non-zero.
             stop.event.set()
-            spinner.join(timeout=2.0)
+            if spinner is not None:
+                spinner.join(timeout=2.0)
             executor.shutdown(timeout_sec=1.0)
     finally:
         if node is not None:
@@ -314,6 +321,12 @@ PLANT_PARAMETERS = {
                      0.0, 1e7),
     "control_period": Spec(0.05, "control period [s], a multiple of dt (0 = every step); lockstep "
                            "waits for a command stamped t_k at each multiple", 0.0, 100.0),
+    "publish_period": Spec(0.0, "period of the outputs and /clock [s], a multiple of dt that divides "
+                           "control_period (0 = every step); control ticks are always published",
+                           0.0, 100.0, read_only=True),
+    "disturbance_period": Spec(0.0, "period of the wave and wind samples [s], a multiple of dt "
+                               "(the disturbance node's dt; 0 = every step); each sample is held "
+                               "until the next", 0.0, 100.0, read_only=True),
     "command_timeout": Spec(0.5, "watchdog [s]: wall seconds in realtime and for a lockstep wait, "
                             "simulated seconds in fast mode", 0.001, 3600.0),
     "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file"),
@@ -338,6 +351,8 @@ class PlantNode(Node):
             raise ValueError(reason)
         self.model_params = load_params(p["params_file"])     # ParameterError: one line, exit 2
         self.mode, self.dt = p["mode"], p["dt"]
+        self.spins_itself = self.mode == "lockstep"   # it blocks on every exchange anyway
+        self.executor_here = None
         self.dt_ns = int(round(self.dt * NS))
         self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
         op = self.model_params.operating_point
@@ -348,13 +363,19 @@ class PlantNode(Node):
         self.wind = StampBuffer()
         self.default_wave = (0.0, 0.0, op["wave_heading"])
         self.default_wind = op["wind_speed"]
-        self.cond = threading.Condition()
+        # One lock, two conditions: a disturbance sample must not wake a wait for a command.
+        lock = threading.RLock()
+        self.cond = threading.Condition(lock)
+        self.got_disturbance = threading.Condition(lock)
+        self.got_command = threading.Condition(lock)
         self.sent_at: dict[int, float] = {}      # tick stamp -> perf_counter at publish
         self.round_trip = TimingStats()          # ms, outputs published -> command for them
         self.limited = {BETA_RANGE: 0, BETA_RATE: 0, TAU_RANGE: 0, TAU_RATE: 0}
         self.limited_steps = 0
         self.duration, self.rtf = p["duration"], p["real_time_factor"]
         self.control_period = p["control_period"]
+        self.publish_period = p["publish_period"]
+        self.disturbance_period = p["disturbance_period"]
         self._derive_counts()
         self.diag_period = p["diagnostics_period"]
         self.wait_subs = p["wait_for_subscribers"]
@@ -399,17 +420,27 @@ class PlantNode(Node):
     # -- parameters
     def _cross_check(self, new: dict, current: dict) -> str | None:
         dt = current["dt"] if "dt" in current else self.dt
+        publish = new.get("publish_period", current.get("publish_period", getattr(self, "publish_period", 0)))
         period = new.get("control_period")
-        if period is not None and period > 0:
-            ratio = period / dt
-            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-                return f"control_period: {period} s is not a multiple of dt {dt} s"
+        for name, value, base, base_name in (("publish_period", publish, dt, "dt"),
+                                             ("disturbance_period", new.get("disturbance_period"), dt, "dt"),
+                                             ("control_period", period, dt, "dt"),
+                                             ("control_period", period, publish, "publish_period")):
+            if value is not None and value > 0 and base:
+                ratio = value / base
+                if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                    return f"{name}: {value} s is not a multiple of {base_name} {base} s"
+        if publish and period == 0 and publish != dt:
+            return f"control_period: 0 (every step) needs publish_period 0 or dt, not {publish} s"
         return None
 
     def _derive_counts(self) -> None:
         """Step counts of the duration and control period (not recomputed every step)."""
         self.n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
         self.every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
+        self.publish_every = max(1, int(round(self.publish_period / self.dt))) if self.publish_period else 1
+        self.disturbance_every = (max(1, int(round(self.disturbance_period / self.dt)))
+                                  if self.disturbance_period else 1)
 
     def _on_set(self, params) -> SetParametersResult:
         result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, {"dt": self.dt}))
@@ -436,12 +467,12 @@ class PlantNode(Node):
     def _on_wave(self, msg):
         with self.cond:
             self.wave.put(convert.ns_from_stamp(msg.header.stamp), convert.wave_from_msg(msg))
-            self.cond.notify()
+            self.got_disturbance.notify()
 
     def _on_wind(self, msg):
         with self.cond:
             self.wind.put(convert.ns_from_stamp(msg.header.stamp), convert.wind_from_msg(msg))
-            self.cond.notify()
+            self.got_disturbance.notify()
 
     def _on_command(self, msg):
         stamp = convert.ns_from_stamp(msg.header.stamp)
@@ -454,7 +485,7 @@ class PlantNode(Node):
             if sent is not None:
                 self.round_trip.add((time.perf_counter() - sent) * 1e3)
             self.commands.offer(stamp, value, self._now_for_watchdog(stamp), reason)
-            self.cond.notify()
+            self.got_command.notify()
         if value is None:
             self.get_logger().warning(f"rejected {reason}; keeping the last good command "
                                       f"({self.commands.rejected} rejected so far)",
@@ -496,8 +527,13 @@ class PlantNode(Node):
             stamp_ns = self.t0_ns + k * self.dt_ns
             tick = k % self.every == 0
             y = self.plant.outputs().tolist()
-            self._publish(y, stamp_ns, tick)
-            wave, wind = self._disturbance(k, stamp_ns)
+            if tick or k % self.publish_every == 0:
+                self._publish(y, stamp_ns, tick)
+            else:
+                self._advance_azimuth(y)
+            if k % self.disturbance_every == 0:
+                self._held_disturbance = self._disturbance(k, stamp_ns)
+            wave, wind = self._held_disturbance
             command = self._command(k, stamp_ns, tick, y)
             if command is None:      # stopped while waiting
                 break
@@ -547,10 +583,8 @@ class PlantNode(Node):
             time.sleep(min(left, 0.05))
 
     def _publish(self, y, stamp_ns: int, tick: bool) -> None:
+        # What the controller reads goes first; joints and /clock follow while it computes.
         stamp = convert.stamp_from_ns(stamp_ns)
-        if self.pub_clock is not None:
-            self._clock_msg.clock = stamp
-            self._send(self.pub_clock, self._clock_msg)
         if tick:
             with self.cond:
                 self.sent_at[stamp_ns] = time.perf_counter()
@@ -561,9 +595,15 @@ class PlantNode(Node):
         self._send(self.pub_joints, convert.joints_from_outputs(
             y, self.plant.beta, self.plant.beta_rate, self.plant.tau, self.azimuth, self.gearbox, stamp,
             out=self._joints_msg))
+        if self.pub_clock is not None:
+            self._clock_msg.clock = stamp
+            self._send(self.pub_clock, self._clock_msg)
+        self._advance_azimuth(y)
+        self._last_outputs = (y, stamp_ns)
+
+    def _advance_azimuth(self, y) -> None:
         self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * self.dt,
                                  2.0 * math.pi)
-        self._last_outputs = (y, stamp_ns)
 
     def _republish(self, stamp_ns: int) -> None:
         """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
@@ -571,7 +611,9 @@ class PlantNode(Node):
         if self.pub_clock is not None:
             self._clock_msg.clock = stamp
             self._send(self.pub_clock, self._clock_msg)
-        y = self._last_outputs[0]
+        y, published = self._last_outputs
+        if published != stamp_ns:         # a step between publish ticks: /clock only
+            return
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
 
@@ -604,7 +646,7 @@ class PlantNode(Node):
                             self.get_logger().warning(
                                 f"lockstep: waiting for the disturbance stamped {stamp_ns / NS:.3f} s",
                                 throttle_duration_sec=5.0)
-                    self.cond.wait(timeout=0.05)
+                    self._wait(self.got_disturbance, 0.05)
                 self.wave.drop_before(stamp_ns)
                 self.wind.drop_before(stamp_ns)
         return (wave if wave is not None else self.default_wave,
@@ -664,8 +706,15 @@ class PlantNode(Node):
             if now >= resend:
                 self._republish(stamp_ns)
                 resend = now + RESEND_PERIOD
-            self.cond.wait(timeout=min(0.05, max(1e-4, patience - (now - start))))
+            self._wait(self.got_command, min(0.05, max(1e-4, patience - (now - start))))
         return None
+
+    def _wait(self, cond: threading.Condition, timeout: float) -> None:
+        """Wait (cond held) for a callback to change what cond guards, at most `timeout` s."""
+        if self.executor_here is None:
+            cond.wait(timeout=timeout)
+        else:
+            self.executor_here.spin_once(timeout_sec=timeout)   # callbacks run here (RLock)
 
     # -- diagnostics
     def _rtf(self) -> float:

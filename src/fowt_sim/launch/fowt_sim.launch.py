@@ -35,6 +35,7 @@ ARGUMENTS = (
     ("controller", "pd", "control law: pd | roll | off | chirp | none (no controller node)"),
     ("control_period", "0.05", "controller period [s]"),
     ("dt", "0.01", "plant step [s]"),
+    ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
     ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
