@@ -17,10 +17,16 @@ from fowt_sim.disturbances import IrregularWaves
 from fowt_sim.params import load_params
 from fowt_sim.plant import Plant
 from fowt_sim.scenario import Scenario, ScenarioConfig, ramp
+from fowt_sim.schema import STATE_NAMES
 from fowt_sim.simulate import RunInputs, simulate
 
 DT, DURATION = 0.01, 1200.0
 N = int(DURATION / DT)
+# Monte Carlo case: Hs 5 m, Tp 10 s (1200 s repeat period), 600 s runs from calm (10 s fade-in).
+MC_SECONDS, FADE = 600.0, 10.0
+BATCH_REPEAT = 3
+I_PITCH = STATE_NAMES.index("pitch")
+MEASURED = [STATE_NAMES.index(name) for name in PitchPD.measured]
 
 
 def median_time(func, repeat=5):
@@ -32,7 +38,69 @@ def median_time(func, repeat=5):
     return statistics.median(times)
 
 
-def main(seeds: int = 1000, sequential_sample: int = 10):
+def monte_carlo(params, seeds, sequential_sample, stepwise_sample):
+    """Rows of the Monte Carlo case: seeds simulated together against one after another."""
+    waves = IrregularWaves(hs=5.0, tp=10.0, gamma=3.3, duration=DURATION)
+    n = int(MC_SECONDS / DT)
+    fade = ramp(np.arange(n) * DT, FADE)[0]
+    wind, beta, tau = np.full(n, 14.0), np.full(n, 8.0), np.full(n, 43.09)
+
+    def stepwise(seed):
+        eta = waves.elevation_many([seed], DT, n)[0] * fade
+        plant, law = Plant(params, DT), PitchPD()
+        law.reset()
+        Y, applied = np.empty((n, len(STATE_NAMES))), np.empty((n, 2))
+        for k in range(n):
+            Y[k] = plant.outputs()
+            cmd = law.update(k * DT, [Y[k, i] for i in MEASURED])
+            plant.step(eta[k], 30.0, wind[k], *cmd)
+            applied[k] = plant.beta, plant.tau
+        return Y[:, I_PITCH]
+
+    def run_one(seed):
+        eta = waves.elevation_many([seed], DT, n)[0] * fade
+        return simulate(params, RunInputs(DT, eta, wind, beta, tau, 30.0), PitchPD(),
+                        outputs=("pitch",))["pitch"]
+
+    def run_all():
+        eta = waves.elevation_many(range(seeds), DT, n)
+        eta *= fade
+        return simulate(params, RunInputs(DT, eta, wind, beta, tau, 30.0), PitchPD(), outputs=("pitch",))
+
+    def per_seed(func, count):
+        start = time.perf_counter()
+        out = [func(seed) for seed in range(count)]
+        return (time.perf_counter() - start) / count * seeds, out
+
+    step_time, step_pitch = per_seed(stepwise, stepwise_sample)
+    call_time, _ = per_seed(run_one, sequential_sample)
+    start = time.perf_counter()
+    together = run_all()
+    cold = time.perf_counter() - start
+    del together
+    times = []
+    for _ in range(BATCH_REPEAT):
+        start = time.perf_counter()
+        together = run_all()
+        times.append(time.perf_counter() - start)
+        if len(times) < BATCH_REPEAT:
+            del together
+    batch = statistics.median(times)
+    assert together["pitch"].shape == (seeds, n)
+    # The batch must be the per-step loop's answer, not just fast.
+    error = max(np.max(abs(together["pitch"][s] - step_pitch[s])) for s in range(stepwise_sample))
+    assert error < 1e-9, error
+    return [
+        ("Monte Carlo: per-step API, seeds one after another", f"{step_time:.1f} s", "baseline", ""),
+        ("Monte Carlo: simulate() per seed, one after another", f"{call_time:.1f} s", "", ""),
+        (f"Monte Carlo: {seeds} seeds together ({together.limit_steps.get('limited_runs', 0)} limited)",
+         f"{batch:.2f} s", f"{step_time / batch:,.0f}x vs per-step", ">= 100x"),
+        ("  same, against simulate() per seed", "", f"{call_time / batch:,.1f}x", "(none)"),
+        ("  same, first run in the process (cold memory)", f"{cold:.2f} s", f"{step_time / cold:,.0f}x", ""),
+    ]
+
+
+def main(seeds: int = 1000, sequential_sample: int = 10, stepwise_sample: int = 3):
     params = load_params()
     inputs = Scenario(ScenarioConfig(sea_state=6, seed=1, duration=DURATION), params).inputs(N, DT)
     rows = []
@@ -54,39 +122,28 @@ def main(seeds: int = 1000, sequential_sample: int = 10):
     per_step = median_time(steps) / 20000
     rows.append(("Plant.step() (per-step API)", f"{per_step * 1e6:.2f} us", "", "< 5 us"))
 
-    waves = IrregularWaves(hs=5.0, tp=10.0, gamma=3.3, duration=DURATION)
-    one = 600.0
-    n = int(one / DT)
-    fade = ramp(np.arange(n) * DT, 10.0)[0]
-
-    def run_one(seed):
-        eta = waves.sample_many([seed], DT, n)[0] * fade
-        ins = RunInputs(DT, eta[0], np.full(n, 14.0), np.full(n, 8.0), np.full(n, 43.09), 30.0)
-        return simulate(params, ins, PitchPD(), outputs=("pitch",))["pitch"]
-
-    start = time.perf_counter()
-    for seed in range(sequential_sample):
-        run_one(seed)
-    sequential = (time.perf_counter() - start) / sequential_sample * seeds
-
-    def run_all():
-        eta = waves.sample_many(list(range(seeds)), DT, n)[0] * fade
-        ins = RunInputs(DT, eta, np.full((seeds, n), 14.0), np.full(n, 8.0), np.full(n, 43.09), 30.0)
-        return simulate(params, ins, PitchPD(), outputs=("pitch",))["pitch"]
-
-    start = time.perf_counter()
-    together = run_all()
-    batch = time.perf_counter() - start
-    assert together.shape == (seeds, n)
-    rows.append((f"{seeds} seeds closed loop, {one:.0f} s each: one after another "
-                 f"(from {sequential_sample})", f"{sequential:.1f} s", "", ""))
-    rows.append((f"{seeds} seeds together", f"{batch:.1f} s", f"{sequential / batch:,.0f}x faster",
-                 ">= 100x"))
-
+    rows += monte_carlo(params, seeds, sequential_sample, stepwise_sample)
+    notes = [
+        f"Monte Carlo case: {seeds} seeds, PitchPD (fowt_control.laws) + actuator limits, JONSWAP Hs 5 m "
+        f"Tp 10 s,",
+        f"  {MC_SECONDS:.0f} s at dt {DT} from calm ({FADE:.0f} s fade-in), constant wind 14 m/s, "
+        "output pitch.",
+        "per-step API: for each seed a Python loop of Plant.step() with PitchPD.update(t, [pitch_rate,",
+        "  pitch]) on plant.outputs() every step (what simulate.py's _simulate_stepwise does), timed on",
+        f"  {stepwise_sample} seeds (wave sampling included) and scaled to {seeds}.",
+        "simulate() per seed: one simulate() call per seed (already vectorised over time), timed on",
+        f"  {sequential_sample} seeds and scaled to {seeds}.",
+        f"together: elevation_many() for all {seeds} seeds + one simulate() of the batch; median of",
+        f"  {BATCH_REPEAT} runs after one untimed warm-up run (cold: that first run, which also pays",
+        "  the VM's first touch of fresh memory pages).",
+    ]
     width = max(len(r[0]) for r in rows)
     print(f"{'case':<{width}}  {'time':>10}  {'speed':>22}  target")
     for case, t, speed, target in rows:
         print(f"{case:<{width}}  {t:>10}  {speed:>22}  {target}")
+    print()
+    for line in notes:
+        print(line)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ import pytest
 
 from fowt_control.frequency import pitch_loop
 from fowt_control.laws import PitchPD
+from fowt_sim.disturbances import IrregularWaves
 from fowt_sim.params import load_params
 from fowt_sim.plant import Plant
 from fowt_sim.scenario import Scenario, ScenarioConfig
@@ -173,3 +174,47 @@ def test_closed_loop_with_couplings_into_pitch_equals_the_plant(params):
     batch = simulate(coupled, inputs, controller=LoopOnly())
     assert np.max(abs(batch.outputs - step_through(coupled, inputs, LoopOnly()))) < 1e-9
     assert batch.blade_pitch.max() > 15.9          # the limits acted: the step loop ran
+
+
+def plant_loop(params, zeta, wind, x0=None):
+    """One run through the per-step Plant with PitchPD, the way the ROS nodes run it."""
+    plant, law = Plant(params, 0.01), PitchPD()
+    plant.reset(x0)
+    law.reset()
+    rows = [RESULT_NAMES.index(n) for n in law.measured]
+    Y, beta = np.empty((len(zeta), 14)), np.empty(len(zeta))
+    for k in range(len(zeta)):
+        Y[k] = plant.outputs()
+        plant.step(zeta[k], 30.0, wind[k], *law.update(k * 0.01, [Y[k, i] for i in rows]))
+        beta[k] = plant.beta
+    return Y, beta
+
+
+@pytest.mark.parametrize("outputs, per_run_wind, with_x0", [
+    (("pitch",), False, False), (None, True, False), (("pitch", "surge"), False, True)])
+def test_monte_carlo_batch_equals_each_seed_through_the_plant(params, outputs, per_run_wind, with_x0):
+    """Seeds together (the LTI fast path, and the step loop for the storm run where the
+    actuator limits act) against every seed alone through Plant.step()."""
+    n = 6000
+    zeta = np.vstack([IrregularWaves(5.0, 10.0, duration=600.0).elevation_many([1, 2], 0.01, n),
+                      IrregularWaves(15.0, 17.0, duration=600.0).elevation_many([3], 0.01, n)])
+    zeta *= np.minimum(np.arange(n) * 0.01 / 10.0, 1.0)
+    wind = 14.0 + np.outer([0.0, 1.0, -1.0], np.ones(n)) if per_run_wind else np.full(n, 14.0)
+    x0 = None
+    if with_x0:
+        x0 = np.zeros((3, 14))
+        # pitch rate, pitch (small: no rate limit on the first step), surge
+        x0[:, 8], x0[:, 9], x0[:, 1] = [0.03, -0.03, 0.0], [0.02, 0.0, -0.02], [1.0, 0.0, 2.0]
+    batch = simulate(params, RunInputs(0.01, zeta, wind, np.full(n, 8.0), np.full(n, 43.09), 30.0),
+                     PitchPD(), outputs=outputs, x0=x0)
+    assert batch.limit_steps["linear_fast_path"] and batch.limit_steps["limited_runs"] == 1
+    names = RESULT_NAMES if outputs is None else outputs
+    for s in range(3):
+        Y, beta = plant_loop(params, zeta[s], np.broadcast_to(wind, (3, n))[s],
+                             None if x0 is None else x0[s])
+        assert np.max(abs(batch.blade_pitch[s] - beta)) < 1e-9
+        assert np.all(batch.generator_torque[s] == 43.09)
+        for name in names:
+            assert np.max(abs(batch[name][s] - Y[:, RESULT_NAMES.index(name)])) < 1e-9, (s, name)
+    assert batch.blade_pitch[2].max() > 15.99 or batch.blade_pitch[2].min() < 0.01 \
+        or np.max(abs(np.diff(batch.blade_pitch[2]))) > 0.08 - 1e-9         # a limit acted there

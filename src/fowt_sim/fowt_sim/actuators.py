@@ -56,14 +56,13 @@ class ActuatorLimits:
         return beta, tau, flags
 
     def within_each(self, beta, tau, beta0, tau0, dt):
-        """Per run (rows of (S, N) arrays): would no limit act on these commands?"""
+        """Per run (rows of (S, N) arrays; a (1, N) row broadcasts): would no limit act?"""
         beta, tau = np.atleast_2d(beta), np.atleast_2d(tau)
-        db = np.abs(np.diff(beta, axis=-1, prepend=beta0))
-        dtau = np.abs(np.diff(tau, axis=-1, prepend=tau0))
         eps = 1e-12
         return ((beta.min(-1) >= self.beta_min) & (beta.max(-1) <= self.beta_max)
                 & (tau.min(-1) >= self.tau_min) & (tau.max(-1) <= self.tau_max)
-                & (db.max(-1) <= self.beta_rate * dt + eps) & (dtau.max(-1) <= self.tau_rate * dt + eps))
+                & (max_step(beta, beta0) <= self.beta_rate * dt + eps)
+                & (max_step(tau, tau0) <= self.tau_rate * dt + eps))
 
     def within(self, beta, tau, beta0, tau0, dt) -> bool:
         return bool(np.all(self.within_each(beta, tau, beta0, tau0, dt)))
@@ -75,3 +74,16 @@ class ActuatorLimits:
         tau = np.clip(np.clip(tau, tau_prev - self.tau_rate * dt, tau_prev + self.tau_rate * dt),
                       self.tau_min, self.tau_max)
         return beta, tau
+
+
+def max_step(series, first=None):
+    """Largest |change| between neighbours along the last axis (from `first` into the first
+    sample, when given). Signed extremes of one difference array: no abs() temporary."""
+    series = np.asarray(series, dtype=float)
+    step = np.zeros(series.shape[:-1])
+    if series.shape[-1] > 1:
+        d = np.diff(series, axis=-1)
+        step = np.maximum(d.max(-1), -d.min(-1))
+    if first is not None and series.shape[-1]:
+        step = np.maximum(step, np.abs(series[..., 0] - first))
+    return step

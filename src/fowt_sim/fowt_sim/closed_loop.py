@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .actuators import max_step
+
 
 @dataclass
 class ReducedLoop:
@@ -137,60 +139,10 @@ class LinearLaw:
     tau_rate: float = np.inf
 
     def within(self, beta, tau, dt) -> np.ndarray:
-        """Per run: would none of the law's own limits act? (no rate limit on its first call)"""
+        """Per run: would none of the law's own limits act? (no rate limit on its first call;
+        a (1, N) row broadcasts against the other command's runs)"""
         eps = 1e-12
-        ok = (beta.min(-1) >= self.beta_range[0]) & (beta.max(-1) <= self.beta_range[1])
-        ok &= (tau.min(-1) >= self.tau_range[0]) & (tau.max(-1) <= self.tau_range[1])
-        if beta.shape[-1] > 1:
-            ok &= np.abs(np.diff(beta, axis=-1)).max(-1) <= self.beta_rate * dt + eps
-            ok &= np.abs(np.diff(tau, axis=-1)).max(-1) <= self.tau_rate * dt + eps
-        return ok
-
-
-@dataclass
-class _LTI:
-    Ad: np.ndarray
-    Bd: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-
-
-def linear_commands(disc, law: LinearLaw, rows, offsets, V, x0, op):
-    """Unlimited closed-loop commands of every run: (S, N) blade pitch and torque (absolute).
-
-    State [x; u_prev; 1] (u_prev: the commands held over the last step, as deviations),
-    inputs [d_k; d_{k-1}] since the measured velocity at t_k carries the previous inputs.
-    """
-    from .simulate import lsim_lifted
-
-    n = disc.Ad.shape[0]
-    md = disc.Bd.shape[1] - 2
-    Cm, Dm = disc.C[rows], disc.D[rows]
-    Dmd, Dmu = Dm[:, :md], Dm[:, md:]
-    Bdd, Bdu = disc.Bd[:, :md], disc.Bd[:, md:]
-    K = np.asarray(law.K, dtype=float)
-    u_op = np.array([op["blade_pitch"], op["generator_torque"]])
-    c = np.asarray(law.u0, dtype=float) - u_op + K @ (offsets - np.asarray(law.y_ref, dtype=float))
-    A = np.zeros((n + 3, n + 3))
-    A[:n, :n] = disc.Ad + Bdu @ K @ Cm
-    A[:n, n:n + 2] = Bdu @ K @ Dmu
-    A[:n, n + 2] = Bdu @ c
-    A[n:n + 2, :n] = K @ Cm
-    A[n:n + 2, n:n + 2] = K @ Dmu
-    A[n:n + 2, n + 2] = c
-    A[n + 2, n + 2] = 1.0
-    B = np.zeros((n + 3, 2 * md))
-    B[:n, :md] = Bdd
-    B[:n, md:] = Bdu @ K @ Dmd
-    B[n:n + 2, md:] = K @ Dmd
-    C = np.zeros((2, n + 3))
-    C[:, n:n + 2] = np.eye(2)
-    S, N, _ = V.shape
-    lifted = np.zeros((S, N + 1, 2 * md))          # [d_k; d_{k-1}]; V's command columns unused
-    lifted[:, :N, :md] = V[:, :, :md]
-    lifted[:, 1:, md:] = V[:, :, :md]
-    s0 = np.zeros((S, n + 3))
-    s0[:, :n] = x0
-    s0[:, n + 2] = 1.0
-    U = lsim_lifted(_LTI(A, B, C, np.zeros((2, 2 * md))), lifted, s0)[:, 1:]   # state k+1 holds u_k
-    return U[..., 0] + u_op[0], U[..., 1] + u_op[1]
+        return ((beta.min(-1) >= self.beta_range[0]) & (beta.max(-1) <= self.beta_range[1])
+                & (tau.min(-1) >= self.tau_range[0]) & (tau.max(-1) <= self.tau_range[1])
+                & (max_step(beta) <= self.beta_rate * dt + eps)
+                & (max_step(tau) <= self.tau_rate * dt + eps))

@@ -1,11 +1,14 @@
 """Batch simulation: the same sampled-data loop as the plant (see plant.py), fast.
 
 Open loop the model is LTI, so the whole run is one lifted (block-Toeplitz) product:
-exact, and free of a Python loop over steps. Closed loop, the loop runs only over
-the observable part of the measured outputs (two states for the pitch PD), with the
-disturbance's contribution precomputed; the full response then follows from the
-applied commands by the lifted product again. A leading batch axis of runs (seeds)
-is carried through every stage.
+exact, and free of a Python loop over steps. A linear control law run every step makes
+the closed loop LTI too: it is solved the same way (linear_loop.py) on only the states the
+measured and requested outputs need, and the step loop runs just for the runs where a
+limit acts. Other laws run the step loop over the observable part of the measured outputs
+(closed_loop.py), with the disturbance's contribution precomputed; the response then
+follows from the applied commands by the lifted product again. Outputs are computed on
+the observable part of the requested ones. A leading batch axis of runs (seeds) is
+carried through every stage.
 """
 
 from __future__ import annotations
@@ -16,8 +19,9 @@ from typing import Protocol
 import numpy as np
 
 from .actuators import ActuatorLimits
-from .closed_loop import ReducedLoop, linear_commands
+from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
+from .linear_loop import loop_system, solve
 from .model import N_INPUTS, N_STATES, DiscreteModel, build_model
 from .params import ModelParams
 from .plant import N_WAVE, Plant, output_offsets
@@ -181,29 +185,34 @@ def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None
     return Y[0] if single else Y
 
 
-def input_model(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
-    """The run's deviation inputs (S, N, m) and the model whose input columns they fill.
+def folded_model(disc: DiscreteModel, params: ModelParams, heading) -> tuple[DiscreteModel, bool]:
+    """With one heading and no wave lag the seven effective waves are multiples of the raw
+    elevation: they fold into one input column (the lifted product costs O(m)). Returns the
+    model and whether it folded."""
+    if np.ndim(heading) or any(params.wave_lag.values()):
+        return disc, False
+    factors = projection_matrix(heading)
+    keep = list(range(N_WAVE, N_INPUTS))
 
-    With one heading and no wave lag the seven effective waves are multiples of the raw
-    elevation: they fold into one column (the lifted product costs O(m)). Either way the
-    last two columns are blade pitch and generator torque (open-loop commands).
-    """
+    def fold(M):
+        return np.column_stack([M[:, :N_WAVE] @ factors, M[:, keep]])
+
+    return DiscreteModel(disc.Ad, fold(disc.Bd), disc.C, fold(disc.D), disc.dt, disc.continuous,
+                         disc.Bd_accel), True
+
+
+def input_model(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
+    """The run's deviation inputs (S, N, m) and the model whose input columns they fill
+    (folded_model). The last two columns are blade pitch and generator torque (open-loop
+    commands)."""
     op = params.operating_point
     zeta = np.atleast_2d(inputs.wave_elevation)
     S = max(zeta.shape[0], np.atleast_2d(inputs.wind_speed).shape[0])
     N = inputs.n_steps
-    merge = not (np.ndim(inputs.wave_heading) or any(params.wave_lag.values()))
-    n_wave = 1 if merge else N_WAVE
+    disc, merged = folded_model(disc, params, inputs.wave_heading)
+    n_wave = 1 if merged else N_WAVE
     V = np.empty((S, N, n_wave + 3))
-    if merge:
-        factors = projection_matrix(inputs.wave_heading)
-        keep = list(range(N_WAVE, N_INPUTS))
-
-        def fold(M):
-            return np.column_stack([M[:, :N_WAVE] @ factors, M[:, keep]])
-
-        disc = DiscreteModel(disc.Ad, fold(disc.Bd), disc.C, fold(disc.D), disc.dt, disc.continuous,
-                             disc.Bd_accel)
+    if merged:
         V[:, :, 0] = zeta
     else:
         for s in range(S):
@@ -243,45 +252,129 @@ def observable_part(disc: DiscreteModel, rows) -> tuple:
     return Vb, disc.Ad[np.ix_(keep, keep)], disc.Bd[keep], disc.C[rows][:, keep]
 
 
-def _closed_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controller: Controller,
-                 apply_limits: bool, x0) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Commands applied in closed loop: (S, N) blade pitch and torque (absolute).
-
-    A linear law run every step is first solved as one LTI closed loop (lifted, all runs at
-    once); where no limit would have acted that answer is exact. Runs where a limit acts go
-    through the step loop.
-    """
+def _step_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controller: Controller,
+               apply_limits: bool, x0) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Commands applied in closed loop, (S, N) blade pitch and torque (absolute), by the step
+    loop over the observable part of the measured outputs."""
     op = params.operating_point
     dt = disc.dt
     rows = [STATE_NAMES.index(name) for name in controller.measured]
-    offsets = output_offsets(params)[rows]
     limits = ActuatorLimits.from_params(params) if apply_limits else None
     every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
-    S, N, _ = V.shape
+    S = V.shape[0]
     x0 = np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))
-    law = getattr(controller, "linear", lambda: None)() if every == 1 else None
-    beta, tau = np.empty((S, N)), np.empty((S, N))
-    todo = np.arange(S)
-    info = {"linear_fast_path": False}
-    if law is not None:
-        beta, tau = linear_commands(disc, law, rows, offsets, V, x0, op)
-        ok = law.within(beta, tau, dt) & (
-            limits.within_each(beta, tau, op["blade_pitch"], op["generator_torque"], dt)
-            if limits else True)
-        todo = np.flatnonzero(~ok)
-        info = {"linear_fast_path": True, "limited_runs": int(len(todo))}
+    Vb, Ar, Br, Cr = observable_part(disc, rows)
+    Dm = disc.D[rows]
+    Vd = V[:, :, :-2]                        # the disturbance columns
+    reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd @ Br[:, :-2].T,
+                          Md=Vd @ Dm[:, :-2].T, offsets=output_offsets(params)[rows], z0=x0 @ Vb)
+    controller.reset()
+    run = reduced.run_scalar if S == 1 else reduced.run_batch
+    return run(controller, limits, every, dt, op)
+
+
+def _linear_law(controller: Controller | None, dt: float):
+    """The law's LTI form when it offers one and runs every step (else None)."""
+    if controller is None or not (controller.period is None or int(round(controller.period / dt)) <= 1):
+        return None
+    return getattr(controller, "linear", lambda: None)()
+
+
+def _shared(a: np.ndarray) -> np.ndarray | None:
+    """The one row of an input that every run shares (no batch axis, or a broadcast one)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 1:
+        return a
+    return a[0] if a.shape[0] == 1 or a.strides[0] == 0 else None
+
+
+def disturbance_columns(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
+    """input_model() without the (S, N, m) array: the model and its disturbance columns
+    (deviations), each (N,) when every run shares it, else (S, N)."""
+    op = params.operating_point
+    zeta = np.asarray(inputs.wave_elevation, dtype=float)
+    disc, merged = folded_model(disc, params, inputs.wave_heading)
+    row = _shared(zeta)
+    if merged:
+        waves = [zeta if row is None else row]
+    elif row is not None:
+        waves = list(effective_waves(row, inputs.wave_heading, params.wave_lag, inputs.dt).T)
+    else:
+        eff = np.stack([effective_waves(z, inputs.wave_heading, params.wave_lag, inputs.dt)
+                        for z in zeta])
+        waves = [eff[:, :, i] for i in range(N_WAVE)]
+    wind = _shared(inputs.wind_speed)
+    wind = (np.asarray(inputs.wind_speed, dtype=float) if wind is None else wind) - op["wind_speed"]
+    return disc, waves + [wind]
+
+
+def _linear_closed_loop(disc, params, inputs, controller, law, rows, apply_limits, x0):
+    """(beta, tau, Y, info) of a linear law run every step: one LTI closed loop for all runs,
+    exact where no limit acts; the runs where one would act go through the step loop."""
+    op = params.operating_point
+    dt = inputs.dt
+    u_op = np.array([op["blade_pitch"], op["generator_torque"]])
+    offsets = output_offsets(params)
+    measured = [STATE_NAMES.index(name) for name in controller.measured]
+    folded, cols = disturbance_columns(disc, params, inputs)
+    S, N = inputs.n_runs or 1, inputs.n_steps
+    run_cols = [i for i, c in enumerate(cols) if c.ndim == 2]
+    shared_cols = [i for i, c in enumerate(cols) if c.ndim == 1]
+    if len(run_cols) == 1:
+        per_run = cols[run_cols[0]][:, :, None]        # a view: no copy of the batch
+    else:
+        per_run = np.stack([cols[i] for i in run_cols], axis=-1) if run_cols else np.zeros((S, N, 0))
+    shared = np.stack([cols[i] for i in shared_cols], axis=-1) if shared_cols else np.zeros((N, 0))
+    Vb, Ar, Br, Cr = observable_part(folded, measured + rows)
+    x0_full = np.zeros((1, N_STATES)) if x0 is None else np.atleast_2d(np.asarray(x0, dtype=float))
+    if x0_full.shape[0] > 1 and _shared(x0_full) is not None:
+        x0_full = x0_full[:1]
+    system = loop_system(Ar, Br, Cr, folded.D[measured + rows], len(measured), law,
+                         offsets[measured], u_op, x0_full @ Vb)
+    beta, tau, Y = np.empty((S, N)), np.empty((S, N)), np.empty((S, N, len(rows)))
+    results = [(beta, u_op[0]), (tau, u_op[1])] + [(Y[:, :, j], offsets[r]) for j, r in enumerate(rows)]
+    limits = ActuatorLimits.from_params(params) if apply_limits else None
+
+    def unlimited(b, t, *_):
+        ok = law.within(b, t, dt)
+        return ok & limits.within_each(b, t, u_op[0], u_op[1], dt) if limits else ok
+
+    ok = solve(system, per_run, run_cols, shared, shared_cols, results, unlimited)
+    todo = np.flatnonzero(~ok)
+    info = {"linear_fast_path": True, "limited_runs": int(len(todo))}
     if len(todo):
-        Vb, Ar, Br, Cr = observable_part(disc, rows)
-        Dm = disc.D[rows]
-        Vd = V[todo][:, :, :-2]                  # the disturbance columns
-        reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd @ Br[:, :-2].T,
-                              Md=Vd @ Dm[:, :-2].T, offsets=offsets, z0=x0[todo] @ Vb)
-        controller.reset()
-        run = reduced.run_scalar if len(todo) == 1 else reduced.run_batch
-        b, t, more = run(controller, limits, every, dt, op)
-        beta[todo], tau[todo] = b, t
+        sub = _take_runs(inputs, todo)
+        x0_sub = None if x0 is None else x0_full[todo] if x0_full.shape[0] > 1 else x0_full[0]
+        disc_sub, V = input_model(disc, params, sub)
+        b, t, more = _step_loop(disc_sub, params, V, controller, apply_limits, x0_sub)
         info.update(more)
-    return beta, tau, info
+        V[:, :, -2], V[:, :, -1] = b - u_op[0], t - u_op[1]
+        beta[todo], tau[todo] = b, t
+        Y[todo] = _outputs(disc_sub, V, x0_sub, rows) + offsets[rows]
+    return beta, tau, Y, info
+
+
+def _take_runs(inputs: RunInputs, runs) -> RunInputs:
+    def take(a):
+        return a[runs] if np.ndim(a) == 2 else a
+
+    return RunInputs(inputs.dt, take(inputs.wave_elevation), take(inputs.wind_speed),
+                     inputs.blade_pitch, inputs.generator_torque, inputs.wave_heading)
+
+
+@dataclass
+class _Reduced:
+    Ad: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+
+def _outputs(disc: DiscreteModel, V: np.ndarray, x0, rows) -> np.ndarray:
+    """Deviation outputs `rows` (S, N, len(rows)) on the observable part of those rows only."""
+    Vb, Ar, Br, Cr = observable_part(disc, rows)
+    z0 = None if x0 is None else np.asarray(x0, dtype=float) @ Vb
+    return lsim_lifted(_Reduced(Ar, Br, Cr, disc.D[rows]), V, z0)
 
 
 def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | None = None,
@@ -290,23 +383,30 @@ def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | No
     model = build_model(params)
     if not model.is_linear:
         return _simulate_stepwise(params, inputs, controller, apply_limits, x0)
-    disc, V = input_model(model.discretize(inputs.dt), params, inputs)
+    disc = model.discretize(inputs.dt)
     op = params.operating_point
     info = {}
     names = RESULT_NAMES if outputs is None else tuple(outputs)
     rows = [RESULT_NAMES.index(n) for n in names]
-    if controller is not None:
-        beta, tau, info = _closed_loop(disc, params, V, controller, apply_limits, x0)
+    law = _linear_law(controller, inputs.dt)
+    if law is not None:
+        beta, tau, Y, info = _linear_closed_loop(disc, params, inputs, controller, law, rows,
+                                                 apply_limits, x0)
     else:
-        beta = np.broadcast_to(np.atleast_2d(inputs.blade_pitch), V.shape[:2]).copy()
-        tau = np.broadcast_to(np.atleast_2d(inputs.generator_torque), V.shape[:2]).copy()
-        if apply_limits:
-            limits = ActuatorLimits.from_params(params)
-            for s in range(V.shape[0]):
-                beta[s], tau[s] = _limit_open_loop(limits, beta[s], tau[s], op, inputs.dt)
-    V[:, :, -2] = beta - op["blade_pitch"]
-    V[:, :, -1] = tau - op["generator_torque"]
-    Y = lsim_lifted(disc, V, x0, rows) + output_offsets(params)[rows]
+        disc, V = input_model(disc, params, inputs)
+        if controller is not None:
+            beta, tau, info = _step_loop(disc, params, V, controller, apply_limits, x0)
+            info = {"linear_fast_path": False, **info}
+        else:
+            beta = np.broadcast_to(np.atleast_2d(inputs.blade_pitch), V.shape[:2]).copy()
+            tau = np.broadcast_to(np.atleast_2d(inputs.generator_torque), V.shape[:2]).copy()
+            if apply_limits:
+                limits = ActuatorLimits.from_params(params)
+                for s in range(V.shape[0]):
+                    beta[s], tau[s] = _limit_open_loop(limits, beta[s], tau[s], op, inputs.dt)
+        V[:, :, -2] = beta - op["blade_pitch"]
+        V[:, :, -1] = tau - op["generator_torque"]
+        Y = _outputs(disc, V, x0, rows) + output_offsets(params)[rows]
     single = inputs.n_runs is None
     if single:
         Y, beta, tau = Y[0], beta[0], tau[0]

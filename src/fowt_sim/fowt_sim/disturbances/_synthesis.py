@@ -10,6 +10,8 @@ evaluation (direct sum) to round-off.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from numbers import Integral
 
 import numpy as np
@@ -25,6 +27,8 @@ STREAM_WIND = 0x57494E44
 # Memory bound for temporaries of the batched paths (complex elements, ~16 MB each).
 _CHUNK_ELEMENTS = 1 << 20
 _CZT_BLOCK = 4096
+_FFT_ROWS = 4
+_MAX_THREADS = 8
 # Checked before np.ndim, which costs microseconds on a plain float.
 SCALAR_TYPES = (float, int, np.floating, np.integer)
 
@@ -142,16 +146,28 @@ def _sample_fft(bins, coefficients, n_fft, n):
     real_bin = (target == 0) | (2 * target == n_fft)
     values = np.where(real_bin, values.real * n_fft, values * (n_fft / 2.0))
     half = n_fft // 2 + 1
-    rows = max(1, _CHUNK_ELEMENTS // half)
+    # Few rows per transform keep its work arrays in cache; numpy's FFT releases the GIL,
+    # so chunks run on several threads (each writes its own rows).
+    rows = max(1, min(_FFT_ROWS, _CHUNK_ELEMENTS // half))
     unique = np.unique(target).size == target.size
     periodic = np.empty((coefficients.shape[0], min(n, n_fft)))
-    for i in range(0, coefficients.shape[0], rows):
+
+    def chunk(i):
         spectrum = np.zeros((min(rows, coefficients.shape[0] - i), half), dtype=complex)
         if unique:
             spectrum[:, target] = values[i:i + rows]
         else:
             np.add.at(spectrum, (slice(None), target), values[i:i + rows])
         periodic[i:i + rows] = np.fft.irfft(spectrum, n=n_fft, axis=-1)[:, :n]
+
+    starts = range(0, coefficients.shape[0], rows)
+    workers = min(len(starts), os.cpu_count() or 1, _MAX_THREADS)
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(chunk, starts))
+    else:
+        for i in starts:
+            chunk(i)
     if n <= n_fft:
         return periodic
     reps = -(-n // n_fft)

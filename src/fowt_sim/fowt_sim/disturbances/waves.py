@@ -216,6 +216,11 @@ class IrregularWaves:
         coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
         return sample_grid(self._bins, self._dw, coefficients, dt, n)
 
+    def elevation_many(self, seeds, dt, n):
+        """sample_many()'s elevation alone, (len(seeds), n): half the transforms."""
+        coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
+        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=False)
+
     def elevation_at(self, t, x, y):
         """Elevation (m) at time t (s) and horizontal position (x, y) (m), deep-water
         dispersion k = w^2/g; elevation_at(t, 0, 0) == elevation(t). t, x, y broadcast."""
