@@ -107,6 +107,25 @@ def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controlle
     return dict(diag.last)
 
 
+def median_runs(repeat, *args, **kwargs) -> dict:
+    """Median over `repeat` runs of each numeric diagnostic (runs differ by up to 2x here)."""
+    import statistics
+
+    runs = [run_graph(*args, **kwargs) for _ in range(repeat)]
+    out = {}
+    for key in runs[-1]:
+        try:
+            out[key] = statistics.median(float(r[key]) for r in runs if key in r)
+        except ValueError:
+            out[key] = runs[-1][key]
+    out["runs"] = [float(r.get("real_time_factor", "nan")) for r in runs]
+    return out
+
+
+def fmt(d, key) -> str:
+    return f"{float(d.get(key, 'nan')):.2f}"
+
+
 def ping_pong(env, n: int = 2000) -> tuple[float, float]:
     """p50, p99 [ms] of a plain rclpy round trip to a child process that echoes."""
     import rclpy
@@ -182,6 +201,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--domain", type=int, default=88, help="ROS_DOMAIN_ID (60-89)")
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every run's duration")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per faster-than-real-time row (median)")
     args = ap.parse_args()
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent))
@@ -193,22 +213,26 @@ def main() -> int:
         p50, p99 = ping_pong(env)
         rows.append(("baseline: plain rclpy ping-pong, two processes, back to back",
                      f"p50 {p50:.3f} ms, p99 {p99:.3f} ms", ""))
-        d = run_graph(env, diag, "lockstep", 60 * s, control_period=0.01)
+        r = args.repeat
+
+        def rtf(d) -> str:
+            spread = ", ".join(f"{x:.1f}" for x in d["runs"])
+            return f"{d.get('real_time_factor', float('nan')):.1f}x (runs {spread})"
+
+        d = median_runs(r, env, diag, "lockstep", 60 * s, control_period=0.01)
         rows.append(("round trip plant->controller->plant (lockstep, every step)",
-                     f"p50 {d.get('round_trip_p50_ms')} ms, p99 {d.get('round_trip_p99_ms')} ms "
-                     f"({d.get('round_trips')} trips)", "p99 < 1 ms"))
-        rows.append(("lockstep RTF, full graph, 100 Hz exchange (control every step)",
-                     f"{float(d.get('real_time_factor', 'nan')):.1f}x", ">= 10x"))
+                     f"p50 {fmt(d, 'round_trip_p50_ms')} ms, p99 {fmt(d, 'round_trip_p99_ms')} ms "
+                     f"({int(d.get('round_trips', 0))} trips a run)", "p99 < 1 ms"))
+        rows.append(("lockstep RTF, full graph, 100 Hz exchange (control every step)", rtf(d), ">= 10x"))
         for exchange, label, target in ((0.0, "100 Hz exchange", ""),
                                         (0.05, "20 Hz exchange (--exchange-period 0.05)", ">= 50x")):
-            d = run_graph(env, diag, "lockstep", 120 * s, control_period=0.05, publish_period=exchange,
-                          disturbance_period=exchange)
+            d = median_runs(r, env, diag, "lockstep", 120 * s, control_period=0.05,
+                            publish_period=exchange, disturbance_period=exchange)
             rows.append((f"lockstep closed loop RTF, 20 Hz control, {label}",
-                         f"{float(d.get('real_time_factor', 'nan')):.1f}x (round trip p50 "
-                         f"{d.get('round_trip_p50_ms')} / p99 {d.get('round_trip_p99_ms')} ms)", target))
-        d = run_graph(env, diag, "fast", 120 * s, control_period=0.01)
-        rows.append(("fast RTF, full graph, 100 Hz exchange",
-                     f"{float(d.get('real_time_factor', 'nan')):.1f}x", ">= 10x"))
+                         f"{rtf(d)}; round trip p50 {fmt(d, 'round_trip_p50_ms')} / p99 "
+                         f"{fmt(d, 'round_trip_p99_ms')} ms", target))
+        d = median_runs(r, env, diag, "fast", 120 * s, control_period=0.01)
+        rows.append(("fast RTF, full graph, 100 Hz exchange", rtf(d), ">= 10x"))
         for dt, label, dur in ((0.01, "100 Hz", 30 * s), (0.001, "1 kHz", 10 * s)):
             d = run_graph(env, diag, "realtime", dur, dt=dt, control_period=max(dt, 0.01))
             share = 100 * (1 - float(d.get("late_2ms_share", "nan")))

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
 from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run, serve
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 
@@ -81,6 +81,7 @@ class ControllerNode(Node):
     def __init__(self, stop: StopFlag):
         super().__init__("controller")
         self.stop = stop
+        self.spins_itself = True        # it only answers messages: no executor thread
         # The parameter file gives the nominal actuators, limits and pitch set point; a value
         # given on the command line (or set later) overrides it.
         specs = dict(CONTROLLER_PARAMETERS)
@@ -190,9 +191,7 @@ class ControllerNode(Node):
                                                        self.get_clock().now().to_msg()))
 
     def run(self) -> int:
-        while not self.stop:
-            self.stop.event.wait(0.1)
-        return 0
+        return serve(self, self.stop)
 
 
 def main(argv=None) -> int:

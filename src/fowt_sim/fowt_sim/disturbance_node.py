@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from fowt_msgs_py import convert, topics
 
 from .params import DEFAULT_PARAMS, load_params
-from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run, serve
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
 
@@ -72,6 +72,7 @@ class DisturbanceNode(Node):
         # Scenario refuses a bad configuration (ValueError naming the option) before any publisher.
         self.scenario = Scenario(scenario_config(p), load_params(p["params_file"]))
         self.mode, self.dt = p["mode"], p["dt"]
+        self.spins_itself = self.mode != "realtime"     # it only answers /clock
         self.dt_ns = int(round(self.dt * NS))
         self.lead_steps = int(round(p["lead"] / self.dt))
         self.add_on_set_parameters_callback(self._on_set)
@@ -114,9 +115,7 @@ class DisturbanceNode(Node):
 
     def run(self) -> int:
         if self.mode != "realtime":
-            while not self.stop:
-                self.stop.event.wait(0.1)
-            return 0
+            return serve(self, self.stop)
         scheduler = DeadlineScheduler(self.dt)
         now_ns = time.time_ns()
         t0_ns = (now_ns // self.dt_ns + 2) * self.dt_ns

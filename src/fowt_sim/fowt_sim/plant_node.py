@@ -188,6 +188,16 @@ def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
     return thread
 
 
+def serve(node, stop: StopFlag) -> int:
+    """The run() of a node that only answers messages: spin its own executor until stopped."""
+    try:
+        while not stop and rclpy.ok():
+            node.executor_here.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
+        pass
+    return 0
+
+
 def run(node_factory, name: str, argv=None) -> int:
     """The main() of every FOWT node: init, build (refusing bad configuration with one line
     on stderr, exit 2), run until done or signalled, shut down cleanly."""
