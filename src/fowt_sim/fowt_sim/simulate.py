@@ -21,13 +21,12 @@ import numpy as np
 from .actuators import ActuatorLimits
 from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
+from .lifted import Lifted
 from .linear_loop import loop_system, solve
 from .model import N_INPUTS, N_STATES, DiscreteModel, build_model
 from .params import ModelParams
 from .plant import N_WAVE, Plant, output_offsets
 from .schema import DOFS, STATE_NAMES
-
-BLOCK = 32
 
 # Output names of a result (STATE_NAMES with the rotor spelled out).
 RESULT_NAMES = tuple({"rotor_rate": "rotor_acceleration", "rotor": "rotor_speed"}.get(n, n)
@@ -139,49 +138,22 @@ def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None
     """Outputs y_k = C x_k + D v_{k-1} (v_{-1} = 0) for every step, exactly.
 
     V: (N, m) or (S, N, m) deviation inputs. rows: which outputs. Returns (…, N, p).
+    The feedthrough of the previous input is a state of its own, s = [x; v_{k-1}], so the
+    lifted operators of lifted.py (no feedthrough) apply as they are.
     """
     single = V.ndim == 2
     V = V[None] if single else V
     S, N, m = V.shape
     n = disc.Ad.shape[0]
     rows = np.arange(disc.C.shape[0]) if rows is None else np.asarray(rows)
-    Cy, Dy = disc.C[rows], disc.D[rows]
-    p = len(rows)
-    L = BLOCK
-    nb = -(-N // L)
-    if nb * L == N and V.flags.c_contiguous:
-        Vp = V                                   # a view: no copy of a large batch
-    else:
-        Vp = np.zeros((S, nb * L, m))
-        Vp[:, :N] = V
-
-    powers = [np.eye(n)]
-    for _ in range(L):
-        powers.append(disc.Ad @ powers[-1])
-    markov = [Cy @ powers[k] @ disc.Bd for k in range(L)]       # C A^k B
-    T = np.zeros((L, p, L, m))                                    # y_j <- v_i
-    for j in range(1, L):
-        for i in range(j):
-            T[j, :, i] = markov[j - 1 - i]
-        T[j, :, j - 1] += Dy
-    O = np.stack([Cy @ powers[j] for j in range(L)])              # (L, p, n)
-    R = np.concatenate([powers[L - 1 - i] @ disc.Bd for i in range(L)], axis=1)  # (n, L m)
-
-    # Every product is one 2-D GEMM over all runs and blocks at once.
-    blocks = Vp.reshape(S * nb, L * m)
-    drive = (blocks @ R.T).reshape(S, nb, n)
-    starts = np.empty((nb, S, n))
-    x = np.zeros((S, n)) if x0 is None else np.array(np.broadcast_to(x0, (S, n)), dtype=float)
-    AL_T = powers[L].T
-    for b in range(nb):
-        starts[b] = x
-        x = x @ AL_T + drive[:, b]
-    starts = starts.transpose(1, 0, 2).reshape(S * nb, n)
-    Y = starts @ O.reshape(L * p, n).T
-    Y += blocks @ T.reshape(L * p, L * m).T
-    Y = Y.reshape(S, nb, L, p)
-    Y[:, 1:, 0] += Vp[:, L - 1:(nb - 1) * L:L] @ Dy.T            # y at a block start reads v_{k0-1}
-    Y = Y.reshape(S, nb * L, p)[:, :N]
+    A = np.zeros((n + m, n + m))
+    A[:n, :n] = disc.Ad
+    B = np.vstack([disc.Bd, np.eye(m)])
+    C = np.hstack([disc.C[rows], disc.D[rows]])
+    s0 = np.zeros((S, n + m))
+    if x0 is not None:
+        s0[:, :n] = np.broadcast_to(x0, (S, n))
+    Y = Lifted(A, B, C).run(V, s0).transpose(0, 2, 1)
     return Y[0] if single else Y
 
 
