@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .params import ParameterError, load_params, params_path
+from .realtime import not_a_multiple
 from .scenario import Scenario, add_scenario_arguments, config_from_args
 
 PROG = "fowt launch"
@@ -170,18 +171,15 @@ def validate(args) -> tuple[str, int]:
     _positive(args, "command_timeout", "--command-timeout", 3600.0)
     if args.dt < 1e-4:
         raise UsageError(f"--dt: {args.dt} s is below the plant's 1e-4 s")
-    ratio = args.control_period / args.dt
-    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-        # a control tick is a plant step whose stamp is a multiple of the period
-        raise UsageError(f"--control-period: {args.control_period} s is not a multiple of --dt {args.dt} s")
+    grids = [("--control-period", args.control_period, args.dt, "--dt")]
     if args.exchange_period:
         _positive(args, "exchange_period", "--exchange-period", 10.0)
-        for name, value, base, base_name in (("--exchange-period", args.exchange_period, args.dt, "--dt"),
-                                             ("--control-period", args.control_period,
-                                              args.exchange_period, "--exchange-period")):
-            ratio = value / base
-            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-                raise UsageError(f"{name}: {value} s is not a multiple of {base_name} {base} s")
+        grids += [("--exchange-period", args.exchange_period, args.dt, "--dt"),
+                  ("--control-period", args.control_period, args.exchange_period, "--exchange-period")]
+    for grid in grids:
+        reason = not_a_multiple(*grid)
+        if reason:
+            raise UsageError(reason)
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
         raise UsageError(f"--real-time-factor: {args.real_time_factor} must be >= 0 (0: as fast as possible)")
     if args.real_time_factor > 0 and args.mode != "fast":

@@ -51,7 +51,7 @@ from fowt_msgs_py import convert, topics, units
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
 from .params import DEFAULT_PARAMS, ParameterError, load_params
 from .plant import Plant
-from .realtime import DeadlineScheduler, TimingStats
+from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
 
 MODES = ("realtime", "fast", "lockstep")
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
@@ -175,27 +175,25 @@ def make_executor():
     return EventsExecutor()
 
 
-def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
-    def spin():
-        try:
-            while not stop and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
-        except ExternalShutdownException:
-            pass
+def spin_until_stopped(executor, stop: StopFlag) -> int:
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
+    except ExternalShutdownException:
+        pass
+    return 0
 
-    thread = threading.Thread(target=spin, name="executor", daemon=True)
+
+def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
+    thread = threading.Thread(target=spin_until_stopped, args=(executor, stop), name="executor",
+                              daemon=True)
     thread.start()
     return thread
 
 
 def serve(node, stop: StopFlag) -> int:
     """The run() of a node that only answers messages: spin its own executor until stopped."""
-    try:
-        while not stop and rclpy.ok():
-            node.executor_here.spin_once(timeout_sec=0.1)
-    except ExternalShutdownException:
-        pass
-    return 0
+    return spin_until_stopped(node.executor_here, stop)
 
 
 def run(node_factory, name: str, argv=None) -> int:
@@ -374,10 +372,9 @@ class PlantNode(Node):
         self.default_wave = (0.0, 0.0, op["wave_heading"])
         self.default_wind = op["wind_speed"]
         # One lock, two conditions: a disturbance sample must not wake a wait for a command.
-        lock = threading.RLock()
-        self.cond = threading.Condition(lock)
-        self.got_disturbance = threading.Condition(lock)
-        self.got_command = threading.Condition(lock)
+        self.lock = threading.RLock()
+        self.got_disturbance = threading.Condition(self.lock)
+        self.got_command = threading.Condition(self.lock)
         self.sent_at: dict[int, float] = {}      # tick stamp -> perf_counter at publish
         self.round_trip = TimingStats()          # ms, outputs published -> command for them
         self.limited = {BETA_RANGE: 0, BETA_RATE: 0, TAU_RANGE: 0, TAU_RATE: 0}
@@ -428,18 +425,19 @@ class PlantNode(Node):
         return deep_qos(topic, self.mode)
 
     # -- parameters
-    def _cross_check(self, new: dict, current: dict) -> str | None:
-        dt = current["dt"] if "dt" in current else self.dt
-        publish = new.get("publish_period", current.get("publish_period", getattr(self, "publish_period", 0)))
+    @staticmethod
+    def _cross_check(new: dict, current: dict) -> str | None:
+        """Periods against the step grid: `new` values, the others from `current` (which holds
+        the read-only dt and publish_period)."""
+        dt, publish = current["dt"], current["publish_period"]
         period = new.get("control_period")
-        for name, value, base, base_name in (("publish_period", publish, dt, "dt"),
+        for name, value, base, base_name in (("publish_period", new.get("publish_period"), dt, "dt"),
                                              ("disturbance_period", new.get("disturbance_period"), dt, "dt"),
                                              ("control_period", period, dt, "dt"),
                                              ("control_period", period, publish, "publish_period")):
-            if value is not None and value > 0 and base:
-                ratio = value / base
-                if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-                    return f"{name}: {value} s is not a multiple of {base_name} {base} s"
+            reason = value and base and not_a_multiple(name, value, base, base_name)
+            if reason:
+                return reason
         if publish and period == 0 and publish != dt:
             return f"control_period: 0 (every step) needs publish_period 0 or dt, not {publish} s"
         return None
@@ -453,7 +451,8 @@ class PlantNode(Node):
                                   if self.disturbance_period else 1)
 
     def _on_set(self, params) -> SetParametersResult:
-        result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, {"dt": self.dt}))
+        fixed = {"dt": self.dt, "publish_period": self.publish_period}
+        result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, fixed))
         if result.successful:
             for prm in params:
                 if prm.name == "real_time_factor":
@@ -475,12 +474,12 @@ class PlantNode(Node):
 
     # -- subscriptions (executor thread)
     def _on_wave(self, msg):
-        with self.cond:
+        with self.lock:
             self.wave.put(convert.ns_from_stamp(msg.header.stamp), convert.wave_from_msg(msg))
             self.got_disturbance.notify()
 
     def _on_wind(self, msg):
-        with self.cond:
+        with self.lock:
             self.wind.put(convert.ns_from_stamp(msg.header.stamp), convert.wind_from_msg(msg))
             self.got_disturbance.notify()
 
@@ -490,7 +489,7 @@ class PlantNode(Node):
             value, reason = convert.command_from_msg(msg), ""
         except ValueError as exc:
             value, reason = None, str(exc)
-        with self.cond:
+        with self.lock:
             sent = self.sent_at.pop(stamp, None)
             if sent is not None:
                 self.round_trip.add((time.perf_counter() - sent) * 1e3)
@@ -596,7 +595,7 @@ class PlantNode(Node):
         # What the controller reads goes first; joints and /clock follow while it computes.
         stamp = convert.stamp_from_ns(stamp_ns)
         if tick:
-            with self.cond:
+            with self.lock:
                 self.sent_at[stamp_ns] = time.perf_counter()
                 if len(self.sent_at) > 64:
                     self.sent_at.pop(min(self.sent_at))
@@ -634,7 +633,7 @@ class PlantNode(Node):
             self._wave_pub_seen = self.count_publishers(topics.WAVE.name) > 0
             self._wave_pub_checked = time.monotonic()
         wave_pub = self._wave_pub_seen
-        with self.cond:
+        with self.lock:
             if self.mode == "realtime":
                 wave, wind = self.wave.newest, self.wind.newest
             else:
@@ -667,7 +666,7 @@ class PlantNode(Node):
         sup = self.commands
         if self.mode != "lockstep":
             now = time.monotonic() if self.mode == "realtime" else (stamp_ns - self.t0_ns) / NS
-            with self.cond:
+            with self.lock:
                 value, said = sup.current(now)
             if said and sup.state == "fallback":
                 self.get_logger().warning(said)
@@ -676,7 +675,7 @@ class PlantNode(Node):
             return value
         if not tick:
             return self._held
-        with self.cond:
+        with self.lock:
             value = sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS)
             if value is None and sup.state == "fallback" and sup.last_stamp > self._fallback_stamp:
                 # A controller is back (it answered some step since the fallback): wait again.
@@ -702,7 +701,7 @@ class PlantNode(Node):
         return self._held
 
     def _wait_command(self, stamp_ns: int, patience: float):
-        """Lockstep: block (cond held) until the command stamped stamp_ns, or `patience` s."""
+        """Lockstep: block (lock held) until the command stamped stamp_ns, or `patience` s."""
         sup = self.commands
         start = time.monotonic()
         resend = start + RESEND_PERIOD
@@ -720,7 +719,7 @@ class PlantNode(Node):
         return None
 
     def _wait(self, cond: threading.Condition, timeout: float) -> None:
-        """Wait (cond held) for a callback to change what cond guards, at most `timeout` s."""
+        """Wait (lock held) for a callback to change what cond guards, at most `timeout` s."""
         if self.executor_here is None:
             cond.wait(timeout=timeout)
         else:
@@ -744,7 +743,7 @@ class PlantNode(Node):
                            "late_2ms_share": s["late_2ms_share"]})
         else:
             values["overruns"] = 0
-        with self.cond:
+        with self.lock:
             rt = self.round_trip.summary()
             values.update({"round_trip_p50_ms": rt["p50"], "round_trip_p99_ms": rt["p99"],
                            "round_trip_max_ms": rt["max"], "round_trips": self.round_trip.count,

@@ -17,6 +17,15 @@ from collections.abc import Callable
 import numpy as np
 
 
+def not_a_multiple(name: str, value: float, base: float, base_name: str) -> str | None:
+    """Why `value` s is no whole multiple (>= 1) of `base` s, or None. A period on the step
+    grid must be one: a tick is a step whose stamp is a multiple of the period."""
+    ratio = value / base
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
+        return f"{name}: {value} s is not a multiple of {base_name} {base} s"
+    return None
+
+
 class TimingStats:
     """Percentiles over the last `window` samples; max and count over the whole run."""
 

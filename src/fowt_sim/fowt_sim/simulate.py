@@ -174,23 +174,14 @@ def folded_model(disc: DiscreteModel, params: ModelParams, heading) -> tuple[Dis
 
 
 def input_model(disc: DiscreteModel, params: ModelParams, inputs: RunInputs):
-    """The run's deviation inputs (S, N, m) and the model whose input columns they fill
-    (folded_model). The last two columns are blade pitch and generator torque (open-loop
+    """The run's deviation inputs (S, N, m) and the model whose input columns they fill:
+    disturbance_columns() in one array, then blade pitch and generator torque (open-loop
     commands)."""
     op = params.operating_point
-    zeta = np.atleast_2d(inputs.wave_elevation)
-    S = max(zeta.shape[0], np.atleast_2d(inputs.wind_speed).shape[0])
-    N = inputs.n_steps
-    disc, merged = folded_model(disc, params, inputs.wave_heading)
-    n_wave = 1 if merged else N_WAVE
-    V = np.empty((S, N, n_wave + 3))
-    if merged:
-        V[:, :, 0] = zeta
-    else:
-        for s in range(S):
-            V[s, :, :N_WAVE] = effective_waves(zeta[s % zeta.shape[0]], inputs.wave_heading,
-                                               params.wave_lag, inputs.dt)
-    V[:, :, n_wave] = np.atleast_2d(inputs.wind_speed) - op["wind_speed"]
+    disc, cols = disturbance_columns(disc, params, inputs)
+    V = np.empty((inputs.n_runs or 1, inputs.n_steps, len(cols) + 2))
+    for i, col in enumerate(cols):
+        V[:, :, i] = col
     V[:, :, -2] = np.atleast_2d(inputs.blade_pitch) - op["blade_pitch"]
     V[:, :, -1] = np.atleast_2d(inputs.generator_torque) - op["generator_torque"]
     return disc, V
