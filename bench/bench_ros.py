@@ -5,12 +5,15 @@ jitter at 100 Hz and 1 kHz with the share of steps later than 2 ms, the real-tim
 of fast and lockstep with the full graph (disturbance + plant + controller) at the 100 Hz
 exchange, and lockstep closed loop with a 20 Hz control period, with the graph exchanging
 every plant step (100 Hz) and at the control rate (`--exchange-period 0.05`: outputs,
-/clock and disturbance at 20 Hz, the plant stepping at 100 Hz). Every number is the
+/clock and disturbance at 20 Hz, the plant stepping at 100 Hz). Rows marked --compose run
+the controller in the plant's process (fowt_control.container), the disturbance apart. Every number is the
 plant's own /diagnostics at the end of its run. The baseline, measured in the same run,
 is a plain rclpy ping-pong between two processes (PoseStamped out, JointState back,
 EventsExecutor, back to back): the floor for one exchange on this machine.
 
     .venv/bin/python bench/bench_ros.py [--domain 88] [--scale 1.0]
+
+Every row but the baseline is the median of `--repeat` runs (3).
 
 Targets (issue 3): round trip p99 < 1 ms; 100 Hz jitter p99 < 1 ms with >= 99% of steps
 within 2 ms; fast / lockstep >= 10x real time at 100 Hz; lockstep closed loop >= 50x at 20 Hz.
@@ -31,12 +34,28 @@ MODULES = {"plant": "fowt_sim.plant_node", "disturbance": "fowt_sim.disturbance_
            "controller": "fowt_control.controller_node"}
 
 
-def start(env, node, **params):
-    args = [PYTHON, "-m", MODULES[node], "--ros-args"]
+def ros_args(params: dict) -> list[str]:
+    out = ["--ros-args"]
     for k, v in params.items():
-        args += ["-p", f"{k}:={v}"]
-    return subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+        out += ["-p", f"{k}:={v}"]
+    return out
+
+
+def popen(env, args):
+    return subprocess.Popen([PYTHON, "-m", *args], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def start(env, node, **params):
+    return popen(env, [MODULES[node], *ros_args(params)])
+
+
+def start_container(env, nodes: dict[str, dict]):
+    """Several nodes in one process (fowt_control.container), each with its own parameters."""
+    args = ["fowt_control.container"]
+    for name, params in nodes.items():
+        args += [name, *ros_args(params), "--"]
+    return popen(env, args)
 
 
 def stop(proc):
@@ -90,16 +109,19 @@ class Diagnostics:
 
 
 def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controller=True,
-              publish_period=0.0, disturbance_period=0.0):
+              publish_period=0.0, disturbance_period=0.0, compose=False):
+    """One run; with `compose` the controller runs in the plant's process."""
     diag.last = {}
     procs = [start(env, "disturbance", mode=mode, dt=disturbance_period or dt)]
-    if controller:
-        procs.append(start(env, "controller", law="pd", period=control_period))
+    law = {"law": "pd", "period": control_period}
+    if controller and not compose:
+        procs.append(start(env, "controller", **law))
     time.sleep(2.0)     # let discovery settle before the plant's step 0 (realtime has no wait)
-    plant = start(env, "plant", mode=mode, dt=dt, duration=float(duration),
-                  control_period=control_period, publish_period=publish_period,
-                  disturbance_period=disturbance_period,
-                  wait_for_subscribers=1 if controller else 0)
+    plant_params = dict(mode=mode, dt=dt, duration=float(duration), control_period=control_period,
+                        publish_period=publish_period, disturbance_period=disturbance_period,
+                        wait_for_subscribers=1 if controller else 0)
+    plant = (start_container(env, {"plant": plant_params, "controller": law}) if compose
+             else start(env, "plant", **plant_params))
     plant.wait(timeout=duration * 20 + 120)
     time.sleep(0.5)
     for p in procs:
@@ -201,7 +223,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--domain", type=int, default=88, help="ROS_DOMAIN_ID (60-89)")
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every run's duration")
-    ap.add_argument("--repeat", type=int, default=3, help="runs per faster-than-real-time row (median)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per row but the baseline (median)")
     args = ap.parse_args()
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent))
@@ -224,6 +246,10 @@ def main() -> int:
                      f"p50 {fmt(d, 'round_trip_p50_ms')} ms, p99 {fmt(d, 'round_trip_p99_ms')} ms "
                      f"({int(d.get('round_trips', 0))} trips a run)", "p99 < 1 ms"))
         rows.append(("lockstep RTF, full graph, 100 Hz exchange (control every step)", rtf(d), ">= 10x"))
+        d = median_runs(r, env, diag, "lockstep", 60 * s, control_period=0.01, compose=True)
+        rows.append(("round trip, controller in the plant's process (--compose; lockstep, every step)",
+                     f"p50 {fmt(d, 'round_trip_p50_ms')} ms, p99 {fmt(d, 'round_trip_p99_ms')} ms; "
+                     f"{rtf(d)}", "p99 < 1 ms"))
         for exchange, label, target in ((0.0, "100 Hz exchange", ""),
                                         (0.05, "20 Hz exchange (--exchange-period 0.05)", ">= 50x")):
             d = median_runs(r, env, diag, "lockstep", 120 * s, control_period=0.05,
@@ -231,19 +257,24 @@ def main() -> int:
             rows.append((f"lockstep closed loop RTF, 20 Hz control, {label}",
                          f"{rtf(d)}; round trip p50 {fmt(d, 'round_trip_p50_ms')} / p99 "
                          f"{fmt(d, 'round_trip_p99_ms')} ms", target))
+        d = median_runs(r, env, diag, "lockstep", 120 * s, control_period=0.05, publish_period=0.05,
+                        disturbance_period=0.05, compose=True)
+        rows.append(("lockstep closed loop RTF, 20 Hz control, 20 Hz exchange, --compose",
+                     f"{rtf(d)}; round trip p50 {fmt(d, 'round_trip_p50_ms')} / p99 "
+                     f"{fmt(d, 'round_trip_p99_ms')} ms", ">= 50x"))
         d = median_runs(r, env, diag, "fast", 120 * s, control_period=0.01)
         rows.append(("fast RTF, full graph, 100 Hz exchange", rtf(d), ">= 10x"))
         for dt, label, dur in ((0.01, "100 Hz", 30 * s), (0.001, "1 kHz", 10 * s)):
-            d = run_graph(env, diag, "realtime", dur, dt=dt, control_period=max(dt, 0.01))
+            d = median_runs(r, env, diag, "realtime", dur, dt=dt, control_period=max(dt, 0.01))
             share = 100 * (1 - float(d.get("late_2ms_share", "nan")))
             rows.append((f"realtime {label} latency (start - deadline)",
-                         f"p50 {d.get('latency_p50_ms')} / p99 {d.get('latency_p99_ms')} / max "
-                         f"{d.get('latency_max_ms')} ms; {share:.2f}% within 2 ms; "
-                         f"overruns {d.get('overruns')} of {d.get('step_count')}",
+                         f"p50 {fmt(d, 'latency_p50_ms')} / p99 {fmt(d, 'latency_p99_ms')} / max "
+                         f"{fmt(d, 'latency_max_ms')} ms; {share:.2f}% within 2 ms; "
+                         f"overruns {d.get('overruns', 0):g} of {d.get('step_count', 0):g}",
                          "p99 < 1 ms, >= 99% within 2 ms" if label == "100 Hz" else ""))
             rows.append((f"realtime {label} jitter |interval - period|",
-                         f"p50 {d.get('jitter_p50_ms')} / p99 {d.get('jitter_p99_ms')} / max "
-                         f"{d.get('jitter_max_ms')} ms", ""))
+                         f"p50 {fmt(d, 'jitter_p50_ms')} / p99 {fmt(d, 'jitter_p99_ms')} / max "
+                         f"{fmt(d, 'jitter_max_ms')} ms", ""))
     finally:
         diag.close()
     load = os.getloadavg()

@@ -20,7 +20,7 @@ WS_SRC = REPO / "ros2_ws" / "src"
 PACKAGES = ("fowt_msgs_py", "fowt_sim", "fowt_control")
 EXECUTABLES = {
     "fowt_sim": ("plant", "disturbance", "recorder", "replayer"),
-    "fowt_control": ("controller", "fowt"),
+    "fowt_control": ("container", "controller", "fowt"),
 }
 
 

@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parent.parent
 LAUNCH_FILE = REPO / "src" / "fowt_sim" / "launch" / "fowt_sim.launch.py"
 PYTHON = sys.executable
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-STARTED = re.compile(r"\[launch\] started (\w+) \(pid (\d+)\)")
+STARTED = re.compile(r"\[launch\] started ([\w+]+) \(pid (\d+)\)")
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -143,6 +143,7 @@ def _bad_params(tmp_path: Path) -> str:
     (["--mode", "fast", "--duration", "10", "--domain-id", "500"], "--domain-id"),
     (["--mode", "fast", "--duration", "10", "--excitation", "chirp", "--controller", "pd"],
      "--excitation"),
+    (["--mode", "lockstep", "--duration", "10", "--compose", "--controller", "none"], "--compose"),
 ])
 def test_bad_value_one_line_exit_2_nothing_started(flags, words, tmp_path, capsys, no_spawn):
     flags = [_bad_params(tmp_path) if f == "BAD" else f for f in flags]
@@ -191,6 +192,29 @@ def test_exchange_period_reaches_plant_and_disturbance(capsys, no_spawn):
     cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
     assert "publish_period:=0.05" in cmds["plant"] and "disturbance_period:=0.05" in cmds["plant"]
     assert "dt:=0.01" in cmds["plant"] and "dt:=0.05" in cmds["disturbance"]
+
+
+def test_compose_puts_the_controller_in_the_plant_process(capsys, monkeypatch, no_spawn):
+    assert launcher.launch_main(["--mode", "lockstep", "--duration", "30", "--compose",
+                                 "--controller", "roll", "--print-commands"]) == 0
+    cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
+    assert list(cmds) == ["disturbance", "plant+controller"]
+    line = cmds["plant+controller"]
+    assert "-m fowt_control.container plant --ros-args " in line
+    plant, controller = line.split(" -- controller --ros-args ")
+    # each node its own parameters: the plant's duration is the run, the law is the controller's
+    assert "duration:=30.0" in plant and "'mode:=\"lockstep\"'" in plant and "law:=" not in plant
+    assert "'law:=\"roll\"'" in controller and "control_period" not in controller
+    assert "wait_for_subscribers:=1" in plant and controller.endswith(" -- &  # plant+controller")
+    _, actions = _launch_graph(monkeypatch, mode="lockstep", duration="30", compose="true")
+    nodes = {a.kwargs["executable"]: a.kwargs for a in actions if type(a).__name__ == "Node"}
+    assert set(nodes) == {"disturbance", "container"}
+    assert nodes["container"]["package"] == "fowt_control" and "parameters" not in nodes["container"]
+    arguments = nodes["container"]["arguments"]
+    assert arguments[:2] == ["plant", "--ros-args"] and "controller" in arguments
+    handlers = [a for a in actions if type(a).__name__ == "RegisterEventHandler"]
+    assert [h.args[0].kwargs["target_action"].kwargs["executable"] for h in handlers] == [
+        "disturbance", "container"]
 
 
 def test_realtime_uses_wall_time_and_env_domain(capsys, monkeypatch, no_spawn):
@@ -301,6 +325,21 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     data = (tmp_path / "run.mcap").read_bytes()
     assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
     assert time.monotonic() - t0 < 60
+
+
+def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
+    from fowt_sim.mcap_io.reader import topic_counts
+
+    run = Run(tmp_path, domain_id, "--mode", "lockstep", "--duration", "5", "--compose",
+              "--record", "run.mcap", "--timeout", "60")
+    rc = run.finish(timeout=90)
+    out = run.stdout() + run.stderr()
+    assert rc == 0, out[-3000:]
+    assert re.search(r"^\[plant\+controller\] .*\[controller\]: law pd", out, re.M), out[-3000:]
+    _assert_all_gone(run, {"recorder", "disturbance", "plant+controller"})
+    counts = topic_counts(tmp_path / "run.mcap")
+    # 5 s: 500 plant steps, a command every 0.05 s, all recorded from the other process
+    assert counts["/fowt/platform/pose"] == 500 and counts["/fowt/cmd/actuators"] == 100, counts
 
 
 def test_sigint_stops_every_child(tmp_path, domain_id):

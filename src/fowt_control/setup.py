@@ -18,6 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "container = fowt_control.container:main",
             "controller = fowt_control.controller_node:main",
             "fowt = fowt_control.cli:main",
         ],

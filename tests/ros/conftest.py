@@ -163,14 +163,29 @@ class NodeProcesses:
     def __init__(self, env: dict, log_dir: Path):
         self.env, self.log_dir, self.procs = env, log_dir, []
 
-    def start(self, node: str, **params):
-        import subprocess
-
-        args = [PYTHON, "-m", NODE_MODULES[node], "--ros-args"]
+    @staticmethod
+    def ros_args(params: dict) -> list[str]:
+        args = ["--ros-args"]
         for key, value in params.items():
             text = ("true" if value else "false") if isinstance(value, bool) else str(value)
             args += ["-p", f"{key}:={text}"]
-        log = open(self.log_dir / f"{node}_{len(self.procs)}.log", "w+")
+        return args
+
+    def start(self, node: str, **params):
+        return self._popen(node, [NODE_MODULES[node], *self.ros_args(params)])
+
+    def start_container(self, **nodes: dict):
+        """Several nodes in one process (fowt_control.container), each with its parameters."""
+        args = ["fowt_control.container"]
+        for name, params in nodes.items():
+            args += [name, *self.ros_args(params), "--"]
+        return self._popen("+".join(nodes), args)
+
+    def _popen(self, name: str, args: list[str]):
+        import subprocess
+
+        args = [PYTHON, "-m", *args]
+        log = open(self.log_dir / f"{name}_{len(self.procs)}.log", "w+")
         proc = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)
         proc.log = log

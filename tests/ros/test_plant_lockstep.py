@@ -1,5 +1,6 @@
-"""Lockstep closed loop over DDS (plant, disturbance and controller in separate processes)
-against the core's batch simulation of the same seed, and run-to-run determinism.
+"""Lockstep closed loop over DDS (plant, disturbance and controller in separate processes,
+and with the controller in the plant's process) against the core's batch simulation of
+the same seed, and run-to-run determinism.
 
 Wall time on the 2-core dev machine: about 2 x 25 s for the two 300 s runs.
 """
@@ -14,44 +15,68 @@ DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 300.0)), 0
 N = int(round(DURATION / DT))
 
 
-def run_lockstep(nodes, probe) -> np.ndarray:
+def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False) -> np.ndarray:
+    n = int(round(duration / DT))
     with probe.lock:
         probe.pitch.clear()
         probe.received.clear()
     disturbance = nodes.start("disturbance", mode="lockstep", seed=SEED, dt=DT, turbulence="B")
-    controller = nodes.start("controller", law="pd", period=PERIOD)
-    plant = nodes.start("plant", mode="lockstep", dt=DT, duration=DURATION, control_period=PERIOD,
+    law = dict(law="pd", period=PERIOD)
+    plant_params = dict(mode="lockstep", dt=DT, duration=duration, control_period=PERIOD,
                         wait_for_subscribers=2)
+    if compose:     # the controller in the plant's process (fowt_control container)
+        others = [disturbance]
+        plant = nodes.start_container(plant=plant_params, controller=law)
+    else:
+        others = [nodes.start("controller", **law), disturbance]
+        plant = nodes.start("plant", **plant_params)
     code = plant.wait(timeout=240)
     assert code == 0, nodes.output(plant)
-    probe.wait_for(lambda: probe.pose_count() >= N, timeout=10)
-    for proc in (controller, disturbance):
+    probe.wait_for(lambda: probe.pose_count() >= n, timeout=10)
+    for proc in others:
         assert nodes.stop(proc) == 0, nodes.output(proc)
     with probe.lock:
         stamps = sorted(probe.pitch)
-        missing = sorted(set(k * int(DT * 1e9) for k in range(N)) - set(stamps))
+        missing = sorted(set(k * int(DT * 1e9) for k in range(n)) - set(stamps))
         assert not missing, f"{len(missing)} plant steps missing, first {missing[:5]}, last {missing[-5:]}"
-        assert len(stamps) == N
+        assert len(stamps) == n
         return np.array([probe.pitch[s] for s in stamps])
 
 
-def test_lockstep_matches_batch_and_repeats(nodes, probe):
+def batch_pitch(n: int) -> np.ndarray:
+    """The core's batch simulation of the same seed, PD law and limits."""
     from fowt_control.laws import PitchPD
     from fowt_sim.params import load_params
     from fowt_sim.scenario import Scenario, ScenarioConfig
     from fowt_sim.simulate import simulate
 
-    first = run_lockstep(nodes, probe)
     params = load_params("nrel5mw_itibarge.yaml")
-    inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(N, DT)
+    inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
     batch = simulate(params, inputs, controller=PitchPD(period=PERIOD))["pitch"]
     assert np.std(batch) > 0.1                     # a real trajectory, not a flat line
-    np.testing.assert_allclose(first, batch, rtol=0, atol=1e-9)
+    return batch
+
+
+def test_lockstep_matches_batch_and_repeats(nodes, probe):
+    first = run_lockstep(nodes, probe)
+    np.testing.assert_allclose(first, batch_pitch(N), rtol=0, atol=1e-9)
     second = run_lockstep(nodes, probe)
     assert np.array_equal(first, second)
     diag = probe.last_diagnostics()
     assert diag["watchdog"] == "ok" and diag["commands_rejected"] == "0"
     assert int(diag["round_trips"]) >= N // 5
+
+
+def test_controller_in_the_plant_process_gives_the_same_trajectory(nodes, probe):
+    """fowt_control container: the round trip takes the intra-process path, the disturbance
+    still comes from its own process, and the run equals the batch simulation."""
+    duration = 60.0
+    n = int(round(duration / DT))
+    composed = run_lockstep(nodes, probe, duration, compose=True)
+    np.testing.assert_allclose(composed, batch_pitch(n), rtol=0, atol=1e-9)
+    diag = probe.last_diagnostics()
+    assert diag["watchdog"] == "ok" and diag["fallbacks"] == "0"
+    assert int(diag["round_trips"]) == n // 5        # every tick answered, none from a fallback
 
 
 def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):

@@ -27,6 +27,23 @@ def test_bad_start_configuration(nodes, probe, node, params, needle):
     assert probe.pose_count() == 0
 
 
+@pytest.mark.parametrize("nodes_params,needle", [
+    ({"plant": {"mode": "lockstep"}, "controller": {"law": "lqr"}}, "law"),
+    ({"controller": {}, "plant": {"dt": 5.0}}, "dt"),
+    ({"plant": {"mode": "fast"}, "disturbance": {"mode": "realtime"}},
+     "plant and disturbance each run their own loop"),
+])
+def test_bad_container_configuration(nodes, probe, nodes_params, needle):
+    """One bad node stops the whole container before any node runs."""
+    proc = nodes.start_container(**nodes_params)
+    assert proc.wait(timeout=30) == 2
+    # (a node built before the bad one has logged its configuration at INFO)
+    out = [line for line in nodes.output(proc).strip().splitlines() if "[INFO]" not in line]
+    assert len(out) == 1 and out[0].startswith("container: ") and needle in out[0], out
+    time.sleep(0.5)
+    assert probe.pose_count() == 0
+
+
 def test_bad_parameter_file_content(nodes, probe, tmp_path):
     from fowt_sim.params import load_params
 

@@ -24,8 +24,8 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
+from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.plant_node import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run, serve
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 
@@ -78,10 +78,9 @@ def build_law(p: dict):
 
 
 class ControllerNode(Node):
-    def __init__(self, stop: StopFlag):
-        super().__init__("controller")
+    def __init__(self, stop: StopFlag, **node_options):
+        super().__init__("controller", **node_options)
         self.stop = stop
-        self.spins_itself = True        # it only answers messages: no executor thread
         # The parameter file gives the nominal actuators, limits and pitch set point; a value
         # given on the command line (or set later) overrides it.
         specs = dict(CONTROLLER_PARAMETERS)
@@ -189,9 +188,6 @@ class ControllerNode(Node):
                   "repeated_stamps": self.repeats}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))
-
-    def run(self) -> int:
-        return serve(self, self.stop)
 
 
 def main(argv=None) -> int:

@@ -20,8 +20,8 @@ from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
+from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from .params import DEFAULT_PARAMS, load_params
-from .plant_node import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run, serve
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
 
@@ -65,14 +65,14 @@ def scenario_config(p: dict) -> ScenarioConfig:
 
 
 class DisturbanceNode(Node):
-    def __init__(self, stop: StopFlag):
-        super().__init__("disturbance")
+    def __init__(self, stop: StopFlag, **node_options):
+        super().__init__("disturbance", **node_options)
         self.stop = stop
         p = declare_all(self, DISTURBANCE_PARAMETERS)
         # Scenario refuses a bad configuration (ValueError naming the option) before any publisher.
         self.scenario = Scenario(scenario_config(p), load_params(p["params_file"]))
         self.mode, self.dt = p["mode"], p["dt"]
-        self.spins_itself = self.mode != "realtime"     # it only answers /clock
+        self.drives = self.mode == "realtime"    # its own loop; on sim time it only answers /clock
         self.dt_ns = int(round(self.dt * NS))
         self.lead_steps = int(round(p["lead"] / self.dt))
         self.add_on_set_parameters_callback(self._on_set)
@@ -114,8 +114,6 @@ class DisturbanceNode(Node):
             self.next_k += 1
 
     def run(self) -> int:
-        if self.mode != "realtime":
-            return serve(self, self.stop)
         scheduler = DeadlineScheduler(self.dt)
         now_ns = time.time_ns()
         t0_ns = (now_ns // self.dt_ns + 2) * self.dt_ns

@@ -1,7 +1,7 @@
 """`fowt launch`: the ROS 2 graph as separate processes, supervised without ROS.
 
     fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp|none]
-                [--control-period S] [--exchange-period S] [--record FILE.mcap [--overwrite]]
+                [--control-period S] [--exchange-period S] [--compose] [--record FILE.mcap [--overwrite]]
                 [--params FILE] [--dt S]
                 [--real-time-factor X] [--command-timeout S] [--domain-id N]
                 [--discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT] [--timeout S]
@@ -9,7 +9,8 @@
 
 Everything is validated before anything starts (a bad flag or parameter file: one line,
 exit 2). Then recorder (if any), disturbance, controller and plant start, each as
-`python -m <module>` in its own process group, so a Ctrl-C in the terminal reaches only
+`python -m <module>` in its own process group (with --compose the controller shares the
+plant's process, `fowt_control.container`), so a Ctrl-C in the terminal reaches only
 this supervisor and the nodes stop in the order chosen here: the recorder last, so it
 receives everything and closes its file. The run ends when the plant has simulated the
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
@@ -51,6 +52,7 @@ MODULES = {
     "disturbance": "fowt_sim.disturbance_node",
     "controller": "fowt_control.controller_node",
     "plant": "fowt_sim.plant_node",
+    "plant+controller": "fowt_control.container",
 }
 
 
@@ -86,6 +88,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plant watchdog: fall back to nominal actuators after S [s] without commands")
     p.add_argument("--params", default=None, metavar="FILE",
                    help="model parameter file (default: the bundled NREL 5-MW ITI barge)")
+    p.add_argument("--compose", action="store_true",
+                   help="run the controller in the plant's process (fowt_control container): the "
+                        "plant -> controller -> plant round trip takes Fast DDS's intra-process "
+                        "path; the disturbance and the recorder keep their own processes")
     p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to FILE")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
     p.add_argument("--domain-id", type=int, default=None, metavar="N",
@@ -192,6 +198,9 @@ def validate(args) -> tuple[str, int]:
                              f"--controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
+    if args.compose and args.controller == "none":
+        raise UsageError("--compose puts the controller in the plant's process: it needs a "
+                         "controller, not --controller none")
     for flag in ("wave_file", "wind_file"):
         if getattr(args, flag):
             path = Path(getattr(args, flag))
@@ -286,18 +295,31 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
     }
 
 
+def container_arguments(params: dict[str, dict], names=("plant", "controller")) -> list[str]:
+    """The `fowt_control container` arguments holding `names`, each with its own parameters."""
+    out = []
+    for name in names:
+        out += [name, *_ros_args(params[name]), "--"]
+    return out
+
+
 def build_children(args, params_file: str) -> list[Child]:
     """The node commands, in start order (the plant last: the others are listening)."""
     params = node_parameters(args, params_file)
     names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
     if args.controller == "none":
         names.remove("controller")
+    if args.compose:
+        names[-2:] = ["plant+controller"]
     children = []
     for name in names:
         argv = [sys.executable, "-m", MODULES[name]]
         if name == "recorder":
             argv += ["-o", str(Path(args.record).resolve())] + (["--overwrite"] if args.overwrite else [])
-        children.append(Child(name, argv + _ros_args(params[name])))
+        if name == "plant+controller":
+            children.append(Child(name, argv + container_arguments(params)))
+        else:
+            children.append(Child(name, argv + _ros_args(params[name])))
     return children
 
 
@@ -470,7 +492,7 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
                 if child.proc.poll() is not None:
                     child.failure = f"exited with status {child.proc.returncode} at start"
                     break
-        plant = next((c for c in children if c.name == "plant"), None)
+        plant = next(c for c in children if "plant" in c.name.split("+"))
         while not interrupted["signal"] and not any(c.failure for c in children):
             if plant.proc is not None and plant.proc.poll() is not None:
                 rc = plant.proc.returncode

@@ -1,9 +1,9 @@
 """The plant node: the core's `Plant` stepped on ROS 2 topics.
 
-Every step k publishes the outputs y_k stamped t_k (pose, twist, rotor joints, and
-`/clock` in fast/lockstep; with `publish_period` only every that many seconds and at
-every control tick), then takes the disturbance and the command for [t_k, t_k+1) and
-calls `Plant.step` (plant.py's timing convention).
+Every step k publishes the outputs y_k stamped t_k (pose and twist, then, once the
+command for [t_k, t_k+1) is taken, rotor joints and `/clock` in fast/lockstep; with
+`publish_period` only every that many seconds and at every control tick), then takes
+the disturbance for [t_k, t_k+1) and calls `Plant.step` (plant.py's timing convention).
 
 Modes (parameter `mode`, fixed at start):
 - realtime: steps on absolute wall-clock deadlines (realtime.DeadlineScheduler) in
@@ -29,209 +29,28 @@ and rate limits apply and are counted. Everything is reported on /diagnostics.
 from __future__ import annotations
 
 import math
-import signal
 import sys
 import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy._rclpy_pybind11 import RCLError
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from fowt_msgs_py import convert, topics, units
 
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
-from .params import DEFAULT_PARAMS, ParameterError, load_params
+from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .params import DEFAULT_PARAMS, load_params
 from .plant import Plant
 from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
 
-MODES = ("realtime", "fast", "lockstep")
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 NS = convert.NS
-FAST_DEPTH = 2000          # writer history of the outputs in fast/lockstep (see deep_qos)
-
-
-def deep_qos(topic, mode: str):
-    """The topic table's QoS; faster than real time with KEEP_ALL history. A reliable keep-last
-    writer drops its oldest unacknowledged sample when its history is full, so a reader that
-    lags (a recorder, a test) would lose samples; a keep-all writer blocks instead, and the run
-    slows to its slowest reliable reader. Realtime keeps keep-last: a slow reader must not
-    stall the real-time loop. History is not part of QoS matching."""
-    profile = topics.qos_profile(topic)
-    if mode != "realtime":
-        profile.history = HistoryPolicy.KEEP_ALL
-        profile.depth = max(profile.depth, FAST_DEPTH)
-    return profile
-
-
-def publish_waiting(pub, msg, logger=None, patience_s: float = 30.0) -> bool:
-    """Publish on a KEEP_ALL writer. When a reliable reader has left the history full for
-    Fast DDS's blocking time (100 ms; a recorder writing a chunk, a busy core), publish
-    fails: that is backpressure, so wait and try again. After `patience_s` (a reader that
-    died without leaving) the sample is dropped with an error, and the run goes on."""
-    deadline = None
-    while True:
-        try:
-            pub.publish(msg)
-            return True
-        except RCLError:
-            now = time.monotonic()
-            deadline = deadline or now + patience_s
-            if now > deadline:
-                if logger:
-                    logger.error(f"{pub.topic_name}: a reliable reader acknowledged nothing for "
-                                 f"{patience_s:g} s; sample dropped", throttle_duration_sec=5.0)
-                return False
-            time.sleep(0.002)
-
-
-# ----------------------------------------------------------------------------- parameters
-class Spec:
-    """A ROS parameter: default, description, numeric range or choices, read-only."""
-
-    def __init__(self, default, description, low=None, high=None, choices=None, read_only=False):
-        self.default, self.description = default, description
-        self.low, self.high, self.choices, self.read_only = low, high, choices, read_only
-
-    def descriptor(self, name: str) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=name, description=self.description, read_only=self.read_only)
-        if self.choices:
-            d.additional_constraints = "one of " + ", ".join(self.choices)
-        if self.low is not None and isinstance(self.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(self.low),
-                                                         to_value=float(self.high))]
-        elif self.low is not None and isinstance(self.default, int) and not isinstance(self.default, bool):
-            d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
-        return d
-
-    def check(self, name: str, value) -> str | None:
-        """Why `value` is refused, or None (the range is rclpy's; this adds choices and NaN)."""
-        if self.choices and value not in self.choices:
-            return f"{name}: {value!r} is not one of {', '.join(self.choices)}"
-        if isinstance(value, float) and not math.isfinite(value):
-            return f"{name}: must be finite"
-        if self.low is not None and not (self.low <= value <= self.high):
-            return f"{name}: {value} outside {self.low}..{self.high}"
-        return None
-
-
-def declare_all(node: Node, specs: dict[str, Spec]) -> dict:
-    """Declare every parameter; refuse bad start values with ValueError (one line)."""
-    values = {}
-    for name, spec in specs.items():
-        try:
-            value = node.declare_parameter(name, spec.default, spec.descriptor(name)).value
-        except Exception as exc:   # rclpy raises several types here, each with a clear text
-            raise ValueError(f"{name}: {exc}") from None
-        reason = spec.check(name, value)
-        if reason:
-            raise ValueError(reason)
-        values[name] = value
-    return values
-
-
-def refuse(specs: dict[str, Spec], params, extra=None) -> SetParametersResult:
-    """The set-parameters verdict: per-spec checks, then the node's own cross-checks."""
-    for p in params:
-        spec = specs.get(p.name)
-        if spec is None:
-            continue
-        if spec.read_only:
-            return SetParametersResult(successful=False, reason=f"{p.name}: fixed at start")
-        reason = spec.check(p.name, p.value)
-        if reason:
-            return SetParametersResult(successful=False, reason=reason)
-    if extra is not None:
-        reason = extra({p.name: p.value for p in params})
-        if reason:
-            return SetParametersResult(successful=False, reason=reason)
-    return SetParametersResult(successful=True)
-
-
-class StopFlag:
-    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed)."""
-
-    def __init__(self):
-        self.event = threading.Event()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: self.event.set())
-
-    def __bool__(self):
-        return self.event.is_set()
-
-
-def make_executor():
-    # EventsExecutor: measured here round trip p99 0.71 ms vs 1.15 ms for the default one.
-    from rclpy.experimental import EventsExecutor
-
-    return EventsExecutor()
-
-
-def spin_until_stopped(executor, stop: StopFlag) -> int:
-    try:
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
-    except ExternalShutdownException:
-        pass
-    return 0
-
-
-def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
-    thread = threading.Thread(target=spin_until_stopped, args=(executor, stop), name="executor",
-                              daemon=True)
-    thread.start()
-    return thread
-
-
-def serve(node, stop: StopFlag) -> int:
-    """The run() of a node that only answers messages: spin its own executor until stopped."""
-    return spin_until_stopped(node.executor_here, stop)
-
-
-def run(node_factory, name: str, argv=None) -> int:
-    """The main() of every FOWT node: init, build (refusing bad configuration with one line
-    on stderr, exit 2), run until done or signalled, shut down cleanly."""
-    rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = StopFlag()
-    node = None
-    try:
-        try:
-            node = node_factory(stop)
-        except (ParameterError, ValueError) as exc:
-            print(f"{name}: {exc}", file=sys.stderr, flush=True)
-            return 2
-        executor = make_executor()
-        executor.add_node(node)
-        # A node that waits for its messages step by step spins its executor itself (no thread
-        # hand-off on the round trip); the others get an executor thread.
-        own = getattr(node, "spins_itself", False)
-        if own:
-            node.executor_here = executor
-        spinner = None if own else spin_in_thread(executor, stop)
-        try:
-            return node.run()
-        finally:
-            # Also on an exception: stop the executor thread before the node is destroyed, or
-            # the process hangs instead of exiting non-zero.
-            stop.event.set()
-            if spinner is not None:
-                spinner.join(timeout=2.0)
-            executor.shutdown(timeout_sec=1.0)
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-
-
 # ----------------------------------------------------------------------------- bookkeeping
 class CommandSupervisor:
     """Validated commands by stamp, the last good one, the watchdog (no ROS here).
@@ -350,8 +169,10 @@ PLANT_PARAMETERS = {
 
 
 class PlantNode(Node):
-    def __init__(self, stop: StopFlag):
-        super().__init__("plant")
+    drives = True       # run() is the step loop
+
+    def __init__(self, stop: StopFlag, **node_options):
+        super().__init__("plant", **node_options)
         self.stop = stop
         p = declare_all(self, PLANT_PARAMETERS)
         reason = self._cross_check(p, p)
@@ -536,16 +357,20 @@ class PlantNode(Node):
             stamp_ns = self.t0_ns + k * self.dt_ns
             tick = k % self.every == 0
             y = self.plant.outputs().tolist()
-            if tick or k % self.publish_every == 0:
-                self._publish(y, stamp_ns, tick)
-            else:
-                self._advance_azimuth(y)
-            if k % self.disturbance_every == 0:
-                self._held_disturbance = self._disturbance(k, stamp_ns)
-            wave, wind = self._held_disturbance
+            # What the controller reads goes out first and its answer is awaited; joints and
+            # /clock follow (nothing waits for them: the disturbance node runs ahead).
+            published = tick or k % self.publish_every == 0
+            if published:
+                self._publish_measured(y, stamp_ns, tick)
             command = self._command(k, stamp_ns, tick, y)
             if command is None:      # stopped while waiting
                 break
+            if published:
+                self._publish_rest(y, stamp_ns)
+            self._advance_azimuth(y)
+            if k % self.disturbance_every == 0:
+                self._held_disturbance = self._disturbance(k, stamp_ns)
+            wave, wind = self._held_disturbance
             flags = self.plant.step(wave[0], wave[2], wind, *command)
             if flags:
                 self.limited_steps += 1
@@ -591,8 +416,7 @@ class PlantNode(Node):
                 return
             time.sleep(min(left, 0.05))
 
-    def _publish(self, y, stamp_ns: int, tick: bool) -> None:
-        # What the controller reads goes first; joints and /clock follow while it computes.
+    def _publish_measured(self, y, stamp_ns: int, tick: bool) -> None:
         stamp = convert.stamp_from_ns(stamp_ns)
         if tick:
             with self.lock:
@@ -601,14 +425,16 @@ class PlantNode(Node):
                     self.sent_at.pop(min(self.sent_at))
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
+        self._last_outputs = (y, stamp_ns)
+
+    def _publish_rest(self, y, stamp_ns: int) -> None:
+        stamp = convert.stamp_from_ns(stamp_ns)
         self._send(self.pub_joints, convert.joints_from_outputs(
             y, self.plant.beta, self.plant.beta_rate, self.plant.tau, self.azimuth, self.gearbox, stamp,
             out=self._joints_msg))
         if self.pub_clock is not None:
             self._clock_msg.clock = stamp
             self._send(self.pub_clock, self._clock_msg)
-        self._advance_azimuth(y)
-        self._last_outputs = (y, stamp_ns)
 
     def _advance_azimuth(self, y) -> None:
         self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * self.dt,

@@ -1,7 +1,7 @@
 """The FOWT graph under `ros2 launch`: disturbance + plant + controller (+ recorder).
 
     ros2 launch fowt_sim fowt_sim.launch.py mode:=lockstep duration:=600 controller:=pd \\
-        record:=run.mcap sea_state:=6 wind:=14.0 seed:=0
+        record:=run.mcap sea_state:=6 wind:=14.0 seed:=0 [compose:=true]
 
 The same graph as `fowt launch`, with the same checks: the launch arguments are turned
 into `fowt launch` flags and validated by fowt_sim.launcher (a bad value or parameter file
@@ -39,6 +39,7 @@ ARGUMENTS = (
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
     ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
+    ("compose", "false", "run the controller in the plant's process (fowt_control container)"),
     ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
     ("overwrite", "false", "replace an existing record file"),
     ("sea_state", "", "Douglas sea state 0-9 (default 6 unless hs/tp are given)"),
@@ -56,7 +57,7 @@ ARGUMENTS = (
     ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),
     ("discovery_range", "", "ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST | SUBNET ('' : the shell's)"),
 )
-FLAGS_ONLY = ("overwrite",)        # booleans: a bare `--flag` when true
+FLAGS_ONLY = ("overwrite", "compose")        # booleans: a bare `--flag` when true
 
 
 def _flags(context) -> list[str]:
@@ -102,10 +103,16 @@ def _graph(context, *args, **kwargs):
                           parameters=typed("recorder"), output="screen"))
     nodes.append(Node(package="fowt_sim", executable="disturbance",
                       parameters=typed("disturbance"), output="screen"))
-    if parsed.controller != "none":
-        nodes.append(Node(package="fowt_control", executable="controller",
-                          parameters=typed("controller"), output="screen"))
-    plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
+    if parsed.compose:
+        # one process, each node with its own --ros-args section (launch_ros `parameters`
+        # would apply to every node of the process)
+        plant = Node(package="fowt_control", executable="container",
+                     arguments=launcher.container_arguments(params), output="screen")
+    else:
+        if parsed.controller != "none":
+            nodes.append(Node(package="fowt_control", executable="controller",
+                              parameters=typed("controller"), output="screen"))
+        plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
     nodes.append(plant)
     for node in nodes:
         reason = ("plant finished the duration (or failed: see its exit code)" if node is plant

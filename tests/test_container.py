@@ -1,0 +1,43 @@
+"""fowt_control.container's command line: which ROS arguments belong to which node."""
+
+from __future__ import annotations
+
+import pytest
+
+from fowt_control import container
+
+P = ["-p", "mode:=lockstep"]
+
+
+def test_a_section_after_a_name_is_that_nodes_own():
+    shared, own = container.split_arguments(
+        ["plant", "--ros-args", *P, "--", "controller", "--ros-args", "-p", "law:=pd"])
+    assert shared == []
+    assert own == {"plant": ["--ros-args", *P], "controller": ["--ros-args", "-p", "law:=pd"]}
+    assert list(own) == ["plant", "controller"]          # start order kept
+
+
+def test_a_section_anywhere_else_is_shared():
+    # launch_ros appends its own --ros-args after the node's arguments
+    shared, own = container.split_arguments(
+        ["--ros-args", "--log-level", "warn", "--", "plant", "controller", "--ros-args", "-p", "law:=off",
+         "--", "--ros-args", "--params-file", "x.yaml"])
+    assert shared == ["--ros-args", "--log-level", "warn", "--ros-args", "--params-file", "x.yaml"]
+    assert own == {"plant": [], "controller": ["--ros-args", "-p", "law:=off"]}
+
+
+@pytest.mark.parametrize("argv, words", [
+    ([], "no node named"),
+    (["--ros-args", *P], "no node named"),
+    (["plant", "recorder"], "'recorder' is not a node here"),
+    (["plant", "--ros-args", *P, "--", "plant"], "plant named twice"),
+])
+def test_bad_command_lines_are_refused_with_the_reason(argv, words):
+    with pytest.raises(ValueError, match=words):
+        container.split_arguments(argv)
+
+
+def test_main_refuses_before_ros_starts(capsys):
+    assert container.main(["plant", "planet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'planet'" in err and "plant, disturbance, controller" in err
