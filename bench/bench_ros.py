@@ -119,7 +119,10 @@ def run_graph(env, diag, mode, duration, dt=0.01, control_period=0.05, controlle
     time.sleep(2.0)     # let discovery settle before the plant's step 0 (realtime has no wait)
     plant_params = dict(mode=mode, dt=dt, duration=float(duration), control_period=control_period,
                         publish_period=publish_period, disturbance_period=disturbance_period,
-                        wait_for_subscribers=1 if controller else 0)
+                        wait_for_subscribers=1 if controller else 0,
+                        # step 0 once this process listens to /diagnostics (a composed run
+                        # has no remote subscriber to wait for, and it ends within a second)
+                        wait_for_recorder="bench", wait_for_topics="/diagnostics")
     plant = (start_container(env, {"plant": plant_params, "controller": law}) if compose
              else start(env, "plant", **plant_params))
     plant.wait(timeout=duration * 20 + 120)
