@@ -49,12 +49,11 @@ def monte_carlo(params, seeds, sequential_sample, stepwise_sample):
         eta = waves.elevation_many([seed], DT, n)[0] * fade
         plant, law = Plant(params, DT), PitchPD()
         law.reset()
-        Y, applied = np.empty((n, len(STATE_NAMES))), np.empty((n, 2))
+        Y = np.empty((n, len(STATE_NAMES)))
         for k in range(n):
             Y[k] = plant.outputs()
             cmd = law.update(k * DT, [Y[k, i] for i in MEASURED])
             plant.step(eta[k], 30.0, wind[k], *cmd)
-            applied[k] = plant.beta, plant.tau
         return Y[:, I_PITCH]
 
     def run_one(seed):

@@ -30,15 +30,6 @@ import time
 from pathlib import Path
 
 PYTHON = sys.executable
-MODULES = {"plant": "fowt_sim.plant_node", "disturbance": "fowt_sim.disturbance_node",
-           "controller": "fowt_control.controller_node"}
-
-
-def ros_args(params: dict) -> list[str]:
-    out = ["--ros-args"]
-    for k, v in params.items():
-        out += ["-p", f"{k}:={v}"]
-    return out
 
 
 def popen(env, args):
@@ -47,15 +38,16 @@ def popen(env, args):
 
 
 def start(env, node, **params):
+    from fowt_sim.launcher import MODULES, ros_args
+
     return popen(env, [MODULES[node], *ros_args(params)])
 
 
 def start_container(env, nodes: dict[str, dict]):
     """Several nodes in one process (fowt_control.container), each with its own parameters."""
-    args = ["fowt_control.container"]
-    for name, params in nodes.items():
-        args += [name, *ros_args(params), "--"]
-    return popen(env, args)
+    from fowt_sim.launcher import container_arguments
+
+    return popen(env, ["fowt_control.container", *container_arguments(nodes)])
 
 
 def stop(proc):

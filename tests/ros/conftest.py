@@ -134,10 +134,6 @@ def kill_shm():
 # (flock, released at teardown), starts the nodes as separate process groups and kills what is
 # left of them at teardown, removing the shared-memory segments of killed processes.
 NODE_DOMAIN_IDS = range(60, 90)
-NODE_MODULES = {"plant": "fowt_sim.plant_node", "disturbance": "fowt_sim.disturbance_node",
-                "controller": "fowt_control.controller_node"}
-
-
 @pytest.fixture
 def node_domain():
     """(domain id, environment for child processes), one free id per test."""
@@ -163,23 +159,16 @@ class NodeProcesses:
     def __init__(self, env: dict, log_dir: Path):
         self.env, self.log_dir, self.procs = env, log_dir, []
 
-    @staticmethod
-    def ros_args(params: dict) -> list[str]:
-        args = ["--ros-args"]
-        for key, value in params.items():
-            text = ("true" if value else "false") if isinstance(value, bool) else str(value)
-            args += ["-p", f"{key}:={text}"]
-        return args
-
     def start(self, node: str, **params):
-        return self._popen(node, [NODE_MODULES[node], *self.ros_args(params)])
+        from fowt_sim.launcher import MODULES, ros_args
+
+        return self._popen(node, [MODULES[node], *ros_args(params)])
 
     def start_container(self, **nodes: dict):
         """Several nodes in one process (fowt_control.container), each with its parameters."""
-        args = ["fowt_control.container"]
-        for name, params in nodes.items():
-            args += [name, *self.ros_args(params), "--"]
-        return self._popen("+".join(nodes), args)
+        from fowt_sim.launcher import container_arguments
+
+        return self._popen("+".join(nodes), ["fowt_control.container", *container_arguments(nodes)])
 
     def _popen(self, name: str, args: list[str]):
         import subprocess

@@ -42,7 +42,7 @@ def split_arguments(argv: list[str]) -> tuple[list[str], dict[str, list[str]]]:
     while i < len(argv):
         token = argv[i]
         if token == "--ros-args":
-            end = argv.index("--", i) if "--" in argv[i:] else len(argv)
+            end = next((j for j in range(i, len(argv)) if argv[j] == "--"), len(argv))
             (own[named] if named else shared).extend(argv[i:end])
             i, named = end + 1, None
             continue

@@ -138,7 +138,8 @@ def _ros_value(value) -> str:
     return json.dumps(str(value))
 
 
-def _ros_args(params: dict) -> list[str]:
+def ros_args(params: dict) -> list[str]:
+    """`--ros-args -p name:=value ...` (None values left to the node's default)."""
     out = ["--ros-args"]
     for name, value in params.items():
         if value is not None:
@@ -295,11 +296,11 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
     }
 
 
-def container_arguments(params: dict[str, dict], names=("plant", "controller")) -> list[str]:
-    """The `fowt_control container` arguments holding `names`, each with its own parameters."""
+def container_arguments(nodes: dict[str, dict]) -> list[str]:
+    """The `fowt_control container` arguments for node name -> its parameters, in order."""
     out = []
-    for name in names:
-        out += [name, *_ros_args(params[name]), "--"]
+    for name, params in nodes.items():
+        out += [name, *ros_args(params), "--"]
     return out
 
 
@@ -316,10 +317,11 @@ def build_children(args, params_file: str) -> list[Child]:
         argv = [sys.executable, "-m", MODULES[name]]
         if name == "recorder":
             argv += ["-o", str(Path(args.record).resolve())] + (["--overwrite"] if args.overwrite else [])
-        if name == "plant+controller":
-            children.append(Child(name, argv + container_arguments(params)))
+        if "+" in name:             # nodes sharing one process
+            argv += container_arguments({node: params[node] for node in name.split("+")})
         else:
-            children.append(Child(name, argv + _ros_args(params[name])))
+            argv += ros_args(params[name])
+        children.append(Child(name, argv))
     return children
 
 

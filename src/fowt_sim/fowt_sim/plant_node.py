@@ -361,12 +361,13 @@ class PlantNode(Node):
             # /clock follow (nothing waits for them: the disturbance node runs ahead).
             published = tick or k % self.publish_every == 0
             if published:
-                self._publish_measured(y, stamp_ns, tick)
+                stamp = convert.stamp_from_ns(stamp_ns)
+                self._publish_measured(y, stamp_ns, stamp, tick)
             command = self._command(k, stamp_ns, tick, y)
             if command is None:      # stopped while waiting
                 break
             if published:
-                self._publish_rest(y, stamp_ns)
+                self._publish_rest(y, stamp)
             self._advance_azimuth(y)
             if k % self.disturbance_every == 0:
                 self._held_disturbance = self._disturbance(k, stamp_ns)
@@ -416,8 +417,7 @@ class PlantNode(Node):
                 return
             time.sleep(min(left, 0.05))
 
-    def _publish_measured(self, y, stamp_ns: int, tick: bool) -> None:
-        stamp = convert.stamp_from_ns(stamp_ns)
+    def _publish_measured(self, y, stamp_ns: int, stamp, tick: bool) -> None:
         if tick:
             with self.lock:
                 self.sent_at[stamp_ns] = time.perf_counter()
@@ -427,8 +427,7 @@ class PlantNode(Node):
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
         self._last_outputs = (y, stamp_ns)
 
-    def _publish_rest(self, y, stamp_ns: int) -> None:
-        stamp = convert.stamp_from_ns(stamp_ns)
+    def _publish_rest(self, y, stamp) -> None:
         self._send(self.pub_joints, convert.joints_from_outputs(
             y, self.plant.beta, self.plant.beta_rate, self.plant.tau, self.azimuth, self.gearbox, stamp,
             out=self._joints_msg))

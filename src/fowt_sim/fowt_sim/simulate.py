@@ -223,7 +223,7 @@ def _step_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controll
     dt = disc.dt
     rows = [STATE_NAMES.index(name) for name in controller.measured]
     limits = ActuatorLimits.from_params(params) if apply_limits else None
-    every = 1 if controller.period is None else max(1, int(round(controller.period / dt)))
+    every = steps_per_tick(controller, dt)
     S = V.shape[0]
     x0 = np.zeros((S, N_STATES)) if x0 is None else np.broadcast_to(x0, (S, N_STATES))
     Vb, Ar, Br, Cr = observable_part(disc, rows)
@@ -236,9 +236,14 @@ def _step_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controll
     return run(controller, limits, every, dt, op)
 
 
+def steps_per_tick(controller: Controller, dt: float) -> int:
+    """Plant steps per control tick (the law's period on the step grid; at least 1)."""
+    return 1 if controller.period is None else max(1, int(round(controller.period / dt)))
+
+
 def _linear_law(controller: Controller | None, dt: float):
     """The law's LTI form when it offers one and runs every step (else None)."""
-    if controller is None or not (controller.period is None or int(round(controller.period / dt)) <= 1):
+    if controller is None or steps_per_tick(controller, dt) > 1:
         return None
     return getattr(controller, "linear", lambda: None)()
 
@@ -389,7 +394,7 @@ def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResul
     if controller is not None:
         controller.reset()
         rows = [STATE_NAMES.index(n) for n in controller.measured]
-        every = 1 if controller.period is None else max(1, int(round(controller.period / inputs.dt)))
+        every = steps_per_tick(controller, inputs.dt)
     cmd = None
     for k in range(N):
         Y[k] = plant.outputs()

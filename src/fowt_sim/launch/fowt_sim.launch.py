@@ -107,7 +107,8 @@ def _graph(context, *args, **kwargs):
         # one process, each node with its own --ros-args section (launch_ros `parameters`
         # would apply to every node of the process)
         plant = Node(package="fowt_control", executable="container",
-                     arguments=launcher.container_arguments(params), output="screen")
+                     arguments=launcher.container_arguments({n: params[n] for n in ("plant", "controller")}),
+                     output="screen")
     else:
         if parsed.controller != "none":
             nodes.append(Node(package="fowt_control", executable="controller",

@@ -213,13 +213,15 @@ class IrregularWaves:
 
     def sample_many(self, seeds, dt, n):
         """(elevation, rate), each (len(seeds), n): the realizations of IrregularWaves(seed=s)."""
-        coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
-        return sample_grid(self._bins, self._dw, coefficients, dt, n)
+        return self._sample_seeds(seeds, dt, n, with_rate=True)
 
     def elevation_many(self, seeds, dt, n):
         """sample_many()'s elevation alone, (len(seeds), n): half the transforms."""
+        return self._sample_seeds(seeds, dt, n, with_rate=False)
+
+    def _sample_seeds(self, seeds, dt, n, with_rate):
         coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
-        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=False)
+        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=with_rate)
 
     def elevation_at(self, t, x, y):
         """Elevation (m) at time t (s) and horizontal position (x, y) (m), deep-water
