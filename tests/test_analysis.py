@@ -6,10 +6,17 @@ import json
 import numpy as np
 import pytest
 
-from fowt_control.analysis import compare_runs, frequency_analysis, load_run, pitch_loop_analysis, root_locus
+from fowt_control.analysis import (
+    compare_runs,
+    frequency_analysis,
+    load_run,
+    pitch_loop_analysis,
+    root_locus,
+    table3,
+)
 from fowt_control.commands.analyze import main as analyze
 from fowt_control.laws import PitchPD
-from fowt_sim.params import load_params
+from fowt_sim.params import default_params_path, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.simulate import simulate
 
@@ -98,6 +105,47 @@ def test_pitch_loops_table3(params):
     assert pd.to_dict()["kp"] == pytest.approx(1.12) and pd.to_dict()["kd"] == pytest.approx(1.12)
     # Positive feedback (the other sign) would be the destabilizing one for pitch.
     assert pd.pole_shift_relative > 0.1 and pd.closed_mode["pole"][0] < pd.open_mode["pole"][0]
+
+
+@pytest.fixture(scope="module")
+def narrow_file(tmp_path_factory):
+    """The default file with blade pitch +/-4 deg and generator torque +/-6 kN*m."""
+    text = default_params_path().read_text()
+    for old, new in (("blade_pitch_range: 8.0", "blade_pitch_range: 4.0"),
+                     ("generator_torque_range: 15.0", "generator_torque_range: 6.0")):
+        assert text.count(old) == 1
+        text = text.replace(old, new)
+    path = tmp_path_factory.mktemp("narrow") / "narrow.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_table3_from_the_actuator_block(narrow_file):
+    params = load_params(narrow_file)
+    # By hand: margin / desired range = 4/10, 6/10, 4/5 with the paper's ranges (10, 10, 5 deg) ...
+    gains = {r["loop"]: r["max_gain"] for r in table3(params)}
+    assert gains == pytest.approx({"roll to blade pitch": 0.4, "roll to generator torque": 0.6,
+                                   "pitch to blade pitch": 0.8})
+    # ... and 4/2, 6/2, 4/8 with desired ranges of 2 deg roll and 8 deg pitch.
+    gains = {r["loop"]: r["max_gain"] for r in table3(params, roll_range=2.0, pitch_range=8.0)}
+    assert gains == pytest.approx({"roll to blade pitch": 2.0, "roll to generator torque": 3.0,
+                                   "pitch to blade pitch": 0.5})
+    # The root locus closes the loop at that gain: PD kp = kd = 0.7 * 0.8.
+    pd = root_locus(params, "pitch", "blade-pitch", "pd").to_dict()
+    assert pd["max_gain"] == pytest.approx(0.8) and pd["kp"] == pytest.approx(0.56)
+    assert pd["actuator_margin"] == 4.0
+
+
+def test_table3_commands_read_the_file(narrow_file, capsys):
+    assert analyze(["root-locus", "--params", str(narrow_file)]) == 0
+    assert "max gain 0.8 deg/deg = 4 / 5" in capsys.readouterr().out
+    assert analyze(["root-locus", "--params", str(narrow_file), "--dof", "roll", "--actuator",
+                    "generator-torque", "--law", "p", "--roll-range", "3"]) == 0
+    assert "max gain 2 kN*m/deg = 6 / 3" in capsys.readouterr().out
+    rows = run_cli(["table3", "--params", str(narrow_file), "--pitch-range", "2", "--json"],
+                   capsys)["table3"]
+    assert [r["max_gain"] for r in rows] == pytest.approx([0.4, 0.6, 2.0])
+    assert [r["actuator_margin"] for r in rows] == [4.0, 6.0, 4.0]
 
 
 @pytest.fixture(scope="module")

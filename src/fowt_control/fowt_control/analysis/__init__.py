@@ -12,7 +12,7 @@ blade pitch that is the stabilizing sense (the paper's Eq. 36 prints "+" in its 
 """
 
 from .compare import CompareResult, compare_runs, load_run
-from .locus import RootLocusResult, root_locus
+from .locus import RootLocusResult, root_locus, table3
 from .pitch import PitchLoopAnalysis, pitch_loop_analysis
 from .response import FrequencyAnalysis, frequency_analysis
 from .sweep import SweepResult, parse_grid, sweep
@@ -30,4 +30,5 @@ __all__ = [
     "pitch_loop_analysis",
     "root_locus",
     "sweep",
+    "table3",
 ]

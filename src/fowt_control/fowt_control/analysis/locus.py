@@ -27,7 +27,34 @@ from ..laws import max_gain
 
 ACTUATORS = {"blade-pitch": "blade_pitch", "generator-torque": "generator_torque"}
 ACTUATOR_UNITS = {"blade_pitch": "deg", "generator_torque": "kN*m"}
+# Table 3's actuator margin is the +/- range of the parameter file's `actuators` block.
+MARGIN_KEY = {"blade_pitch": "blade_pitch_range", "generator_torque": "generator_torque_range"}
+DESIRED_RANGE = {"roll": 10.0, "pitch": 5.0}  # deg, the paper's Table 3 (+/- range wanted)
+TABLE3_LOOPS = (("roll", "blade_pitch"), ("roll", "generator_torque"), ("pitch", "blade_pitch"))
 PD_WEIGHTS = (0.7, 0.7)  # Eq. (36): (rate, position) weights of the PD loop
+
+
+def table3_gain(params: ModelParams, dof: str, actuator: str, margin: float | None = None,
+                desired_range: float | None = None) -> tuple[float, float, float]:
+    """(margin, desired range, max gain) of one Table 3 loop: margin from the `actuators`
+    block unless given, desired range the paper's unless given."""
+    margin = params.actuators[MARGIN_KEY[actuator]] if margin is None else margin
+    desired_range = DESIRED_RANGE[dof] if desired_range is None else desired_range
+    return margin, desired_range, max_gain(margin, desired_range)
+
+
+def table3(params: ModelParams, roll_range: float | None = None,
+           pitch_range: float | None = None) -> list[dict]:
+    """Table 3 of the paper computed from the model's actuators and the desired ranges."""
+    ranges = {"roll": roll_range, "pitch": pitch_range}
+    rows = []
+    for dof, act in TABLE3_LOOPS:
+        margin, rng, gain = table3_gain(params, dof, act, desired_range=ranges[dof])
+        rows.append({"loop": f"{dof} to {act.replace('_', ' ')}", "dof": dof, "actuator": act,
+                     "actuator_margin": margin, "margin_unit": ACTUATOR_UNITS[act],
+                     "desired_range_deg": rng, "max_gain": gain,
+                     "gain_unit": f"{ACTUATOR_UNITS[act]}/deg"})
+    return rows
 
 
 def loop_output(dof: str, law: str, weights=PD_WEIGHTS) -> dict[str, float]:
@@ -127,17 +154,16 @@ def root_locus(params: ModelParams, dof: str = "pitch", actuator: str = "blade-p
                weights=PD_WEIGHTS, gain_span: float = 3.0, n_gains: int = 600) -> RootLocusResult:
     """Locus of the dof loop through the actuator; max gain = margin / desired_range (Table 3).
 
-    Defaults (the paper's): margins +/-8 deg blade pitch, +/-15 kN*m generator torque; desired
-    ranges +/-10 deg roll, +/-5 deg pitch.
+    Defaults: the margin is the parameter file's actuator range (+/-8 deg blade pitch, +/-15
+    kN*m generator torque in the paper's file), the desired range the paper's (+/-10 deg roll,
+    +/-5 deg pitch).
     """
     if dof not in ("roll", "pitch"):
         raise ValueError(f"dof: {dof!r} is not roll or pitch")
     act = ACTUATORS.get(actuator, actuator)
     if act not in ACTUATOR_UNITS:
         raise ValueError(f"actuator: {actuator!r} is not blade-pitch or generator-torque")
-    margin = margin if margin is not None else (8.0 if act == "blade_pitch" else 15.0)
-    desired_range = desired_range if desired_range is not None else (10.0 if dof == "roll" else 5.0)
-    k_max = max_gain(margin, desired_range)
+    margin, desired_range, k_max = table3_gain(params, dof, act, margin, desired_range)
     model = build_model(params)
     output = loop_output(dof, law, weights)
     loop = siso(model, act, output)

@@ -96,14 +96,11 @@ def root_locus_command(argv):
     p.add_argument("--actuator", choices=("blade-pitch", "generator-torque"), default="blade-pitch")
     p.add_argument("--law", choices=("p", "pd"), default="pd",
                    help="p: y = dof; pd: y = 0.7 dof_rate + 0.7 dof (Eq. 36)")
-    p.add_argument("--blade-pitch-margin", type=positive("blade-pitch-margin", 0, 90), default=8.0,
-                   help="actuator margin [deg] (default 8)")
-    p.add_argument("--torque-margin", type=positive("torque-margin", 0, 1e4), default=15.0,
-                   help="actuator margin [kN*m] (default 15)")
-    p.add_argument("--roll-range", type=positive("roll-range", 0, 90), default=10.0,
-                   help="desired roll range [deg] (default 10)")
-    p.add_argument("--pitch-range", type=positive("pitch-range", 0, 90), default=5.0,
-                   help="desired pitch range [deg] (default 5)")
+    p.add_argument("--blade-pitch-margin", type=positive("blade-pitch-margin", 0, 90),
+                   help="actuator margin [deg] (default: the parameter file's actuators.blade_pitch_range)")
+    p.add_argument("--torque-margin", type=positive("torque-margin", 0, 1e4),
+                   help="actuator margin [kN*m] (default: the file's actuators.generator_torque_range)")
+    range_arguments(p)
     args = p.parse_args(argv)
     from ..analysis import root_locus
 
@@ -111,6 +108,7 @@ def root_locus_command(argv):
     rng = args.roll_range if args.dof == "roll" else args.pitch_range
     res = root_locus(load_params(args.params), args.dof, args.actuator, args.law, margin, rng)
     data = res.to_dict()
+    margin, rng = data["actuator_margin"], data["desired_range_deg"]
     out = figure_dir(args)
     if out:
         path = out / f"root_locus_{args.dof}_{args.actuator}_{args.law}.png"
@@ -125,6 +123,31 @@ def root_locus_command(argv):
              f"{c['natural_frequency_rad_s']:.3f} rad/s  "
              f"(pole moved {100 * data['pole_shift_relative']:.1f}%)"]
     return emit(args, data, lines)
+
+
+def range_arguments(p: Parser) -> None:
+    """Table 3's desired ranges (defaults: the paper's)."""
+    from ..analysis.locus import DESIRED_RANGE
+
+    for dof, rng in DESIRED_RANGE.items():
+        p.add_argument(f"--{dof}-range", type=positive(f"{dof}-range", 0, 90), default=rng,
+                       help=f"desired {dof} range, +/- [deg] (default {rng:g}, the paper's)")
+
+
+@analysis("table3")
+def table3_command(argv):
+    p = base_parser("table3", "Table 3: maximum feedback gains = actuator margin (the parameter "
+                    "file's actuators block) / desired range.")
+    range_arguments(p)
+    args = p.parse_args(argv)
+    if args.plots:
+        raise CommandError("--plots: table3 draws no figure")
+    from ..analysis import table3
+
+    rows = table3(load_params(args.params), args.roll_range, args.pitch_range)
+    lines = [f"{r['loop']:<26} max gain {r['max_gain']:.4g} {r['gain_unit']} = "
+             f"{r['actuator_margin']:g} {r['margin_unit']} / {r['desired_range_deg']:g} deg" for r in rows]
+    return emit(args, {"table3": rows}, lines)
 
 
 @analysis("pitch-loop")
