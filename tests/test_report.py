@@ -1,81 +1,225 @@
-"""`fowt report RUN_DIR`: one HTML page; every figure and table it lists is there and linked."""
+"""`fowt report RUN_DIR`: a page read top-down from a short experiment-like run, in a folder
+that can be moved, checked in headless Chromium (images loaded, no horizontal scroll, the
+headline holding the run's numbers)."""
 
+import html
 import json
+import os
+import re
 import shutil
+import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
 
+from fowt_control.identification.cli import identify_main
 from fowt_control.report import report_main
-from fowt_sim.params import default_params_path
+from fowt_control.validation import validate_main
+from fowt_sim.params import default_params_path, load_params
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import simulate
+
+T, DT = 300.0, 0.05       # s: long enough for the chirps' 0.01 Hz, short enough for a test
 
 
-class Links(HTMLParser):
-    def __init__(self):
+class Page(HTMLParser):
+    """Ids, links, images, section headings and table cells of a page."""
+
+    def __init__(self, text):
         super().__init__()
-        self.ids, self.hrefs, self.srcs, self.tables, self.imgs = set(), [], [], [], []
+        self.ids, self.hrefs, self.srcs, self.h2, self.tables, self._cell = [], [], [], [], {}, None
+        self._table = None
+        self.feed(text)
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
         if "id" in a:
-            self.ids.add(a["id"])
+            self.ids.append(a["id"])
         if tag == "a" and "href" in a:
             self.hrefs.append(a["href"])
         if tag == "img":
             self.srcs.append(a["src"])
+        if tag == "h2":
+            self.h2.append(a.get("id"))
         if tag == "table":
-            self.tables.append(a.get("id"))
+            self._table = a.get("id")
+            self.tables[self._table] = []
+        if tag == "tr" and self._table:
+            self.tables[self._table].append([])
+        if tag in ("td", "th") and self._table:
+            self._cell = []
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self.tables[self._table][-1].append("".join(self._cell).strip())
+            self._cell = None
+        if tag == "table":
+            self._table = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    """What the identification writes: identified.yaml, validation PNGs, a JSON summary."""
-    d = tmp_path_factory.mktemp("identified")
-    shutil.copy(default_params_path(), d / "identified.yaml")
-    import matplotlib
+def experiment(tmp_path_factory):
+    """What `fowt experiment` writes, from a 300 s batch run instead of a recording: the run,
+    identified.yaml, identification.json, validation.json and plots/ (fowt identify and
+    fowt validate, as the experiment calls them)."""
+    d = tmp_path_factory.mktemp("experiment")
+    params = load_params()
+    cfg = ScenarioConfig(excitation="chirp", sea_state=6, heading=30.0, wind=14.0, seed=1, duration=T,
+                         wind_steps=((90.0, 1.0), (210.0, -1.5)))
+    simulate(params, Scenario(cfg, params).inputs(int(T / DT), DT), apply_limits=False).save(d / "run.csv")
+    half = f"{T / 2:g}"
+    assert identify_main([str(d / "run.csv"), "--train", f"0:{half}", "--validate", f"{half}:{T:g}",
+                          "--dt-id", "0.1", "--out", str(d / "identified.yaml"), "--plots", str(d / "plots"),
+                          "--summary", str(d / "identification.json")]) == 0
+    assert validate_main([str(d / "run.csv"), "--params", str(d / "identified.yaml"), "--from", half,
+                          "--plots", str(d / "plots"), "--summary", str(d / "validation.json")]) == 0
+    return d
 
-    matplotlib.use("Agg")
+
+@pytest.fixture(scope="module")
+def report(experiment):
+    import sys
+    from io import StringIO
+
+    out, sys.stdout = sys.stdout, StringIO()
+    try:
+        assert report_main([str(experiment), "--json", "--sweep-grid", "0:2.24:5"]) == 0
+        info = json.loads(sys.stdout.getvalue())
+    finally:
+        sys.stdout = out
+    return info
+
+
+def test_report_reads_top_down(report, experiment):
+    page_path = Path(report["report"])
+    text = page_path.read_text()
+    page = Page(text)
+    # Summary first, then the run's figures, the coefficients, the analysis and the sweep.
+    assert page.h2[:2] == ["summary", None]          # None: the contents list after the summary
+    assert [h for h in page.h2 if h] == ["summary", "figures", "coefficients", "analysis", "sweep"]
+    assert next(iter(page.tables)) == "headline"
+    # Figs. 6-8, the coupled re-simulation and its PSDs are on the page, copied beside it.
+    for name in ("fig6_rotor", "fig7_translational", "fig8_rotational", "validation_rotational",
+                 "validation_psd"):
+        assert f"report_files/plots/{name}.png" in page.srcs, name
+    assert page.srcs[0] == "report_files/fit_per_dof.png" and page.srcs == report["figures"]
+    # No JSON key paths or Python's None; every table has named columns.
+    assert "None" not in text and not re.search(r"\b(fits|coupled_fit_percent)\.\w+", text)
+    for ident, rows in page.tables.items():
+        assert rows[0] and all(rows[0]), ident
+    # Coefficients: 4 significant digits, units, the paper's value and the difference.
+    coef = {(r[0], r[1]): r for r in page.tables[report["tables"][1]][1:]}
+    ident = load_params(experiment / "identified.yaml").coefficients
+    d_phi = coef[("pitch", "D_phi")]
+    assert d_phi[2] == "1/s" and d_phi[4] == "-0.1048" and d_phi[5] == "paper"
+    assert float(d_phi[3]) == pytest.approx(ident["pitch"]["D_phi"], rel=5e-4)
+    assert len(d_phi[3].lstrip("-").replace(".", "").lstrip("0")) <= 4
+    assert coef[("pitch", "Fd_phi")][2] == "deg/(m·s)" and coef[("roll", "Te_ktheta")][2] == "deg/(kN·m·s²)"
+    # Every in-page link lands.
+    assert all(h[1:] in page.ids for h in page.hrefs if h.startswith("#"))
+
+
+def test_report_folder_moves(report, tmp_path):
+    src = Path(report["report"])
+    shutil.copy(src, tmp_path / "report.html")
+    shutil.copytree(src.parent / "report_files", tmp_path / "report_files")
+    page = Page((tmp_path / "report.html").read_text())
+    links = page.srcs + [h for h in page.hrefs if not h.startswith("#")]
+    assert links and all((tmp_path / s).is_file() for s in links)
+    assert report["size_bytes"] == sum(p.stat().st_size for p in tmp_path.rglob("*") if p.is_file())
+
+
+def chromium() -> str:
+    exe = shutil.which("chromium")
+    if exe is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
+    return exe
+
+
+# Written into a copy of the page: what the browser loaded and laid out, put into the DOM.
+PROBE = """<script>window.addEventListener("load", () => {
+  const rows = [...document.querySelectorAll("#headline tbody tr")];
+  const out = {images: [...document.images].map(i => [i.getAttribute("src"), i.naturalWidth]),
+               scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth,
+               headline: rows.map(r => [...r.cells].map(c => c.textContent))};
+  const pre = document.createElement("pre");
+  pre.id = "probe";
+  pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});</script>"""
+
+
+def browse(page: Path, profile: Path, *args: str) -> str:
+    cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
+           "--window-size=1280,900", "--virtual-time-budget=10000", *args, page.as_uri()]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout
+
+
+def test_report_in_chromium(report, experiment, tmp_path):
+    page = Path(report["report"])
+    probe = page.with_name("probe.html")
+    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
+    try:
+        dom = browse(probe, tmp_path / "profile", "--dump-dom")
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
+    assert found, dom[-2000:]
+    seen = json.loads(html.unescape(found.group(1)))
+    # Every image loaded, and none makes the page scroll sideways at 1280 px.
+    assert [s for s, _ in seen["images"]] == report["figures"]
+    assert all(w > 0 for _, w in seen["images"]), seen["images"]
+    assert seen["innerWidth"] == 1280 and seen["scrollWidth"] <= seen["innerWidth"]
+    # The headline holds this run's numbers: the identified file's and the analyses'.
+    rows = {r[0]: r for r in seen["headline"]}
+    assert len(rows) == len(report["headline"]) >= 15
+    ident = load_params(experiment / "identified.yaml").coefficients
+    assert float(rows["pitch K_phi (Eqs. 33-35)"][2]) == pytest.approx(ident["pitch"]["K_phi"], rel=5e-4)
+    closed = report["numbers"]["pitch_loop"]["closed_loop"]["damping_ratio"]
+    assert float(rows["pitch PD (Eq. 36) closed-loop damping ratio"][2]) == pytest.approx(closed, rel=5e-4)
+    assert rows["pitch PD (Eq. 36) closed-loop damping ratio"][3] == "0.27"
+    assert [r[5] == "✓" for r in seen["headline"]] == [h["ok"] for h in report["headline"]]
+    # A screenshot of the first screen for a person to look at.
+    shot = experiment / "report_first_screen.png"
+    browse(page, tmp_path / "profile", f"--screenshot={shot}")
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and shot.stat().st_size > 20_000
+
+
+def test_report_numbers_next_to_papers(report):
+    n = report["numbers"]
+    assert n["pitch_loop"]["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    assert n["root_locus"]["roll_generator-torque_p"]["max_gain"] == pytest.approx(1.5)
+    # A 300 s run identifies pitch within the headline's 5%: the check marks say so.
+    marks = {h["quantity"]: h["ok"] for h in report["headline"]}
+    assert marks["pitch K_phi (Eqs. 33-35)"] and marks["Table 3 max gain, pitch to blade pitch"]
+
+
+def test_report_of_a_bare_folder(tmp_path, capsys):
+    """Only a parameter file and a plot: the page says what is missing and still analyses."""
+    shutil.copy(default_params_path(), tmp_path / "identified.yaml")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])
-    fig.savefig(d / "fig8_rotational.png")
+    fig.savefig(tmp_path / "my_plot.png")
     plt.close(fig)
-    (d / "identification.json").write_text(json.dumps({"equations": {"pitch": {
-        "chosen": "oe", "oe": {"fit_validate_percent": 85.0, "rmse_validate": 0.2,
-                               "fit_train_percent": 86.0}}}, "source": "run.csv"}))
-    return d
-
-
-def test_report_links_everything(run_dir, capsys):
-    assert report_main([str(run_dir), "--json", "--sweep-grid", "0:2.24:5"]) == 0
+    assert report_main([str(tmp_path), "--json", "--sweep-grid", "", "--out",
+                        str(tmp_path / "page.html")]) == 0
     info = json.loads(capsys.readouterr().out)
-    page = Path(info["report"])
-    parser = Links()
-    parser.feed(page.read_text())
-    # Validation plot, Fig. 9, four root loci, Fig. 12, the sweep.
-    assert len(info["figures"]) == 8 and "fig8_rotational.png" in info["figures"]
-    assert len(parser.srcs) == len(info["figures"])
-    for src in parser.srcs + [h for h in parser.hrefs if not h.startswith("#")]:
-        path = page.parent / src
-        assert path.is_file() and path.stat().st_size > 0, src
-    anchors = [h[1:] for h in parser.hrefs if h.startswith("#")]
-    assert all(a in parser.ids for a in anchors)
-    # Every table is promised in the contents and every promise lands on a table or figure.
-    assert set(info["tables"]) == set(parser.tables) and set(info["tables"]) <= set(anchors)
-    assert sum(a.startswith("fig-") for a in anchors) == len(info["figures"])
-    text = page.read_text()
-    for paper_number in ("0.27", "0.45", "0.43", "Table 3", "identified coefficients", "85"):
-        assert paper_number in text
-
-
-def test_report_numbers_next_to_papers(run_dir, capsys):
-    assert report_main([str(run_dir), "--json", "--sweep-grid", "0:2.24:3",
-                        "--out", str(run_dir / "r2.html")]) == 0
-    n = json.loads(capsys.readouterr().out)["numbers"]
-    assert n["pitch_loop"]["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
-    assert n["root_locus"]["roll_generator-torque_p"]["max_gain"] == pytest.approx(1.5)
+    text = Path(info["report"]).read_text()
+    assert "page_files/plots/my_plot.png" in info["figures"]
+    assert "no validation.json in the folder" in text and 'id="sweep"' not in text
+    assert "None" not in text
 
 
 def test_report_refuses_missing_dir(tmp_path, capsys):

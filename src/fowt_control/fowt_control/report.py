@@ -1,170 +1,392 @@
-"""`fowt report RUN_DIR`: one HTML page with the identification tables and validation plots
-found in RUN_DIR and the section 6 analyses of its model, numbers next to the paper's.
+"""`fowt report RUN_DIR`: one page a person reads top-down, in one folder opened from disk.
 
-RUN_DIR is what `fowt identify` writes: `identified.yaml` (a parameter file), PNG validation
-plots and a JSON summary (found by globbing `*.png` and `*.json`). Without identified.yaml
-the analyses use --params or the bundled default. Open/closed runs for Figs. 13-14 are taken
-from --compare OPEN CLOSED or from files named *open*.csv|npz and *closed*.csv|npz in RUN_DIR.
-The page links every figure and table from its contents list; all paths are relative, so the
-directory can be moved or served as it is.
+RUN_DIR is what `fowt experiment` writes (or `fowt identify --out RUN_DIR/identified.yaml
+--plots RUN_DIR/plots --summary RUN_DIR/identification.json` and `fowt validate --plots
+RUN_DIR/plots --summary RUN_DIR/validation.json`). The page (rendered from the Jinja2
+template `templates/report.html.j2`) has, in order: what was run (source, windows, model
+file, sea state measured from the recorded waves), the paper's numbers against this run's
+with the tolerance each is judged by, a fit-per-DoF chart; the identification and
+validation figures (Figs. 6-8 style, PSDs) found in RUN_DIR/plots and RUN_DIR; the
+coefficient table; the section 6 analyses of the model (Figs. 9-12, Table 3), the co-design
+sweep, and open/closed runs (Figs. 13-14) when given or found (*open*.csv|npz and
+*closed*.csv|npz). Without identified.yaml the analyses use --params or the bundled file.
+Every image is copied or drawn into `<page>_files/`, so the page and that folder can be
+moved together.
 """
 
 from __future__ import annotations
 
-import html
 import json
+import re
+import shutil
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from fowt_sim.params import default_params_path, load_params
-from fowt_sim.schema import DOFS
+from fowt_sim.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
 from .commands.common import Parser, command, print_json
+from .identification.report import PAPER as PAPER_COEFFICIENTS
 from .laws import TABLE3
 
-PAPER = {  # section 6 of the paper
-    "open_damping": 0.10, "open_wn": 0.52, "closed_damping": 0.27, "closed_wn": 0.45,
-    "p_damping": 0.4, "std_ratio": 0.43, "energy_ratio": 0.5,
+TEMPLATE = "report.html.j2"
+NUMBER = re.compile(r"^[+-]?\d[\d.e+-]*$")
+# The identified coefficients the headline holds against Eqs. (33)-(35); 5% is the bound the
+# identification tests hold on batch data.
+HEADLINE_COEFFICIENTS = (("pitch", "D_phi"), ("pitch", "K_phi"), ("pitch", "Fd_phi"),
+                         ("pitch", "Ta_dphi"), ("roll", "K_theta"), ("roll", "Th_dtheta"),
+                         ("yaw", "G_psi_phidot"))
+COEFFICIENT_TOLERANCE = 0.05
+# Known plot files (stem -> caption), in reading order; others follow under their file names.
+RUN_FIGURES = {
+    "fig6_rotor": "Fig. 6 style: rotor speed, run against the identified equation (validation "
+                  "window, each equation simulated with the measured couplings)",
+    "fig7_translational": "Fig. 7 style: surge, sway and heave, run against the identified equations",
+    "fig8_rotational": "Fig. 8 style: roll, pitch and yaw, run against the identified equations",
+    "validation_rotor": "the identified file re-simulated as one coupled model (fowt validate): "
+                        "rotor speed",
+    "validation_translational": "coupled re-simulation: surge, sway and heave",
+    "validation_rotational": "coupled re-simulation: roll, pitch and yaw",
+    "validation_psd": "power spectral densities, run against the coupled model",
 }
+# fowt identify's own coupled re-simulation shows what validation_* shows, on its window.
+SAME_AS = {f"coupled_{g}": f"validation_{g}" for g in ("rotor", "translational", "rotational", "psd")}
 
 
-def esc(x) -> str:
-    return html.escape(str(x))
+def pretty(unit: str) -> str:
+    return unit.replace("*", "·")
 
 
-def fmt(v) -> str:
-    if isinstance(v, bool) or v is None:
-        return esc(v)
-    if isinstance(v, (int, float, np.floating)):
-        v = float(v)
-        return f"{v:.4g}" if v == v else "nan"
-    return esc(v)
+def num(v, digits: int = 4) -> str:
+    """A number to `digits` significant digits; blank for None or NaN."""
+    if v is None or isinstance(v, str):
+        return v or ""
+    v = float(v)
+    return "" if v != v else f"{v:.{digits}g}"
 
 
 class Page:
-    """Collects sections, figures and tables; every one gets an id the contents list links."""
+    """Sections holding figures, tables and text; `numbered()` numbers them in reading order."""
 
-    def __init__(self, title: str, root: Path):
-        self.title, self.root = title, root
-        self.body: list[str] = []
-        self.toc: list[tuple[str, str, int]] = []   # (id, title, level)
-        self.figures: list[str] = []
-        self.tables: list[str] = []
+    def __init__(self, title: str, files_dir: Path):
+        self.title, self.files_dir = title, files_dir
+        self.sections: list[dict] = []
 
-    def section(self, ident: str, title: str, text: str = ""):
-        self.toc.append((ident, title, 1))
-        self.body.append(f'<h2 id="{ident}">{esc(title)}</h2>')
-        if text:
-            self.body.append(f"<p>{esc(text)}</p>")
+    def section(self, ident: str, title: str, *texts: str):
+        self.sections.append({"id": ident, "title": title, "items": [{"kind": "text", "text": t}
+                                                                      for t in texts if t]})
 
-    def figure(self, path: Path, caption: str):
-        ident = f"fig-{len(self.figures) + 1}"
-        rel = Path(path).resolve().relative_to(self.root.resolve()).as_posix()
-        self.figures.append(rel)
-        self.toc.append((ident, caption, 2))
-        self.body.append(f'<figure id="{ident}"><a href="{esc(rel)}"><img src="{esc(rel)}" '
-                         f'alt="{esc(caption)}"></a><figcaption>Figure {len(self.figures)}: '
-                         f"{esc(caption)}</figcaption></figure>")
+    def add(self, item: dict):
+        self.sections[-1]["items"].append(item)
 
-    def table(self, caption: str, header: list[str], rows: list[list]):
-        ident = f"tab-{len(self.tables) + 1}"
-        self.tables.append(ident)
-        self.toc.append((ident, caption, 2))
-        head = "".join(f"<th>{esc(h)}</th>" for h in header)
-        body = "".join("<tr>" + "".join(f"<td>{fmt(c)}</td>" for c in r) + "</tr>" for r in rows)
-        self.body.append(f'<table id="{ident}"><caption>Table {len(self.tables)}: {esc(caption)}'
-                         f"</caption><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
+    def rel(self, path: Path) -> str:
+        return path.relative_to(self.files_dir.parent).as_posix()
 
-    def html(self) -> str:
-        toc = "".join(f'<li class="l{lvl}"><a href="#{i}">{esc(t)}</a></li>' for i, t, lvl in self.toc)
-        style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
-                 "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px 8px;"
-                 "text-align:right}caption{text-align:left;font-weight:bold}img{max-width:100%}"
-                 "li.l2{margin-left:1.5em;font-size:90%}")
-        return (f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{esc(self.title)}</title>"
-                f"<style>{style}</style></head><body><h1>{esc(self.title)}</h1>"
-                f'<nav id="contents"><h2>Contents</h2><ul>{toc}</ul></nav>'
-                + "\n".join(self.body) + "</body></html>\n")
+    def figure(self, path: Path, caption: str, half: bool = False):
+        self.add({"kind": "figure", "src": self.rel(path), "caption": caption, "half": half})
+
+    def table(self, caption: str, columns: list[str], rows: list[list], ident: str | None = None,
+              classes: list[list[str]] | None = None):
+        """rows of cells: numbers are shown to 4 significant digits, None as a blank, and
+        right-aligned (class n) like text that reads as a number; `classes` adds per cell."""
+        cells = [[{"text": c if isinstance(c, str) else num(c),
+                   "cls": " ".join(filter(None, ["" if isinstance(c, str) and not NUMBER.match(c) else "n",
+                                                 classes[i][j] if classes else ""]))}
+                  for j, c in enumerate(r)] for i, r in enumerate(rows)]
+        self.add({"kind": "table", "ident": ident, "caption": caption, "columns": columns, "rows": cells})
+
+    def numbered(self) -> tuple[list[str], list[str]]:
+        """Number figures and tables in reading order; (figure paths, table ids)."""
+        figures, tables = [], []
+        for item in (i for s in self.sections for i in s["items"]):
+            if item["kind"] == "figure":
+                figures.append(item["src"])
+                item["number"], item["id"] = len(figures), f"fig-{len(figures)}"
+            elif item["kind"] == "table":
+                tables.append(item["ident"] or f"tab-{len(tables) + 1}")
+                item["number"], item["id"] = len(tables), tables[-1]
+        return figures, tables
 
 
-def flatten(data, prefix="", depth=0, out=None, limit=300):
-    """(key path, scalar) rows of a JSON document; lists of scalars joined."""
-    out = [] if out is None else out
-    if len(out) >= limit:
-        return out
-    if isinstance(data, dict):
-        for k, v in data.items():
-            flatten(v, f"{prefix}.{k}" if prefix else str(k), depth + 1, out, limit)
-    elif isinstance(data, list) and all(not isinstance(x, (dict, list)) for x in data):
-        out.append([prefix, ", ".join(fmt(x) for x in data)])
-    elif isinstance(data, list):
-        for i, v in enumerate(data):
-            flatten(v, f"{prefix}[{i}]", depth + 1, out, limit)
-    else:
-        out.append([prefix, data])
-    return out
+# -- what RUN_DIR holds --------------------------------------------------------------------
+@dataclass
+class RunFiles:
+    run_dir: Path
+    ident: object = None                               # ModelParams of identified.yaml
+    summary: dict | None = None                        # identification.json
+    validation: dict | None = None                     # validation.json
+    notes: list[str] = field(default_factory=list)    # what could not be read, said on the page
+
+    @property
+    def block(self) -> dict:
+        return (self.ident.validation or {}) if self.ident is not None else {}
+
+    def source(self) -> str | None:
+        return self.block.get("source") or (self.summary or {}).get("source")
 
 
-def identification_section(page: Page, run_dir: Path, ident_params, reference):
-    page.section("identification", "Identification",
-                 f"Files found in {run_dir.name}: identified.yaml "
-                 f"{'present' if ident_params is not None else 'absent'}.")
-    if ident_params is not None:
-        rows = []
-        for dof in DOFS:
-            for name, value in ident_params.coefficients[dof].items():
-                ref = reference.coefficients[dof].get(name)
-                rel = (value - ref) / abs(ref) * 100 if ref else None
-                rows.append([dof, name, value, ref, rel])
-        page.table("identified coefficients of Eqs. (26)-(32) against the bundled file (roll, pitch, "
-                   "yaw: the paper's Eqs. 33-35)", ["DoF", "coefficient", "identified", "paper / default",
-                                                     "difference %"], rows)
-        if ident_params.validation:
-            page.table("validation block of identified.yaml", ["key", "value"],
-                       flatten(ident_params.validation))
-    for path in sorted(run_dir.glob("*.json")):
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            page.body.append(f"<p>{esc(path.name)}: not readable ({esc(exc)})</p>")
+def load_run_files(run_dir: Path) -> RunFiles:
+    files = RunFiles(run_dir)
+    path = run_dir / "identified.yaml"
+    if path.is_file():
+        files.ident = load_params(path, check_stability=False)
+    for name, attr in (("identification.json", "summary"), ("validation.json", "validation")):
+        path = run_dir / name
+        if not path.is_file():
             continue
-        eqs = data.get("equations") if isinstance(data, dict) else None
-        if isinstance(eqs, dict):
-            rows = []
-            for dof, entry in eqs.items():
-                for method, e in entry.items():
-                    if isinstance(e, dict) and "fit_validate_percent" in e:
-                        rows.append([dof, method, e.get("fit_validate_percent"), e.get("rmse_validate"),
-                                     e.get("fit_train_percent"), entry.get("chosen") == method])
-            page.table(f"{path.name}: validation fit per equation", ["DoF", "method", "fit validate %",
-                                                                     "RMSE validate", "fit train %",
-                                                                     "chosen"], rows)
+        try:
+            setattr(files, attr, json.loads(path.read_text()))
+        except (OSError, ValueError) as exc:
+            files.notes.append(f"{name}: not readable ({exc}); its numbers are missing below")
+    return files
+
+
+def sea_state_text(files: RunFiles) -> str:
+    """Hs (4 std), peak period, heading and mean wind of the source run, as recorded."""
+    from scipy.signal import welch
+
+    from .identification.data import load_series
+
+    src = files.source()
+    if not src:
+        return "not known (no source named in identified.yaml)"
+    path = Path(src) if Path(src).exists() else files.run_dir / Path(src).name
+    try:
+        series = load_series(path)
+    except Exception as exc:  # noqa: BLE001 - any reader error: the page says why, the rest stays
+        return f"not measured ({path}: {exc})"
+    eta = series["wave_elevation"]
+    fr, psd = welch(eta - eta.mean(), fs=1 / series.dt, nperseg=min(len(eta), int(200 / series.dt)))
+    heading = series.wave_heading if series.wave_heading is not None else \
+        (files.summary or {}).get("wave_heading_deg")
+    return (f"Hs {4 * np.std(eta):.2f} m (4 std of the recorded elevation), peak period "
+            f"{1 / fr[1:][np.argmax(psd[1:])]:.1f} s, heading {num(heading, 3) or 'not recorded'} deg; "
+            f"mean wind {np.mean(series['wind_speed']):.1f} m/s")
+
+
+def window(pair) -> str:
+    return f"{pair[0]:g}-{pair[1]:g} s" if pair else ""
+
+
+def summary_facts(files: RunFiles, params, out: Path) -> list[tuple[str, str]]:
+    b, v = files.block, files.validation or {}
+    facts = [("source", files.source() or "not known"),
+             ("identification", f"{', '.join(b.get('methods', [])).upper()}, train "
+                                f"{window(b.get('train_s'))}, validate {window(b.get('validate_s'))}"
+              if b else "identified.yaml has no validation block" if files.ident else
+              "no identified.yaml in the folder"),
+             ("identified model file", f"identified.yaml ({files.ident.name})" if files.ident else ""),
+             ("coupled re-simulation", f"{v.get('params', '')} from {window((v['from'], v['to']))}"
+              if v else "no validation.json in the folder"),
+             ("sea state of the run", sea_state_text(files) if b or files.summary else ""),
+             ("model of the analyses", params.source or params.name),
+             ("built", f"{time.strftime('%Y-%m-%d %H:%M %Z')} into {out.name} + {out.stem}_files/")]
+    return [(k, val) for k, val in facts if val] + [("note", n) for n in files.notes]
+
+
+# -- the headline: the paper's numbers against this run's ---------------------------------------
+def check(quantity: str, unit: str, value, paper: float, tol: float, relative: bool = False) -> dict:
+    diff = None if value is None else value - paper
+    ok = diff is not None and abs(diff) <= (tol * abs(paper) if relative else tol)
+    if ok or diff is None:
+        verdict = "✓" if ok else "missing"
+    else:
+        verdict = f"{100 * diff / abs(paper):+.1f}%" if relative else f"{diff:+.3g}"
+    return {"quantity": quantity, "unit": unit, "value": value, "paper": paper,
+            "tolerance": f"±{100 * tol:g}%" if relative else f"±{tol:g}", "verdict": verdict, "ok": ok}
+
+
+def headline(files: RunFiles, numbers: dict) -> list[dict]:
+    rows = []
+    if files.ident is not None:
+        for dof, name in HEADLINE_COEFFICIENTS:
+            rows.append(check(f"{dof} {name} (Eqs. 33-35)", coefficient_unit(dof, name),
+                              files.ident.coefficients[dof][name], PAPER_COEFFICIENTS[dof][name],
+                              COEFFICIENT_TOLERANCE, relative=True))
+    pl, rl = numbers["pitch_loop"], numbers["root_locus"]
+    rows += [
+        check("pitch open-loop damping ratio", "-", pl["open_loop"]["damping_ratio"], 0.10, 0.01),
+        check("pitch open-loop natural frequency", "rad/s", pl["open_loop"]["natural_frequency_rad_s"],
+              0.52, 0.01),
+        check("pitch PD (Eq. 36) closed-loop damping ratio", "-", pl["closed_loop"]["damping_ratio"],
+              0.27, 0.01),
+        check("pitch PD closed-loop natural frequency", "rad/s",
+              pl["closed_loop"]["natural_frequency_rad_s"], 0.45, 0.01),
+        check("pitch P at the Table 3 gain: damping ratio", "-",
+              rl["pitch_blade-pitch_p"]["closed_loop"]["damping_ratio"], 0.4, 0.05),
+        check("pitch std closed/open, SSN 6", "-", pl["std_ratio"], 0.43, 0.02),
+        check("propagated wave energy closed/open (Fig. 12)", "-", pl["energy_ratio"], 0.5, 0.05),
+    ]
+    for key, paper in TABLE3.items():
+        r = rl[{"roll_to_blade_pitch": "roll_blade-pitch_p", "roll_to_generator_torque":
+                "roll_generator-torque_p", "pitch_to_blade_pitch": "pitch_blade-pitch_pd"}[key]]
+        rows.append(check(f"Table 3 max gain, {key.replace('_', ' ')}", pretty(r["gain_unit"]), r["max_gain"],
+                          paper, 1e-3))
+    return rows
+
+
+def headline_table(page: Page, rows: list[dict]):
+    page.table("the paper's numbers against this run (✓: within the tolerance; otherwise the "
+               "difference)", ["quantity", "unit", "this run", "paper", "tolerance", "check"],
+               [[r["quantity"], r["unit"], r["value"], r["paper"], r["tolerance"], r["verdict"]]
+                for r in rows], ident="headline",
+               classes=[["", "", "value", "", "", "ok" if r["ok"] else "off"] for r in rows])
+
+
+# -- fits, figures and coefficients of the run ------------------------------------------------
+def fit_rows(files: RunFiles) -> list[dict]:
+    b, fits = files.block, (files.validation or {}).get("fits", {})
+    rows = []
+    for dof in DOFS:
+        method = b.get("chosen", {}).get(dof)
+        key = "rotor_speed" if dof == "rotor" else dof
+        eq = b.get("equation_fit_percent", {}).get(method, {}).get(dof)
+        v = fits.get(key, {})
+        if eq is None and not v:
+            continue
+        rows.append({"dof": dof, "unit": DOF_UNITS[dof], "method": (method or "").upper(),
+                     "equation": eq, "coupled": b.get("coupled_fit_percent", {}).get(method, {}).get(key),
+                     "resim": v.get("fit_percent"), "rmse": v.get("rmse"), "std_ratio": v.get("std_ratio")})
+    return rows
+
+
+def plot_fits(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    y = np.arange(len(rows))
+    bars = [("equation", "each equation, measured couplings", "tab:blue"),
+            ("resim", "coupled model re-simulated", "tab:orange")]
+    fig, ax = plt.subplots(figsize=(9, 0.42 * len(rows) + 1.6))
+    for k, (key, label, color) in enumerate(bars):
+        vals = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+        ax.barh(y + (k - 0.5) * 0.38, vals, 0.38, color=color, label=label)
+        for yi, val in zip(y, vals):
+            if val == val:
+                ax.text(max(val, 0) + 0.5, yi + (k - 0.5) * 0.38, f"{val:.1f}", va="center", fontsize=7)
+    ax.set_yticks(y, [f"{r['dof']} [{r['unit']}]" for r in rows])
+    ax.invert_yaxis()
+    ax.set_xlim(min(0, *(r["equation"] or 0 for r in rows), *(r["resim"] or 0 for r in rows)), 108)
+    ax.set_xlabel("validation fit [%] (100 = exact)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, fontsize=8, frameon=False)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_figures(page: Page, run_dir: Path):
+    """Copy the run's PNGs (RUN_DIR/plots, RUN_DIR) beside the page; known ones first."""
+    found = {p.stem: p for d in (run_dir, run_dir / "plots") if d.is_dir() for p in sorted(d.glob("*.png"))}
+    order = [s for s in RUN_FIGURES if s in found] + sorted(s for s in found if s not in RUN_FIGURES)
+    target = page.files_dir / "plots"
+    target.mkdir(parents=True, exist_ok=True)
+    linked = []
+    for stem in order:
+        dest = target / found[stem].name
+        shutil.copyfile(found[stem], dest)
+        if SAME_AS.get(stem) in found:
+            linked.append(dest)
         else:
-            page.table(f"{path.name}", ["key", "value"], flatten(data))
-    for path in sorted(run_dir.glob("*.png")):
-        page.figure(path, f"validation plot {path.name}")
+            page.figure(dest, RUN_FIGURES.get(stem, f"{found[stem].name} from {found[stem].parent.name}/"))
+    if linked:
+        page.add({"kind": "links", "text": "fowt identify's own coupled re-simulation (the same model "
+                  "on its validation window), not shown again:", "links": [(page.rel(p), p.name) for p in linked]})
+    if not found:
+        page.add({"kind": "text", "text": f"No PNG files in {run_dir} or {run_dir / 'plots'} (run "
+                  "fowt identify --plots and fowt validate --plots there)."})
 
 
-def analysis_section(page: Page, params, fig_dir: Path, compare_pair, sweep_grid: str):
-    from .analysis import (
-        compare_runs,
-        frequency_analysis,
-        load_run,
-        parse_grid,
-        pitch_loop_analysis,
-        root_locus,
-        sweep,
-    )
+SUPERSCRIPT = {2: "²", 3: "³"}
 
-    page.section("analysis", "Analysis and control design (section 6)",
-                 f"Model: {params.source or params.name}. Sea state SSN 6 (Hs 5 m, Tp 10 s, gamma 3.3), "
-                 f"heading {params.operating_point['wave_heading']:g} deg. Feedback u - u_nom = -K y "
-                 "(the model's sign convention).")
+
+def _unit(powers: dict[str, int]) -> str:
+    """'deg/(m·s)' from {'deg': 1, 'm': -1, 's': -1}; '-' if dimensionless."""
+    top = "·".join(u if e == 1 else f"{u}{SUPERSCRIPT[e]}" for u, e in powers.items() if e > 0)
+    bottom = [u if e == -1 else f"{u}{SUPERSCRIPT[-e]}"
+              for u, e in sorted(powers.items(), key=lambda x: x[0] == "s") if e < 0]
+    if not bottom:
+        return top or "-"
+    return f"{top or '1'}/{bottom[0]}" if len(bottom) == 1 else f"{top or '1'}/({'·'.join(bottom)})"
+
+
+def coefficient_unit(dof: str, name: str) -> str:
+    """Unit of a coefficient: the DoF's acceleration over what the term multiplies."""
+    term = next(t for t in TERMS[dof] if t.name == name)
+    kind, _, other = term.source.partition(":")
+    powers = {DOF_UNITS[dof]: 1, "s": (1 if kind == "vel" else term.order) - 2}
+    base, _, per = (DOF_UNITS[other] if other else INPUT_UNITS[term.source]).partition("/")
+    for u, e in ((base.replace("*", "·"), 1), (per, -1)):
+        if u:
+            powers[u] = powers.get(u, 0) - e
+    return _unit(powers)
+
+
+def coefficient_rows(files: RunFiles, reference) -> tuple[list[list], int]:
+    """(DoF, coefficient, unit, identified, reference, which, difference %, status) rows and
+    the number of terms zero in both files (not listed)."""
+    eqs = (files.summary or {}).get("equations", {})
+    rows, dropped = [], 0
+    for dof in DOFS:
+        chosen = eqs.get(dof, {}).get(eqs.get(dof, {}).get("chosen"), {})
+        for term in TERMS[dof]:
+            value = files.ident.coefficients[dof][term.name]
+            paper = PAPER_COEFFICIENTS.get(dof, {}).get(term.name)
+            ref = paper if paper is not None else reference.coefficients[dof][term.name]
+            if value == 0 and ref == 0:
+                dropped += 1
+                continue
+            status = ("identified" if term.name in chosen.get("identified", []) else
+                      f"kept: {chosen['kept'][term.name]}" if term.name in chosen.get("kept", {}) else
+                      "from the prior" if chosen else "")
+            rows.append([dof, term.name, coefficient_unit(dof, term.name), value, ref,
+                         "paper" if paper is not None else "default file",
+                         None if ref == 0 else f"{100 * (value - ref) / abs(ref):+.4g}", status])
+    return rows, dropped
+
+
+def run_sections(page: Page, files: RunFiles, reference):
+    page.section("figures", "Identification and validation figures",
+                 "Each figure is the run (blue) against the model over the validation window.")
+    run_figures(page, files.run_dir)
+    page.section("coefficients", "Identified coefficients of Eqs. (26)-(32)",
+                 "Roll, pitch and yaw against the paper's Eqs. (33)-(35); surge, sway, heave and the rotor "
+                 "against the bundled file (derived from NREL data; the paper prints none).")
+    if files.ident is None:
+        page.add({"kind": "text", "text": f"No identified.yaml in {files.run_dir}."})
+        return
+    rows, dropped = coefficient_rows(files, reference)
+    page.table("identified coefficients (difference = identified against the reference, in %)",
+               ["DoF", "coefficient", "unit", "identified", "reference", "reference from",
+                "difference [%]", "status"], rows)
+    if dropped:
+        page.add({"kind": "text", "text": f"{dropped} further terms are zero in both (dropped by the "
+                  "paper's identification) and not listed."})
+    fits = fit_rows(files)
+    if fits:
+        page.table("validation fit per DoF", ["DoF", "unit", "method", "equation fit [%]",
+                                              "coupled fit, identify [%]", "re-simulation fit [%]",
+                                              "re-simulation RMSE [DoF unit]", "std model/run [-]"],
+                   [[r["dof"], r["unit"], r["method"], r["equation"], r["coupled"], r["resim"], r["rmse"],
+                     r["std_ratio"]] for r in fits])
+
+
+# -- section 6 on the model ---------------------------------------------------------------------
+def analysis_numbers(page: Page, params, ranges: dict) -> dict:
+    """Figs. 9-12 drawn into the page's folder; the numbers the headline and tables use."""
+    from .analysis import frequency_analysis, pitch_loop_analysis, root_locus
+
+    fig_dir = page.files_dir
     freq = frequency_analysis(params)
-    fd = freq.to_dict()
     freq.plot(fig_dir / "frequency.png")
-    page.figure(fig_dir / "frequency.png", "wave PSD and rotational gains, gyroscopic pitch -> yaw (Fig. 9)")
+    page.figure(fig_dir / "frequency.png", "wave PSD against the wave -> roll, pitch, yaw gains and the "
+                "gyroscopic pitch -> yaw gain (Fig. 9)")
+    fd = freq.to_dict()
     page.table("natural frequency and damping of every DoF", ["DoF", "natural frequency [rad/s]",
                                                                "damping ratio [-]", "period [s]"],
                [[d, m["natural_frequency_rad_s"], m["damping_ratio"], m["period_s"]]
@@ -172,78 +394,79 @@ def analysis_section(page: Page, params, fig_dir: Path, compare_pair, sweep_grid
     loci = {}
     for dof, act, law in (("roll", "blade-pitch", "p"), ("roll", "generator-torque", "p"),
                           ("pitch", "blade-pitch", "p"), ("pitch", "blade-pitch", "pd")):
-        r = root_locus(params, dof, act, law)
+        r = root_locus(params, dof, act, law, desired_range=ranges[dof])
         path = fig_dir / f"root_locus_{dof}_{act}_{law}.png"
         r.plot(path)
-        loci[(dof, act, law)] = r.to_dict()
-        page.figure(path, f"root locus, {dof} via {act}, {law.upper()} (Fig. {10 if dof == 'roll' else 11})")
+        loci[f"{dof}_{act}_{law}"] = r.to_dict()
+        page.figure(path, f"root locus, {dof} through {act.replace('-', ' ')}, {law.upper()} law, "
+                    f"at the Table 3 gain {r.max_gain:.3g} {pretty(r.unit)} (Fig. {10 if dof == 'roll' else 11})",
+                    half=True)
     pl = pitch_loop_analysis(params)
-    pd_ = pl.to_dict()
     pl.plot(fig_dir / "pitch_loop.png")
-    page.figure(fig_dir / "pitch_loop.png",
-                "pitch loop: gains against the wave PSD, propagated energy (Fig. 12)")
-    sw = sweep(params, parse_grid(sweep_grid), parse_grid(sweep_grid))
-    sw.plot(fig_dir / "sweep.png")
-    page.figure(fig_dir / "sweep.png",
-                "co-design sweep over (kp, kd): energy vs blade-pitch use, Pareto front")
-    cmp_ = None
-    if compare_pair:
-        beta0, rng = params.operating_point["blade_pitch"], params.actuators["blade_pitch_range"]
-        c = compare_runs(load_run(compare_pair[0]), load_run(compare_pair[1]), (beta0 - rng, beta0 + rng),
-                         sources=compare_pair)
-        c.plot(fig_dir / "compare.png")
-        cmp_ = c.to_dict()
-        page.figure(fig_dir / "compare.png", "open vs closed run: pitch and blade pitch (Figs. 13, 14)")
+    page.figure(fig_dir / "pitch_loop.png", "pitch loop of Eq. (36): gains against the wave PSD and the "
+                "propagated energy, open and closed (Fig. 12)")
+    return {"frequency": fd, "pitch_loop": pl.to_dict(), "root_locus": loci}
 
-    rl_roll_bp, rl_roll_gt = loci[("roll", "blade-pitch", "p")], loci[("roll", "generator-torque", "p")]
-    rl_p, rl_pd = loci[("pitch", "blade-pitch", "p")], loci[("pitch", "blade-pitch", "pd")]
-    wp = fd["spectral_peak_rad_s"]
-    rows = [
-        ["pitch open-loop damping [-]", pd_["open_loop"]["damping_ratio"], PAPER["open_damping"]],
-        ["pitch open-loop natural frequency [rad/s]", pd_["open_loop"]["natural_frequency_rad_s"],
-         PAPER["open_wn"]],
-        ["pitch PD closed-loop damping [-]", pd_["closed_loop"]["damping_ratio"], PAPER["closed_damping"]],
-        ["pitch PD closed-loop natural frequency [rad/s]", pd_["closed_loop"]["natural_frequency_rad_s"],
-         PAPER["closed_wn"]],
-        ["pitch P closed-loop damping at K = 1.6 [-]", rl_p["closed_loop"]["damping_ratio"], "about 0.4"],
-        ["pitch std closed/open, SSN 6 (frequency domain) [-]", pd_["std_ratio"], PAPER["std_ratio"]],
-        ["propagated energy closed/open (Fig. 12) [-]", pd_["energy_ratio"], "about 0.5"],
-        ["roll resonance / spectral peak [-]", fd["resonances"]["roll"]["ratio_to_spectral_peak"], "about 1"],
-        ["pitch resonance / spectral peak [-]", fd["resonances"]["pitch"]["ratio_to_spectral_peak"],
-         "about 1"],
-        ["yaw resonance / spectral peak [-]", fd["resonances"]["yaw"]["ratio_to_spectral_peak"],
-         "far below"],
-        ["wave spectral peak [rad/s]", wp, 2 * np.pi / 10],
-        ["roll via blade pitch: pole shift at K = 0.8 [-]", rl_roll_bp["pole_shift_relative"],
-         "virtually none"],
-        ["roll via generator torque: pole shift at K = 1.5 [-]", rl_roll_gt["pole_shift_relative"],
-         "virtually none"],
-        ["blade-pitch std from waves, PD [deg]", pd_["blade_pitch_std_deg"], "within +/-8"],
-    ]
-    if sw.paper_index is not None:
-        rows.append(["sweep entry at kp = kd = 1.12: energy [m deg]",
-                     sw.designs["energy_pitch"][sw.paper_index],
-                     pd_["energy_closed"]])
-    if cmp_:
-        rows += [["pitch std closed/open, time domain [-]", cmp_["std_ratio"], PAPER["std_ratio"]],
-                 ["blade pitch saturated, fraction of time [-]", cmp_["blade_pitch_saturated_fraction"],
-                  "rarely"]]
-    page.table("this model against the paper (section 6)", ["quantity", "this model", "paper"], rows)
-    page.table("Table 3: maximum feedback gains from actuator margins and desired ranges",
-               ["loop", "margin", "range [deg]", "max gain (this run)", "paper"],
-               [["roll to blade pitch", "8 deg", 10, rl_roll_bp["max_gain"], TABLE3["roll_to_blade_pitch"]],
-                ["roll to generator torque", "15 kN*m", 10, rl_roll_gt["max_gain"],
-                 TABLE3["roll_to_generator_torque"]],
-                ["pitch to blade pitch", "8 deg", 5, rl_pd["max_gain"], TABLE3["pitch_to_blade_pitch"]]])
+
+def analysis_tables(page: Page, params, numbers: dict, ranges: dict):
+    from .analysis import table3
+
+    fd, pl, rl = numbers["frequency"], numbers["pitch_loop"], numbers["root_locus"]
+    res = fd["resonances"]
+    rows = [["roll resonance / wave spectral peak", "-", res["roll"]["ratio_to_spectral_peak"], "about 1"],
+            ["pitch resonance / wave spectral peak", "-", res["pitch"]["ratio_to_spectral_peak"], "about 1"],
+            ["yaw resonance / wave spectral peak", "-", res["yaw"]["ratio_to_spectral_peak"], "far below 1"],
+            ["roll through blade pitch: pole shift at the Table 3 gain", "%",
+             100 * rl["roll_blade-pitch_p"]["pole_shift_relative"], "virtually none"],
+            ["roll through generator torque: pole shift at the Table 3 gain", "%",
+             100 * rl["roll_generator-torque_p"]["pole_shift_relative"], "virtually none"],
+            ["blade-pitch std from the waves, PD", "deg", pl["blade_pitch_std_deg"],
+             f"within ±{params.actuators['blade_pitch_range']:g}"]]
+    page.table("further numbers of section 6 against the paper's words", ["quantity", "unit", "this model",
+                                                                          "paper"], rows)
+    page.table("Table 3: maximum feedback gain = actuator margin (the model's actuators block) / "
+               "desired range", ["loop", "actuator margin ±", "desired range ± [deg]", "max gain",
+                                 "gain unit", "paper"],
+               [[r["loop"], f"{r['actuator_margin']:g} {pretty(r['margin_unit'])}", r["desired_range_deg"],
+                 r["max_gain"], pretty(r["gain_unit"]), TABLE3[r["loop"].replace(" ", "_")]]
+                for r in table3(params, ranges["roll"], ranges["pitch"])])
+
+
+def sweep_section(page: Page, params, grid: str, numbers: dict):
+    from .analysis import parse_grid, sweep
+
+    sw = sweep(params, parse_grid(grid), parse_grid(grid))
+    sw.plot(page.files_dir / "sweep.png")
+    page.section("sweep", "Co-design sweep over the pitch PD gains",
+                 f"{len(sw.designs['kp'])} designs on the grid kp, kd = {grid} (start:stop:count); the "
+                 f"energy index is the propagated wave energy of Fig. 12. The paper's design kp = kd = 1.12 "
+                 f"gives {num(numbers['pitch_loop']['energy_closed'])} m·deg." if sw.paper_index is not None
+                 else "")
+    page.figure(page.files_dir / "sweep.png", "energy index against blade-pitch use, Pareto front")
     best = [sw.record(i) for i in sw.ranking_energy(5)] + [sw.record(i) for i in sw.ranking_actuator(5)]
-    page.table("co-design sweep: five lowest-energy designs, then five with least blade pitch reaching "
-               f"energy ratio {sw.energy_target}", ["kp [deg/deg]", "kd [deg/(deg/s)]", "energy ratio",
-                                                    "pitch std ratio", "blade pitch std [deg]",
-                                                    "pitch damping"],
+    page.table(f"five lowest-energy designs, then five with the least blade pitch reaching an energy ratio "
+               f"of {sw.energy_target:g}", ["kp [deg/deg]", "kd [deg/(deg/s)]", "energy closed/open [-]",
+                                          "pitch std closed/open [-]", "blade pitch std [deg]",
+                                          "pitch damping ratio [-]"],
                [[d["kp"], d["kd"], d["energy_ratio"], d["pitch_std_ratio"], d["beta_std_deg"],
                  d["pitch_damping"]] for d in best])
-    return {"frequency": fd, "pitch_loop": pd_, "compare": cmp_,
-            "root_locus": {"_".join(k): v for k, v in loci.items()}}
+
+
+def compare_section(page: Page, params, pair) -> dict:
+    from .analysis import compare_runs, load_run
+
+    beta0, rng = params.operating_point["blade_pitch"], params.actuators["blade_pitch_range"]
+    c = compare_runs(load_run(pair[0]), load_run(pair[1]), (beta0 - rng, beta0 + rng), sources=pair)
+    c.plot(page.files_dir / "compare.png")
+    d = c.to_dict()
+    page.section("compare", "Open against closed loop in the time domain",
+                 f"Runs: {Path(pair[0]).name} (open), {Path(pair[1]).name} (closed).")
+    page.figure(page.files_dir / "compare.png", "pitch and blade pitch, open and closed (Figs. 13, 14)")
+    page.table("open against closed run", ["quantity", "unit", "this run", "paper"],
+               [["pitch std closed/open", "-", d["std_ratio"], 0.43],
+                ["blade pitch at a limit, fraction of the time", "%",
+                 100 * d["blade_pitch_saturated_fraction"], "rarely"]])
+    return d
 
 
 def find_compare(run_dir: Path):
@@ -256,44 +479,84 @@ def find_compare(run_dir: Path):
     return (str(o), str(c)) if o and c else None
 
 
-def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21") -> dict:
+# -- the page -----------------------------------------------------------------------------------
+def render(page: Page, **context) -> str:
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
+                             autoescape=True, undefined=jinja2.StrictUndefined)
+    return env.get_template(TEMPLATE).render(title=page.title, sections=page.sections, **context)
+
+
+def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21",
+                 roll_range=None, pitch_range=None) -> dict:
+    from .analysis.locus import DESIRED_RANGE
+
+    started = time.perf_counter()
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"{run_dir}: not a directory")
     out = Path(out) if out else run_dir / "report.html"
-    root = out.parent
-    fig_dir = root / (out.stem + "_files")
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    ident_path = run_dir / "identified.yaml"
-    ident = load_params(ident_path, check_stability=False) if ident_path.is_file() else None
-    params = load_params(params_file) if params_file else (ident if ident is not None else load_params())
-    reference = load_params(default_params_path())
-    page = Page(f"FOWT report: {run_dir.name}", root)
-    # Validation PNGs must sit under the page's directory for relative links.
-    if run_dir.resolve() != root.resolve() and root.resolve() not in run_dir.resolve().parents:
-        raise ValueError(f"--out {out}: put the page in {run_dir} or a parent of it (relative links)")
-    identification_section(page, run_dir, ident, reference)
-    numbers = analysis_section(page, params, fig_dir, compare or find_compare(run_dir), sweep_grid)
-    out.write_text(page.html())
-    return {"report": str(out), "figures": page.figures, "tables": page.tables,
-            "params": params.source, "identified": ident is not None, "numbers": numbers}
+    files_dir = out.parent / f"{out.stem}_files"
+    shutil.rmtree(files_dir, ignore_errors=True)       # a rebuilt page keeps no stale figure
+    files_dir.mkdir(parents=True)
+    files = load_run_files(run_dir)
+    params = load_params(params_file) if params_file else (files.ident or load_params())
+    ranges = {"roll": roll_range or DESIRED_RANGE["roll"], "pitch": pitch_range or DESIRED_RANGE["pitch"]}
+    page = Page(f"FOWT experiment report: {run_dir.resolve().name}", files_dir)
+    page.section("summary", "Summary")
+    summary_at = len(page.sections)
+    run_sections(page, files, load_params(default_params_path()))
+    page.section("analysis", "Analysis and control design (section 6)",
+                 f"Model: {params.name}. Sea state SSN 6 (Hs 5 m, Tp 10 s, γ 3.3) at "
+                 f"{params.operating_point['wave_heading']:g} deg; feedback u - u_nom = -K y in the model's "
+                 "sign convention.")
+    numbers = analysis_numbers(page, params, ranges)
+    analysis_tables(page, params, numbers, ranges)
+    if sweep_grid:
+        sweep_section(page, params, sweep_grid, numbers)
+    pair = compare or find_compare(run_dir)
+    numbers["compare"] = compare_section(page, params, pair) if pair else None
+    head = headline(files, numbers)
+    rest, page.sections = page.sections[summary_at:], page.sections[:summary_at]
+    headline_table(page, head)
+    fits = fit_rows(files)
+    if fits:
+        plot_fits(fits, files_dir / "fit_per_dof.png")
+        page.figure(files_dir / "fit_per_dof.png", "validation fit per DoF: each identified equation and "
+                    "the coupled model re-simulated against the run")
+    page.sections += rest
+    figures, tables = page.numbered()
+    out.write_text(render(page, facts=summary_facts(files, params, out),
+                          passed=sum(r["ok"] for r in head), checked=len(head)))
+    size = out.stat().st_size + sum(p.stat().st_size for p in files_dir.rglob("*") if p.is_file())
+    return {"report": str(out), "files": str(files_dir), "figures": figures, "tables": tables,
+            "params": params.source, "identified": files.ident is not None, "headline": head,
+            "numbers": numbers, "size_bytes": size, "build_s": round(time.perf_counter() - started, 2)}
 
 
 @command("fowt report")
 def report_main(argv):
-    p = Parser(prog="fowt report", description="HTML page of identification tables, validation plots "
-               "and the section 6 analyses, with the paper's numbers alongside.")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by fowt identify")
-    p.add_argument("--out", help="HTML file (default RUN_DIR/report.html)")
+    from .commands.analyze import range_arguments
+
+    p = Parser(prog="fowt report", description="One HTML page (and its _files folder) of what was run, "
+               "the paper's numbers against this run's, the identification and validation figures, "
+               "the coefficients and the section 6 analyses.")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by fowt experiment")
+    p.add_argument("--out", help="HTML file (default RUN_DIR/report.html; figures in <name>_files/)")
     p.add_argument("--params", help="model for the analyses (default RUN_DIR/identified.yaml, else bundled)")
     p.add_argument("--compare", nargs=2, metavar=("RUN_OPEN", "RUN_CLOSED"),
                    help="open and closed runs for Figs. 13-14 (.csv, .npz, .mcap)")
-    p.add_argument("--sweep-grid", default="0:2.24:21", help="kp and kd grid of the sweep figure")
+    p.add_argument("--sweep-grid", default="0:2.24:21",
+                   help="kp and kd grid of the sweep (start:stop:count; '' for no sweep)")
+    range_arguments(p)
     p.add_argument("--json", action="store_true", help="print what was written as JSON")
     args = p.parse_args(argv)
-    info = build_report(args.run_dir, args.out, args.params, args.compare, args.sweep_grid)
+    info = build_report(args.run_dir, args.out, args.params, args.compare, args.sweep_grid,
+                        args.roll_range, args.pitch_range)
     if args.json:
         print_json(info)
     else:
-        print(f"{info['report']}: {len(info['figures'])} figures, {len(info['tables'])} tables")
+        print(f"{info['report']}: {len(info['figures'])} figures, {len(info['tables'])} tables, "
+              f"{info['size_bytes'] / 1e6:.1f} MB, built in {info['build_s']:.1f} s")
     return 0
