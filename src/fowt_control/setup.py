@@ -6,11 +6,12 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["templates/*.j2"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib"],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2"],
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",

@@ -295,8 +295,9 @@ def run_figures(page: Page, run_dir: Path):
         else:
             page.figure(dest, RUN_FIGURES.get(stem, f"{found[stem].name} from {found[stem].parent.name}/"))
     if linked:
-        page.add({"kind": "links", "text": "fowt identify's own coupled re-simulation (the same model "
-                  "on its validation window), not shown again:", "links": [(page.rel(p), p.name) for p in linked]})
+        page.add({"kind": "links", "links": [(page.rel(p), p.name) for p in linked],
+                  "text": "fowt identify's own coupled re-simulation (the same model on its validation "
+                          "window), not shown again:"})
     if not found:
         page.add({"kind": "text", "text": f"No PNG files in {run_dir} or {run_dir / 'plots'} (run "
                   "fowt identify --plots and fowt validate --plots there)."})
@@ -398,8 +399,8 @@ def analysis_numbers(page: Page, params, ranges: dict) -> dict:
         path = fig_dir / f"root_locus_{dof}_{act}_{law}.png"
         r.plot(path)
         loci[f"{dof}_{act}_{law}"] = r.to_dict()
-        page.figure(path, f"root locus, {dof} through {act.replace('-', ' ')}, {law.upper()} law, "
-                    f"at the Table 3 gain {r.max_gain:.3g} {pretty(r.unit)} (Fig. {10 if dof == 'roll' else 11})",
+        page.figure(path, f"root locus, {dof} through {act.replace('-', ' ')}, {law.upper()} law, at the "
+                    f"Table 3 gain {r.max_gain:.3g} {pretty(r.unit)} (Fig. {10 if dof == 'roll' else 11})",
                     half=True)
     pl = pitch_loop_analysis(params)
     pl.plot(fig_dir / "pitch_loop.png")
