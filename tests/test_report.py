@@ -103,6 +103,10 @@ def test_report_reads_top_down(report, experiment):
     assert page.h2[:2] == ["summary", None]          # None: the contents list after the summary
     assert [h for h in page.h2 if h] == ["summary", "figures", "coefficients", "analysis", "sweep"]
     assert next(iter(page.tables)) == "headline"
+    # What was run: the source, the windows and the sea state recorded in it (SSN 6, 30 deg).
+    assert f"{experiment / 'run.csv'}" in text and "train 0-150 s, validate 150-300 s" in text
+    hs = float(re.search(r"Hs (\d+\.\d+) m \(4 std", text).group(1))
+    assert hs == pytest.approx(5.0, abs=0.5) and "heading 30 deg" in text
     # Figs. 6-8, the coupled re-simulation and its PSDs are on the page, copied beside it.
     for name in ("fig6_rotor", "fig7_translational", "fig8_rotational", "validation_rotational",
                  "validation_psd"):

@@ -76,8 +76,9 @@ class Page:
         self.sections: list[dict] = []
 
     def section(self, ident: str, title: str, *texts: str):
-        self.sections.append({"id": ident, "title": title, "items": [{"kind": "text", "text": t}
-                                                                      for t in texts if t]})
+        """A section; the page's top line links it by the title's words before any '('."""
+        self.sections.append({"id": ident, "title": title, "short": title.split(" (")[0],
+                              "items": [{"kind": "text", "text": t} for t in texts if t]})
 
     def add(self, item: dict):
         self.sections[-1]["items"].append(item)
@@ -145,26 +146,13 @@ def load_run_files(run_dir: Path) -> RunFiles:
 
 
 def sea_state_text(files: RunFiles) -> str:
-    """Hs (4 std), peak period, heading and mean wind of the source run, as recorded."""
-    from scipy.signal import welch
-
-    from .identification.data import load_series
-
-    src = files.source()
-    if not src:
-        return "not known (no source named in identified.yaml)"
-    path = Path(src) if Path(src).exists() else files.run_dir / Path(src).name
-    try:
-        series = load_series(path)
-    except Exception as exc:  # noqa: BLE001 - any reader error: the page says why, the rest stays
-        return f"not measured ({path}: {exc})"
-    eta = series["wave_elevation"]
-    fr, psd = welch(eta - eta.mean(), fs=1 / series.dt, nperseg=min(len(eta), int(200 / series.dt)))
-    heading = series.wave_heading if series.wave_heading is not None else \
-        (files.summary or {}).get("wave_heading_deg")
-    return (f"Hs {4 * np.std(eta):.2f} m (4 std of the recorded elevation), peak period "
-            f"{1 / fr[1:][np.argmax(psd[1:])]:.1f} s, heading {num(heading, 3) or 'not recorded'} deg; "
-            f"mean wind {np.mean(series['wind_speed']):.1f} m/s")
+    """The run's sea and wind as fowt identify measured them (identification.json)."""
+    sea = (files.summary or {}).get("sea_state")
+    if not sea:
+        return "not in identification.json (written by an older fowt identify)"
+    return (f"Hs {sea['hs_m']:.2f} m (4 std of the recorded elevation), peak period "
+            f"{sea['peak_period_s']:.1f} s, heading {num(files.summary.get('wave_heading_deg'), 3)} deg; "
+            f"mean wind {sea['mean_wind_m_s']:.1f} m/s")
 
 
 def window(pair) -> str:
@@ -181,7 +169,7 @@ def summary_facts(files: RunFiles, params, out: Path) -> list[tuple[str, str]]:
              ("identified model file", f"identified.yaml ({files.ident.name})" if files.ident else ""),
              ("coupled re-simulation", f"{v.get('params', '')} from {window((v['from'], v['to']))}"
               if v else "no validation.json in the folder"),
-             ("sea state of the run", sea_state_text(files) if b or files.summary else ""),
+             ("sea state of the run", sea_state_text(files) if files.summary else ""),
              ("model of the analyses", params.source or params.name),
              ("built", f"{time.strftime('%Y-%m-%d %H:%M %Z')} into {out.name} + {out.stem}_files/")]
     return [(k, val) for k, val in facts if val] + [("note", n) for n in files.notes]
@@ -352,10 +340,10 @@ def coefficient_rows(files: RunFiles, reference) -> tuple[list[list], int]:
 
 
 def run_sections(page: Page, files: RunFiles, reference):
-    page.section("figures", "Identification and validation figures",
+    page.section("figures", "Figures (identification and validation)",
                  "Each figure is the run (blue) against the model over the validation window.")
     run_figures(page, files.run_dir)
-    page.section("coefficients", "Identified coefficients of Eqs. (26)-(32)",
+    page.section("coefficients", "Coefficients (identified, Eqs. 26-32)",
                  "Roll, pitch and yaw against the paper's Eqs. (33)-(35); surge, sway, heave and the rotor "
                  "against the bundled file (derived from NREL data; the paper prints none).")
     if files.ident is None:
@@ -438,7 +426,7 @@ def sweep_section(page: Page, params, grid: str, numbers: dict):
 
     sw = sweep(params, parse_grid(grid), parse_grid(grid))
     sw.plot(page.files_dir / "sweep.png")
-    page.section("sweep", "Co-design sweep over the pitch PD gains",
+    page.section("sweep", "Sweep (co-design over the pitch PD gains)",
                  f"{len(sw.designs['kp'])} designs on the grid kp, kd = {grid} (start:stop:count); the "
                  f"energy index is the propagated wave energy of Fig. 12. The paper's design kp = kd = 1.12 "
                  f"gives {num(numbers['pitch_loop']['energy_closed'])} m·deg." if sw.paper_index is not None
@@ -460,7 +448,7 @@ def compare_section(page: Page, params, pair) -> dict:
     c = compare_runs(load_run(pair[0]), load_run(pair[1]), (beta0 - rng, beta0 + rng), sources=pair)
     c.plot(page.files_dir / "compare.png")
     d = c.to_dict()
-    page.section("compare", "Open against closed loop in the time domain",
+    page.section("compare", "Open and closed loop (time domain)",
                  f"Runs: {Path(pair[0]).name} (open), {Path(pair[1]).name} (closed).")
     page.figure(page.files_dir / "compare.png", "pitch and blade pitch, open and closed (Figs. 13, 14)")
     page.table("open against closed run", ["quantity", "unit", "this run", "paper"],
@@ -508,7 +496,7 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     page.section("summary", "Summary")
     summary_at = len(page.sections)
     run_sections(page, files, load_params(default_params_path()))
-    page.section("analysis", "Analysis and control design (section 6)",
+    page.section("analysis", "Analysis (control design, section 6)",
                  f"Model: {params.name}. Sea state SSN 6 (Hs 5 m, Tp 10 s, γ 3.3) at "
                  f"{params.operating_point['wave_heading']:g} deg; feedback u - u_nom = -K y in the model's "
                  "sign convention.")

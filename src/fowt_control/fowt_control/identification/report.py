@@ -77,10 +77,22 @@ def fit_table(res) -> str:
     return "\n".join(rows)
 
 
+def sea_state(series) -> dict:
+    """What the run's sea and wind were, as recorded: Hs = 4 std of the elevation, the peak
+    period of its Welch PSD (200 s segments), the mean wind."""
+    from scipy.signal import welch
+
+    eta = series["wave_elevation"] - np.mean(series["wave_elevation"])
+    fr, psd = welch(eta, fs=1 / series.dt, nperseg=min(len(eta), int(round(200 / series.dt))))
+    return {"hs_m": float(4 * np.std(eta)), "peak_period_s": float(1 / fr[1:][np.argmax(psd[1:])]),
+            "mean_wind_m_s": float(np.mean(series["wind_speed"]))}
+
+
 def result_dict(res) -> dict:
     out = {
         "source": res.series.source, "train": list(res.train), "validate": list(res.validate),
         "prior": res.prior.source or res.prior.name, "wave_heading_deg": res.heading,
+        "sea_state": sea_state(res.series),
         "methods": list(res.methods), "timings_s": {k: round(v, 4) for k, v in res.timings.items()},
         "notes": res.notes, "equations": {},
     }
