@@ -46,11 +46,13 @@ def test_outputs_round_trip_in_paper_units():
     assert joints.name == ["rotor", "blade_pitch", "generator"]
     assert joints.velocity[0] == pytest.approx(12.3 * 2 * math.pi / 60)
     assert joints.position[1] == pytest.approx(math.radians(9.0)) and joints.effort[2] == 45000.0
-    back = convert.outputs_from_messages(pose, twist, joints)
+    window = convert.StampWindow.around(convert.ns_from_seconds(3.0), convert.SAMPLE_AHEAD_S)
+    back = convert.outputs_from_values(convert.pose_from_msg(pose, window), convert.twist_from_msg(twist, window),
+                                       convert.rotor_speed_from_msg(joints, window))
     expected = list(y)
     expected[12] = math.nan                                  # rotor acceleration is not sent
     np.testing.assert_allclose(back, expected, atol=1e-12)
-    assert math.isnan(convert.outputs_from_messages(pose, twist)[13])
+    assert math.isnan(convert.outputs_from_values(convert.pose_from_msg(pose), convert.twist_from_msg(twist))[13])
     reused = convert.pose_from_outputs(y, stamp, out=pose)
     assert reused is pose
 
@@ -65,14 +67,29 @@ def test_commands_both_ways_and_refusals():
     swapped = JointState(name=["generator", "blade_pitch"], position=[0.0, 0.1], effort=[43090.0, 0.0])
     assert convert.command_from_msg(swapped) == pytest.approx((math.degrees(0.1), 43.09))
     for bad, why in (
-        (JointState(name=["blade_pitch", "generator"], position=[math.nan, 0], effort=[0, 1]), "non-finite"),
-        (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, math.inf]), "non-finite"),
-        (JointState(name=["blade_pitch"], position=[0], effort=[0]), "lack"),
-        (JointState(name=["blade_pitch", "generator"], position=[], effort=[0, 1]), "position"),
-        (JointState(name=["blade_pitch", "generator"], position=[0], effort=[0]), "effort"),
+        (JointState(name=["blade_pitch", "generator"], position=[math.nan, 0], effort=[0, 1]),
+         r"position\[0\] \(blade_pitch\): nan, need a finite number"),
+        (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, math.inf]),
+         r"effort\[1\] \(generator\): inf, need a finite number"),
+        (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, 1], velocity=[0, -math.inf]),
+         r"velocity\[1\] \(generator\): -inf"),                         # NaN/inf anywhere, even unused
+        (JointState(name=["blade_pitch", "generator"], position=[1e307, 0], effort=[0, 1]),
+         "blade_pitch.*in deg: inf"),                                      # finite in rad, not in deg
+        (JointState(name=["blade_pitch"], position=[0], effort=[0]), r"name: \['blade_pitch'\] lacks generator"),
+        (JointState(name=["generator", "blade_pitch", "rotor"], position=[0] * 3, effort=[0] * 3),
+         r"extra \['rotor'\], need exactly blade_pitch, generator"),
+        (JointState(name=["blade_pitch", "generator", "generator"], position=[0] * 3, effort=[0] * 3),
+         "'generator' 2 times"),
+        (JointState(name=["blade_pitch", "generator"], position=[], effort=[0, 1]),
+         "position: 0 entries for 2 names, need 2$"),
+        (JointState(name=["blade_pitch", "generator"], position=[0, 0, 0], effort=[0, 1]),
+         "position: 3 entries for 2 names"),
+        (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, 1], velocity=[0]),
+         "velocity: 1 entries for 2 names, need 0 or 2"),
     ):
-        with pytest.raises(ValueError, match=why):
+        with pytest.raises(convert.MalformedMessage, match=why):
             convert.command_from_msg(bad)
+    assert issubclass(convert.MalformedMessage, ValueError)
 
 
 def test_disturbances_and_diagnostics():
@@ -86,3 +103,105 @@ def test_disturbances_and_diagnostics():
     assert arr.status[0].level == b"\x01"
     assert convert.diagnostic_values(arr) == {"steps": "3", "p99": "0.123457"}
     assert convert.diagnostic_values(arr, "other") == {}
+
+
+def _pose(q=(0.0, 0.0, 0.0, 1.0), position=(1.0, 2.0, 3.0), frame="world", sec=5, nanosec=0):
+    from geometry_msgs.msg import PoseStamped
+
+    msg = PoseStamped()
+    msg.header.frame_id, msg.header.stamp.sec, msg.header.stamp.nanosec = frame, sec, nanosec
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = position
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+def test_pose_orientation_checked_like_tf2():
+    near = (0.0, math.sin(0.1), 0.0, math.cos(0.1) * 1.004)            # norm^2 1 + 0.008: normalised
+    roll, pitch, yaw = convert.pose_from_msg(_pose(near))[3:]
+    assert pitch == pytest.approx(0.2, abs=1e-3) and roll == pytest.approx(0.0, abs=1e-12)
+    for q, why in (((0, 0, 0, 0), r"pose.orientation: zero quaternion \(squared norm 0, need 1 \+- 0.01\)"),
+                   ((0, 0, 0, 1.01), "not a unit quaternion .squared norm 1.0201"),
+                   ((0, 0, 0, 0.99), "squared norm 0.9801"),
+                   ((0, 0, 0, 1e200), "squared norm inf"),
+                   ((math.nan, 0, 0, 1), r"pose.orientation.x: nan, need a finite number"),
+                   ((0, 0, math.inf, 1), r"pose.orientation.z: inf")):
+        with pytest.raises(convert.MalformedMessage, match=why):
+            convert.pose_from_msg(_pose(q))
+    with pytest.raises(convert.MalformedMessage, match=r"pose.position.y: nan"):
+        convert.pose_from_msg(_pose(position=(0.0, math.nan, 0.0)))
+
+
+def test_frames_are_the_topic_tables():
+    from fowt_msgs_py import topics
+
+    assert topics.PLATFORM_POSE.frame_id == "world" and topics.ROTOR_JOINTS.frame_id == "platform"
+    assert topics.ACTUATOR_CMD.frame_id == ""                     # a command's frame is not checked
+    for frame in ("map", "", "World"):
+        with pytest.raises(convert.MalformedMessage, match=f"header.frame_id: '{frame}', need 'world'"):
+            convert.pose_from_msg(_pose(frame=frame))
+    stamp = convert.stamp_from_ns(0)
+    joints = convert.joints_from_outputs([0.0] * 14, 9.0, 0.0, 43.0, 0.0, 97.0, stamp, frame_id="base_link")
+    with pytest.raises(convert.MalformedMessage, match="need 'platform'"):
+        convert.rotor_speed_from_msg(joints)
+    wind = convert.wind_msg(14.0, stamp, frame_id="odom")
+    with pytest.raises(convert.MalformedMessage, match="header.frame_id: 'odom'"):
+        convert.wind_from_msg(wind)
+    assert convert.command_from_msg(convert.command_msg(9.0, 43.0, stamp)) == pytest.approx((9.0, 43.0))
+    assert "| `/fowt/platform/pose` |" in topics.markdown_table() and "| `world` |" in topics.markdown_table()
+
+
+def test_stamps_checked_against_the_receivers_window():
+    s = convert.NS
+    sim = convert.StampWindow.around(10 * s, convert.COMMAND_AHEAD_S)         # simulated time: from 0
+    assert (sim.earliest_ns, sim.latest_ns) == (0, 11 * s)
+    cmd = convert.command_msg(9.0, 43.0, convert.stamp_from_ns(11 * s))
+    assert convert.command_from_msg(cmd, sim) == pytest.approx((9.0, 43.0))  # the bounds are allowed
+    cmd.header.stamp = convert.stamp_from_ns(11 * s + 1)
+    with pytest.raises(convert.MalformedMessage,
+                       match=r"header.stamp: 11.000 s, need 0.000 to 11.000 s \(the receiver's time 10.000 s\)"):
+        convert.command_from_msg(cmd, sim)
+    wall = 1_797_223_827 * s
+    realtime = convert.StampWindow.around(wall, convert.SAMPLE_AHEAD_S, convert.REALTIME_BEHIND_S)
+    wave = convert.wave_msg(1.0, 0.0, 30.0, convert.stamp_from_ns(wall - 5 * s))
+    assert convert.wave_from_msg(wave, realtime) == pytest.approx((1.0, 0.0, 30.0))
+    wave.header.stamp = convert.stamp_from_ns(5 * s)                          # simulated time, realtime plant
+    with pytest.raises(convert.MalformedMessage, match="header.stamp: 5.000 s, need 1797223817.000 to"):
+        convert.wave_from_msg(wave, realtime)
+    for sec, nanosec, why in ((0, 1_000_000_000, r"header.stamp.nanosec: 1000000000, need 0 to 999999999"),
+                              (-1, 0, r"header.stamp.sec: -1, need >= 0")):
+        with pytest.raises(convert.MalformedMessage, match=why):
+            convert.pose_from_msg(_pose(sec=sec, nanosec=nanosec))
+    from rosgraph_msgs.msg import Clock
+
+    assert convert.clock_from_msg(Clock(clock=convert.stamp_from_ns(2 * s + 5))) == 2 * s + 5
+    with pytest.raises(convert.MalformedMessage, match="clock.sec: -3"):
+        convert.clock_from_msg(Clock(clock=convert.stamp_from_ns(0).__class__(sec=-3)))
+
+
+def test_disturbances_twist_and_rotor_refusals():
+    from geometry_msgs.msg import TwistStamped
+
+    stamp = convert.stamp_from_ns(0)
+    wave = convert.wave_msg(1.0, math.nan, 30.0, stamp)
+    with pytest.raises(convert.MalformedMessage, match=r"vector.y: nan, need a finite number"):
+        convert.wave_from_msg(wave)
+    wind = convert.wind_msg(14.0, stamp)
+    wind.vector.z = -math.inf                                                 # unused, still refused
+    with pytest.raises(convert.MalformedMessage, match=r"vector.z: -inf"):
+        convert.wind_from_msg(wind)
+    twist = TwistStamped()
+    twist.header.frame_id = "world"
+    twist.twist.angular.y = math.inf
+    with pytest.raises(convert.MalformedMessage, match=r"twist.angular.y: inf"):
+        convert.twist_from_msg(twist)
+    joints = convert.joints_from_outputs([0.0] * 13 + [12.0], 9.0, 0.0, 43.0, 0.0, 97.0, stamp)
+    assert convert.rotor_speed_from_msg(joints) == pytest.approx(12.0 * math.pi / 30)
+    joints.velocity = []
+    with pytest.raises(convert.MalformedMessage, match="velocity: 0 entries for 3 names, need 3"):
+        convert.rotor_speed_from_msg(joints)
+    joints.velocity, joints.position = [1.0, 0.0, 97.0], []                     # position may be empty
+    assert convert.rotor_speed_from_msg(joints) == 1.0
+    joints.name = ["rotor", "blade_pitch"]
+    with pytest.raises(convert.MalformedMessage, match="lacks generator"):
+        convert.rotor_speed_from_msg(joints)

@@ -24,7 +24,16 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
-from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from fowt_sim.node_runtime import (
+    Rejections,
+    Spec,
+    StopFlag,
+    declare_all,
+    deep_qos,
+    publish_waiting,
+    refuse,
+    run,
+)
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
@@ -103,16 +112,16 @@ class ControllerNode(Node):
                                              deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
-        self.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose,
-                                 qos(topics.PLATFORM_POSE))
-        self.create_subscription(TwistStamped, topics.PLATFORM_TWIST.name, self._on_twist,
-                                 qos(topics.PLATFORM_TWIST))
-        self.joints = None
+        self.rejections = Rejections(self)
+        self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
+        self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
+        self.rotor_speed = None
         if self.needs_joints:
-            self.create_subscription(JointState, topics.ROTOR_JOINTS.name, self._on_joints,
-                                     qos(topics.ROTOR_JOINTS))
-        self.pose: dict[int, PoseStamped] = {}
-        self.twist: dict[int, TwistStamped] = {}
+            self.rejections.subscribe(JointState, topics.ROTOR_JOINTS, self._on_joints)
+        self.rejections.guard_sim_clock()
+        # Checked values (convert.pose_from_msg, twist_from_msg) by stamp.
+        self.pose: dict[int, tuple] = {}
+        self.twist: dict[int, tuple] = {}
         self.answered_stamp = -1
         self.answer = None
         self.ticks = self.repeats = 0
@@ -143,20 +152,29 @@ class ControllerNode(Node):
     def _is_tick(self, stamp_ns: int) -> bool:
         return self.period_ns == 0 or stamp_ns % self.period_ns == 0
 
+    def _window(self) -> convert.StampWindow:
+        """Stamps from 0 (simulated or system time: see WALL_STAMP) to a little ahead of the
+        node's clock; a stamp beyond it would make every later tick look stale."""
+        return convert.StampWindow.around(self.get_clock().now().nanoseconds,
+                                          convert.SAMPLE_AHEAD_S + self.values["period"])
+
+    # (A MalformedMessage from these is counted and logged by the guard; nothing is stored.)
     def _on_pose(self, msg):
+        values = convert.pose_from_msg(msg, self._window())
         stamp = convert.ns_from_stamp(msg.header.stamp)
         if self._is_tick(stamp):
-            self.pose[stamp] = msg
+            self.pose[stamp] = values
             self._try(stamp)
 
     def _on_twist(self, msg):
+        values = convert.twist_from_msg(msg, self._window())
         stamp = convert.ns_from_stamp(msg.header.stamp)
         if self._is_tick(stamp):
-            self.twist[stamp] = msg
+            self.twist[stamp] = values
             self._try(stamp)
 
     def _on_joints(self, msg):
-        self.joints = msg
+        self.rotor_speed = convert.rotor_speed_from_msg(msg, self._window())
 
     def _try(self, stamp: int) -> None:
         if stamp not in self.pose or stamp not in self.twist:
@@ -170,7 +188,7 @@ class ControllerNode(Node):
         elif stamp > self.answered_stamp:
             if self.origin_ns is None:
                 self.origin_ns = stamp if stamp >= WALL_STAMP else 0
-            y = convert.outputs_from_messages(pose, twist, self.joints)
+            y = convert.outputs_from_values(pose, twist, self.rotor_speed)
             t = (stamp - self.origin_ns) / NS
             self.answer = self.law.update(t, [y[i] for i in self.rows])
             self.answered_stamp = stamp
@@ -185,7 +203,7 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
-                  "repeated_stamps": self.repeats}
+                  "repeated_stamps": self.repeats, **self.rejections.values()}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))
 

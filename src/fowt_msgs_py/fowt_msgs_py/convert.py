@@ -9,17 +9,24 @@ Orientation: R = Rz(yaw) Ry(pitch) Rx(roll) (ZYX, the topic table's convention),
 unit quaternion (x, y, z, w) with w >= 0. Stamps: builtin_interfaces/Time <-> float
 seconds or integer nanoseconds; nodes match stamps as integers (floats do not compare
 exactly after a round trip).
+
+Reading: every message a FOWT node reads goes through a `*_from_msg` function here, which
+checks it before use and raises `MalformedMessage` (one line naming the field and what is
+allowed) for a zero, non-finite or non-unit quaternion, NaN/inf in any field, missing,
+extra or repeated joint names, arrays of the wrong length, a stamp outside the receiver's
+`StampWindow` and a frame other than the topic table's.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from sensor_msgs.msg import JointState
 
-from .topics import FRAME_PLATFORM, FRAME_WORLD
+from . import topics
 from .units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 
 NS = 1_000_000_000
@@ -54,6 +61,97 @@ def seconds_from_stamp(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+# ----------------------------------------------------------------------------- validation
+class MalformedMessage(ValueError):
+    """A received message a node refuses; the text names the field and what is allowed. The
+    node counts it (`rejected <topic>` on /diagnostics), logs it and keeps its last good value."""
+
+
+# |x^2 + y^2 + z^2 + w^2 - 1| up to this: normalised and used; beyond: refused. tf2's rule
+# (BufferCore::setTransform, QUATERNION_NORMALIZATION_TOLERANCE = 10e-3), so what a FOWT node
+# refuses, tf2 refuses too; a float32 rig is ~1e-7 off, far inside it.
+QUATERNION_TOLERANCE = 0.01
+# How far ahead of the receiver's time a stamp may be. A command answers a step the plant has
+# published (1 s: clock offsets between machines in realtime). A wave or wind sample: the
+# disturbance node publishes up to its `lead` (at most 10 s) ahead of /clock, + 1 s. The
+# controller allows this plus its control period: the /clock it runs on lags the stamps of
+# the pose and twist by up to a publish period.
+COMMAND_AHEAD_S = 1.0
+SAMPLE_AHEAD_S = 11.0
+# Realtime (system-time stamps): a stamp older than this is not a late sample but a wrong
+# clock (e.g. simulated time sent to a realtime plant). On simulated time the window starts at 0.
+REALTIME_BEHIND_S = 10.0
+
+
+@dataclass(frozen=True)
+class StampWindow:
+    """The stamps a receiver accepts (ns, inclusive) and its time, named in a refusal."""
+    earliest_ns: int
+    latest_ns: int
+    now_ns: int
+
+    @classmethod
+    def around(cls, now_ns: int, ahead_s: float, behind_s: float | None = None) -> StampWindow:
+        """From now - behind_s (None: from 0, the start of simulated time) to now + ahead_s."""
+        earliest = 0 if behind_s is None else max(0, now_ns - ns_from_seconds(behind_s))
+        return cls(earliest, now_ns + ns_from_seconds(ahead_s), now_ns)
+
+
+def check_stamp(stamp, window: StampWindow | None = None, field: str = "header.stamp") -> int:
+    """The stamp in ns; MalformedMessage if it is not a ROS time (nanosec >= 1e9, negative)
+    or lies outside `window`."""
+    if not 0 <= stamp.nanosec < NS:
+        raise MalformedMessage(f"{field}.nanosec: {stamp.nanosec}, need 0 to {NS - 1}")
+    if stamp.sec < 0:
+        raise MalformedMessage(f"{field}.sec: {stamp.sec}, need >= 0 (ROS time starts at 0)")
+    ns = ns_from_stamp(stamp)
+    if window is not None and not window.earliest_ns <= ns <= window.latest_ns:
+        raise MalformedMessage(f"{field}: {ns / NS:.3f} s, need {window.earliest_ns / NS:.3f} to "
+                               f"{window.latest_ns / NS:.3f} s (the receiver's time "
+                               f"{window.now_ns / NS:.3f} s)")
+    return ns
+
+
+def check_header(header, topic: topics.Topic, window: StampWindow | None = None) -> int:
+    """The header's stamp in ns, checked, and its frame against the topic table's."""
+    if topic.frame_id and header.frame_id != topic.frame_id:
+        raise MalformedMessage(f"header.frame_id: {header.frame_id!r}, need {topic.frame_id!r}")
+    return check_stamp(header.stamp, window)
+
+
+def _finite(field: str, value: float) -> float:
+    if not math.isfinite(value):
+        raise MalformedMessage(f"{field}: {value}, need a finite number")
+    return value
+
+
+def _vector(field: str, v) -> tuple[float, float, float]:
+    return _finite(f"{field}.x", v.x), _finite(f"{field}.y", v.y), _finite(f"{field}.z", v.z)
+
+
+def _joint_index(msg, names: tuple[str, ...], required: tuple[str, ...]) -> dict[str, int]:
+    """Index of each of `names` in a JointState. Refused: a name missing, extra or repeated;
+    an array neither empty nor one entry per name (sensor_msgs/JointState) or empty though
+    `required`; a non-finite value in any array."""
+    got = list(msg.name)
+    for name in got:
+        if got.count(name) > 1:
+            raise MalformedMessage(f"name: {name!r} {got.count(name)} times, need each of "
+                                   f"{', '.join(names)} once")
+    extra, missing = [n for n in got if n not in names], [n for n in names if n not in got]
+    if extra or missing:
+        what = f"extra {extra}" if extra else f"lacks {', '.join(missing)}"
+        raise MalformedMessage(f"name: {got} {what}, need exactly {', '.join(names)}")
+    for array in ("position", "velocity", "effort"):
+        values = getattr(msg, array)
+        if len(values) != len(got) and (len(values) or array in required):
+            allowed = f"{len(got)}" if array in required else f"0 or {len(got)}"
+            raise MalformedMessage(f"{array}: {len(values)} entries for {len(got)} names, need {allowed}")
+        for i, value in enumerate(values):
+            _finite(f"{array}[{i}] ({got[i]})", value)
+    return {name: got.index(name) for name in names}
+
+
 # ----------------------------------------------------------------------------- orientation
 def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     """(x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll), angles in rad."""
@@ -67,6 +165,17 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float,
     if w < 0.0:
         x, y, z, w = -x, -y, -z, -w
     return x, y, z, w
+
+
+def orientation_from_msg(q, field: str = "pose.orientation") -> tuple[float, float, float]:
+    """(roll, pitch, yaw) rad of a geometry_msgs/Quaternion within QUATERNION_TOLERANCE of unit."""
+    x, y, z, w = (_finite(f"{field}.{c}", getattr(q, c)) for c in "xyzw")
+    norm2 = x * x + y * y + z * z + w * w
+    if not abs(norm2 - 1.0) <= QUATERNION_TOLERANCE:
+        what = "zero quaternion" if norm2 == 0.0 else "not a unit quaternion"
+        raise MalformedMessage(f"{field}: {what} (squared norm {norm2:.6g}, "
+                               f"need 1 +- {QUATERNION_TOLERANCE:g})")
+    return euler_from_quaternion(x, y, z, w)
 
 
 def euler_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
@@ -83,8 +192,8 @@ def euler_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float
 
 
 # ----------------------------------------------------------------------------- plant outputs
-def pose_from_outputs(y, stamp: Time, frame_id: str = FRAME_WORLD, out: PoseStamped | None = None
-                      ) -> PoseStamped:
+def pose_from_outputs(y, stamp: Time, frame_id: str = topics.PLATFORM_POSE.frame_id,
+                      out: PoseStamped | None = None) -> PoseStamped:
     """`out`: a message to fill instead of a new one (the plant reuses its messages: building
     one costs about as much as publishing it)."""
     msg = PoseStamped() if out is None else out
@@ -97,8 +206,8 @@ def pose_from_outputs(y, stamp: Time, frame_id: str = FRAME_WORLD, out: PoseStam
     return msg
 
 
-def twist_from_outputs(y, stamp: Time, frame_id: str = FRAME_WORLD, out: TwistStamped | None = None
-                       ) -> TwistStamped:
+def twist_from_outputs(y, stamp: Time, frame_id: str = topics.PLATFORM_TWIST.frame_id,
+                       out: TwistStamped | None = None) -> TwistStamped:
     msg = TwistStamped() if out is None else out
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     lin, ang = msg.twist.linear, msg.twist.angular
@@ -110,7 +219,8 @@ def twist_from_outputs(y, stamp: Time, frame_id: str = FRAME_WORLD, out: TwistSt
 
 def joints_from_outputs(y, blade_pitch: float, blade_pitch_rate: float, generator_torque: float,
                         rotor_azimuth: float, gearbox_ratio: float, stamp: Time,
-                        frame_id: str = FRAME_PLATFORM, out: JointState | None = None) -> JointState:
+                        frame_id: str = topics.ROTOR_JOINTS.frame_id,
+                        out: JointState | None = None) -> JointState:
     """Rotor / blade pitch / generator joints. blade pitch deg and deg/s, torque kN*m,
     rotor azimuth rad (the plant integrates it; the model has no azimuth state)."""
     omega = float(y[ROTOR]) * RPM_TO_RAD_S
@@ -124,50 +234,75 @@ def joints_from_outputs(y, blade_pitch: float, blade_pitch_rate: float, generato
     return msg
 
 
-def outputs_from_messages(pose: PoseStamped, twist: TwistStamped, joints: JointState | None = None):
-    """The 14 outputs in paper units (STATE_NAMES order) from pose, twist and joint states;
-    the rotor entries are NaN without joint states (rotor acceleration is never sent: NaN)."""
-    o = pose.pose.orientation
-    roll, pitch, yaw = euler_from_quaternion(o.x, o.y, o.z, o.w)
-    p, lin, ang = pose.pose.position, twist.twist.linear, twist.twist.angular
+def pose_from_msg(msg: PoseStamped, window: StampWindow | None = None) -> tuple[float, ...]:
+    """(surge m, sway m, heave m, roll rad, pitch rad, yaw rad), checked."""
+    check_header(msg.header, topics.PLATFORM_POSE, window)
+    return (*_vector("pose.position", msg.pose.position), *orientation_from_msg(msg.pose.orientation))
+
+
+def twist_from_msg(msg: TwistStamped, window: StampWindow | None = None) -> tuple[float, ...]:
+    """(surge, sway, heave rates m/s, roll, pitch, yaw rates rad/s), checked."""
+    check_header(msg.header, topics.PLATFORM_TWIST, window)
+    return (*_vector("twist.linear", msg.twist.linear), *_vector("twist.angular", msg.twist.angular))
+
+
+def rotor_speed_from_msg(msg: JointState, window: StampWindow | None = None) -> float:
+    """Rotor speed rad/s of the rotor joint states, checked (`velocity` required, the other
+    arrays empty or full)."""
+    check_header(msg.header, topics.ROTOR_JOINTS, window)
+    return msg.velocity[_joint_index(msg, ROTOR_JOINTS, ("velocity",))["rotor"]]
+
+
+def outputs_from_values(pose: tuple, twist: tuple, rotor_speed: float | None = None) -> list:
+    """The 14 outputs in paper units (STATE_NAMES order) from what pose_from_msg, twist_from_msg
+    and rotor_speed_from_msg return; the rotor entries are NaN without a rotor speed (rotor
+    acceleration is never sent: NaN)."""
+    (surge, sway, heave, roll, pitch, yaw), (u, v, w, p, q, r) = pose, twist
     y = [math.nan] * N_OUTPUTS
-    y[SURGE_RATE], y[SURGE] = lin.x, p.x
-    y[SWAY_RATE], y[SWAY] = lin.y, p.y
-    y[HEAVE_RATE], y[HEAVE] = lin.z, p.z
-    y[ROLL_RATE], y[ROLL] = ang.x / DEG_TO_RAD, roll / DEG_TO_RAD
-    y[PITCH_RATE], y[PITCH] = ang.y / DEG_TO_RAD, pitch / DEG_TO_RAD
-    y[YAW_RATE], y[YAW] = ang.z / DEG_TO_RAD, yaw / DEG_TO_RAD
-    if joints is not None:
-        i = list(joints.name).index("rotor")
-        y[ROTOR] = joints.velocity[i] / RPM_TO_RAD_S
+    y[SURGE_RATE], y[SURGE] = u, surge
+    y[SWAY_RATE], y[SWAY] = v, sway
+    y[HEAVE_RATE], y[HEAVE] = w, heave
+    y[ROLL_RATE], y[ROLL] = p / DEG_TO_RAD, roll / DEG_TO_RAD
+    y[PITCH_RATE], y[PITCH] = q / DEG_TO_RAD, pitch / DEG_TO_RAD
+    y[YAW_RATE], y[YAW] = r / DEG_TO_RAD, yaw / DEG_TO_RAD
+    if rotor_speed is not None:
+        y[ROTOR] = rotor_speed / RPM_TO_RAD_S
     return y
 
 
 # ----------------------------------------------------------------------------- disturbances
 def wave_msg(elevation: float, rate: float, heading_deg: float, stamp: Time,
-             frame_id: str = FRAME_WORLD) -> Vector3Stamped:
+             frame_id: str = topics.WAVE.frame_id) -> Vector3Stamped:
     msg = Vector3Stamped()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.vector.x, msg.vector.y, msg.vector.z = float(elevation), float(rate), heading_deg * DEG_TO_RAD
     return msg
 
 
-def wave_from_msg(msg: Vector3Stamped) -> tuple[float, float, float]:
-    """(elevation m, rate m/s, heading deg)."""
-    v = msg.vector
-    return v.x, v.y, v.z / DEG_TO_RAD
+def wave_from_msg(msg: Vector3Stamped, window: StampWindow | None = None) -> tuple[float, float, float]:
+    """(elevation m, rate m/s, heading deg), checked."""
+    check_header(msg.header, topics.WAVE, window)
+    elevation, rate, heading = _vector("vector", msg.vector)
+    return elevation, rate, heading / DEG_TO_RAD
 
 
-def wind_msg(speed: float, stamp: Time, frame_id: str = FRAME_WORLD) -> Vector3Stamped:
+def wind_msg(speed: float, stamp: Time, frame_id: str = topics.WIND.frame_id) -> Vector3Stamped:
     msg = Vector3Stamped()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.vector.x = float(speed)
     return msg
 
 
-def wind_from_msg(msg: Vector3Stamped) -> float:
-    """Hub wind speed along +x, m/s."""
-    return msg.vector.x
+def wind_from_msg(msg: Vector3Stamped, window: StampWindow | None = None) -> float:
+    """Hub wind speed along +x, m/s, checked."""
+    check_header(msg.header, topics.WIND, window)
+    return _vector("vector", msg.vector)[0]
+
+
+def clock_from_msg(msg) -> int:
+    """A rosgraph_msgs/Clock's time in ns, checked (rclpy's own /clock subscription raises on a
+    negative one; a node on simulated time has no other notion of now to compare it with)."""
+    return check_stamp(msg.clock, field="clock")
 
 
 # ----------------------------------------------------------------------------- commands
@@ -181,25 +316,15 @@ def command_msg(blade_pitch: float, generator_torque: float, stamp: Time) -> Joi
     return msg
 
 
-def command_from_msg(msg: JointState) -> tuple[float, float]:
-    """(blade pitch deg, generator torque kN*m), or ValueError saying what is malformed.
+def command_from_msg(msg: JointState, window: StampWindow | None = None) -> tuple[float, float]:
+    """(blade pitch deg, generator torque kN*m), checked (MalformedMessage saying what is wrong).
 
-    Joints are found by name (any order); blade pitch reads `position`, the generator
-    reads `effort` of its index. Non-finite values are refused here, range and rate
-    limits are the plant's business."""
-    names = list(msg.name)
-    try:
-        ib, ig = names.index("blade_pitch"), names.index("generator")
-    except ValueError:
-        raise ValueError(f"command: names {names} lack blade_pitch and generator") from None
-    if len(msg.position) <= ib:
-        raise ValueError(f"command: position has {len(msg.position)} entries, blade_pitch is #{ib}")
-    if len(msg.effort) <= ig:
-        raise ValueError(f"command: effort has {len(msg.effort)} entries, generator is #{ig}")
-    beta, tau = msg.position[ib], msg.effort[ig]
-    if not (math.isfinite(beta) and math.isfinite(tau)):
-        raise ValueError(f"command: non-finite value (blade_pitch {beta} rad, generator {tau} N*m)")
-    return beta / DEG_TO_RAD, tau / KNM_TO_NM
+    Joints are found by name (any order); blade pitch reads `position`, the generator reads
+    `effort` of its index. Range and rate limits are the plant's business."""
+    check_header(msg.header, topics.ACTUATOR_CMD, window)
+    index = _joint_index(msg, COMMAND_JOINTS, ("position", "effort"))
+    beta = _finite("position (blade_pitch) in deg", msg.position[index["blade_pitch"]] / DEG_TO_RAD)
+    return beta, msg.effort[index["generator"]] / KNM_TO_NM
 
 
 # ----------------------------------------------------------------------------- diagnostics

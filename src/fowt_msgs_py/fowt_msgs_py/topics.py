@@ -26,34 +26,35 @@ class Topic:
     reliable: bool = True
     depth: int = 100
     transient_local: bool = False
+    frame_id: str = ""        # header.frame_id a receiver requires ("" = none checked)
 
 
 PLATFORM_POSE = Topic(
     f"{NAMESPACE}/platform/pose", "geometry_msgs/msg/PoseStamped",
     "pose.position.x/y/z = surge/sway/heave [m]; pose.orientation = quaternion of "
     "roll, pitch, yaw [rad] (R = Rz(yaw) Ry(pitch) Rx(roll))",
-    "plant step (100 Hz)", "plant")
+    "plant step (100 Hz)", "plant", frame_id=FRAME_WORLD)
 PLATFORM_TWIST = Topic(
     f"{NAMESPACE}/platform/twist", "geometry_msgs/msg/TwistStamped",
     "twist.linear.x/y/z = surge/sway/heave rates [m/s]; twist.angular.x/y/z = roll/pitch/yaw "
     "rates [rad/s] (Euler-angle rates; equal to body rates at the model's small angles)",
-    "plant step (100 Hz)", "plant")
+    "plant step (100 Hz)", "plant", frame_id=FRAME_WORLD)
 ROTOR_JOINTS = Topic(
     f"{NAMESPACE}/rotor/joint_states", "sensor_msgs/msg/JointState",
     "name = [rotor, blade_pitch, generator]; position = [rotor azimuth rad, applied collective "
     "blade pitch rad, generator azimuth rad]; velocity = [rotor speed rad/s, blade pitch rate "
     "rad/s, generator speed rad/s]; effort = [0, 0, applied generator torque N*m (high-speed "
     "shaft)]",
-    "plant step (100 Hz)", "plant")
+    "plant step (100 Hz)", "plant", frame_id=FRAME_PLATFORM)
 WAVE = Topic(
     f"{NAMESPACE}/wave", "geometry_msgs/msg/Vector3Stamped",
     "vector.x = wave elevation at the platform reference point [m]; vector.y = its rate [m/s]; "
     "vector.z = wave propagation heading from +x toward +y [rad]",
-    "disturbance step (100 Hz)", "disturbance")
+    "disturbance step (100 Hz)", "disturbance", frame_id=FRAME_WORLD)
 WIND = Topic(
     f"{NAMESPACE}/wind", "geometry_msgs/msg/Vector3Stamped",
     "vector.x = hub-height wind speed along +x [m/s]; vector.y, vector.z = 0",
-    "disturbance step (100 Hz)", "disturbance")
+    "disturbance step (100 Hz)", "disturbance", frame_id=FRAME_WORLD)
 ACTUATOR_CMD = Topic(
     f"{NAMESPACE}/cmd/actuators", "sensor_msgs/msg/JointState",
     "name = [blade_pitch, generator]; position[0] = collective blade pitch command [rad]; "
@@ -64,8 +65,9 @@ CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", "clock = simulated time [s]",
               "plant step in fast and lockstep modes", "plant", depth=10)
 DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
                     "status[].values: step count, overruns, latency/jitter p50/p99/max [ms], "
-                    "rejected and limited commands, watchdog state",
-                    "1 Hz", "plant, controller", depth=10)
+                    "rejected and limited commands, watchdog state, `rejected <topic>` = malformed "
+                    "messages received on <topic> and dropped",
+                    "1 Hz", "plant, controller, disturbance", depth=10)
 
 ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, CLOCK,
               DIAGNOSTICS)
@@ -86,10 +88,11 @@ def qos_profile(topic: Topic):
 
 def markdown_table() -> str:
     """The README's topic table."""
-    rows = ["| topic | type | fields and units | rate | QoS | publisher |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| topic | type | fields and units | frame | rate | QoS | publisher |",
+            "|---|---|---|---|---|---|---|"]
     for t in ALL_TOPICS:
         qos = f"{'reliable' if t.reliable else 'best effort'}, keep last {t.depth}, " + (
             "transient local" if t.transient_local else "volatile")
-        rows.append(f"| `{t.name}` | `{t.type}` | {t.fields} | {t.rate} | {qos} | {t.publisher} |")
+        frame = f"`{t.frame_id}`" if t.frame_id else "-"
+        rows.append(f"| `{t.name}` | `{t.type}` | {t.fields} | {frame} | {t.rate} | {qos} | {t.publisher} |")
     return "\n".join(rows)

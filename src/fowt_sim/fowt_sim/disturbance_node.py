@@ -7,6 +7,8 @@ plant, so on /clock t it publishes every sample up to t + `lead` not yet sent, s
 k*dt; the plant buffers them by stamp and never waits for this node after the start. A
 /clock value that does not advance means the plant is stuck waiting for it: the
 samples from there on are sent again (this covers samples published before discovery).
+A /clock is checked (convert.clock_from_msg); a malformed one is counted on /diagnostics
+(`rejected /clock`, 1 Hz wall) and changes nothing.
 """
 
 from __future__ import annotations
@@ -14,13 +16,26 @@ from __future__ import annotations
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
+from rclpy.clock import Clock as WallClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
-from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .node_runtime import (
+    MODES,
+    Rejections,
+    Spec,
+    StopFlag,
+    declare_all,
+    deep_qos,
+    publish_waiting,
+    refuse,
+    run,
+)
 from .params import DEFAULT_PARAMS, load_params
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
@@ -83,8 +98,14 @@ class DisturbanceNode(Node):
                                               deep_qos(topics.WIND, self.mode))
         self.next_k = 0          # first sample not yet published
         self.clock_ns = -1       # last /clock seen
+        self.rejections = Rejections(self)
         if self.mode != "realtime":
-            self.create_subscription(Clock, topics.CLOCK.name, self._on_clock, qos(topics.CLOCK))
+            self.rejections.subscribe(Clock, topics.CLOCK, self._on_clock)
+        self.rejections.guard_sim_clock()
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
+                                              qos(topics.DIAGNOSTICS))
+        # Wall time: on simulated time a timer would stop with the plant.
+        self.create_timer(1.0, self._publish_diagnostics, clock=WallClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"{self.mode} mode, dt {self.dt:g} s, seed {p['seed']}")
 
     def _on_set(self, params):
@@ -103,15 +124,21 @@ class DisturbanceNode(Node):
         publish_waiting(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp), self.get_logger())
 
     def _on_clock(self, msg: Clock) -> None:
-        clock_ns = convert.ns_from_stamp(msg.clock)
+        clock_ns = convert.clock_from_msg(msg)
         k = clock_ns // self.dt_ns            # the sample holding at the plant's time
-        if clock_ns <= self.clock_ns:         # the plant is waiting: send again from k
-            self.next_k = k
+        # Not advancing: the plant is waiting, send again from k. Ahead of what was sent: the
+        # samples before k are behind the plant (and a jump must not mean a burst of them).
+        self.next_k = k if clock_ns <= self.clock_ns else max(self.next_k, k)
         self.clock_ns = clock_ns
         last = k + self.lead_steps
         while self.next_k <= last:
             self.publish_sample(self.next_k, self.next_k * self.dt_ns)
             self.next_k += 1
+
+    def _publish_diagnostics(self) -> None:
+        values = {"mode": self.mode, "next_sample": self.next_k, **self.rejections.values()}
+        self.pub_diag.publish(convert.diagnostic_array("fowt disturbance", "disturbance", 0, "ok", values,
+                                                       self.get_clock().now().to_msg()))
 
     def run(self) -> int:
         scheduler = DeadlineScheduler(self.dt)

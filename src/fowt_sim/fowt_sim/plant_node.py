@@ -20,7 +20,7 @@ Modes (parameter `mode`, fixed at start):
   repeated stamp with its cached command, so a discovery race or a restarted
   controller cannot stall the run.
 
-Safety: commands that are malformed or non-finite are rejected (counted, logged,
+Safety: malformed commands, waves and winds are rejected (`rejected <topic>`, logged,
 last good one kept); after `command_timeout` without a good command the plant falls
 back to the operating point (beta_nom, tau0) and says so; the core's actuator range
 and rate limits apply and are counted. Everything is reported on /diagnostics.
@@ -44,7 +44,17 @@ from sensor_msgs.msg import JointState
 from fowt_msgs_py import convert, topics, units
 
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
-from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .node_runtime import (
+    MODES,
+    Rejections,
+    Spec,
+    StopFlag,
+    declare_all,
+    deep_qos,
+    publish_waiting,
+    refuse,
+    run,
+)
 from .params import DEFAULT_PARAMS, load_params
 from .plant import Plant
 from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
@@ -229,10 +239,11 @@ class PlantNode(Node):
                           if self.mode != "realtime" else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
-        self.create_subscription(Vector3Stamped, topics.WAVE.name, self._on_wave, qos(topics.WAVE))
-        self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
-        self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
-                                 qos(topics.ACTUATOR_CMD))
+        self.rejections = Rejections(self)
+        self.rejections.subscribe(Vector3Stamped, topics.WAVE, self._on_wave)
+        self.rejections.subscribe(Vector3Stamped, topics.WIND, self._on_wind)
+        self.rejections.subscribe(JointState, topics.ACTUATOR_CMD, self._on_command)
+        self.rejections.guard_sim_clock()
         logger = self.get_logger()
         self._send = ((lambda pub, msg: publish_waiting(pub, msg, logger)) if self.mode != "realtime"
                       else (lambda pub, msg: pub.publish(msg)))
@@ -293,22 +304,31 @@ class PlantNode(Node):
                     self.diag_period = prm.value
         return result
 
-    # -- subscriptions (executor thread)
+    # -- subscriptions (executor thread; a MalformedMessage is counted and logged by the guard)
+    def _window(self, ahead_s: float) -> convert.StampWindow:
+        """The stamps a message may carry: around the system time in realtime, else from 0 to
+        the step the plant is at."""
+        if self.mode == "realtime":
+            return convert.StampWindow.around(time.time_ns(), ahead_s, convert.REALTIME_BEHIND_S)
+        return convert.StampWindow.around(self.t0_ns + self.plant.step_count * self.dt_ns, ahead_s)
+
     def _on_wave(self, msg):
+        value = convert.wave_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
         with self.lock:
-            self.wave.put(convert.ns_from_stamp(msg.header.stamp), convert.wave_from_msg(msg))
+            self.wave.put(convert.ns_from_stamp(msg.header.stamp), value)
             self.got_disturbance.notify()
 
     def _on_wind(self, msg):
+        value = convert.wind_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
         with self.lock:
-            self.wind.put(convert.ns_from_stamp(msg.header.stamp), convert.wind_from_msg(msg))
+            self.wind.put(convert.ns_from_stamp(msg.header.stamp), value)
             self.got_disturbance.notify()
 
     def _on_command(self, msg):
         stamp = convert.ns_from_stamp(msg.header.stamp)
         try:
-            value, reason = convert.command_from_msg(msg), ""
-        except ValueError as exc:
+            value, reason = convert.command_from_msg(msg, self._window(convert.COMMAND_AHEAD_S)), ""
+        except convert.MalformedMessage as exc:
             value, reason = None, str(exc)
         with self.lock:
             sent = self.sent_at.pop(stamp, None)
@@ -317,9 +337,7 @@ class PlantNode(Node):
             self.commands.offer(stamp, value, self._now_for_watchdog(stamp), reason)
             self.got_command.notify()
         if value is None:
-            self.get_logger().warning(f"rejected {reason}; keeping the last good command "
-                                      f"({self.commands.rejected} rejected so far)",
-                                      throttle_duration_sec=2.0)
+            raise convert.MalformedMessage(reason)
 
     def _now_for_watchdog(self, stamp_ns: int) -> float:
         # realtime: wall receipt time; otherwise the command's own simulated time.
@@ -575,6 +593,7 @@ class PlantNode(Node):
                            "commands_received": sup.received, "commands_rejected": sup.rejected,
                            "last_rejection": sup.last_reason,
                            "watchdog": sup.state, "fallbacks": sup.fallbacks})
+        values.update(self.rejections.values())
         values.update({"limited_steps": self.limited_steps,
                        "limited_blade_pitch_range": self.limited[BETA_RANGE],
                        "limited_blade_pitch_rate": self.limited[BETA_RATE],

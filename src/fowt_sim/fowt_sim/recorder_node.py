@@ -26,6 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
+from fowt_sim.node_runtime import Rejections
 
 SUBSCRIPTION_DEPTH = 5000
 INFINITE_NS = 9223372036854775807
@@ -61,7 +62,10 @@ class Recorder(Node):
         self.counts: dict[str, int] = {}
         self.received = 0
         self._warned: set[str] = set()
+        # Raw bytes are never malformed here; the guard keeps the recorder alive if writing fails.
+        self.rejections = Rejections(self)
         self.discover()
+        self.rejections.guard_sim_clock()
         self.create_timer(discovery_period, self.discover)
         self.create_timer(0.1, self.writer.tick)
 
@@ -122,7 +126,8 @@ class Recorder(Node):
             counts[_name] += 1
             self.received += 1
 
-        self.subs[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
+        self.subs[name] = self.create_subscription(
+            msg_class, name, self.rejections.guard(name, callback, with_info=True), qos, raw=True)
         self.get_logger().info(
             f"recording {name} [{type_name}] ({'reliable' if reliable else 'best effort'})")
 
@@ -223,8 +228,8 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
         for s, h in old.items():
             signal.signal(s, h)
     counts = node.counts if node is not None else {}
-    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}",
-          flush=True)
+    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}"
+          + (f"; {node.rejections.summary()}" if node is not None else ""), flush=True)
     return 0
 
 
