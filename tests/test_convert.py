@@ -47,12 +47,14 @@ def test_outputs_round_trip_in_paper_units():
     assert joints.velocity[0] == pytest.approx(12.3 * 2 * math.pi / 60)
     assert joints.position[1] == pytest.approx(math.radians(9.0)) and joints.effort[2] == 45000.0
     window = convert.StampWindow.around(convert.ns_from_seconds(3.0), convert.SAMPLE_AHEAD_S)
-    back = convert.outputs_from_values(convert.pose_from_msg(pose, window), convert.twist_from_msg(twist, window),
+    back = convert.outputs_from_values(convert.pose_from_msg(pose, window),
+                                       convert.twist_from_msg(twist, window),
                                        convert.rotor_speed_from_msg(joints, window))
     expected = list(y)
     expected[12] = math.nan                                  # rotor acceleration is not sent
     np.testing.assert_allclose(back, expected, atol=1e-12)
-    assert math.isnan(convert.outputs_from_values(convert.pose_from_msg(pose), convert.twist_from_msg(twist))[13])
+    no_rotor = convert.outputs_from_values(convert.pose_from_msg(pose), convert.twist_from_msg(twist))
+    assert math.isnan(no_rotor[13])
     reused = convert.pose_from_outputs(y, stamp, out=pose)
     assert reused is pose
 
@@ -66,16 +68,18 @@ def test_commands_both_ways_and_refusals():
 
     swapped = JointState(name=["generator", "blade_pitch"], position=[0.0, 0.1], effort=[43090.0, 0.0])
     assert convert.command_from_msg(swapped) == pytest.approx((math.degrees(0.1), 43.09))
+    both = ["blade_pitch", "generator"]
     for bad, why in (
         (JointState(name=["blade_pitch", "generator"], position=[math.nan, 0], effort=[0, 1]),
          r"position\[0\] \(blade_pitch\): nan, need a finite number"),
         (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, math.inf]),
          r"effort\[1\] \(generator\): inf, need a finite number"),
-        (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, 1], velocity=[0, -math.inf]),
+        (JointState(name=both, position=[0, 0], effort=[0, 1], velocity=[0, -math.inf]),
          r"velocity\[1\] \(generator\): -inf"),                         # NaN/inf anywhere, even unused
         (JointState(name=["blade_pitch", "generator"], position=[1e307, 0], effort=[0, 1]),
          "blade_pitch.*in deg: inf"),                                      # finite in rad, not in deg
-        (JointState(name=["blade_pitch"], position=[0], effort=[0]), r"name: \['blade_pitch'\] lacks generator"),
+        (JointState(name=["blade_pitch"], position=[0], effort=[0]),
+         r"name: \['blade_pitch'\] lacks generator"),
         (JointState(name=["generator", "blade_pitch", "rotor"], position=[0] * 3, effort=[0] * 3),
          r"extra \['rotor'\], need exactly blade_pitch, generator"),
         (JointState(name=["blade_pitch", "generator", "generator"], position=[0] * 3, effort=[0] * 3),
@@ -158,8 +162,8 @@ def test_stamps_checked_against_the_receivers_window():
     cmd = convert.command_msg(9.0, 43.0, convert.stamp_from_ns(11 * s))
     assert convert.command_from_msg(cmd, sim) == pytest.approx((9.0, 43.0))  # the bounds are allowed
     cmd.header.stamp = convert.stamp_from_ns(11 * s + 1)
-    with pytest.raises(convert.MalformedMessage,
-                       match=r"header.stamp: 11.000 s, need 0.000 to 11.000 s \(the receiver's time 10.000 s\)"):
+    why = r"header.stamp: 11.000 s, need 0.000 to 11.000 s \(the receiver's time 10.000 s\)"
+    with pytest.raises(convert.MalformedMessage, match=why):
         convert.command_from_msg(cmd, sim)
     wall = 1_797_223_827 * s
     realtime = convert.StampWindow.around(wall, convert.SAMPLE_AHEAD_S, convert.REALTIME_BEHIND_S)

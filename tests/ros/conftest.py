@@ -277,8 +277,10 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def _on_pose(self, msg):
-        o = msg.pose.orientation
-        pitch = self.convert.euler_from_quaternion(o.x, o.y, o.z, o.w)[1] * 180.0 / 3.141592653589793
+        try:
+            pitch = self.convert.orientation_from_msg(msg.pose.orientation)[1] * 180.0 / 3.141592653589793
+        except self.convert.MalformedMessage:     # test_fuzz's: not the plant's output
+            return
         stamp = self.convert.ns_from_stamp(msg.header.stamp)
         now = self.time.time()
         with self.lock:

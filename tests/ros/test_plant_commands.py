@@ -45,5 +45,8 @@ def test_bad_commands_rejected_or_limited(nodes, probe):
     assert int(diag["limited_generator_torque_range"]) > 0
     assert effort[2] < 430900.0
     assert diag["state_finite"] == "True"
-    assert "non-finite" in nodes.output(plant)          # rejections are logged (throttled)
+    assert diag["rejected /fowt/cmd/actuators"] == str(len(bad))
+    # rejections are logged (throttled: the first one at least)
+    assert "rejected /fowt/cmd/actuators: position[0] (blade_pitch): nan, need a finite number" in \
+        nodes.output(plant)
     assert nodes.stop(plant) == 0
