@@ -24,16 +24,8 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
-from fowt_sim.node_runtime import (
-    Rejections,
-    Spec,
-    StopFlag,
-    declare_all,
-    deep_qos,
-    publish_waiting,
-    refuse,
-    run,
-)
+from fowt_sim import node_runtime
+from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
@@ -112,7 +104,7 @@ class ControllerNode(Node):
                                              deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
-        self.rejections = Rejections(self)
+        self.rejections = node_runtime.Rejections(self)
         self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
         self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
         self.rotor_speed = None

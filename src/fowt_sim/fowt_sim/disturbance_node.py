@@ -25,17 +25,8 @@ from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
-from .node_runtime import (
-    MODES,
-    Rejections,
-    Spec,
-    StopFlag,
-    declare_all,
-    deep_qos,
-    publish_waiting,
-    refuse,
-    run,
-)
+from . import node_runtime
+from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from .params import DEFAULT_PARAMS, load_params
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
@@ -98,7 +89,7 @@ class DisturbanceNode(Node):
                                               deep_qos(topics.WIND, self.mode))
         self.next_k = 0          # first sample not yet published
         self.clock_ns = -1       # last /clock seen
-        self.rejections = Rejections(self)
+        self.rejections = node_runtime.Rejections(self)
         if self.mode != "realtime":
             self.rejections.subscribe(Clock, topics.CLOCK, self._on_clock)
         self.rejections.guard_sim_clock()

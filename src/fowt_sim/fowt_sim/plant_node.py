@@ -43,18 +43,9 @@ from sensor_msgs.msg import JointState
 
 from fowt_msgs_py import convert, topics, units
 
+from . import node_runtime
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
-from .node_runtime import (
-    MODES,
-    Rejections,
-    Spec,
-    StopFlag,
-    declare_all,
-    deep_qos,
-    publish_waiting,
-    refuse,
-    run,
-)
+from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from .params import DEFAULT_PARAMS, load_params
 from .plant import Plant
 from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
@@ -239,7 +230,7 @@ class PlantNode(Node):
                           if self.mode != "realtime" else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
-        self.rejections = Rejections(self)
+        self.rejections = node_runtime.Rejections(self)
         self.rejections.subscribe(Vector3Stamped, topics.WAVE, self._on_wave)
         self.rejections.subscribe(Vector3Stamped, topics.WIND, self._on_wind)
         self.rejections.subscribe(JointState, topics.ACTUATOR_CMD, self._on_command)
