@@ -85,11 +85,11 @@ def test_commands_both_ways_and_refusals():
         (JointState(name=["blade_pitch", "generator", "generator"], position=[0] * 3, effort=[0] * 3),
          "'generator' 2 times"),
         (JointState(name=["blade_pitch", "generator"], position=[], effort=[0, 1]),
-         "position: 0 entries for 2 names, need 2$"),
+         "position: length 0 for 2 names, need 2$"),
         (JointState(name=["blade_pitch", "generator"], position=[0, 0, 0], effort=[0, 1]),
-         "position: 3 entries for 2 names"),
+         "position: length 3 for 2 names"),
         (JointState(name=["blade_pitch", "generator"], position=[0, 0], effort=[0, 1], velocity=[0]),
-         "velocity: 1 entries for 2 names, need 0 or 2"),
+         "velocity: length 1 for 2 names, need 0 or 2"),
     ):
         with pytest.raises(convert.MalformedMessage, match=why):
             convert.command_from_msg(bad)
@@ -202,7 +202,7 @@ def test_disturbances_twist_and_rotor_refusals():
     joints = convert.joints_from_outputs([0.0] * 13 + [12.0], 9.0, 0.0, 43.0, 0.0, 97.0, stamp)
     assert convert.rotor_speed_from_msg(joints) == pytest.approx(12.0 * math.pi / 30)
     joints.velocity = []
-    with pytest.raises(convert.MalformedMessage, match="velocity: 0 entries for 3 names, need 3"):
+    with pytest.raises(convert.MalformedMessage, match="velocity: length 0 for 3 names, need 3"):
         convert.rotor_speed_from_msg(joints)
     joints.velocity, joints.position = [1.0, 0.0, 97.0], []                     # position may be empty
     assert convert.rotor_speed_from_msg(joints) == 1.0

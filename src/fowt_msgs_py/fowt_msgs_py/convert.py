@@ -146,7 +146,7 @@ def _joint_index(msg, names: tuple[str, ...], required: tuple[str, ...]) -> dict
         values = getattr(msg, array)
         if len(values) != len(got) and (len(values) or array in required):
             allowed = f"{len(got)}" if array in required else f"0 or {len(got)}"
-            raise MalformedMessage(f"{array}: {len(values)} entries for {len(got)} names, need {allowed}")
+            raise MalformedMessage(f"{array}: length {len(values)} for {len(got)} names, need {allowed}")
         for i, value in enumerate(values):
             _finite(f"{array}[{i}] ({got[i]})", value)
     return {name: got.index(name) for name in names}
