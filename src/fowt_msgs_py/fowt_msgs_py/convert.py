@@ -20,7 +20,7 @@ extra or repeated joint names, arrays of the wrong length, a stamp outside the r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
@@ -83,8 +83,7 @@ SAMPLE_AHEAD_S = 11.0
 REALTIME_BEHIND_S = 10.0
 
 
-@dataclass(frozen=True)
-class StampWindow:
+class StampWindow(NamedTuple):
     """The stamps a receiver accepts (ns, inclusive) and its time, named in a refusal."""
     earliest_ns: int
     latest_ns: int
@@ -100,11 +99,12 @@ class StampWindow:
 def check_stamp(stamp, window: StampWindow | None = None, field: str = "header.stamp") -> int:
     """The stamp in ns; MalformedMessage if it is not a ROS time (nanosec >= 1e9, negative)
     or lies outside `window`."""
-    if not 0 <= stamp.nanosec < NS:
-        raise MalformedMessage(f"{field}.nanosec: {stamp.nanosec}, need 0 to {NS - 1}")
-    if stamp.sec < 0:
-        raise MalformedMessage(f"{field}.sec: {stamp.sec}, need >= 0 (ROS time starts at 0)")
-    ns = ns_from_stamp(stamp)
+    sec, nanosec = stamp.sec, stamp.nanosec
+    if not 0 <= nanosec < NS:
+        raise MalformedMessage(f"{field}.nanosec: {nanosec}, need 0 to {NS - 1}")
+    if sec < 0:
+        raise MalformedMessage(f"{field}.sec: {sec}, need >= 0 (ROS time starts at 0)")
+    ns = sec * NS + nanosec
     if window is not None and not window.earliest_ns <= ns <= window.latest_ns:
         raise MalformedMessage(f"{field}: {ns / NS:.3f} s, need {window.earliest_ns / NS:.3f} to "
                                f"{window.latest_ns / NS:.3f} s (the receiver's time "
@@ -119,14 +119,19 @@ def check_header(header, topic: topics.Topic, window: StampWindow | None = None)
     return check_stamp(header.stamp, window)
 
 
-def _finite(field: str, value: float) -> float:
-    if not math.isfinite(value):
-        raise MalformedMessage(f"{field}: {value}, need a finite number")
-    return value
+def _finite(values, field_of) -> None:
+    """MalformedMessage naming field_of(i) of the first non-finite value. (One sum first: the
+    checks sit on the round trip, and a non-finite sum is rare.)"""
+    if not math.isfinite(sum(values)):
+        for i, value in enumerate(values):
+            if not math.isfinite(value):
+                raise MalformedMessage(f"{field_of(i)}: {value}, need a finite number")
 
 
 def _vector(field: str, v) -> tuple[float, float, float]:
-    return _finite(f"{field}.x", v.x), _finite(f"{field}.y", v.y), _finite(f"{field}.z", v.z)
+    values = v.x, v.y, v.z
+    _finite(values, lambda i: f"{field}.{'xyz'[i]}")
+    return values
 
 
 def _joint_index(msg, names: tuple[str, ...], required: tuple[str, ...]) -> dict[str, int]:
@@ -147,8 +152,7 @@ def _joint_index(msg, names: tuple[str, ...], required: tuple[str, ...]) -> dict
         if len(values) != len(got) and (len(values) or array in required):
             allowed = f"{len(got)}" if array in required else f"0 or {len(got)}"
             raise MalformedMessage(f"{array}: length {len(values)} for {len(got)} names, need {allowed}")
-        for i, value in enumerate(values):
-            _finite(f"{array}[{i}] ({got[i]})", value)
+        _finite(values, lambda i, array=array: f"{array}[{i}] ({got[i]})")
     return {name: got.index(name) for name in names}
 
 
@@ -169,7 +173,8 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float,
 
 def orientation_from_msg(q, field: str = "pose.orientation") -> tuple[float, float, float]:
     """(roll, pitch, yaw) rad of a geometry_msgs/Quaternion within QUATERNION_TOLERANCE of unit."""
-    x, y, z, w = (_finite(f"{field}.{c}", getattr(q, c)) for c in "xyzw")
+    x, y, z, w = values = q.x, q.y, q.z, q.w
+    _finite(values, lambda i: f"{field}.{'xyzw'[i]}")
     norm2 = x * x + y * y + z * z + w * w
     if not abs(norm2 - 1.0) <= QUATERNION_TOLERANCE:
         what = "zero quaternion" if norm2 == 0.0 else "not a unit quaternion"
@@ -323,7 +328,8 @@ def command_from_msg(msg: JointState, window: StampWindow | None = None) -> tupl
     `effort` of its index. Range and rate limits are the plant's business."""
     check_header(msg.header, topics.ACTUATOR_CMD, window)
     index = _joint_index(msg, COMMAND_JOINTS, ("position", "effort"))
-    beta = _finite("position (blade_pitch) in deg", msg.position[index["blade_pitch"]] / DEG_TO_RAD)
+    beta = msg.position[index["blade_pitch"]] / DEG_TO_RAD
+    _finite((beta,), lambda i: "position (blade_pitch) in deg")
     return beta, msg.effort[index["generator"]] / KNM_TO_NM
 
 
