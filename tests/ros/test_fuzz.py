@@ -330,3 +330,32 @@ def test_rclpys_clock_subscription_is_guarded(probe):
             assert rejections.counts == {"/clock": 0 if own else 1} and rejections.errors == 0
         finally:
             node.destroy_node()
+
+
+def test_guard_counts_and_outlives_any_exception(probe):
+    """In-process: a MalformedMessage is counted; any other exception is counted as well and as
+    a callback error, and the callback keeps being called."""
+    import rclpy
+
+    from fowt_msgs_py.convert import MalformedMessage
+    from fowt_sim.node_runtime import Rejections
+
+    node = rclpy.create_node("guarded", context=probe.context)
+    try:
+        rejections = Rejections(node)
+        taken = []
+
+        def callback(msg):
+            if msg == "malformed":
+                raise MalformedMessage("field: bad, need good")
+            if msg == "bug":
+                raise KeyError("a bug")
+            taken.append(msg)
+        guarded = rejections.guard("/t", callback)
+        for msg in ("good", "malformed", "bug", "bug", "good"):
+            guarded(msg)
+        assert taken == ["good", "good"]
+        assert rejections.values() == {"rejected /t": 3, "callback errors": 2}
+        assert rejections.summary() == "rejected 3 messages (3 on /t), 2 callback errors"
+    finally:
+        node.destroy_node()
