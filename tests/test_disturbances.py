@@ -371,12 +371,12 @@ def test_csv_round_trip(tmp_path):
 @pytest.mark.parametrize(
     "text, match",
     [("time,wave\n0,1\n1,2\n", r"bad\.csv.*no column 'wind'"),
-     ("time,wind\n0,1\n2,2\n1,3\n", r"bad\.csv.*strictly increasing.*line 4"),
+     ("time,wind\n0,1\n2,2\n1,3\n", r"bad\.csv: column 'time', line 4: 1 follows 2.*strictly increasing"),
      ("time,wind\n0,1\n1,2\n1,3\n", r"bad\.csv.*strictly increasing"),
-     ("time,wind\n0,1\n1,nan\n", r"bad\.csv.*line 3.*'wind'.*non-finite"),
-     ("time,wind\n0,1\n1,inf\n", r"bad\.csv.*non-finite"),
-     ("time,wind\n0,1\n1,fast\n", r"bad\.csv.*line 3.*'wind'.*not a number"),
-     ("time,wind\n0,1\n1\n", r"bad\.csv.*line 3.*not a number"),
+     ("time,wind\n0,1\n1,nan\n", r"bad\.csv: column 'wind', line 3: nan is not finite"),
+     ("time,wind\n0,1\n1,inf\n", r"bad\.csv.*not finite"),
+     ("time,wind\n0,1\n1,fast\n", r"bad\.csv: column 'wind', line 3: 'fast' is not a number"),
+     ("time,wind\n0,1\n1\n", r"bad\.csv: line 3: 1 values for the 2 columns"),
      ("", r"bad\.csv.*empty"),
      ("time,wind\n", r"bad\.csv.*no data")],
 )
@@ -386,9 +386,9 @@ def test_csv_bad_files(tmp_path, text, match):
 
 
 def test_csv_missing_file_and_bad_arrays(tmp_path):
-    with pytest.raises(SeriesError, match="nope.csv.*cannot read"):
+    with pytest.raises(SeriesError, match="nope.csv: cannot read"):
         CsvSeries(tmp_path / "nope.csv", "wind")
-    with pytest.raises(SeriesError, match="non-finite"):
+    with pytest.raises(SeriesError, match="column 'values', data row 2: nan is not finite"):
         from_arrays([0, 1, 2], [0, np.nan, 1])
     with pytest.raises(SeriesError, match="strictly increasing"):
         from_arrays([0, 1, 1], [0, 1, 2])

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import welch
 
-from fowt_control.commands.common import Parser, command
+from fowt_control.commands.common import HEADING, Parser, command
 from fowt_sim.effective_wave import effective_waves
 from fowt_sim.model import build_model
 from fowt_sim.params import ModelParams, ParameterError, load_params
@@ -27,7 +27,7 @@ from fowt_sim.plant import output_offsets
 from fowt_sim.schema import DOF_UNITS, DOFS, STATE_NAMES
 from fowt_sim.simulate import RunInputs, simulate
 
-from .identification.data import DataError, Series, load_series
+from .identification.data import DataError, Series, load_series, resolve_heading
 
 SIGNALS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 UNITS = {**{d: DOF_UNITS[d] for d in DOFS[:-1]}, "rotor_speed": "rpm"}
@@ -163,9 +163,7 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
         raise DataError(f"--from {t_from:g} s is outside the data ({lo:g} to {hi:g} s, {series.source})")
     t_to = hi if t_to is None else t_to
     series.check_window((t_from, t_to), "--from/--to")
-    if heading is None:
-        heading = series.wave_heading if series.wave_heading is not None else \
-            params.operating_point["wave_heading"]
+    heading = resolve_heading(heading, series, params)
     i_start = series.index(max(lo, t_from - warmup))
     i0, i1 = series.index(t_from), series.index(t_to)
     t0 = time.perf_counter()
@@ -205,7 +203,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--from", dest="t_from", type=float, default=200.0,
                    help="start of the comparison [s] (default 200: skips OpenFAST's start-up)")
     p.add_argument("--to", dest="t_to", type=float, default=None, help="end of the comparison [s]")
-    p.add_argument("--heading", type=float, default=None,
+    p.add_argument("--heading", type=HEADING, default=None,
                    help="wave heading [deg] if the run does not record it (default: the file's)")
     p.add_argument("--plots", metavar="DIR", help="write overlay and PSD PNGs here")
     p.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .io_tables import TableError, check_table
+
 # model signal -> (OpenFAST channel, unit the model expects, accepted OpenFAST spellings)
 CHANNEL_MAP = {
     "surge": ("PtfmSurge", "m", ("m",)),
@@ -36,7 +38,7 @@ _SCALE = {("GenTq", "N-m"): 1e-3, ("RotSpeed", "rad/s"): 30.0 / np.pi,
           ("BldPitch1", "rad"): 180.0 / np.pi}
 
 
-class OpenFastError(ValueError):
+class OpenFastError(TableError):
     """An OpenFAST output file that cannot be read or lacks a channel; the message names it."""
 
 
@@ -96,7 +98,8 @@ class OutFile:
 
 
 def read_out(path) -> OutFile:
-    """Parse an OpenFAST text output file; a truncated or malformed file raises OpenFastError."""
+    """Parse an OpenFAST text output file; a truncated or malformed file raises OpenFastError,
+    a non-finite value or a time not increasing TableError (its base), naming channel and line."""
     path = Path(path)
     try:
         lines = path.read_text(errors="replace").splitlines()
@@ -112,28 +115,23 @@ def read_out(path) -> OutFile:
     if len(units) != len(names):
         raise OpenFastError(
             f"{path}: units row has {len(units)} entries for {len(names)} channels (line {names_row + 2})")
-    body = [ln for ln in lines[names_row + 2:] if ln.strip()]
+    body = [(n, ln) for n, ln in enumerate(lines[names_row + 2:], start=names_row + 3) if ln.strip()]
     if not body:
         raise OpenFastError(f"{path}: truncated: no data rows after the units row")
     rows = []
-    for k, ln in enumerate(body):
+    for k, (line, ln) in enumerate(body):
         fields = ln.split()
         if len(fields) != len(names):
             where = "last" if k == len(body) - 1 else f"data row {k + 1}"
             raise OpenFastError(
-                f"{path}: truncated or malformed {where} (line {names_row + 3 + k}): "
+                f"{path}: truncated or malformed {where} (line {line}): "
                 f"{len(fields)} values for {len(names)} channels")
         try:
             rows.append([float(v) for v in fields])
         except ValueError:
             raise OpenFastError(
-                f"{path}: non-numeric value in line {names_row + 3 + k}: {ln.strip()[:60]!r}") from None
+                f"{path}: non-numeric value in line {line}: {ln.strip()[:60]!r}") from None
     data = np.asarray(rows)
-    if not np.all(np.isfinite(data)):
-        bad = int(np.argwhere(~np.isfinite(data))[0][1])
-        raise OpenFastError(f"{path}: non-finite value in channel {names[bad]}")
-    t = data[:, 0]
-    if len(t) > 1 and np.any(np.diff(t) <= 0):
-        raise OpenFastError(f"{path}: Time is not increasing")
-    return OutFile(str(path), lines[:names_row], {n: data[:, i] for i, n in enumerate(names)},
-                   dict(zip(names, units)))
+    channels = {n: data[:, i] for i, n in enumerate(names)}
+    check_table(path, channels, names, "Time", [line for line, _ in body])
+    return OutFile(str(path), lines[:names_row], channels, dict(zip(names, units)))

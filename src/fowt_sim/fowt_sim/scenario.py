@@ -181,6 +181,7 @@ def file_series(path: str, column: str, required: bool = True):
     recording (decoded by the ROS-free reader), so the same disturbance sequence can be run
     again against another controller."""
     from .disturbances import CsvSeries
+    from .io_tables import MissingColumn
 
     if str(path).endswith(".mcap") or Path(path).is_dir():
         from .mcap_io.reader import read_run
@@ -194,7 +195,8 @@ def file_series(path: str, column: str, required: bool = True):
         return CsvSeries.from_arrays(run.time, values, name=column)
     try:
         return CsvSeries(path, column)
-    except ValueError:
+    except MissingColumn:
+        # An optional column may be absent; a present one that is broken is refused.
         if required:
             raise
         return None

@@ -13,27 +13,27 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.io_tables import read_table
+from fowt_sim.io_tables import check_table, read_table
+
+RUN_COLUMNS = ("pitch", "blade_pitch")
 
 
 def load_run(path) -> dict[str, np.ndarray]:
-    """Columns of a run (time, pitch, blade_pitch, ...) from CSV, NPZ or MCAP (file or split dir)."""
+    """Columns of a run (time, pitch, blade_pitch, ...) from CSV, NPZ or MCAP (file or split dir);
+    refused (io_tables.check_table) unless time increases and pitch and blade pitch are finite."""
     path = Path(path)
     if path.suffix.lower() in (".csv", ".npz"):
-        cols = read_table(path)
-    elif path.suffix.lower() == ".mcap" or path.is_dir():
+        return read_table(path, RUN_COLUMNS)
+    if path.suffix.lower() == ".mcap" or path.is_dir():
         try:
             from fowt_sim.mcap_io.reader import read_run
         except ImportError as exc:
             raise ValueError(f"{path}: MCAP input needs fowt_sim.mcap_io ({exc})") from None
         run = read_run(path)
         cols = {"time": run.time, **run.columns}
-    else:
-        raise ValueError(f"{path}: use a .csv, .npz or .mcap run")
-    for name in ("time", "pitch", "blade_pitch"):
-        if name not in cols:
-            raise ValueError(f"{path}: no {name!r} column (has {', '.join(cols)})")
-    return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+        check_table(path, cols, RUN_COLUMNS)
+        return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+    raise ValueError(f"{path}: use a .csv, .npz or .mcap run")
 
 
 @dataclass

@@ -7,7 +7,7 @@ from pathlib import Path
 from fowt_sim.params import load_params
 
 from ..laws import PAPER_GAIN, PitchPD
-from .common import CommandError, Parser, command, positive, print_json
+from .common import HEADING, CommandError, Parser, command, positive, print_json
 
 ANALYSES = {}
 
@@ -33,7 +33,7 @@ def sea_arguments(p: Parser) -> None:
     p.add_argument("--hs", type=positive("hs", 0, 30), help="override Hs [m]")
     p.add_argument("--tp", type=positive("tp", 0, 30), help="override Tp [s]")
     p.add_argument("--gamma", type=positive("gamma", 0, 10), help="override peak shape")
-    p.add_argument("--heading", type=float, help="wave heading [deg] (default: the file's)")
+    p.add_argument("--heading", type=HEADING, help="wave heading [deg] (default: the file's)")
 
 
 def resolve_sea(args) -> tuple[float, float, float]:

@@ -20,20 +20,25 @@ class Parser(argparse.ArgumentParser):
         raise CommandError(message)
 
 
-def positive(name: str, low: float = 0.0, high: float = math.inf):
-    """argparse type: a finite float in (low, high]."""
+def positive(name: str, low: float = 0.0, high: float = math.inf, low_open: bool = True):
+    """argparse type: a finite float in (low, high], or [low, high] when not low_open."""
 
     def parse(text):
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not (math.isfinite(value) and low < value <= high):
-            raise argparse.ArgumentTypeError(f"{value} outside the allowed range ({low}, {high}]")
+        if not (math.isfinite(value) and (low < value if low_open else low <= value) and value <= high):
+            raise argparse.ArgumentTypeError(
+                f"{value} outside the allowed range {'(' if low_open else '['}{low}, {high}]")
         return value
 
     parse.__name__ = name
     return parse
+
+
+# --heading wherever a command takes one: a finite angle, in deg.
+HEADING = positive("heading", -360.0, 360.0, low_open=False)
 
 
 def command(prog: str):

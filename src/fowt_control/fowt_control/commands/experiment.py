@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -32,6 +33,12 @@ def build_parser() -> Parser:
 def _step(title: str):
     print(f"\n=== {title}", flush=True)
     return time.perf_counter()
+
+
+def _failed(step: str, code: int) -> int:
+    """Errors go to stderr (progress stays on stdout); the step's own message came before."""
+    print(f"fowt experiment: error: {step} failed (exit {code})", file=sys.stderr)
+    return code
 
 
 @command("fowt experiment")
@@ -58,8 +65,7 @@ def main(argv):
         launch += ["--domain-id", str(args.domain_id)]
     code = launch_main(launch)
     if code != 0:
-        print(f"fowt experiment: error: the ROS graph failed (exit {code})")
-        return code
+        return _failed("the ROS graph", code)
     timings["record_s"] = time.perf_counter() - start
 
     start = _step("2/4 identify Eqs. (26)-(32) by ARX (train first half, validate second half)")
@@ -67,19 +73,21 @@ def main(argv):
                           "--method", args.method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
                           "--plots", str(out / "plots"), "--summary", str(out / "identification.json")])
     if code != 0:
-        return code
+        return _failed("identification", code)
     timings["identify_s"] = time.perf_counter() - start
 
     start = _step("3/4 re-simulate the identified model against the recording")
     code = validate_main([str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
                           "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])
     if code != 0:
-        return code
+        return _failed("validation", code)
     timings["validate_s"] = time.perf_counter() - start
 
     start = _step("4/4 report")
     code = report_main([str(out)])
+    if code != 0:
+        return _failed("the report", code)
     timings["report_s"] = time.perf_counter() - start
     print("\nwall time: " + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in timings.items()))
     print(f"outputs in {out}/: run.mcap, identified.yaml, plots/, report.html")
-    return code
+    return 0

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from fowt_control.commands.common import Parser, command
+from fowt_control.commands.common import HEADING, Parser, command, positive
 from fowt_sim.params import ParameterError
 from fowt_sim.schema import DOFS
 
@@ -31,14 +31,17 @@ def _parser() -> argparse.ArgumentParser:
                         "lag, both reported, OE kept where it validates better (default arx)")
     p.add_argument("--prior", default=None,
                    help="parameter file for the values not identified (default: the bundled one)")
-    p.add_argument("--dt-id", type=float, default=0.1,
+    p.add_argument("--dt-id", type=positive("dt-id"), default=0.1,
                    help="ARX sample time after decimation [s] (default 0.1)")
     p.add_argument("--dofs", default=",".join(DOFS),
                    help=f"equations to identify, comma separated (default all: {','.join(DOFS)})")
     p.add_argument("--extra-terms", default="",
                    help="coefficients to identify although the prior has them at 0, e.g. Th_theta_ydot")
+    p.add_argument("--allow-prior", default="", metavar="DOFS",
+                   help="DoFs, comma separated, whose equation may be written unidentified (the "
+                        "prior's) when ARX fails and no OE replaces it; otherwise that is an error")
     p.add_argument("--no-lag", action="store_true", help="OE without the wave-excitation lag")
-    p.add_argument("--heading", type=float, default=None,
+    p.add_argument("--heading", type=HEADING, default=None,
                    help="wave heading [deg] if the run does not record it (default: the prior's)")
     p.add_argument("--plots", metavar="DIR", help="write Figs. 6-8-style PNGs here")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -50,14 +53,13 @@ def _parser() -> argparse.ArgumentParser:
 def identify_main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        if args.dt_id <= 0:
-            raise DataError(f"--dt-id {args.dt_id}: must be > 0 s")
         res = identify(
             args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
             method=args.method, prior=args.prior, dt_id=args.dt_id,
             dofs=tuple(d for d in args.dofs.split(",") if d),
             extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
-            fit_lag=not args.no_lag, heading=args.heading)
+            fit_lag=not args.no_lag, heading=args.heading,
+            allow_prior=tuple(d for d in args.allow_prior.split(",") if d))
         res.save(args.out)
         plots = res.plot(args.plots) if args.plots else []
     except (DataError, IdentificationError, ParameterError, OSError) as exc:

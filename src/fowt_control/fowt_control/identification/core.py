@@ -8,6 +8,11 @@ nonzero in the prior file (the paper's structure: a term the paper dropped stays
 `extra_terms`; a term whose signal is not excited in the training window (steady wind in
 the OpenFAST reference run) keeps the prior value and is reported as kept.
 
+Could not identify: an equation whose ARX fit failed (unstable, a pole with no continuous
+image, too few samples at `dt_id`) keeps every term of the prior; unless an OE refinement
+replaced it, nothing of it comes from the data, and that is an error (IdentificationError
+naming the DoF and why) unless the DoF is listed in `allow_prior` (`--allow-prior`).
+
 The equations are identified independently, driven by the measured coupling signals, then
 assembled into one parameter file (the prior's values for everything not identified) and
 the whole coupled model is re-simulated on the validation window with fowt_sim.simulate.
@@ -21,10 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fowt_sim.params import ModelParams, load_params
-from fowt_sim.schema import DOF_UNITS, DOFS
+from fowt_sim.schema import DOF_UNITS, DOFS, TERMS
 
 from .arx import IdentificationError, arx
-from .data import DataError, Series, load_series
+from .data import DataError, Series, load_series, resolve_heading
 from .equations import (
     WAVE_DRIVEN,
     EquationModel,
@@ -144,21 +149,18 @@ def _structure(dof: str, prior: ModelParams, extra_terms, U_train, signals):
 def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str = "arx",
              prior=None, dt_id: float = 0.1, dofs=DOFS, extra_terms=(), fit_lag: bool = True,
              lag_max: float = 4.0, lag_tolerance: float = 0.1, heading: float | None = None,
-             coupled: bool = True, max_rel_stderr: float = 0.5) -> IdentificationResult:
+             coupled: bool = True, max_rel_stderr: float = 0.5,
+             allow_prior=()) -> IdentificationResult:
     """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s."""
     if method not in METHODS:
         raise DataError(f"--method {method!r}: use arx, oe or both")
+    _check_names(dofs, extra_terms, allow_prior)
     t_start = time.perf_counter()
     series = load_series(source)
     prior = prior if isinstance(prior, ModelParams) else load_params(prior)
     train = series.check_window(tuple(train), "--train")
     validate = series.check_window(tuple(validate), "--validate")
-    unknown = [d for d in dofs if d not in DOFS]
-    if unknown:
-        raise DataError(f"--dofs: unknown DoF {unknown[0]!r} (use {', '.join(DOFS)})")
-    if heading is None:
-        heading = series.wave_heading if series.wave_heading is not None else \
-            prior.operating_point["wave_heading"]
+    heading = resolve_heading(heading, series, prior)
     methods = ("arx",) if method == "arx" else ("arx", "oe")
     equations: dict[str, dict[str, EquationResult]] = {m: {} for m in methods}
     notes: list[str] = []
@@ -208,7 +210,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
             arx_model = EquationModel(dof, coefs, const=res.values.get("c", 0.0))
             arx_method, ts = "arx", res.ts
         except IdentificationError as exc:
-            arx_notes.append(f"ARX failed ({exc}); the prior's values are kept")
+            arx_notes.append(f"ARX failed ({str(exc).removeprefix(f'{dof}: ')})")
             arx_model = EquationModel(dof, dict(base), const=_prior_const(prior, dof))
             arx_method, ts = "prior", dt_id
         fit_t, yv = evaluate(arx_model)
@@ -264,6 +266,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
                 chosen[dof] = a
         else:
             chosen[dof] = a
+    _check_identified(chosen, allow_prior, notes)
 
     params = {m: assemble(prior, {d: equations[m][d] for d in dofs}) for m in methods}
     params["final"] = assemble(prior, chosen)
@@ -278,6 +281,33 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
     timings["total"] = time.perf_counter() - t_start
     return IdentificationResult(series, train, validate, prior, heading, methods, equations, chosen,
                                 params, coupled_results, timings, notes)
+
+
+def _check_names(dofs, extra_terms, allow_prior) -> None:
+    """Refuse a DoF or term name the equations do not have, naming the allowed ones."""
+    for label, names in (("--dofs", dofs), ("--allow-prior", allow_prior)):
+        unknown = [d for d in names if d not in DOFS]
+        if unknown:
+            raise DataError(f"{label}: unknown DoF {unknown[0]!r} (allowed: {', '.join(DOFS)})")
+    terms = [t.name for d in dofs for t in TERMS[d]]
+    unknown = [t for t in extra_terms if t not in terms]
+    if unknown:
+        raise DataError(f"--extra-terms: {unknown[0]!r} is no term of {', '.join(dofs)} "
+                        f"(allowed: {', '.join(terms)})")
+
+
+def _check_identified(chosen: dict[str, EquationResult], allow_prior, notes: list[str]) -> None:
+    """The could-not-identify rule (module docstring): an equation nothing of which comes
+    from the data is an error unless its DoF is in allow_prior, then a note."""
+    failed = [d for d, r in chosen.items() if not r.identified]
+    refused = [d for d in failed if d not in allow_prior]
+    if refused:
+        dof = refused[0]
+        why = chosen[dof].notes[0] if chosen[dof].notes else "nothing identified"
+        raise IdentificationError(
+            f"{dof}: could not identify its equation: {why}; "
+            f"to write the prior's equation for it, list it in --allow-prior {','.join(refused)}")
+    notes.extend(f"{d}: not identified, the prior's equation is written (--allow-prior)" for d in failed)
 
 
 def _prior_const(prior: ModelParams, dof: str) -> float:
@@ -300,8 +330,6 @@ def assemble(prior: ModelParams, results: dict[str, EquationResult]) -> ModelPar
     n = len(DOFS)
     M = np.zeros((n, n))
     c = np.zeros(n)
-    from fowt_sim.schema import TERMS
-
     for i, dof in enumerate(DOFS):
         for term in TERMS[dof]:
             kind, _, other = term.source.partition(":")

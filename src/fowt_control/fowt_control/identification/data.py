@@ -8,12 +8,13 @@ wave heading (deg) when the source records it.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.signal import savgol_filter
+
+from fowt_sim.io_tables import check_table, strip_unit
 
 POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
@@ -26,7 +27,6 @@ UNITS = {
 # Rates a source may carry (MCAP twist); otherwise velocities are differentiated.
 RATE_OF = {"surge": "surge_rate", "sway": "sway_rate", "heave": "heave_rate", "roll": "roll_rate",
            "pitch": "pitch_rate", "yaw": "yaw_rate", "rotor_speed": "rotor_acceleration"}
-_UNIT_SUFFIX = re.compile(r"\s*[\[(][^\])]*[\])]\s*$")
 
 
 class DataError(ValueError):
@@ -104,32 +104,18 @@ def parse_window(text: str, label: str = "window") -> tuple[float, float]:
         raise DataError(f"{label} {text!r}: expected START:END in s, e.g. 0:600") from None
 
 
-def _strip_unit(name: str) -> str:
-    return _UNIT_SUFFIX.sub("", name.strip())
-
-
 def from_columns(columns: dict, source: str = "arrays", wave_heading: float | None = None) -> Series:
-    """A Series from a mapping of arrays with a `time` column (s); other names as in UNITS."""
-    cols = {_strip_unit(k): np.asarray(v, dtype=float) for k, v in columns.items()}
-    if "time" not in cols:
-        raise DataError(f"{source}: no time column")
+    """A Series from a mapping of arrays with a `time` column (s); other names as in UNITS;
+    time and the REQUIRED columns refused by io_tables.check_table unless usable."""
+    cols = {strip_unit(k): np.asarray(v, dtype=float) for k, v in columns.items()}
+    check_table(source, cols, REQUIRED)
     t = cols.pop("time")
-    missing = [c for c in REQUIRED if c not in cols]
-    if missing:
-        raise DataError(f"{source}: missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
-                        f"(has: {', '.join(cols)})")
-    if t.ndim != 1 or t.size < 3:
-        raise DataError(f"{source}: time must be a 1-D array of 3 samples or more")
+    if t.size < 3:
+        raise DataError(f"{source}: {t.size} data rows, a run needs 3 or more")
     for name, v in cols.items():
         if v.shape != t.shape:
-            raise DataError(f"{source}: column {name} has {v.shape} samples, time has {t.shape}")
-    for name in REQUIRED:
-        bad = np.flatnonzero(~np.isfinite(cols[name]))
-        if bad.size:
-            raise DataError(f"{source}: column {name} is not finite at t = {t[bad[0]]:g} s")
+            raise DataError(f"{source}: column {name!r} has shape {v.shape}, expected {t.shape} like 'time'")
     steps = np.diff(t)
-    if np.any(steps <= 0):
-        raise DataError(f"{source}: time is not strictly increasing")
     dt = float(np.median(steps))
     if np.max(np.abs(steps - dt)) > 1e-3 * dt:
         # Recordings stamped by a scheduler jitter a little: put them on their median grid.
@@ -142,6 +128,17 @@ def from_columns(columns: dict, source: str = "arrays", wave_heading: float | No
     if heading is None and "wave_heading" in cols:
         heading = float(np.median(cols["wave_heading"]))
     return Series(t, cols, source, heading)
+
+
+def resolve_heading(heading, series: Series, params) -> float:
+    """The wave heading (deg): the given one, else the run's, else the parameter file's; finite or refused."""
+    if heading is None:
+        heading = series.wave_heading if series.wave_heading is not None else \
+            params.operating_point["wave_heading"]
+    if not (np.isfinite(heading) and -360.0 <= heading <= 360.0):
+        raise DataError(f"wave heading {heading} deg (--heading or the run's wave_heading): "
+                        "allowed a finite angle in -360..360 deg")
+    return float(heading)
 
 
 def load_series(source, wave_heading: float | None = None) -> Series:
@@ -166,22 +163,19 @@ def load_series(source, wave_heading: float | None = None) -> Series:
         raise DataError(f"{path}: no such file or directory")
     suffix = path.suffix.lower()
     if suffix == ".out":
-        from fowt_sim.openfast import OpenFastError, read_out
+        from fowt_sim.openfast import read_out
 
         try:
-            out = read_out(path)
-            signals = out.signals()
-        except OpenFastError as exc:
+            return from_columns(read_out(path).signals(), str(path), wave_heading)
+        except ValueError as exc:
             raise DataError(str(exc)) from None
-        return from_columns(signals, str(path), wave_heading)
     if suffix in (".csv", ".npz"):
         from fowt_sim.io_tables import read_table
 
         try:
-            cols = read_table(path)
+            return from_columns(read_table(path, REQUIRED), str(path), wave_heading)
         except ValueError as exc:
             raise DataError(str(exc)) from None
-        return from_columns(cols, str(path), wave_heading)
     if suffix == ".mcap" or path.is_dir():
         try:
             from fowt_sim.mcap_io.reader import read_run
