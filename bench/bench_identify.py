@@ -39,11 +39,13 @@ def main() -> None:
     rows.append(("ARX, 1200 s at 100 Hz, 7 equations (incl. load + fits)", t, "< 2 s"))
     rows.append(("  of which ARX least squares + ZOH inverse", res.timings["arx"], ""))
     if REF is not None:
+        # The reference run's surge drifts and its sway is not linear: ARX identifies neither
+        # (README, "Against a real OpenFAST v5 run"), OE replaces surge.
         t, res = best_of(lambda: identify(REF, (200, 700), (700, 1200), method="arx",
-                                          coupled=False))
+                                          coupled=False, allow_prior=("surge", "sway")))
         rows.append(("ARX on the OpenFAST reference (7 equations)", t, ""))
         t, res = best_of(lambda: identify(REF, (200, 700), (700, 1200), method="oe",
-                                          coupled=False), n=1)
+                                          coupled=False, allow_prior=("sway",)), n=1)
         rows.append(("ARX + OE with wave lag on the reference (7 eq.)", t, ""))
         t, val = best_of(lambda: validate("nrel5mw_itibarge_openfast.yaml", REF, 0.0, warmup=0.0))
         rows.append(("validate: 1200 s coupled model vs OpenFAST (load+sim+fits)", t,

@@ -59,8 +59,9 @@ def check_table(source, columns: dict, required=(), time: str = "time", lines=No
                              f"like {time!r}")
         bad = np.flatnonzero(~np.isfinite(data))
         if bad.size:
+            allowed = "finite, strictly increasing" if name == time else "finite numbers"
             raise TableError(f"{source}: column {name!r}, {where(bad[0])}: {data[bad[0]]:g} is not "
-                             "finite (allowed: finite numbers)")
+                             f"finite (allowed: {allowed})")
     back = np.flatnonzero(np.diff(np.asarray(t, dtype=float)) <= 0)
     if back.size:
         i = back[0] + 1
