@@ -114,7 +114,7 @@ def test_npz_shape_and_garbage(columns, tmp_path, capsys):
 
 def test_openfast_out_non_finite_names_channel_and_line(tmp_path, capsys):
     names = ["Time", "PtfmPitch"]
-    body = ["%g %g" % (0.05 * k, 0.1 * k) for k in range(30)]
+    body = [f"{0.05 * k:g} {0.1 * k:g}" for k in range(30)]
     body[12] = "0.6 NaN"
     path = tmp_path / "nan.out"
     path.write_text("OpenFAST\nfree text\n" + " ".join(names) + "\n(s) (deg)\n" + "\n".join(body) + "\n")
