@@ -19,7 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
+from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.closed_loop import LinearLaw
+
+from .discon import Discon, DisconError, Measurements
 
 PAPER_GAIN = 8 / 5 * 0.7     # Eq. (36)
 
@@ -67,9 +71,13 @@ class PitchPD:
         self._last = None
         self._t_last = None
 
+    def offset(self, rate, pitch):
+        """The feedback term of Eq. (36): blade pitch beyond beta_nom (deg), unlimited."""
+        return -self.kd * rate - self.kp * (pitch - self.pitch_ref)
+
     def update(self, t, y):
         rate, pitch = y
-        beta = self.beta_nom - self.kd * rate - self.kp * (pitch - self.pitch_ref)
+        beta = self.beta_nom + self.offset(rate, pitch)
         beta = self._sat(beta, self._last, None if self._t_last is None else t - self._t_last)
         self._last, self._t_last = beta, t
         return beta, self.tau_nom
@@ -164,12 +172,78 @@ class Scheduled:
         return float(beta), float(tau)
 
 
+class Rosco:
+    """A Bladed-style controller library (default: ROSCO with the NREL-5MW input) as a law,
+    optionally with the pitch PD of Eq. (36) added on its collective pitch (`pd`).
+
+    It reads platform pitch rate and pitch and rotor speed; hub wind comes from `wind(t)`
+    (m/s; default: the operating point's). The library reads what the turbine applied: the
+    previous command after the plant's `limits` (those of the parameter file), which the law
+    applies to its own copy. The nacelle's pitch acceleration is the change of pitch rate
+    over the last control period. `reset()` loads a fresh copy of the library (a controller
+    starts only once per loaded file); building the law initializes one copy on the operating
+    point first, so a library or input it refuses fails here, with the library's message.
+    """
+
+    measured = ("pitch_rate", "pitch", "rotor")
+
+    def __init__(self, period: float, limits: ActuatorLimits | None, settings: dict, library=None,
+                 infile=None, pd: PitchPD | None = None, wind=None):
+        if not period or period <= 0:
+            raise ValueError("law rosco: needs a control period > 0 s")
+        self.period, self.limits, self.pd, self.wind = period, limits, pd, wind
+        self.library, self.infile = library, infile
+        n = settings
+        self._nominal = (n["beta_nom"], n["tau_nom"], n["wind_nom"], n["rotor_nom"])
+        self._gearbox = n["gearbox"]
+        self._discon = None
+        self.reset()
+        self.update(0.0, (0.0, n["pitch_ref"], n["rotor_nom"]))
+        self.reset()
+
+    def reset(self):
+        if self._discon is not None:
+            self._discon.close()
+        self._discon = Discon(self.library, self.infile, self.period)
+        self._applied = self._nominal[:2]
+        self._last_rate = None
+
+    def close(self):
+        if self._discon is not None:
+            self._discon.close()
+            self._discon = None
+
+    def update(self, t, y):
+        rate, pitch, rotor = y
+        if not isinstance(rotor, float):
+            raise DisconError("law rosco: one run at a time (a library holds one controller state)")
+        beta_nom, tau_nom, wind_nom, _ = self._nominal
+        accel = 0.0 if self._last_rate is None else (rate - self._last_rate) / self.period
+        self._last_rate = rate
+        omega = rotor * RPM_TO_RAD_S
+        beta, tau = self._applied
+        m = Measurements(t, omega * self._gearbox, omega, beta * DEG_TO_RAD, tau * KNM_TO_NM,
+                         wind_nom if self.wind is None else float(self.wind(t)), pitch * DEG_TO_RAD,
+                         rate * DEG_TO_RAD, accel * DEG_TO_RAD)
+        pitch_cmd, torque_cmd = self._discon.step(m)
+        beta, tau = pitch_cmd / DEG_TO_RAD, torque_cmd / KNM_TO_NM
+        if self.pd is not None:
+            beta += self.pd.offset(rate, pitch)
+        if self.limits is not None:
+            self._applied = self.limits.apply(beta, tau, *self._applied, self.period)[:2]
+        else:
+            self._applied = (beta, tau)
+        return beta, tau
+
+
 def nominal_settings(params) -> dict:
     """A parameter file's operating point and actuator limits as the laws' keyword values."""
     op, act = params.operating_point, params.actuators
     return {"beta_nom": op["blade_pitch"], "tau_nom": op["generator_torque"], "pitch_ref": op["pitch"],
             "beta_range": act["blade_pitch_range"], "beta_rate": act["blade_pitch_rate"],
-            "torque_range": act["generator_torque_range"], "torque_rate": act["generator_torque_rate"]}
+            "torque_range": act["generator_torque_range"], "torque_rate": act["generator_torque_rate"],
+            "wind_nom": op["wind_speed"], "rotor_nom": op["rotor_speed"],
+            "gearbox": params.gyroscopic["gearbox_ratio"]}
 
 
 def max_gain(actuator_margin: float, desired_range: float) -> float:

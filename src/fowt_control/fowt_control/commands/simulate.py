@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
+from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.params import load_params
 from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.simulate import CSV_COLUMNS, simulate
 
-from ..laws import Nominal, PitchPD, RollLoop, nominal_settings
+from ..laws import Nominal, PitchPD, RollLoop, Rosco, nominal_settings
 from .common import Parser, command, positive, print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -19,8 +22,11 @@ def build_parser() -> Parser:
     p.add_argument("--params", help="parameter file (default: the bundled NREL 5-MW ITI barge)")
     p.add_argument("--duration", type=positive("duration", 0, 1e6), default=600.0, help="[s]")
     p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.01, help="step [s] (default 0.01)")
-    p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque"), default="off",
-                   help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 roll loops")
+    p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd"),
+                   default="off", help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 "
+                   "roll loops; rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
+    p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's libdiscon.so)")
+    p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW DISCON.IN)")
     p.add_argument("--control-period", type=positive("control-period", 0, 10.0),
                    help="controller period [s] (default: every step)")
     p.add_argument("--no-limits", action="store_true", help="do not apply actuator limits")
@@ -30,12 +36,18 @@ def build_parser() -> Parser:
     return p
 
 
-def make_controller(name: str, params, period):
-    """The law behind --controller, with the file's operating point and actuator limits."""
+def make_controller(name: str, params, period, dt, discon=(None, None), wind=None):
+    """The law behind --controller, with the file's operating point and actuator limits;
+    for the rosco laws `discon` = (library, input file), `wind(t)` the hub wind (m/s) and the
+    period at least the step `dt`."""
     n = nominal_settings(params)
+    pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
+                 tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
     if name == "pd":
-        return PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
-                       tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
+        return pd
+    if name in ("rosco", "rosco+pd"):
+        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon,
+                     pd=pd if name == "rosco+pd" else None, wind=wind)
     if name == "roll-pitch":
         return RollLoop("blade_pitch", kp=0.8, beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
                         margin=n["beta_range"], rate=n["beta_rate"], period=period)
@@ -54,9 +66,15 @@ def main(argv):
         raise ValueError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
     scenario = Scenario(config_from_args(args, args.duration), params)
     inputs = scenario.inputs(n_steps, args.dt)
-    controller = make_controller(args.controller, params, args.control_period)
+    wind = np.asarray(inputs.wind_speed, dtype=float)
+    controller = make_controller(args.controller, params, args.control_period, args.dt,
+                                 (args.discon_library, args.discon_infile),
+                                 lambda t: wind[min(int(round(t / args.dt)), len(wind) - 1)])
     start = time.perf_counter()
-    result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)
+    try:
+        result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)
+    finally:
+        getattr(controller, "close", lambda: None)()
     wall = time.perf_counter() - start
     if args.out:
         result.save(args.out)
