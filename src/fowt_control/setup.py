@@ -6,9 +6,13 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    # ROSCO's NREL-5MW controller input and the rotor performance file it names (Apache-2.0).
+    package_data={package_name: ["rosco/DISCON.IN", "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/rosco", ["fowt_control/rosco/DISCON.IN",
+                                              "fowt_control/rosco/Cp_Ct_Cq.NREL5MW.txt"]),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib"],
     zip_safe=False,

@@ -8,7 +8,10 @@ step) gets the cached answer: the law is called once per tick, so runs stay
 deterministic.
 
 Laws (`law`): pd (Eq. 36, PitchPD), roll (RollLoop through `actuator`), off (Nominal),
-chirp (the Fig. 4 excitation, Scenario.commands with `seed`). Time passed to the law is
+chirp (the Fig. 4 excitation, Scenario.commands with `seed`), rosco and rosco+pd (a
+Bladed-style library, `discon_library` with `discon_infile`; laws.Rosco, hub wind the
+parameter file's). A library that fails at a tick (non-finite command, aviFAIL < 0)
+gets no command sent for that tick (counted: `discon failures`). Time passed to the law is
 the stamp in seconds; for wall-clock stamps (realtime plant) it is counted from the
 first stamp seen, so a chirp starts at its beginning.
 """
@@ -22,8 +25,10 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
+from fowt_control.discon import DisconError
+from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Rosco, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
+from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
@@ -33,7 +38,8 @@ NS = convert.NS
 WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time
 
 CONTROLLER_PARAMETERS = {
-    "law": Spec("pd", "pd | roll | off | chirp", choices=("pd", "roll", "off", "chirp")),
+    "law": Spec("pd", "pd | roll | off | chirp | rosco | rosco+pd",
+                choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd")),
     "period": Spec(0.05, "control period [s]; a tick is a plant stamp that is a multiple of it "
                    "(0 = every stamp)", 0.0, 100.0),
     "pitch_kp": Spec(PAPER_GAIN, "pd: deg blade pitch per deg platform pitch", -100.0, 100.0),
@@ -52,7 +58,12 @@ CONTROLLER_PARAMETERS = {
     "roll_rate": Spec(8.0, "roll: actuator rate limit per s", 0.0, 10000.0),
     "seed": Spec(0, "chirp: random seed (the scenario's seed)", 0, 2**31 - 1),
     "duration": Spec(1200.0, "chirp: span of the excitation [s] (the scenario's duration)", 1.0, 1e6),
-    "params_file": Spec(DEFAULT_PARAMS, "chirp: parameter file (its nominal actuators)", read_only=True),
+    "discon_library": Spec("", "rosco: Bladed-style controller library (empty: the rosco wheel's "
+                           "libdiscon.so)", read_only=True),
+    "discon_infile": Spec("", "rosco: the library's input file (empty: the bundled NREL-5MW DISCON.IN)",
+                          read_only=True),
+    "params_file": Spec(DEFAULT_PARAMS, "chirp, rosco: parameter file (its nominal actuators and "
+                        "limits)", read_only=True),
 }
 
 
@@ -72,6 +83,12 @@ def build_law(p: dict):
                         tau_nom=p["tau_nom"], margin=p["roll_margin"], rate=p["roll_rate"], period=period)
     if p["law"] == "off":
         return Nominal(beta_nom=p["beta_nom"], tau_nom=p["tau_nom"], period=period)
+    if p["law"].startswith("rosco"):
+        params = load_params(p["params_file"])
+        pd = PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], pitch_ref=p["pitch_ref"], period=period)
+        return Rosco(period, ActuatorLimits.from_params(params), nominal_settings(params),
+                     p["discon_library"] or None, p["discon_infile"] or None,
+                     pd=pd if p["law"] == "rosco+pd" else None)
     scenario = Scenario(ScenarioConfig(wave="none", excitation="chirp", seed=p["seed"],
                                        duration=p["duration"]), load_params(p["params_file"]))
     return Scheduled(scenario.commands, period=period)
@@ -115,13 +132,15 @@ class ControllerNode(Node):
         self.twist: dict[int, TwistStamped] = {}
         self.answered_stamp = -1
         self.answer = None
-        self.ticks = self.repeats = 0
+        self.ticks = self.repeats = self.discon_failures = 0
         self.origin_ns = None
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
 
     def _configure(self, values: dict) -> None:
-        self.law = build_law(values)
+        law = build_law(values)
+        getattr(getattr(self, "law", None), "close", lambda: None)()
+        self.law = law
         self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
         self.needs_joints = any(n.startswith("rotor") for n in self.law.measured)
         self.period_ns = int(round(values["period"] * NS))
@@ -172,11 +191,18 @@ class ControllerNode(Node):
                 self.origin_ns = stamp if stamp >= WALL_STAMP else 0
             y = convert.outputs_from_messages(pose, twist, self.joints)
             t = (stamp - self.origin_ns) / NS
-            self.answer = self.law.update(t, [y[i] for i in self.rows])
             self.answered_stamp = stamp
             self.ticks += 1
+            try:
+                self.answer = self.law.update(t, [y[i] for i in self.rows])
+            except DisconError as exc:
+                self.answer = None
+                self.discon_failures += 1
+                self.get_logger().warning(str(exc), throttle_duration_sec=5.0)
         else:
             return                                   # older than what we answered: stale
+        if self.answer is None:
+            return                                   # the library failed this tick: nothing to send
         msg = convert.command_msg(*self.answer, convert.stamp_from_ns(stamp))
         if self.mode == "realtime":
             self.pub_cmd.publish(msg)
@@ -185,9 +211,14 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
-                  "repeated_stamps": self.repeats}
+                  "repeated_stamps": self.repeats, "discon failures": self.discon_failures}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))
+
+
+    def destroy_node(self):
+        getattr(self.law, "close", lambda: None)()     # a library's final call
+        super().destroy_node()
 
 
 def main(argv=None) -> int:

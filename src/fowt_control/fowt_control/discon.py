@@ -98,9 +98,12 @@ def _load(library: Path, workdir: str):
         ctypes.CDLL(str(library))
         shutil.copyfile(library, copy)
         handle = ctypes.CDLL(str(copy))
-        entry = handle.DISCON
-    except (OSError, AttributeError) as exc:
+    except OSError as exc:
         raise DisconError(f"discon_library {library}: cannot load it ({str(exc).splitlines()[0]})") from None
+    entry = getattr(handle, "DISCON", None)
+    if entry is None:
+        raise DisconError(f"discon_library {library}: exports no DISCON function (not a Bladed-style "
+                          "controller library)")
     # A Fortran library buffers its console writes (a libgfortran loaded by scipy before us
     # ignores GFORTRAN_UNBUFFERED_PRECONNECTED): flushed inside the redirection of each call.
     flush = getattr(handle, "_gfortran_flush_i4", None)
@@ -145,7 +148,11 @@ class Discon:
             raise DisconError(f"discon_infile {self.infile}: no such file")
         self._dir = tempfile.mkdtemp(prefix="fowt-discon-")
         self._finalizer = weakref.finalize(self, shutil.rmtree, self._dir, True)
-        self._handle, self._entry, self._flush = _load(self.library, self._dir)
+        try:
+            self._handle, self._entry, self._flush = _load(self.library, self._dir)
+        except DisconError:
+            self._finalizer()
+            raise
         self._swap = (ctypes.c_float * SWAP_SIZE)()
         self._fail = ctypes.c_int(0)
         self._infile = str(self.infile.resolve()).encode() + b"\0"

@@ -15,6 +15,7 @@ for batches of runs, on numpy arrays alike.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,9 +181,10 @@ class Rosco:
     (m/s; default: the operating point's). The library reads what the turbine applied: the
     previous command after the plant's `limits` (those of the parameter file), which the law
     applies to its own copy. The nacelle's pitch acceleration is the change of pitch rate
-    over the last control period. `reset()` loads a fresh copy of the library (a controller
-    starts only once per loaded file); building the law initializes one copy on the operating
-    point first, so a library or input it refuses fails here, with the library's message.
+    over the last control period. After `reset()` the next update loads a fresh copy of the
+    library (a controller starts only once per loaded file); building the law initializes one
+    copy on the operating point first, so a library or input it refuses fails there, with the
+    library's message. `close()` makes the library's final call.
     """
 
     measured = ("pitch_rate", "pitch", "rotor")
@@ -194,18 +196,18 @@ class Rosco:
         self.period, self.limits, self.pd, self.wind = period, limits, pd, wind
         self.library, self.infile = library, infile
         n = settings
-        self._nominal = (n["beta_nom"], n["tau_nom"], n["wind_nom"], n["rotor_nom"])
-        self._gearbox = n["gearbox"]
-        self._discon = None
-        self.reset()
-        self.update(0.0, (0.0, n["pitch_ref"], n["rotor_nom"]))
-        self.reset()
+        self._initial = (n["beta_nom"], n["tau_nom"])
+        self._wind_nom, self._gearbox = n["wind_nom"], n["gearbox"]
+        self._discon, self._applied, self._last_rate = None, self._initial, None
+        try:
+            self.update(0.0, (0.0, n["pitch_ref"], n["rotor_nom"]))
+        finally:
+            self.reset()
 
     def reset(self):
-        if self._discon is not None:
-            self._discon.close()
-        self._discon = Discon(self.library, self.infile, self.period)
-        self._applied = self._nominal[:2]
+        """The next update starts a fresh controller (a new copy of the library)."""
+        self.close()
+        self._applied = self._initial
         self._last_rate = None
 
     def close(self):
@@ -217,14 +219,19 @@ class Rosco:
         rate, pitch, rotor = y
         if not isinstance(rotor, float):
             raise DisconError("law rosco: one run at a time (a library holds one controller state)")
-        beta_nom, tau_nom, wind_nom, _ = self._nominal
+        if not all(math.isfinite(v) for v in y):
+            # (a NaN would stay in the library's filters for the rest of the run)
+            raise DisconError(f"law rosco at t={t:g} s: measurement missing or not finite "
+                              f"(pitch rate, pitch, rotor speed = {rate}, {pitch}, {rotor})")
         accel = 0.0 if self._last_rate is None else (rate - self._last_rate) / self.period
         self._last_rate = rate
         omega = rotor * RPM_TO_RAD_S
         beta, tau = self._applied
         m = Measurements(t, omega * self._gearbox, omega, beta * DEG_TO_RAD, tau * KNM_TO_NM,
-                         wind_nom if self.wind is None else float(self.wind(t)), pitch * DEG_TO_RAD,
+                         self._wind_nom if self.wind is None else float(self.wind(t)), pitch * DEG_TO_RAD,
                          rate * DEG_TO_RAD, accel * DEG_TO_RAD)
+        if self._discon is None:
+            self._discon = Discon(self.library, self.infile, self.period)
         pitch_cmd, torque_cmd = self._discon.step(m)
         beta, tau = pitch_cmd / DEG_TO_RAD, torque_cmd / KNM_TO_NM
         if self.pd is not None:

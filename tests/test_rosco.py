@@ -1,0 +1,176 @@
+"""ROSCO (a Bladed-style DISCON library) in the loop: regulation, independent instances, refusals.
+
+The rosco wheel exists for Linux x86_64 and Python >= 3.11 (the Makefile installs it there);
+elsewhere these tests skip and the law refuses in one line (test_refusal_where_no_wheel)."""
+
+import platform
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fowt_control.commands.simulate import main as simulate_main
+from fowt_control.commands.simulate import make_controller
+from fowt_control.discon import DEFAULT_INFILE, DisconError
+from fowt_sim.params import load_params
+from fowt_sim.plant import Plant
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.schema import STATE_NAMES
+from fowt_sim.simulate import simulate
+
+WHEEL_HERE = sys.platform == "linux" and platform.machine() == "x86_64" and sys.version_info >= (3, 11)
+needs_wheel = pytest.mark.skipif(not WHEEL_HERE, reason="the rosco wheel is for Linux x86_64, Python >= 3.11")
+DT = 0.05
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+def turbulent_inputs(params, duration, seed=1):
+    """SSN 6 at 30 deg and IEC class-B turbulence around 14 m/s (the issue's case)."""
+    config = ScenarioConfig(sea_state=6, turbulence="B", wind=14.0, seed=seed, duration=duration)
+    return Scenario(config, params).inputs(int(round(duration / DT)), DT)
+
+
+def run(params, inputs, name, **discon):
+    wind = np.asarray(inputs.wind_speed)
+    law = make_controller(name, params, None, DT, (discon.get("library"), discon.get("infile")),
+                          lambda t: wind[min(int(round(t / DT)), len(wind) - 1)])
+    try:
+        return simulate(params, inputs, controller=law)
+    finally:
+        getattr(law, "close", lambda: None)()
+
+
+def cli(capsys, *args):
+    """`fowt simulate --controller rosco ...` in this process: (exit code, stdout, stderr)."""
+    code = simulate_main(["--duration", "5", "--controller", "rosco", *args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@needs_wheel
+def test_rosco_regulates_rotor_speed_where_fixed_actuators_do_not(params):
+    # With pitch and torque fixed the rotor speed follows the wind through the rotor's own
+    # time constant (I / |dQ/dOmega| = 4.4e7 / 4.6e6 = 10 s), i.e. all of the turbulence below
+    # ~0.016 Hz, where the class-B spectrum holds most of its energy. A pitch PI loop rejects
+    # what lies below its bandwidth (ROSCO's NREL-5MW tuning: about 0.2 rad/s), most of it;
+    # the limits (0..16 deg, 8 deg/s, +/- 15 kN*m) and dips below rated leave part of it.
+    inputs = turbulent_inputs(params, 600.0)
+    open_loop, rosco = run(params, inputs, "off"), run(params, inputs, "rosco")
+    assert np.std(rosco["rotor_speed"]) < 0.6 * np.std(open_loop["rotor_speed"])
+    assert np.max(rosco["rotor_speed"]) < np.max(open_loop["rotor_speed"]) - 2.0     # rpm
+    assert np.ptp(rosco["blade_pitch"]) > 4.0                                          # it acts
+
+
+@needs_wheel
+def test_the_pitch_pd_on_rosco_damps_platform_pitch(params):
+    # ROSCO without floating feedback (Fl_Mode 0) reads only rotor speed: Eq. (36) added on
+    # its collective pitch is what damps the platform.
+    inputs = turbulent_inputs(params, 600.0)
+    rosco, both = run(params, inputs, "rosco"), run(params, inputs, "rosco+pd")
+    assert np.std(both["pitch"]) < 0.95 * np.std(rosco["pitch"])
+
+
+@needs_wheel
+def test_batch_run_equals_the_plant_step_by_step(params):
+    inputs = turbulent_inputs(params, 60.0)
+    batch = run(params, inputs, "rosco")
+    law = make_controller("rosco", params, None, DT, wind=lambda t: inputs.wind_speed[int(round(t / DT))])
+    plant, rows = Plant(params, DT), [STATE_NAMES.index(n) for n in law.measured]
+    law.reset()
+    rotor = []
+    for k in range(inputs.n_steps):
+        y = plant.outputs()
+        rotor.append(y[STATE_NAMES.index("rotor")])
+        cmd = law.update(k * DT, [float(y[i]) for i in rows])
+        plant.step(inputs.wave_elevation[k], inputs.wave_heading, inputs.wind_speed[k], *cmd)
+    law.close()
+    assert np.max(abs(batch["rotor_speed"] - rotor)) < 1e-9
+
+
+@needs_wheel
+def test_two_instances_in_one_process_are_independent(params):
+    # Interleaved calls on different signals give what each gives alone: every instance runs
+    # its own copy of the library (one controller state per loaded file).
+    def signals(scale):
+        k = np.arange(400)
+        return [(0.3 * scale * np.sin(0.05 * k[i]), scale * np.cos(0.03 * k[i]),
+                 12.1 + 1.5 * scale * np.sin(0.02 * k[i])) for i in range(len(k))]
+
+    a_in, b_in = signals(1.0), signals(-0.7)
+    alone = make_controller("rosco", params, None, DT)
+    a_alone = [alone.update(k * DT, y) for k, y in enumerate(a_in)]
+    alone.close()
+    a, b = make_controller("rosco", params, None, DT), make_controller("rosco", params, None, DT)
+    a_mixed, b_mixed = [], []
+    for k, (ya, yb) in enumerate(zip(a_in, b_in)):
+        a_mixed.append(a.update(k * DT, ya))
+        b_mixed.append(b.update(k * DT, yb))
+    a.close(), b.close()
+    assert a_mixed == a_alone
+    assert b_mixed != a_mixed
+    assert len({round(beta, 6) for beta, _ in a_alone}) > 50      # the signals moved it
+
+
+@needs_wheel
+def test_reset_starts_the_controller_again(params):
+    law = make_controller("rosco", params, None, DT)
+    first = [law.update(k * DT, (0.0, 1.0, 12.1 + 0.01 * k)) for k in range(100)]
+    law.reset()
+    again = [law.update(k * DT, (0.0, 1.0, 12.1 + 0.01 * k)) for k in range(100)]
+    law.close()
+    assert first == again
+
+
+@needs_wheel
+def test_a_missing_measurement_is_refused_before_the_library_sees_it(params):
+    law = make_controller("rosco", params, None, DT)
+    with pytest.raises(DisconError, match="rotor speed"):
+        law.update(0.0, (0.0, 0.0, float("nan")))
+    assert np.isfinite(law.update(0.0, (0.0, 0.0, 12.1))).all()
+    law.close()
+
+
+@needs_wheel
+def test_bad_library_and_input_are_refused_in_one_line(tmp_path, capsys):
+    not_a_library = tmp_path / "libnot.so"
+    not_a_library.write_text("hello")
+    bad_infile = tmp_path / "DISCON.IN"
+    text = DEFAULT_INFILE.read_text()
+    assert "\n0                   ! Fl_Mode" in text
+    bad_infile.write_text(text.replace("\n0                   ! Fl_Mode", "\n7                   ! Fl_Mode"))
+    shutil.copy(DEFAULT_INFILE.parent / "Cp_Ct_Cq.NREL5MW.txt", tmp_path)
+    cases = [(["--discon-library", str(not_a_library)], "cannot load it"),
+             (["--discon-library", shutil.which("true") or "/bin/true"], "cannot load it"),
+             (["--discon-library", str(tmp_path / "absent.so")], "no such file"),
+             (["--discon-infile", str(bad_infile)], "the controller refused it (ROSCO:"),
+             (["--discon-infile", str(tmp_path / "absent.IN")], "no such file")]
+    for args, expected in cases:
+        code, out, err = cli(capsys, *args)
+        assert code == 2, (args, err)
+        assert expected in err and len(err.strip().splitlines()) == 1 and out == "", err
+
+
+@needs_wheel
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build a fake library")
+def test_a_non_finite_command_is_refused(tmp_path, capsys):
+    source = tmp_path / "nan.c"
+    source.write_text("#include <math.h>\nvoid DISCON(float *s, int *fail, const char *i, const char *o,"
+                      " char *m) { s[44] = NAN; s[46] = 43000.0f; *fail = 0; }\n")
+    library = tmp_path / "libnan.so"
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(library), str(source)], check=True)
+    code, out, err = cli(capsys, "--discon-library", str(library))
+    assert code == 2
+    assert "non-finite command (blade pitch nan" in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_refusal_where_no_wheel(monkeypatch):
+    monkeypatch.setattr(sys, "platform", "darwin")
+    from fowt_control.discon import default_library
+    with pytest.raises(DisconError, match="Linux x86_64 and Python >= 3.11 only"):
+        default_library()
