@@ -17,10 +17,13 @@ export MPLBACKEND := Agg
 
 venv: $(STAMP)
 
+# rosco: only the wheel's compiled controller (law rosco); its dependencies (WISDEM, 1.4 GB)
+# serve its Python toolbox, which nothing here imports. The wheel is Linux x86_64, Python >= 3.11.
 $(STAMP): requirements.txt requirements-dev.txt src/fowt_msgs_py/setup.py src/fowt_sim/setup.py src/fowt_control/setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements-dev.txt
+	$(PY) -m pip install -q --no-deps 'rosco==2.10.6; python_version >= "3.11" and platform_machine == "x86_64" and sys_platform == "linux"'
 	$(PY) -m pip install -q --no-deps -e src/fowt_msgs_py -e src/fowt_sim -e src/fowt_control
 	touch $@
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import platform
+import sys
 from pathlib import Path
 
 import pytest
@@ -39,3 +41,11 @@ def claim_domain_id(ids):
             fh.close()
         return
     pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1}")
+
+
+# The rosco wheel (law rosco) exists for Linux x86_64 and Python >= 3.11, where the Makefile
+# installs it; there a missing wheel fails the tests instead of skipping them.
+ROSCO_WHEEL_HERE = (sys.platform == "linux" and platform.machine() == "x86_64"
+                    and sys.version_info >= (3, 11))
+needs_rosco_wheel = pytest.mark.skipif(not ROSCO_WHEEL_HERE,
+                                       reason="the rosco wheel is for Linux x86_64, Python >= 3.11")

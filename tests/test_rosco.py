@@ -3,13 +3,13 @@
 The rosco wheel exists for Linux x86_64 and Python >= 3.11 (the Makefile installs it there);
 elsewhere these tests skip and the law refuses in one line (test_refusal_where_no_wheel)."""
 
-import platform
 import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from support import needs_rosco_wheel
 
 from fowt_control.commands.simulate import main as simulate_main
 from fowt_control.commands.simulate import make_controller
@@ -20,8 +20,6 @@ from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 from fowt_sim.simulate import simulate
 
-WHEEL_HERE = sys.platform == "linux" and platform.machine() == "x86_64" and sys.version_info >= (3, 11)
-needs_wheel = pytest.mark.skipif(not WHEEL_HERE, reason="the rosco wheel is for Linux x86_64, Python >= 3.11")
 DT = 0.05
 
 
@@ -53,7 +51,7 @@ def cli(capsys, *args):
     return code, out, err
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_rosco_regulates_rotor_speed_where_fixed_actuators_do_not(params):
     # With pitch and torque fixed the rotor speed follows the wind through the rotor's own
     # time constant (I / |dQ/dOmega| = 4.4e7 / 4.6e6 = 10 s), i.e. all of the turbulence below
@@ -67,7 +65,7 @@ def test_rosco_regulates_rotor_speed_where_fixed_actuators_do_not(params):
     assert np.ptp(rosco["blade_pitch"]) > 4.0                                          # it acts
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_the_pitch_pd_on_rosco_damps_platform_pitch(params):
     # ROSCO without floating feedback (Fl_Mode 0) reads only rotor speed: Eq. (36) added on
     # its collective pitch is what damps the platform.
@@ -76,7 +74,7 @@ def test_the_pitch_pd_on_rosco_damps_platform_pitch(params):
     assert np.std(both["pitch"]) < 0.95 * np.std(rosco["pitch"])
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_batch_run_equals_the_plant_step_by_step(params):
     inputs = turbulent_inputs(params, 60.0)
     batch = run(params, inputs, "rosco")
@@ -93,7 +91,7 @@ def test_batch_run_equals_the_plant_step_by_step(params):
     assert np.max(abs(batch["rotor_speed"] - rotor)) < 1e-9
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_two_instances_in_one_process_are_independent(params):
     # Interleaved calls on different signals give what each gives alone: every instance runs
     # its own copy of the library (one controller state per loaded file).
@@ -117,7 +115,7 @@ def test_two_instances_in_one_process_are_independent(params):
     assert len({round(beta, 6) for beta, _ in a_alone}) > 50      # the signals moved it
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_reset_starts_the_controller_again(params):
     law = make_controller("rosco", params, None, DT)
     first = [law.update(k * DT, (0.0, 1.0, 12.1 + 0.01 * k)) for k in range(100)]
@@ -127,7 +125,7 @@ def test_reset_starts_the_controller_again(params):
     assert first == again
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_a_missing_measurement_is_refused_before_the_library_sees_it(params):
     law = make_controller("rosco", params, None, DT)
     with pytest.raises(DisconError, match="rotor speed"):
@@ -136,7 +134,7 @@ def test_a_missing_measurement_is_refused_before_the_library_sees_it(params):
     law.close()
 
 
-@needs_wheel
+@needs_rosco_wheel
 def test_bad_library_and_input_are_refused_in_one_line(tmp_path, capsys):
     not_a_library = tmp_path / "libnot.so"
     not_a_library.write_text("hello")
@@ -156,7 +154,7 @@ def test_bad_library_and_input_are_refused_in_one_line(tmp_path, capsys):
         assert expected in err and len(err.strip().splitlines()) == 1 and out == "", err
 
 
-@needs_wheel
+@needs_rosco_wheel
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build a fake library")
 def test_a_non_finite_command_is_refused(tmp_path, capsys):
     source = tmp_path / "nan.c"
