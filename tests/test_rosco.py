@@ -14,6 +14,7 @@ from support import needs_rosco_wheel
 from fowt_control.commands.simulate import main as simulate_main
 from fowt_control.commands.simulate import make_controller
 from fowt_control.discon import DEFAULT_INFILE, DisconError
+from fowt_control.laws import hub_wind
 from fowt_sim.params import load_params
 from fowt_sim.plant import Plant
 from fowt_sim.scenario import Scenario, ScenarioConfig
@@ -35,9 +36,8 @@ def turbulent_inputs(params, duration, seed=1):
 
 
 def run(params, inputs, name, **discon):
-    wind = np.asarray(inputs.wind_speed)
     law = make_controller(name, params, None, DT, (discon.get("library"), discon.get("infile")),
-                          lambda t: wind[min(int(round(t / DT)), len(wind) - 1)])
+                          hub_wind(inputs.wind_speed, DT))
     try:
         return simulate(params, inputs, controller=law)
     finally:
@@ -78,7 +78,7 @@ def test_the_pitch_pd_on_rosco_damps_platform_pitch(params):
 def test_batch_run_equals_the_plant_step_by_step(params):
     inputs = turbulent_inputs(params, 60.0)
     batch = run(params, inputs, "rosco")
-    law = make_controller("rosco", params, None, DT, wind=lambda t: inputs.wind_speed[int(round(t / DT))])
+    law = make_controller("rosco", params, None, DT, wind=hub_wind(inputs.wind_speed, DT))
     plant, rows = Plant(params, DT), [STATE_NAMES.index(n) for n in law.measured]
     law.reset()
     rotor = []
@@ -172,3 +172,18 @@ def test_refusal_where_no_wheel(monkeypatch):
     from fowt_control.discon import default_library
     with pytest.raises(DisconError, match="Linux x86_64 and Python >= 3.11 only"):
         default_library()
+
+
+@needs_rosco_wheel
+def test_analyze_controllers_table(capsys):
+    import json
+
+    from fowt_control.commands.analyze import main as analyze_main
+
+    code = analyze_main(["controllers", "--duration", "300", "--seeds", "1,2", "--t-from", "50", "--json"])
+    table = json.loads(capsys.readouterr().out)["controllers"]
+    assert code == 0 and list(table) == ["off", "pd", "rosco", "rosco+pd"]
+    assert table["off"]["blade_pitch_travel"]["mean"] == 0.0
+    assert table["pd"]["pitch_std"]["mean"] < 0.7 * table["off"]["pitch_std"]["mean"]
+    assert table["rosco"]["rotor_speed_std"]["mean"] < 0.7 * table["off"]["rotor_speed_std"]["mean"]
+    assert all(len(table[n]["power_mean"]["runs"]) == 2 for n in table)

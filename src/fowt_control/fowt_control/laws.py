@@ -243,6 +243,12 @@ class Rosco:
         return beta, tau
 
 
+def hub_wind(wind_speed, dt: float):
+    """`wind(t)` for a law from a run's wind series on the step grid (m/s; the last sample on)."""
+    wind = np.asarray(wind_speed, dtype=float)
+    return lambda t: wind[min(int(round(t / dt)), len(wind) - 1)]
+
+
 def nominal_settings(params) -> dict:
     """A parameter file's operating point and actuator limits as the laws' keyword values."""
     op, act = params.operating_point, params.actuators

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from fowt_sim.params import load_params
@@ -260,6 +261,56 @@ def sweep_command(argv):
                          f"blade pitch std {d['beta_std_deg']:.3f} deg, damping {d['pitch_damping']:.3f}")
     lines.append(f"Pareto front: {len(data['pareto'])} designs")
     return emit(args, data, lines)
+
+
+@analysis("controllers")
+def controllers_command(argv):
+    p = base_parser("controllers", "Open loop, the paper's pitch PD, ROSCO and ROSCO + PD on the same "
+                    "waves and turbulent wind, several seeds: platform, rotor, blade pitch and power.")
+    sea_arguments(p)
+    p.add_argument("--wind", type=positive("wind", 0, 50), default=14.0, help="mean wind [m/s] (14)")
+    p.add_argument("--turbulence", choices=("A", "B", "C"), default="B", help="IEC class (B)")
+    p.add_argument("--seeds", type=seed_list, default=(1, 2, 3), help="comma-separated seeds (1,2,3)")
+    p.add_argument("--duration", type=positive("duration", 0, 1e5), default=1200.0, help="[s] (1200)")
+    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.05,
+                   help="step and control period [s] (0.05)")
+    p.add_argument("--t-from", type=float, default=100.0, help="ignore samples before this time [s]")
+    p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's)")
+    p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW)")
+    args = p.parse_args(argv)
+    from fowt_sim.scenario import ScenarioConfig
+
+    from ..analysis.controllers import compare_controllers, markdown
+    from .simulate import make_controller
+
+    params = load_params(args.params)
+    hs, tp, gamma = resolve_sea(args)
+    heading = params.operating_point["wave_heading"] if args.heading is None else args.heading
+    config = ScenarioConfig(hs=hs, tp=tp, gamma=gamma, heading=heading, wind=args.wind,
+                            turbulence=args.turbulence, duration=args.duration)
+
+    def law(name, wind):
+        return make_controller(name, params, args.dt, args.dt, (args.discon_library, args.discon_infile),
+                               wind)
+
+    table = compare_controllers(params, law, config, args.seeds, args.dt, args.t_from)
+    data = {"params": params.source, "sea": {"hs": hs, "tp": tp, "gamma": gamma}, "wind": args.wind,
+            "turbulence": args.turbulence, "seeds": list(args.seeds), "duration_s": args.duration,
+            "dt_s": args.dt, "t_from_s": args.t_from, "controllers": table}
+    lines = [f"Hs {hs:g} m, Tp {tp:g} s, wind {args.wind:g} m/s class {args.turbulence}, "
+             f"{args.duration:g} s from {args.t_from:g} s, seeds {','.join(map(str, args.seeds))} "
+             "(mean ± std over seeds)", *markdown(table)]
+    return emit(args, data, lines)
+
+
+def seed_list(text):
+    try:
+        seeds = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers") from None
+    if not seeds or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: seeds are integers >= 0")
+    return seeds
 
 
 @command("fowt analyze")

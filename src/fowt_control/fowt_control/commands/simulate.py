@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
 from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.params import load_params
 from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.simulate import CSV_COLUMNS, simulate
 
-from ..laws import Nominal, PitchPD, RollLoop, Rosco, nominal_settings
+from ..laws import Nominal, PitchPD, RollLoop, Rosco, hub_wind, nominal_settings
 from .common import Parser, command, positive, print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -66,10 +64,9 @@ def main(argv):
         raise ValueError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
     scenario = Scenario(config_from_args(args, args.duration), params)
     inputs = scenario.inputs(n_steps, args.dt)
-    wind = np.asarray(inputs.wind_speed, dtype=float)
     controller = make_controller(args.controller, params, args.control_period, args.dt,
                                  (args.discon_library, args.discon_infile),
-                                 lambda t: wind[min(int(round(t / args.dt)), len(wind) - 1)])
+                                 hub_wind(inputs.wind_speed, args.dt))
     start = time.perf_counter()
     try:
         result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)

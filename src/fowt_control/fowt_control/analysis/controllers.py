@@ -1,0 +1,78 @@
+"""Controllers side by side on the same disturbances (issue 13): open loop, the paper's pitch PD,
+ROSCO and ROSCO + PD, on several seeds of one sea state and turbulent wind.
+
+Per run (after `t_from`): platform pitch and roll std (deg), rotor speed std and max (rpm),
+blade pitch travel (sum of |changes|, deg) and largest rate (deg/s), generator power mean and
+std (MW, torque times generator speed on the high-speed shaft, no losses). The table gives the
+mean over the seeds and the spread (std over seeds) of each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from fowt_msgs_py.units import RPM_TO_RAD_S
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import simulate
+
+from ..laws import hub_wind
+
+CONTROLLERS = ("off", "pd", "rosco", "rosco+pd")
+METRICS = {  # name -> (unit, label)
+    "pitch_std": ("deg", "platform pitch std"),
+    "roll_std": ("deg", "platform roll std"),
+    "rotor_speed_std": ("rpm", "rotor speed std"),
+    "rotor_speed_max": ("rpm", "rotor speed max"),
+    "blade_pitch_travel": ("deg", "blade pitch travel"),
+    "blade_pitch_rate_max": ("deg/s", "blade pitch rate max"),
+    "power_mean": ("MW", "generator power mean"),
+    "power_std": ("MW", "generator power std"),
+}
+
+
+def run_metrics(result, t_from: float, gearbox: float) -> dict[str, float]:
+    keep = result.time >= t_from
+    dt = result.time[1] - result.time[0]
+    beta = result["blade_pitch"][keep]
+    power = result["generator_torque"][keep] * result["rotor_speed"][keep] * RPM_TO_RAD_S * gearbox / 1e3
+    return {"pitch_std": float(np.std(result["pitch"][keep])),
+            "roll_std": float(np.std(result["roll"][keep])),
+            "rotor_speed_std": float(np.std(result["rotor_speed"][keep])),
+            "rotor_speed_max": float(np.max(result["rotor_speed"][keep])),
+            "blade_pitch_travel": float(np.sum(np.abs(np.diff(beta)))),
+            "blade_pitch_rate_max": float(np.max(np.abs(np.diff(beta))) / dt),
+            "power_mean": float(np.mean(power)), "power_std": float(np.std(power))}
+
+
+def compare_controllers(params, make_law, config: ScenarioConfig, seeds, dt: float,
+                        t_from: float = 0.0, controllers=CONTROLLERS) -> dict:
+    """{controller: {metric: {"mean", "spread", "runs": [per seed]}}}. `make_law(name, wind)`
+    gives the law of a controller name (None: open loop); `wind` is the run's hub wind (t -> m/s)."""
+    gearbox = params.gyroscopic["gearbox_ratio"]
+    runs = {name: [] for name in controllers}
+    n_steps = int(round(config.duration / dt))
+    for seed in seeds:
+        inputs = Scenario(replace(config, seed=seed), params).inputs(n_steps, dt)
+        for name in controllers:
+            law = make_law(name, hub_wind(inputs.wind_speed, dt))
+            try:
+                result = simulate(params, inputs, controller=law)
+            finally:
+                getattr(law, "close", lambda: None)()
+            runs[name].append(run_metrics(result, t_from, gearbox))
+    return {name: {m: {"mean": float(np.mean([r[m] for r in rows])),
+                       "spread": float(np.std([r[m] for r in rows])),
+                       "runs": [r[m] for r in rows]} for m in METRICS}
+            for name, rows in runs.items()}
+
+
+def markdown(table: dict) -> list[str]:
+    """The table as markdown lines: a row per metric, a column per controller (mean +/- spread)."""
+    names = list(table)
+    lines = ["| metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    for metric, (unit, label) in METRICS.items():
+        cells = [f"{table[n][metric]['mean']:.3g} ± {table[n][metric]['spread']:.2g}" for n in names]
+        lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+    return lines
