@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import functools
 import math
-import statistics
 import sys
-import time
+
+from bench_core import median_time
 
 from fowt_control.commands.simulate import make_controller
 from fowt_control.discon import Discon, DisconError, Measurements
@@ -24,15 +24,6 @@ from fowt_sim.simulate import simulate
 DURATION = 1200.0
 
 
-def median(func, repeat=3):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
 def discon_call_us(n=20_000) -> float:
     d = Discon(None, None, 0.01)
     omega = 12.1 * 2 * math.pi / 60
@@ -44,7 +35,7 @@ def discon_call_us(n=20_000) -> float:
             m.time = k * 0.01
             d.step(m)
 
-    cost = median(calls) / n * 1e6
+    cost = median_time(calls, repeat=3) / n * 1e6
     d.close()
     return cost
 
@@ -75,8 +66,8 @@ def main() -> int:
         inputs = Scenario(config, params).inputs(int(round(DURATION / dt)), dt)
         for name in ("rosco", "rosco+pd"):
             law = make_controller(name, params, period, dt, wind=hub_wind(inputs.wind_speed, dt))
-            step = median(functools.partial(per_step, params, inputs, law))
-            batch = median(functools.partial(simulate, params, inputs, controller=law))
+            step = median_time(functools.partial(per_step, params, inputs, law), repeat=3)
+            batch = median_time(functools.partial(simulate, params, inputs, controller=law), repeat=3)
             law.close()
             print(f"| {dt:g} | {period:g} | {name} | {DURATION / step:.0f} | {DURATION / batch:.0f} |")
     return 0
