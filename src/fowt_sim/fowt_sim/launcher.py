@@ -71,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
     p.add_argument("--duration", type=float, required=True, metavar="S",
                    help="simulated time [s]; the run ends when the plant has done it")
-    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd", "none"), default=None,
+    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd", "none"),
+                   default=None,
                    help="control law (default pd; chirp with --excitation chirp); none: start no "
                         "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")
     p.add_argument("--control-period", type=float, default=0.05, metavar="S",
