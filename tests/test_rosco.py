@@ -147,7 +147,8 @@ def test_bad_library_and_input_are_refused_in_one_line(tmp_path, capsys):
              (["--discon-library", shutil.which("true") or "/bin/true"], "cannot load it"),
              (["--discon-library", str(tmp_path / "absent.so")], "no such file"),
              (["--discon-infile", str(bad_infile)], "the controller refused it (ROSCO:"),
-             (["--discon-infile", str(tmp_path / "absent.IN")], "no such file")]
+             (["--discon-infile", str(tmp_path / "absent.IN")], "no such file"),
+             (["--control-period", "0.05", "--dt", "0.03"], "not a multiple of --dt")]
     for args, expected in cases:
         code, out, err = cli(capsys, *args)
         assert code == 2, (args, err)

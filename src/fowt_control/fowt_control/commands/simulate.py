@@ -6,6 +6,7 @@ import time
 
 from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.params import load_params
+from fowt_sim.realtime import not_a_multiple
 from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.simulate import CSV_COLUMNS, simulate
 
@@ -44,6 +45,10 @@ def make_controller(name: str, params, period, dt, discon=(None, None), wind=Non
     if name == "pd":
         return pd
     if name in ("rosco", "rosco+pd"):
+        # (the library is told its communication interval: it must be the one it gets)
+        reason = period and not_a_multiple("--control-period", period, dt, "--dt")
+        if reason:
+            raise ValueError(reason)
         return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon,
                      pd=pd if name == "rosco+pd" else None, wind=wind)
     if name == "roll-pitch":
