@@ -6,10 +6,14 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["templates/*.j2"]},
+    # The report template; ROSCO's NREL-5MW controller input and the rotor performance file it
+    # names (Apache-2.0).
+    package_data={package_name: ["templates/*.j2", "rosco/DISCON.IN", "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/rosco", ["fowt_control/rosco/DISCON.IN",
+                                              "fowt_control/rosco/Cp_Ct_Cq.NREL5MW.txt"]),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2"],
     zip_safe=False,
