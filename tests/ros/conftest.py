@@ -264,8 +264,8 @@ class Probe:
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self._on_diag, 100)
         self.commands: list = []                   # (stamp ns, message) of /fowt/cmd/actuators
         self.node.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command, deep)
-        self.cmd_pub = self.node.create_publisher(JointState, topics.ACTUATOR_CMD.name,
-                                                  topics.qos_profile(topics.ACTUATOR_CMD))
+        # Made by the first send_command: a live command publisher keeps a lockstep plant waiting.
+        self.cmd_pub = None
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._running = True
@@ -321,6 +321,10 @@ class Probe:
     def send_command(self, names, position, effort, stamp_ns: int | None = None):
         from sensor_msgs.msg import JointState
 
+        if self.cmd_pub is None:
+            self.cmd_pub = self.node.create_publisher(JointState, self.topics.ACTUATOR_CMD.name,
+                                                      self.topics.qos_profile(self.topics.ACTUATOR_CMD))
+            self.wait_for(lambda: self.cmd_pub.get_subscription_count() > 0, timeout=10)
         msg = JointState(name=list(names), position=list(position), effort=list(effort))
         msg.header.stamp = self.convert.stamp_from_ns(time_ns() if stamp_ns is None else stamp_ns)
         self.cmd_pub.publish(msg)

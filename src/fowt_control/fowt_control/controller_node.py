@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
-from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from fowt_sim.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
@@ -103,6 +103,7 @@ class ControllerNode(Node):
                                              deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
+        self.outbox = Outbox(self.get_logger(), stop)
         self.create_subscription(PoseStamped, topics.PLATFORM_POSE.name, self._on_pose,
                                  qos(topics.PLATFORM_POSE))
         self.create_subscription(TwistStamped, topics.PLATFORM_TWIST.name, self._on_twist,
@@ -181,13 +182,22 @@ class ControllerNode(Node):
         if self.mode == "realtime":
             self.pub_cmd.publish(msg)
         else:
-            publish_waiting(self.pub_cmd, msg, self.get_logger())
+            self.outbox.publish(self.pub_cmd, msg)
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
-                  "repeated_stamps": self.repeats}
+                  "repeated_stamps": self.repeats,
+                  f"dropped {topics.ACTUATOR_CMD.name}": self.outbox.dropped.get(topics.ACTUATOR_CMD.name, 0)}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))
+
+    def finish(self) -> int:
+        """Before exit: every matched reader acknowledged the commands; 1 if some were dropped."""
+        self.outbox.drain((self.pub_cmd,))
+        lost = self.outbox.report()
+        if lost:
+            self.get_logger().error(f"stopped after {self.ticks} ticks; {lost}")
+        return 1 if self.outbox.dropped else 0
 
 
 def main(argv=None) -> int:

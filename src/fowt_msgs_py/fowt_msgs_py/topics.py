@@ -14,6 +14,10 @@ from dataclasses import dataclass
 NAMESPACE = "/fowt"
 FRAME_WORLD = "world"          # inertial frame at the undisplaced platform reference point
 FRAME_PLATFORM = "platform"
+# s: the liveliness lease the senders of a lockstep plant's inputs offer. A lockstep plant
+# waits for a command or a disturbance sample as long as its sender is alive; a SIGKILLed
+# sender is noticed after this lease (its participant's lease, 20 s in Fast DDS, is too long).
+LIVELINESS_LEASE = 1.0
 
 
 @dataclass(frozen=True)
@@ -26,6 +30,7 @@ class Topic:
     reliable: bool = True
     depth: int = 100
     transient_local: bool = False
+    lease: float = 0.0        # liveliness lease [s] a publisher offers (0: infinite)
 
 
 PLATFORM_POSE = Topic(
@@ -49,17 +54,17 @@ WAVE = Topic(
     f"{NAMESPACE}/wave", "geometry_msgs/msg/Vector3Stamped",
     "vector.x = wave elevation at the platform reference point [m]; vector.y = its rate [m/s]; "
     "vector.z = wave propagation heading from +x toward +y [rad]",
-    "disturbance step (100 Hz)", "disturbance")
+    "disturbance step (100 Hz)", "disturbance", lease=LIVELINESS_LEASE)
 WIND = Topic(
     f"{NAMESPACE}/wind", "geometry_msgs/msg/Vector3Stamped",
     "vector.x = hub-height wind speed along +x [m/s]; vector.y, vector.z = 0",
-    "disturbance step (100 Hz)", "disturbance")
+    "disturbance step (100 Hz)", "disturbance", lease=LIVELINESS_LEASE)
 ACTUATOR_CMD = Topic(
     f"{NAMESPACE}/cmd/actuators", "sensor_msgs/msg/JointState",
     "name = [blade_pitch, generator]; position[0] = collective blade pitch command [rad]; "
     "effort[1] = generator torque command [N*m, high-speed shaft]; header.stamp = the plant "
     "step the command is for",
-    "control period (20-100 Hz)", "controller")
+    "control period (20-100 Hz)", "controller", lease=LIVELINESS_LEASE)
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", "clock = simulated time [s]",
               "plant step in fast and lockstep modes", "plant", depth=10)
 DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
@@ -74,14 +79,20 @@ DISTURBANCE_TOPICS = (WAVE.name, WIND.name)
 
 
 def qos_profile(topic: Topic):
-    """The rclpy QoSProfile of a topic (imports rclpy only when called)."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    """The rclpy QoSProfile of a topic (imports rclpy only when called). A reader with this
+    profile requests the topic's lease, so it matches only publishers offering one as short."""
+    from rclpy.duration import Duration
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(
+    profile = QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=topic.depth,
         reliability=ReliabilityPolicy.RELIABLE if topic.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if topic.transient_local
         else DurabilityPolicy.VOLATILE)
+    if topic.lease:
+        profile.liveliness = LivelinessPolicy.AUTOMATIC
+        profile.liveliness_lease_duration = Duration(seconds=topic.lease)
+    return profile
 
 
 def markdown_table() -> str:
@@ -90,6 +101,7 @@ def markdown_table() -> str:
             "|---|---|---|---|---|---|"]
     for t in ALL_TOPICS:
         qos = f"{'reliable' if t.reliable else 'best effort'}, keep last {t.depth}, " + (
-            "transient local" if t.transient_local else "volatile")
+            "transient local" if t.transient_local else "volatile") + (
+            f", liveliness lease {t.lease:g} s" if t.lease else "")
         rows.append(f"| `{t.name}` | `{t.type}` | {t.fields} | {t.rate} | {qos} | {t.publisher} |")
     return "\n".join(rows)

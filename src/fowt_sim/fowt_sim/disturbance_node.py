@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
-from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from .params import DEFAULT_PARAMS, load_params
 from .realtime import DeadlineScheduler
 from .scenario import Scenario, ScenarioConfig, parse_steps
@@ -81,6 +81,8 @@ class DisturbanceNode(Node):
                                               deep_qos(topics.WAVE, self.mode))
         self.pub_wind = self.create_publisher(Vector3Stamped, topics.WIND.name,
                                               deep_qos(topics.WIND, self.mode))
+        self.outbox = Outbox(self.get_logger(), stop)
+        self.published = 0
         self.next_k = 0          # first sample not yet published
         self.clock_ns = -1       # last /clock seen
         if self.mode != "realtime":
@@ -99,8 +101,9 @@ class DisturbanceNode(Node):
         t = k * self.dt                       # the batch grid's time, exactly
         elevation, rate, heading = self.scenario.wave(t)
         stamp = convert.stamp_from_ns(stamp_ns)
-        publish_waiting(self.pub_wave, convert.wave_msg(elevation, rate, heading, stamp), self.get_logger())
-        publish_waiting(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp), self.get_logger())
+        self.outbox.publish(self.pub_wave, convert.wave_msg(elevation, rate, heading, stamp))
+        self.outbox.publish(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp))
+        self.published += 1
 
     def _on_clock(self, msg: Clock) -> None:
         clock_ns = convert.ns_from_stamp(msg.clock)
@@ -125,6 +128,18 @@ class DisturbanceNode(Node):
                 break
             self.publish_sample(k, t0_ns + k * self.dt_ns)
         return 0
+
+    def finish(self) -> int:
+        """Before exit: every matched reader acknowledged everything; the closing line.
+        1 if samples were dropped (a recorder lacks them; a reader that left with samples
+        pending is reported only: when the plant stops first, that is the end of the run)."""
+        self.outbox.drain((self.pub_wave, self.pub_wind))
+        lost = self.outbox.report()
+        if lost:
+            self.get_logger().error(f"stopped after {self.published} samples; {lost}")
+        else:
+            self.get_logger().info(f"stopped after {self.published} samples")
+        return 1 if self.outbox.dropped else 0
 
 
 def main(argv=None) -> int:

@@ -18,6 +18,7 @@ import time
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy
@@ -45,25 +46,74 @@ def deep_qos(topic, mode: str):
     return profile
 
 
-def publish_waiting(pub, msg, logger=None, patience_s: float = 30.0) -> bool:
-    """Publish on a KEEP_ALL writer. When a reliable reader has left the history full for
-    Fast DDS's blocking time (100 ms; a recorder writing a chunk, a busy core), publish
-    fails: that is backpressure, so wait and try again. After `patience_s` (a reader that
-    died without leaving) the sample is dropped with an error, and the run goes on."""
-    deadline = None
+def publish_waiting(pub, msg, give_up=None) -> bool:
+    """Publish on a KEEP_ALL writer without losing the sample while a reliable reader is
+    matched. When a reader has left the history full for Fast DDS's blocking time (100 ms; a
+    recorder writing a chunk, a busy core), publish fails: that is backpressure, so wait and
+    try again, however long (the run slows). False (not published) only when no reader is
+    matched any more or `give_up()` says so (a second stop signal)."""
     while True:
         try:
             pub.publish(msg)
             return True
         except RCLError:
-            now = time.monotonic()
-            deadline = deadline or now + patience_s
-            if now > deadline:
-                if logger:
-                    logger.error(f"{pub.topic_name}: a reliable reader acknowledged nothing for "
-                                 f"{patience_s:g} s; sample dropped", throttle_duration_sec=5.0)
+            if pub.get_subscription_count() == 0 or (give_up is not None and give_up()):
                 return False
             time.sleep(0.002)
+
+
+class Outbox:
+    """What a node's writers could not deliver, per topic: samples dropped by `publish`
+    (publish_waiting gave up) and readers that left with samples unacknowledged (`drain`,
+    the end of a run). Nodes report it on /diagnostics (`dropped <topic>`) and in their
+    closing line."""
+
+    def __init__(self, logger, stop=None):
+        self.logger, self.stop = logger, stop
+        self.dropped: dict[str, int] = {}
+        self.unacknowledged: dict[str, int] = {}
+
+    def _forced(self) -> bool:
+        return self.stop is not None and self.stop.forced
+
+    def publish(self, pub, msg) -> bool:
+        if publish_waiting(pub, msg, self._forced):
+            return True
+        topic = pub.topic_name
+        self.dropped[topic] = self.dropped.get(topic, 0) + 1
+        why = "stopped by force" if self._forced() else "no reader matched any more"
+        self.logger.error(f"{topic}: sample dropped ({why}); {self.dropped[topic]} dropped so far",
+                          throttle_duration_sec=5.0)
+        return False
+
+    def drain(self, pubs, step_s: float = 0.1) -> None:
+        """Wait until every matched reliable reader of `pubs` acknowledged everything, as long
+        as readers stay matched (a second stop signal ends it); count a reader that left while
+        samples were pending, and every reader still pending when forced."""
+        for pub in pubs:
+            readers, pending = pub.get_subscription_count(), False
+            while readers:
+                acked = pub.wait_for_all_acked(Duration(seconds=step_s))
+                now = pub.get_subscription_count()
+                left = readers - now if pending or not acked else 0
+                if not acked and self._forced():
+                    left = readers
+                if left > 0:
+                    self.unacknowledged[pub.topic_name] = self.unacknowledged.get(pub.topic_name, 0) + left
+                if acked or self._forced():
+                    break
+                readers, pending = now, True
+
+    @property
+    def lost(self) -> bool:
+        return bool(self.dropped or self.unacknowledged)
+
+    def report(self) -> str:
+        """'lost: ...' naming every topic with a loss, or ''."""
+        parts = [f"{n} dropped on {topic}" for topic, n in sorted(self.dropped.items())]
+        parts += [f"{n} reader{'s' if n > 1 else ''} of {topic} left with samples unacknowledged"
+                  for topic, n in sorted(self.unacknowledged.items())]
+        return "lost: " + ", ".join(parts) if parts else ""
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -130,12 +180,22 @@ def refuse(specs: dict[str, Spec], params, extra=None) -> SetParametersResult:
 
 
 class StopFlag:
-    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed)."""
+    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed). A second
+    signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting for readers."""
 
     def __init__(self):
         self.event = threading.Event()
+        self.signals = 0
         for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: self.event.set())
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, *_):
+        self.signals += 1
+        self.event.set()
+
+    @property
+    def forced(self) -> bool:
+        return self.signals >= 2
 
     def __bool__(self):
         return self.event.is_set()
@@ -173,7 +233,8 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
     At most one node drives (`drives`: its run() is its own loop, the plant or a realtime
     disturbance); the others only answer messages. A driver that waits for its messages
     step by step (`spins_itself`) spins the shared executor from its loop, so the other
-    nodes' callbacks run in its thread; otherwise an executor thread takes the messages."""
+    nodes' callbacks run in its thread; otherwise an executor thread takes the messages.
+    The exit status is the highest of the driver's run() and every node's finish()."""
     rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
     built = []
@@ -199,7 +260,9 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
             driver.executor_here = executor
         spinner = spin_in_thread(executor, stop) if driver is not None and not own else None
         try:
-            return driver.run() if driver is not None else spin_until_stopped(executor, stop)
+            code = driver.run() if driver is not None else spin_until_stopped(executor, stop)
+            # A node's `finish` (drain its writers, its closing line) may fail the run.
+            return max([code] + [node.finish() for node in built if hasattr(node, "finish")])
         finally:
             # Also on an exception: stop the executor thread before the nodes are destroyed, or
             # the process hangs instead of exiting non-zero.

@@ -14,16 +14,24 @@ Modes (parameter `mode`, fixed at start):
   simulated time from 0; the newest command is used, the disturbance stamped t_k if
   the disturbance node delivers it in time.
 - lockstep: deterministic. Step k waits for the wave and wind stamped t_k and, when
-  k*dt is a multiple of `control_period`, for the command stamped t_k. While it waits
-  it republishes /clock (and at ticks the outputs) every 0.2 s wall: the disturbance
-  node treats a repeated /clock as "resend from here", the controller answers a
-  repeated stamp with its cached command, so a discovery race or a restarted
-  controller cannot stall the run.
+  k*dt is a multiple of `control_period`, for the command stamped t_k, however long,
+  as long as their sender is present: a matched publisher whose liveliness (lease
+  topics.LIVELINESS_LEASE) is not lost. While it waits it republishes /clock (and at
+  ticks the outputs) every 0.2 s wall: the disturbance node treats a repeated /clock
+  as "resend from here", the controller answers a repeated stamp with its cached
+  command, so a discovery race or a restarted controller cannot stall the run.
 
 Safety: commands that are malformed or non-finite are rejected (counted, logged,
-last good one kept); after `command_timeout` without a good command the plant falls
-back to the operating point (beta_nom, tau0) and says so; the core's actuator range
-and rate limits apply and are counted. Everything is reported on /diagnostics.
+last good one kept). The watchdog falls back to the operating point (beta_nom, tau0)
+and says so: in realtime and fast mode after `command_timeout` without a good command;
+in lockstep only after the sender has been absent for `command_timeout` (the
+disturbance likewise: the last sample is held). A lockstep step on a fallback is not
+the deterministic trajectory: such steps are counted (`fallback steps`), named in the
+closing line, and the node exits 1 unless `allow_fallback`. Faster than real time the
+writers never drop a sample while a reader is matched (node_runtime.Outbox); what is
+lost anyway is counted (`dropped <topic>`), and with `wait_for_recorder` set the node
+exits 1. The core's actuator range and rate limits apply and are counted. Everything
+is reported on /diagnostics.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -44,12 +53,13 @@ from sensor_msgs.msg import JointState
 from fowt_msgs_py import convert, topics, units
 
 from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
-from .node_runtime import MODES, Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from .params import DEFAULT_PARAMS, load_params
 from .plant import Plant
 from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
 
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
+STARTUP_ABSENCE = 30.0     # s wall a lockstep sender may be absent before its first message (start-up)
 NS = convert.NS
 # ----------------------------------------------------------------------------- bookkeeping
 class CommandSupervisor:
@@ -106,11 +116,13 @@ class CommandSupervisor:
         return value
 
     def trip(self) -> str | None:
+        """Lockstep: the sender has been absent for `timeout`."""
         if self.state != "fallback":
             self.state = "fallback"
             self.fallbacks += 1
-            return (f"no command within {self.timeout:g} s: falling back to the operating point "
-                    f"(blade pitch {self.fallback[0]:g} deg, torque {self.fallback[1]:g} kN*m)")
+            return (f"no controller for {self.timeout:g} s (no live publisher of the command): "
+                    f"falling back to the operating point (blade pitch {self.fallback[0]:g} deg, "
+                    f"torque {self.fallback[1]:g} kN*m)")
         return None
 
 
@@ -136,6 +148,32 @@ class StampBuffer:
                 del self.by_stamp[key]
 
 
+class Presence:
+    """Whether the sender of a lockstep input is there, a matched publisher whose liveliness
+    is not lost, and for how long it has not been: the watchdog acts on absence, never on
+    slowness. Times are wall seconds: absence is a fact of the graph, not of the trajectory."""
+
+    def __init__(self):
+        self.alive: int | None = None     # live publishers, from the liveliness events
+        self.absent_since: float | None = None
+
+    def on_liveliness(self, info) -> None:
+        self.alive = info.alive_count
+
+    def heard(self) -> None:
+        """A message from the sender: it is there (an absence seen earlier has ended)."""
+        self.absent_since = None
+
+    def absence(self, matched: int, now: float) -> float:
+        """Seconds the sender has been absent (0 while it is present), as last observed."""
+        if matched > 0 and (self.alive is None or self.alive > 0):
+            self.absent_since = None
+            return 0.0
+        if self.absent_since is None:
+            self.absent_since = now
+        return now - self.absent_since
+
+
 # ----------------------------------------------------------------------------- the node
 PLANT_PARAMETERS = {
     "params_file": Spec(DEFAULT_PARAMS, "model parameter file: a path or a bundled name",
@@ -154,8 +192,11 @@ PLANT_PARAMETERS = {
     "disturbance_period": Spec(0.0, "period of the wave and wind samples [s], a multiple of dt "
                                "(the disturbance node's dt; 0 = every step); each sample is held "
                                "until the next", 0.0, 100.0, read_only=True),
-    "command_timeout": Spec(0.5, "watchdog [s]: wall seconds in realtime and for a lockstep wait, "
-                            "simulated seconds in fast mode", 0.001, 3600.0),
+    "command_timeout": Spec(0.5, "watchdog [s]: wall seconds without a command in realtime, "
+                            "simulated seconds in fast mode; in lockstep, wall seconds the command "
+                            "or disturbance sender has been absent", 0.001, 3600.0),
+    "allow_fallback": Spec(False, "lockstep: exit 0 even when steps ran on a fallback (the run is "
+                           "then not deterministic)"),
     "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file"),
     "diagnostics_period": Spec(1.0, "period of /diagnostics [wall s]", 0.01, 3600.0),
     "wait_for_subscribers": Spec(0, "fast/lockstep: wait (up to 30 s) until the pose topic has this "
@@ -214,7 +255,9 @@ class PlantNode(Node):
         self.azimuth = 0.0
         self.wall_start = None
         self._held = self.commands.fallback
-        self._fallback_stamp = -1
+        self.allow_fallback = p["allow_fallback"]
+        self.fallback_steps = 0                  # steps on a fallback command or disturbance
+        self._command_fallback = self._disturbance_fallback = False
         self._wave_pub_seen, self._wave_pub_checked = False, -math.inf
         self.add_on_set_parameters_callback(self._on_set)
 
@@ -229,13 +272,11 @@ class PlantNode(Node):
                           if self.mode != "realtime" else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
-        self.create_subscription(Vector3Stamped, topics.WAVE.name, self._on_wave, qos(topics.WAVE))
-        self.create_subscription(Vector3Stamped, topics.WIND.name, self._on_wind, qos(topics.WIND))
-        self.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command,
-                                 qos(topics.ACTUATOR_CMD))
-        logger = self.get_logger()
-        self._send = ((lambda pub, msg: publish_waiting(pub, msg, logger)) if self.mode != "realtime"
-                      else (lambda pub, msg: pub.publish(msg)))
+        self.inputs = {t.name: self._input(t, msg_type, callback) for t, msg_type, callback in (
+            (topics.WAVE, Vector3Stamped, self._on_wave), (topics.WIND, Vector3Stamped, self._on_wind),
+            (topics.ACTUATOR_CMD, JointState, self._on_command))}
+        self.outbox = Outbox(self.get_logger(), stop)
+        self._send = self.outbox.publish if self.mode != "realtime" else (lambda pub, msg: pub.publish(msg))
         self._clock_msg = Clock()
         self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self.get_logger().info(
@@ -244,6 +285,31 @@ class PlantNode(Node):
 
     def _output_qos(self, topic):
         return deep_qos(topic, self.mode)
+
+    def _input(self, topic, msg_type, callback):
+        """(subscription, Presence) of an input. Lockstep requests the senders' liveliness lease
+        and follows their liveliness; the other modes accept any publisher (a replayer)."""
+        presence = Presence()
+        profile = topics.qos_profile(topic)
+        events = None
+        if self.mode == "lockstep":
+            def incompatible(info, name=topic.name):
+                self.get_logger().error(
+                    f"{name}: a publisher's QoS does not match (lockstep needs reliable and a "
+                    f"liveliness lease <= {topic.lease:g} s, as fowt_msgs_py.topics gives): ignored",
+                    throttle_duration_sec=10.0)
+            events = SubscriptionEventCallbacks(liveliness=presence.on_liveliness,
+                                                incompatible_qos=incompatible)
+        else:
+            profile.liveliness_lease_duration = Duration()    # default: infinite, any publisher
+        sub = self.create_subscription(msg_type, topic.name, callback, profile, event_callbacks=events)
+        return sub, presence
+
+    def _absence(self, *names: str) -> float:
+        """Lockstep: wall seconds the longest-absent sender of these inputs has been absent."""
+        now = time.monotonic()
+        return max(presence.absence(sub.get_publisher_count(), now)
+                   for sub, presence in (self.inputs[n] for n in names))
 
     # -- parameters
     @staticmethod
@@ -297,11 +363,13 @@ class PlantNode(Node):
     def _on_wave(self, msg):
         with self.lock:
             self.wave.put(convert.ns_from_stamp(msg.header.stamp), convert.wave_from_msg(msg))
+            self.inputs[topics.WAVE.name][1].heard()
             self.got_disturbance.notify()
 
     def _on_wind(self, msg):
         with self.lock:
             self.wind.put(convert.ns_from_stamp(msg.header.stamp), convert.wind_from_msg(msg))
+            self.inputs[topics.WIND.name][1].heard()
             self.got_disturbance.notify()
 
     def _on_command(self, msg):
@@ -315,6 +383,7 @@ class PlantNode(Node):
             if sent is not None:
                 self.round_trip.add((time.perf_counter() - sent) * 1e3)
             self.commands.offer(stamp, value, self._now_for_watchdog(stamp), reason)
+            self.inputs[topics.ACTUATOR_CMD.name][1].heard()
             self.got_command.notify()
         if value is None:
             self.get_logger().warning(f"rejected {reason}; keeping the last good command "
@@ -373,6 +442,8 @@ class PlantNode(Node):
                 self._held_disturbance = self._disturbance(k, stamp_ns)
             wave, wind = self._held_disturbance
             flags = self.plant.step(wave[0], wave[2], wind, *command)
+            if self._command_fallback or self._disturbance_fallback:
+                self.fallback_steps += 1
             if flags:
                 self.limited_steps += 1
                 for bit in self.limited:
@@ -381,13 +452,34 @@ class PlantNode(Node):
             if time.monotonic() >= next_diag:
                 self._publish_diagnostics()
                 next_diag = time.monotonic() + self.diag_period
+        return self._finish()
+
+    def _finish(self) -> int:
+        """The last diagnostics, every reader served, the closing line; 1 if a guarantee asked
+        for is broken: lockstep steps on a fallback (unless allow_fallback), samples lost
+        while recording (wait_for_recorder)."""
         self._publish_diagnostics()
-        for pub in (self.pub_pose, self.pub_diag):
-            pub.wait_for_all_acked(Duration(seconds=2.0))
+        self.outbox.drain([self.pub_pose, self.pub_twist, self.pub_joints, self.pub_diag]
+                          + ([self.pub_clock] if self.pub_clock is not None else []))
         done = self.n_end is not None and self.plant.step_count >= self.n_end
-        self.get_logger().info(f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
-                               f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
-        return 0
+        line = (f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
+                f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
+        broken = False
+        if self.fallback_steps and self.mode == "lockstep":
+            line += f"; not deterministic: {self.fallback_steps} steps on fallback"
+            line += " (allowed)" if self.allow_fallback else ""
+            broken = not self.allow_fallback
+        elif self.fallback_steps:
+            line += f"; {self.fallback_steps} steps on fallback"
+        lost = self.outbox.report()
+        if lost:
+            line += f"; {lost}" + ("" if self.wait_recorder else " (no recording asked for)")
+            broken = broken or bool(self.wait_recorder)
+        if broken:
+            self.get_logger().error(line)
+        else:
+            self.get_logger().info(line)
+        return 1 if broken else 0
 
     def _wait_for_recorder(self, name: str, timeout_s: float = 30.0) -> None:
         """Until `name` subscribes to every topic of `wait_for_topics` (default: each topic that
@@ -452,39 +544,44 @@ class PlantNode(Node):
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
 
     def _disturbance(self, k: int, stamp_ns: int):
-        """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting), fast (briefly
-        waiting while a disturbance node is there), the newest sample in realtime."""
+        """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting as long as the
+        disturbance node is present), fast (briefly waiting while a disturbance node is
+        there), the newest sample in realtime."""
         if self.mode == "fast" and time.monotonic() - self._wave_pub_checked > 1.0:
             self._wave_pub_seen = self.count_publishers(topics.WAVE.name) > 0
             self._wave_pub_checked = time.monotonic()
-        wave_pub = self._wave_pub_seen
         with self.lock:
+            def stamped():
+                pair = self.wave.get(stamp_ns), self.wind.get(stamp_ns)
+                return pair if pair[0] is not None and pair[1] is not None else None
             if self.mode == "realtime":
-                wave, wind = self.wave.newest, self.wind.newest
+                pair = None
+            elif self.mode == "fast":
+                limit, start = (0.05 if self._wave_pub_seen else 0.0), time.monotonic()
+                pair = self._await(self.got_disturbance, stamped, stamp_ns,
+                                   lambda: time.monotonic() - start >= limit, "the disturbance")
             else:
-                limit = None if self.mode == "lockstep" else (0.05 if wave_pub else 0.0)
-                start = time.monotonic()
-                resend = start + RESEND_PERIOD
-                while True:
-                    wave, wind = self.wave.get(stamp_ns), self.wind.get(stamp_ns)
-                    if (wave is not None and wind is not None) or self.stop:
-                        break
-                    now = time.monotonic()
-                    if limit is not None and now - start >= limit:
-                        wave, wind = self.wave.newest, self.wind.newest
-                        break
-                    if now >= resend:
-                        self._republish(stamp_ns)
-                        resend = now + RESEND_PERIOD
-                        if now - start > 5.0:
-                            self.get_logger().warning(
-                                f"lockstep: waiting for the disturbance stamped {stamp_ns / NS:.3f} s",
-                                throttle_duration_sec=5.0)
-                    self._wait(self.got_disturbance, 0.05)
+                first = self.wave.newest is None or self.wind.newest is None
+                allowed = max(self.commands.timeout, STARTUP_ABSENCE) if first else self.commands.timeout
+                pair = self._await(self.got_disturbance, stamped, stamp_ns,
+                                   lambda: self._absence(topics.WAVE.name, topics.WIND.name) >= allowed,
+                                   "the disturbance")
+                self._disturbance_watchdog(pair is None and not self.stop)
+            wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)
+            if self.mode != "realtime":
                 self.wave.drop_before(stamp_ns)
                 self.wind.drop_before(stamp_ns)
         return (wave if wave is not None else self.default_wave,
                 wind if wind is not None else self.default_wind)
+
+    def _disturbance_watchdog(self, absent: bool) -> None:
+        """Lockstep: say when the disturbance falls back (the last sample held) and resumes."""
+        if absent and not self._disturbance_fallback:
+            self.get_logger().warning(f"no disturbance node for {self.commands.timeout:g} s (no live "
+                                      "publisher of the wave and wind): holding the last sample")
+        elif not absent and self._disturbance_fallback:
+            self.get_logger().info("disturbance resumed")
+        self._disturbance_fallback = absent
 
     def _command(self, k: int, stamp_ns: int, tick: bool, y):
         """The command held over [t_k, t_k+1); None if stopped while waiting."""
@@ -497,50 +594,53 @@ class PlantNode(Node):
                 self.get_logger().warning(said)
             elif said:      # (rclpy refuses one call site logging at two severities)
                 self.get_logger().info(said)
+            self._command_fallback = sup.state == "fallback"
             return value
         if not tick:
             return self._held
         with self.lock:
-            value = sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS)
-            if value is None and sup.state == "fallback" and sup.last_stamp > self._fallback_stamp:
-                # A controller is back (it answered some step since the fallback): wait again.
-                sup.state = "resuming"
-            if value is None and sup.state != "fallback":
-                # The first command may take a process start and discovery; later ones only a
-                # round trip, so the watchdog applies to them.
-                patience = max(sup.timeout, 30.0) if sup.state == "waiting" else sup.timeout
-                value = self._wait_command(stamp_ns, patience)
-                if value is None and self.stop:
-                    return None
+            # The first command may take a process start and discovery: its sender may be
+            # absent longer before the watchdog falls back.
+            allowed = max(sup.timeout, STARTUP_ABSENCE) if sup.state == "waiting" else sup.timeout
+            value = self._await(self.got_command, lambda: sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS),
+                                stamp_ns, lambda: self._absence(topics.ACTUATOR_CMD.name) >= allowed,
+                                "the command")
+        if value is None and self.stop:
+            return None
         if value is not None:
-            if sup.state in ("fallback", "resuming"):
+            if sup.state == "fallback":
                 self.get_logger().info("commands resumed: closed loop")
             sup.state = "ok"
             self._held = value
         else:
             said = sup.trip()
             if said:
-                self._fallback_stamp = stamp_ns
                 self.get_logger().warning(said)
             self._held = sup.fallback
+        self._command_fallback = value is None
         return self._held
 
-    def _wait_command(self, stamp_ns: int, patience: float):
-        """Lockstep: block (lock held) until the command stamped stamp_ns, or `patience` s."""
-        sup = self.commands
+    def _await(self, cond: threading.Condition, take, stamp_ns: int, gone, what: str):
+        """Wait (lock held) until take() gives a value; None once gone() (checked after a spin,
+        so the graph's news is in) or when stopped. Step stamp_ns is re-announced every
+        RESEND_PERIOD while waiting."""
         start = time.monotonic()
-        resend = start + RESEND_PERIOD
+        resend, timeout = start + RESEND_PERIOD, 0.0
         while not self.stop:
-            value = sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS)
+            value = take()
             if value is not None:
                 return value
-            now = time.monotonic()
-            if now - start >= patience:
+            if timeout and gone():
                 return None
+            now = time.monotonic()
             if now >= resend:
                 self._republish(stamp_ns)
                 resend = now + RESEND_PERIOD
-            self._wait(self.got_command, min(0.05, max(1e-4, patience - (now - start))))
+                if now - start > 5.0:
+                    self.get_logger().warning(f"lockstep: waiting for {what} stamped {stamp_ns / NS:.3f} s",
+                                              throttle_duration_sec=5.0)
+            self._wait(cond, timeout)
+            timeout = 0.05
         return None
 
     def _wait(self, cond: threading.Condition, timeout: float) -> None:
@@ -574,7 +674,11 @@ class PlantNode(Node):
                            "round_trip_max_ms": rt["max"], "round_trips": self.round_trip.count,
                            "commands_received": sup.received, "commands_rejected": sup.rejected,
                            "last_rejection": sup.last_reason,
-                           "watchdog": sup.state, "fallbacks": sup.fallbacks})
+                           "watchdog": sup.state, "fallbacks": sup.fallbacks,
+                           "fallback steps": self.fallback_steps})
+        if self.mode != "realtime":      # (realtime writers keep the last samples: no waiting)
+            values.update({f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
+                           for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock)})
         values.update({"limited_steps": self.limited_steps,
                        "limited_blade_pitch_range": self.limited[BETA_RANGE],
                        "limited_blade_pitch_rate": self.limited[BETA_RATE],
@@ -585,6 +689,8 @@ class PlantNode(Node):
         level, message = 0, "ok"
         if sup.state == "fallback":
             level, message = 1, "watchdog: no command, holding the operating point"
+        elif self._disturbance_fallback:
+            level, message = 1, "watchdog: no disturbance, holding the last sample"
         elif values["overruns"]:
             level, message = 1, f"{values['overruns']} overruns"
         if not finite:
