@@ -164,16 +164,20 @@ class NodeProcesses:
 
         return self._popen(node, [MODULES[node], *ros_args(params)])
 
+    def start_script(self, name: str, args: list[str]):
+        """A stand-in node: `python ARGS...` (a script of the test's own)."""
+        return self._popen(name, args, module=False)
+
     def start_container(self, **nodes: dict):
         """Several nodes in one process (fowt_control.container), each with its parameters."""
         from fowt_sim.launcher import container_arguments
 
         return self._popen("+".join(nodes), ["fowt_control.container", *container_arguments(nodes)])
 
-    def _popen(self, name: str, args: list[str]):
+    def _popen(self, name: str, args: list[str], module: bool = True):
         import subprocess
 
-        args = [PYTHON, "-m", *args]
+        args = [PYTHON, *(["-m"] if module else []), *args]
         log = open(self.log_dir / f"{name}_{len(self.procs)}.log", "w+")
         proc = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)

@@ -15,7 +15,8 @@ DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 300.0)), 0
 N = int(round(DURATION / DT))
 
 
-def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False) -> np.ndarray:
+def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False,
+                 controller: dict | None = None, **plant_extra) -> np.ndarray:
     n = int(round(duration / DT))
     with probe.lock:
         probe.pitch.clear()
@@ -23,12 +24,13 @@ def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False
     disturbance = nodes.start("disturbance", mode="lockstep", seed=SEED, dt=DT, turbulence="B")
     law = dict(law="pd", period=PERIOD)
     plant_params = dict(mode="lockstep", dt=DT, duration=duration, control_period=PERIOD,
-                        wait_for_subscribers=2)
+                        wait_for_subscribers=2, **plant_extra)
     if compose:     # the controller in the plant's process (fowt_control container)
         others = [disturbance]
         plant = nodes.start_container(plant=plant_params, controller=law)
     else:
-        others = [nodes.start("controller", **law), disturbance]
+        started = nodes.start("controller", **law) if controller is None else nodes.start_script(**controller)
+        others = [started, disturbance]
         plant = nodes.start("plant", **plant_params)
     code = plant.wait(timeout=240)
     assert code == 0, nodes.output(plant)
@@ -43,7 +45,7 @@ def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False
         return np.array([probe.pitch[s] for s in stamps])
 
 
-def batch_pitch(n: int) -> np.ndarray:
+def batch_run(n: int):
     """The core's batch simulation of the same seed, PD law and limits."""
     from fowt_control.laws import PitchPD
     from fowt_sim.params import load_params
@@ -52,7 +54,11 @@ def batch_pitch(n: int) -> np.ndarray:
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
-    batch = simulate(params, inputs, controller=PitchPD(period=PERIOD))["pitch"]
+    return simulate(params, inputs, controller=PitchPD(period=PERIOD))
+
+
+def batch_pitch(n: int) -> np.ndarray:
+    batch = batch_run(n)["pitch"]
     assert np.std(batch) > 0.1                     # a real trajectory, not a flat line
     return batch
 
@@ -111,3 +117,41 @@ def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):
     batch = simulate(params, held, controller=PitchPD(period=PERIOD))["pitch"][::every]
     assert np.std(batch) > 0.1
     np.testing.assert_allclose(published, batch, rtol=0, atol=1e-9)
+
+
+SLOW_CONTROLLER = """
+import sys, time
+from fowt_control import controller_node
+build_law = controller_node.build_law
+
+
+def late_law(values):     # the real PD law, each new tick answered {delay} s late
+    law = build_law(values)
+    update = law.update
+    law.update = lambda t, y: (time.sleep({delay}), update(t, y))[1]
+    return law
+
+
+controller_node.build_law = late_law
+sys.exit(controller_node.main())
+"""
+
+
+def test_a_controller_slower_than_the_watchdog_changes_nothing(nodes, probe, tmp_path):
+    """Every command arrives 3x command_timeout late: lockstep waits (its sender is alive), the
+    trajectory is the batch simulation's and no step ran on the fallback."""
+    from fowt_sim.launcher import ros_args
+
+    duration, timeout = 2.0, 0.1
+    n = int(round(duration / DT))
+    script = tmp_path / "slow_controller.py"
+    script.write_text(SLOW_CONTROLLER.format(delay=3 * timeout))
+    late = run_lockstep(nodes, probe, duration, command_timeout=timeout, diagnostics_period=0.2,
+                        controller=dict(name="slow_controller",
+                                        args=[str(script), *ros_args(dict(law="pd", period=PERIOD,
+                                                                          use_sim_time=True))]))
+    batch = batch_run(n)
+    assert np.max(np.abs(batch["blade_pitch"] - 8.0)) > 1e-3     # a fallback (8 deg) would show
+    np.testing.assert_allclose(late, batch["pitch"], rtol=0, atol=1e-9)
+    diag = probe.last_diagnostics()
+    assert diag["fallback steps"] == "0" and diag["fallbacks"] == "0", diag

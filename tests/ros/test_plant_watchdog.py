@@ -4,6 +4,7 @@ starts. Wall time ~20 s."""
 
 from __future__ import annotations
 
+import re
 import time
 
 TIMEOUT = 0.5
@@ -39,3 +40,42 @@ def test_controller_killed_and_restarted(nodes, probe):
     assert "falling back to the operating point" in out and "commands resumed" in out
     assert plant.poll() is None
     assert nodes.stop(plant) == 0
+
+
+NOTICED = re.compile(r"\[WARN\] \[(\d+\.\d+)\] \[plant\]: no controller for")
+CLOSING = re.compile(r"done after (\d+) steps .*; not deterministic: (\d+) steps on fallback")
+
+
+def run_and_kill_controller(nodes, probe, duration: float, **plant_extra):
+    """A lockstep loop whose controller is SIGKILLed 1 s (simulated) into the run: (plant,
+    its exit code, wall seconds from the kill to the plant's fallback line)."""
+    nodes.start("disturbance", mode="lockstep", dt=0.01)
+    controller = nodes.start("controller", law="pd", period=0.05, use_sim_time=True)
+    plant = nodes.start("plant", mode="lockstep", duration=duration, command_timeout=TIMEOUT,
+                        wait_for_subscribers=2, diagnostics_period=0.2, **plant_extra)
+    assert probe.wait_for(lambda: probe.pose_count() >= 100, timeout=120), nodes.output(plant)
+    killed_at = time.time()
+    nodes.kill(controller)
+    code = plant.wait(timeout=120)
+    noticed = NOTICED.search(nodes.output(plant))
+    assert noticed, nodes.output(plant)
+    return plant, code, float(noticed.group(1)) - killed_at
+
+
+def test_lockstep_controller_killed_is_counted_and_fails_the_run(nodes, probe):
+    plant, code, noticed = run_and_kill_controller(nodes, probe, duration=30.0)
+    out = nodes.output(plant)
+    assert code == 1, out
+    steps, on_fallback = map(int, CLOSING.search(out).groups())
+    assert steps == 3000 and 0 < on_fallback < steps
+    assert probe.wait_for(lambda: probe.last_diagnostics().get("fallback steps") == str(on_fallback), 10)
+    # The liveliness lease (1 s), not the participant's (20 s), tells the plant; then the watchdog.
+    print(f"SIGKILLed controller noticed after {noticed:.2f} s")
+    assert noticed < 15.0, noticed
+
+
+def test_lockstep_fallback_allowed_exits_0(nodes, probe):
+    plant, code, _ = run_and_kill_controller(nodes, probe, duration=10.0, allow_fallback=True)
+    out = nodes.output(plant)
+    assert code == 0, out
+    assert CLOSING.search(out) and "(allowed)" in out

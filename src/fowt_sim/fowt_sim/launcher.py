@@ -3,7 +3,7 @@
     fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp|none]
                 [--control-period S] [--exchange-period S] [--compose] [--record FILE.mcap [--overwrite]]
                 [--params FILE] [--dt S]
-                [--real-time-factor X] [--command-timeout S] [--domain-id N]
+                [--real-time-factor X] [--command-timeout S] [--allow-fallback] [--domain-id N]
                 [--discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT] [--timeout S]
                 [--print-commands] + the disturbance flags of fowt simulate
 
@@ -15,8 +15,9 @@ this supervisor and the nodes stop in the order chosen here: the recorder last, 
 receives everything and closes its file. The run ends when the plant has simulated the
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
 (a run without its controller is not the run asked for); every node then
-gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named),
-2 bad arguments, 130/143 interrupted. This module imports no rclpy: it runs anywhere
+gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named, with
+the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments,
+130/143 interrupted. This module imports no rclpy: it runs anywhere
 the core does, and the nodes bring ROS in themselves.
 """
 
@@ -26,6 +27,7 @@ import argparse
 import json
 import math
 import os
+import re
 import shlex
 import signal
 import subprocess
@@ -86,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
     p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
                    help="plant watchdog: fall back to nominal actuators after S [s] without commands")
+    p.add_argument("--allow-fallback", action="store_true",
+                   help="lockstep: succeed even when the plant ran steps on the watchdog fallback "
+                        "(the run is then not deterministic; by default that fails the run)")
     p.add_argument("--params", default=None, metavar="FILE",
                    help="model parameter file (default: the bundled NREL 5-MW ITI barge)")
     p.add_argument("--compose", action="store_true",
@@ -117,6 +122,7 @@ class Child:
     stopping: bool = False          # we asked it to stop: its exit status is not its own failure
     killed: bool = False
     failure: str = ""
+    verdict: str = ""               # why the node says it failed (its closing line), if it did
 
 
 # ---------------------------------------------------------------------------- validation
@@ -285,6 +291,7 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "params_file": params_file, "dt": args.dt, "mode": args.mode,
             "real_time_factor": args.real_time_factor, "duration": args.duration,
             "control_period": args.control_period, "command_timeout": args.command_timeout,
+            "allow_fallback": True if args.allow_fallback else None,
             "publish_period": args.exchange_period or None,
             "disturbance_period": args.exchange_period or None,
             # step 0 waits until the controller (and the recorder) listen: nothing is lost
@@ -342,11 +349,18 @@ def say(text: str, stream=None) -> None:
         print(f"[launch] {text}", file=stream or sys.stdout, flush=True)
 
 
+# What a node's closing line says about a guarantee it broke (plant_node, node_runtime.Outbox)
+VERDICT = re.compile(r"not deterministic: \d+ steps on fallback|lost: [^;]*")
+
+
 def _pump(child: Child, pipe, stream) -> None:
     prefix = f"[{child.name}] "
     for raw in iter(pipe.readline, b""):
         child.first_line.set()
         line = raw.decode(errors="replace").rstrip("\n")
+        found = VERDICT.findall(line)
+        if found:
+            child.verdict = "; ".join(found)
         with _print_lock:
             stream.write(prefix + line + "\n")
             stream.flush()
@@ -469,7 +483,13 @@ def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM
             t.join(timeout=2.0)
         rc = c.proc.returncode
         if not c.failure and c.stopping and rc not in CLEAN_STOP:
-            c.failure = f"exited with status {rc} while stopping"
+            c.failure = f"exited with status {rc} while stopping" + _because(c)
+
+
+def _because(child: Child) -> str:
+    for t in child.threads:         # its last lines are read before they are quoted
+        t.join(timeout=2.0)
+    return f": {child.verdict}" if child.verdict else ""
 
 
 def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
@@ -501,7 +521,7 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
                 if rc == 0:
                     say("plant finished the duration")
                 else:
-                    plant.failure = f"exited with status {rc}"
+                    plant.failure = f"exited with status {rc}" + _because(plant)
                 break
             for c in children:
                 if c is not plant and c.proc is not None and c.proc.poll() is not None:

@@ -38,6 +38,8 @@ ARGUMENTS = (
     ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
+    ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "
+     "(the run is then not deterministic)"),
     ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
     ("compose", "false", "run the controller in the plant's process (fowt_control container)"),
     ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
@@ -57,7 +59,7 @@ ARGUMENTS = (
     ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),
     ("discovery_range", "", "ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST | SUBNET ('' : the shell's)"),
 )
-FLAGS_ONLY = ("overwrite", "compose")        # booleans: a bare `--flag` when true
+FLAGS_ONLY = ("overwrite", "compose", "allow_fallback")        # booleans: a bare `--flag` when true
 
 
 def _flags(context) -> list[str]:
