@@ -1,6 +1,7 @@
 """SIGKILL the controller of a realtime closed loop: the plant keeps stepping, falls back to
 the operating point within the watchdog time and closes the loop again when a new controller
-starts. Wall time ~20 s."""
+starts. Wall time ~20 s. In lockstep the same kill is noticed through the liveliness lease,
+the steps on the fallback are counted and fail the run unless allowed."""
 
 from __future__ import annotations
 
