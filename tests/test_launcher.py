@@ -226,6 +226,39 @@ def test_realtime_uses_wall_time_and_env_domain(capsys, monkeypatch, no_spawn):
     assert "recorder" not in out and "wait_for_subscribers" not in out
 
 
+def test_allow_fallback_reaches_the_plant_only(capsys, monkeypatch, no_spawn):
+    for flags, given in (([], False), (["--allow-fallback"], True)):
+        assert launcher.launch_main(["--mode", "lockstep", "--duration", "5", *flags,
+                                     "--print-commands"]) == 0
+        cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines()
+                if "  # " in line}
+        assert ("allow_fallback:=true" in cmds["plant"]) is given, cmds["plant"]
+        assert "allow_fallback" not in cmds["controller"] + cmds["disturbance"]
+    for value, given in (("false", None), ("true", True)):
+        _, actions = _launch_graph(monkeypatch, mode="lockstep", duration="5", allow_fallback=value)
+        plant = next(a.kwargs for a in actions if type(a).__name__ == "Node"
+                     and a.kwargs["executable"] == "plant")
+        assert plant["parameters"][0].get("allow_fallback") is given
+
+
+BROKEN_PLANT = """
+import sys
+print("[INFO] [1.0] [plant]: lockstep mode", flush=True)
+print("[ERROR] [2.0] [plant]: done after 500 steps (5 s simulated, real-time factor 3.0); "
+      "not deterministic: 12 steps on fallback; lost: 3 dropped on /fowt/wave", file=sys.stderr)
+sys.exit(1)
+"""
+
+
+def test_the_reason_a_plant_gives_for_failing_is_named(capsys):
+    """The plant's closing line says why it exits 1; fowt launch repeats it (no ROS needed)."""
+    child = launcher.Child("plant", [PYTHON, "-c", BROKEN_PLANT])
+    assert launcher.supervise([child], dict(os.environ)) == 1
+    err = capsys.readouterr().err
+    assert ("FAILED plant: exited with status 1: not deterministic: 12 steps on fallback; "
+            "lost: 3 dropped on /fowt/wave") in err, err
+
+
 # ---------------------------------------------------------------------------- launch file
 
 
@@ -328,7 +361,7 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
 
 
 def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
-    from fowt_sim.mcap_io.reader import topic_counts
+    from fowt_sim.mcap_io.reader import read_messages
 
     run = Run(tmp_path, domain_id, "--mode", "lockstep", "--duration", "5", "--compose",
               "--record", "run.mcap", "--timeout", "60")
@@ -337,9 +370,13 @@ def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
     assert rc == 0, out[-3000:]
     assert re.search(r"^\[plant\+controller\] .*\[controller\]: law pd", out, re.M), out[-3000:]
     _assert_all_gone(run, {"recorder", "disturbance", "plant+controller"})
-    counts = topic_counts(tmp_path / "run.mcap")
-    # 5 s: 500 plant steps, a command every 0.05 s, all recorded from the other process
-    assert counts["/fowt/platform/pose"] == 500 and counts["/fowt/cmd/actuators"] == 100, counts
+    stamps = {"/fowt/platform/pose": set(), "/fowt/cmd/actuators": set()}
+    for m in read_messages(tmp_path / "run.mcap", stamps):
+        stamps[m.topic].add((m.msg.header.stamp.sec, m.msg.header.stamp.nanosec))
+    # 5 s: 500 plant steps, a command every 0.05 s, all recorded from the other process (a
+    # lockstep plant that waits re-announces its step: a stamp may come twice)
+    counts = {topic: len(s) for topic, s in stamps.items()}
+    assert counts == {"/fowt/platform/pose": 500, "/fowt/cmd/actuators": 100}, counts
 
 
 def test_sigint_stops_every_child(tmp_path, domain_id):
