@@ -199,16 +199,21 @@ class NodeProcesses:
             pass
 
     def stop(self, proc, timeout: float = 10.0) -> int:
-        """SIGTERM, then SIGKILL if it does not exit in `timeout`; the exit code."""
-        if proc.poll() is None:
+        """SIGTERM; a second one halfway through `timeout` (a node still waiting for a killed
+        reader's acknowledgements stops waiting), then SIGKILL; the exit code."""
+        for wait in (timeout / 2, timeout / 2):
+            if proc.poll() is not None:
+                break
             try:
                 os.killpg(proc.pid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
             try:
-                proc.wait(timeout=timeout)
+                proc.wait(timeout=wait)
             except Exception:
-                self.kill(proc)
+                pass
+        if proc.poll() is None:
+            self.kill(proc)
         return proc.returncode
 
     def close(self) -> None:

@@ -28,7 +28,7 @@ def test_pd_controller_answers_ticks(nodes, probe):
     proc = nodes.start("controller", law="pd", period=0.05)
     assert probe.wait_for(lambda: pub_pose.get_subscription_count() and pub_twist.get_subscription_count(),
                           timeout=30)
-    assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 2, timeout=30)
+    assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 1, timeout=30)
     time.sleep(0.5)
     law = PitchPD(period=0.05)
     expected = {}

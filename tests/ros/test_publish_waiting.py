@@ -40,6 +40,8 @@ class Logger:
     def error(self, text, **_):
         self.lines.append(text)
 
+    info = error
+
 
 class Stop:
     forced = False

@@ -92,7 +92,12 @@ class Outbox:
         samples were pending, and every reader still pending when forced."""
         for pub in pubs:
             readers, pending = pub.get_subscription_count(), False
+            said = time.monotonic() + 1.0
             while readers:
+                if pending and time.monotonic() > said:     # a reader killed stays matched ~20 s
+                    self.logger.info(f"{pub.topic_name}: waiting for {readers} reader(s) to acknowledge "
+                                     "before exit (a second stop signal ends the wait)")
+                    said = math.inf
                 acked = pub.wait_for_all_acked(Duration(seconds=step_s))
                 now = pub.get_subscription_count()
                 left = readers - now if pending or not acked else 0
