@@ -64,9 +64,9 @@ def publish_waiting(pub, msg, give_up=None) -> bool:
 
 class Outbox:
     """What a node's writers could not deliver, per topic: samples dropped by `publish`
-    (publish_waiting gave up) and readers that left with samples unacknowledged (`drain`,
-    the end of a run). Nodes report it on /diagnostics (`dropped <topic>`) and in their
-    closing line."""
+    (publish_waiting gave up) and readers that left, or were given up on at a forced stop,
+    with samples unacknowledged (`drain`, the end of a run). Nodes report it on /diagnostics
+    (`dropped <topic>`) and in their closing line."""
 
     def __init__(self, logger, stop=None):
         self.logger, self.stop = logger, stop
@@ -116,7 +116,7 @@ class Outbox:
     def report(self) -> str:
         """'lost: ...' naming every topic with a loss, or ''."""
         parts = [f"{n} dropped on {topic}" for topic, n in sorted(self.dropped.items())]
-        parts += [f"{n} reader{'s' if n > 1 else ''} of {topic} left with samples unacknowledged"
+        parts += [f"{n} reader{'s' if n > 1 else ''} of {topic} with samples unacknowledged"
                   for topic, n in sorted(self.unacknowledged.items())]
         return "lost: " + ", ".join(parts) if parts else ""
 
