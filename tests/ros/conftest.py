@@ -164,16 +164,20 @@ class NodeProcesses:
 
         return self._popen(node, [MODULES[node], *ros_args(params)])
 
+    def start_script(self, name: str, args: list[str]):
+        """A stand-in node: `python ARGS...` (a script of the test's own)."""
+        return self._popen(name, args, module=False)
+
     def start_container(self, **nodes: dict):
         """Several nodes in one process (fowt_control.container), each with its parameters."""
         from fowt_sim.launcher import container_arguments
 
         return self._popen("+".join(nodes), ["fowt_control.container", *container_arguments(nodes)])
 
-    def _popen(self, name: str, args: list[str]):
+    def _popen(self, name: str, args: list[str], module: bool = True):
         import subprocess
 
-        args = [PYTHON, "-m", *args]
+        args = [PYTHON, *(["-m"] if module else []), *args]
         log = open(self.log_dir / f"{name}_{len(self.procs)}.log", "w+")
         proc = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)
@@ -195,16 +199,21 @@ class NodeProcesses:
             pass
 
     def stop(self, proc, timeout: float = 10.0) -> int:
-        """SIGTERM, then SIGKILL if it does not exit in `timeout`; the exit code."""
-        if proc.poll() is None:
+        """SIGTERM; a second one halfway through `timeout` (a node still waiting for a killed
+        reader's acknowledgements stops waiting), then SIGKILL; the exit code."""
+        for wait in (timeout / 2, timeout / 2):
+            if proc.poll() is not None:
+                break
             try:
                 os.killpg(proc.pid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
             try:
-                proc.wait(timeout=timeout)
+                proc.wait(timeout=wait)
             except Exception:
-                self.kill(proc)
+                pass
+        if proc.poll() is None:
+            self.kill(proc)
         return proc.returncode
 
     def close(self) -> None:
@@ -264,8 +273,8 @@ class Probe:
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self._on_diag, 100)
         self.commands: list = []                   # (stamp ns, message) of /fowt/cmd/actuators
         self.node.create_subscription(JointState, topics.ACTUATOR_CMD.name, self._on_command, deep)
-        self.cmd_pub = self.node.create_publisher(JointState, topics.ACTUATOR_CMD.name,
-                                                  topics.qos_profile(topics.ACTUATOR_CMD))
+        # Made by the first send_command: a live command publisher keeps a lockstep plant waiting.
+        self.cmd_pub = None
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._running = True
@@ -323,6 +332,10 @@ class Probe:
     def send_command(self, names, position, effort, stamp_ns: int | None = None):
         from sensor_msgs.msg import JointState
 
+        if self.cmd_pub is None:
+            self.cmd_pub = self.node.create_publisher(JointState, self.topics.ACTUATOR_CMD.name,
+                                                      self.topics.qos_profile(self.topics.ACTUATOR_CMD))
+            self.wait_for(lambda: self.cmd_pub.get_subscription_count() > 0, timeout=10)
         msg = JointState(name=list(names), position=list(position), effort=list(effort))
         msg.header.stamp = self.convert.stamp_from_ns(time_ns() if stamp_ns is None else stamp_ns)
         self.cmd_pub.publish(msg)

@@ -30,7 +30,7 @@ from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Rosco, Sch
 from fowt_msgs_py import convert, topics
 from fowt_sim import node_runtime
 from fowt_sim.actuators import ActuatorLimits
-from fowt_sim.node_runtime import Spec, StopFlag, declare_all, deep_qos, publish_waiting, refuse, run
+from fowt_sim.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
@@ -121,6 +121,7 @@ class ControllerNode(Node):
                                              deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
+        self.outbox = Outbox(self.get_logger(), stop)
         self.rejections = node_runtime.Rejections(self)
         self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
         self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
@@ -217,14 +218,23 @@ class ControllerNode(Node):
         if self.mode == "realtime":
             self.pub_cmd.publish(msg)
         else:
-            publish_waiting(self.pub_cmd, msg, self.get_logger())
+            self.outbox.publish(self.pub_cmd, msg)
 
     def _publish_diagnostics(self):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
                   "repeated_stamps": self.repeats, "discon failures": self.discon_failures,
+                  f"dropped {topics.ACTUATOR_CMD.name}": self.outbox.dropped.get(topics.ACTUATOR_CMD.name, 0),
                   **self.rejections.values()}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))
+
+    def finish(self) -> int:
+        """Before exit: every matched reader acknowledged the commands; 1 if some were dropped."""
+        self.outbox.drain((self.pub_cmd,))
+        lost = self.outbox.report()
+        if lost:
+            self.get_logger().error(f"stopped after {self.ticks} ticks; {lost}")
+        return 1 if self.outbox.dropped else 0
 
 
     def destroy_node(self):
