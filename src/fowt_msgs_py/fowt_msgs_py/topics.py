@@ -71,7 +71,8 @@ CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", "clock = simulated time [s]",
 DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
                     "status[].values: step count, overruns, latency/jitter p50/p99/max [ms], "
                     "rejected and limited commands, watchdog state, `rejected <topic>` = malformed "
-                    "messages received on <topic> and dropped",
+                    "messages received on <topic> and dropped, `dropped <topic>` = samples a writer "
+                    "dropped (its reader gone), `fallback steps` = plant steps on the watchdog fallback",
                     "1 Hz", "plant, controller, disturbance", depth=10)
 
 ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, CLOCK,
