@@ -184,7 +184,7 @@ def test_split_directory_with_metadata_yaml(tmp_path):
 
 def test_cut_short_file_reads_up_to_its_last_chunk(tmp_path):
     path = tmp_path / "live.mcap"
-    w = write_fowt(path, n=100, topics=["/fowt/wind"], chunk_size=1 << 30)
+    w = write_fowt(path, n=100, topics=["/fowt/wind"], chunk_size=1 << 30, flush_interval=3600)
     w.flush()                                              # 100 messages in a closed chunk
     enc = encoder("geometry_msgs/msg/Vector3Stamped")
     for i in range(100, 130):                              # in the open chunk: lost on a kill
@@ -196,7 +196,7 @@ def test_cut_short_file_reads_up_to_its_last_chunk(tmp_path):
     assert [m.msg.vector.x for m in R.read_messages(killed)] == [14.0 + i for i in range(100)]
     # a complete file cut in the middle of its second chunk keeps the first chunk
     two = tmp_path / "two.mcap"
-    w2 = write_fowt(two, n=100, topics=["/fowt/wind"], chunk_size=1 << 30)
+    w2 = write_fowt(two, n=100, topics=["/fowt/wind"], chunk_size=1 << 30, flush_interval=3600)
     w2.flush()
     size_one = two.stat().st_size
     for i in range(100, 200):
@@ -208,13 +208,26 @@ def test_cut_short_file_reads_up_to_its_last_chunk(tmp_path):
     assert len(list(R.iter_raw(cut))) == 100
 
 
-def test_flush_interval_closes_chunks(tmp_path):
+def test_flush_interval_closes_chunks(tmp_path, monkeypatch):
+    from fowt_sim.mcap_io import writer as W
+
+    now = [0.0]
+    monkeypatch.setattr(W.time, "monotonic", lambda: now[0])
     path = tmp_path / "tick.mcap"
-    w = write_fowt(path, n=10, topics=["/fowt/wind"], flush_interval=0.0)
+    w = write_fowt(path, n=10, topics=["/fowt/wind"], flush_interval=0.5)
     size = path.stat().st_size
-    w.tick()
+    now[0] = 0.4
+    w.tick()                                               # younger than 0.5 s: kept open
+    assert path.stat().st_size == size and list(R.iter_raw(path)) == []
+    now[0] = 0.6
+    w.tick()                                               # nothing arriving: tick closes it
     assert path.stat().st_size > size
     assert len(list(R.iter_raw(path))) == 10
+    enc = encoder("geometry_msgs/msg/Vector3Stamped")
+    w.write("/fowt/wind", enc(vec3(0.1, 1.0, 0, 0)), 1)
+    now[0] = 1.2
+    w.write("/fowt/wind", enc(vec3(0.2, 2.0, 0, 0)), 2)   # a write closes a chunk 0.5 s old
+    assert len(list(R.iter_raw(path))) == 12
     w.close()
 
 

@@ -44,6 +44,10 @@ DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
 DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
 SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
+# the recorder closes its file within 2 s of SIGINT (recorder_node.STOP_BUDGET), then ends
+# its ROS side, which takes seconds on a loaded machine: killing it then would call a
+# complete recording a failure
+RECORDER_SIGINT_GRACE = 15.0
 RECORDER_READY_TIMEOUT = 10.0  # s to wait for the recorder's first line before starting the rest
 # exit statuses of a node stopped by us that count as a clean stop
 CLEAN_STOP = {0, 130, 143, -signal.SIGINT, -signal.SIGTERM}
@@ -447,16 +451,17 @@ def _kill(child: Child) -> None:
         sys.stderr)
 
 
-def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE) -> None:
+def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE,
+         recorder_grace=RECORDER_SIGINT_GRACE) -> None:
     """SIGINT, SIGTERM, SIGKILL; the nodes first, the recorder after them."""
     nodes = [c for c in children if c.name != "recorder"]
     last = [c for c in children if c.name == "recorder"]
-    for group in (nodes, last):
+    for group, grace in ((nodes, sigint_grace), (last, recorder_grace)):
         alive = [c for c in group if _alive(c)]
         for c in alive:
             c.stopping = c.stopping or c.proc.poll() is None
             _signal(c, signal.SIGINT)
-        alive = _wait(alive, sigint_grace)
+        alive = _wait(alive, grace)
         for c in alive:
             _signal(c, signal.SIGTERM)
         for c in _wait(alive, sigterm_grace):

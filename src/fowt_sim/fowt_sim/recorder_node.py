@@ -3,16 +3,22 @@
 Subscriptions are raw (serialized CDR, never deserialized) with the publishers' reliability
 and durability, and a deep queue; every message is written in its callback, stamped with
 the middleware's receive time (`log_time`) and the publisher's source time
-(`publish_time`). SIGINT/SIGTERM drain what has arrived and close a complete file; the
-writer closes a small chunk at least every 0.5 s, so a SIGKILL loses only that chunk.
+(`publish_time`). Messages are taken in batches straight from the subscriptions (see
+`take_queued`). SIGINT/SIGTERM: no new topic is subscribed, what the middleware had
+received by the signal is written (at most STOP_BUDGET s of it) and the file is closed
+with its summary and footer, before any ROS teardown; the closing line says how long that
+took. The writer closes a small chunk at least every 0.5 s, so a SIGKILL loses only that
+chunk; `fowt record --repair FILE` then rewrites the file with a summary and footer.
 
     fowt record -o FILE.mcap [--topics T ...] [--regex R] [--exclude-regex R]
                 [--max-bag-size BYTES] [--max-bag-duration S] [--duration S]
+    fowt record --repair FILE.mcap [-o REPAIRED.mcap [--overwrite]]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import signal
 import sys
@@ -24,10 +30,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
 SUBSCRIPTION_DEPTH = 5000
+STOP_BUDGET = 1.0      # s after SIGINT/SIGTERM to write what had arrived: the file is closed < 2 s
+BATCH = 0.05           # s of taking messages between two executor turns (timers, discovery)
 INFINITE_NS = 9223372036854775807
 
 
@@ -62,8 +71,33 @@ class Recorder(Node):
         self.received = 0
         self._warned: set[str] = set()
         self.discover()
-        self.create_timer(discovery_period, self.discover)
+        self.discovery = self.create_timer(discovery_period, self.discover)
         self.create_timer(0.1, self.writer.tick)
+
+    def take_queued(self, deadline: float, received_by_ns: int | None = None) -> tuple[int, bool]:
+        """Write what the subscriptions hold, taken directly and not through the executor
+        (which builds a wait set for every message: a backlog of thousands takes seconds).
+
+        Round robin over the topics, so they stay interleaved by arrival; a topic is done
+        when it is empty or, with `received_by_ns`, after its first message received later.
+        Returns (messages taken, True if the monotonic `deadline` came first).
+        """
+        taken = 0
+        active = list(self.subs.values())
+        while active:
+            for sub in list(active):
+                if time.monotonic() >= deadline:
+                    return taken, True
+                with sub.handle:
+                    item = sub.handle.take_message(sub.msg_type, sub.raw)
+                if item is None:
+                    active.remove(sub)
+                    continue
+                sub.callback(*item)
+                taken += 1
+                if received_by_ns is not None and item[1].get("received_timestamp", 0) > received_by_ns:
+                    active.remove(sub)
+        return taken, False
 
     def wanted(self, name: str) -> bool:
         if self.exclude is not None and self.exclude.search(name):
@@ -135,8 +169,12 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 def build_parser(prog: str = "fowt record") -> argparse.ArgumentParser:
     p = _ArgumentParser(prog=prog, description="Record ROS 2 topics to a rosbag2-compatible MCAP.")
-    p.add_argument("-o", "--output", required=True,
-                   help="output FILE.mcap (a directory of split files with --max-bag-*)")
+    p.add_argument("-o", "--output", default=None,
+                   help="output FILE.mcap (a directory of split files with --max-bag-*); "
+                        "with --repair: where the repaired file goes (default: in place)")
+    p.add_argument("--repair", default=None, metavar="FILE",
+                   help="rewrite a recording cut short (recorder killed) with its summary "
+                        "and footer, so any MCAP reader opens it; records nothing")
     p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="record only these")
     p.add_argument("--regex", default=None, help="record topics matching this regular expression")
     p.add_argument("--exclude-regex", default=None, help="do not record topics matching this")
@@ -155,6 +193,8 @@ def build_parser(prog: str = "fowt record") -> argparse.ArgumentParser:
 def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
     p = build_parser(prog)
     a = p.parse_args(argv)
+    if a.output is None and a.repair is None:
+        p.error("the following arguments are required: -o/--output")
     for flag in ("regex", "exclude_regex"):
         val = getattr(a, flag)
         if val is not None:
@@ -178,6 +218,8 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
     args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+    if args.repair:
+        return repair_main(args, prog)
     try:
         writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
                             max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
@@ -185,35 +227,40 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     except (OSError, ValueError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
-    stop = {"flag": False}
+    stop: dict = {}
 
-    def on_signal(signum, frame):
-        stop["flag"] = True
+    def on_signal(signum, frame):       # the first signal counts; a second changes nothing
+        stop.setdefault("signal", signal.Signals(signum).name)
+        stop.setdefault("wall_ns", time.time_ns())
+        stop.setdefault("at", time.monotonic())
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     context = rclpy.Context()
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
-    node = None
+    node, cut = None, False
     try:
         node = Recorder(writer, topics=args.topics, regex=args.regex,
                         exclude_regex=args.exclude_regex, context=context)
         executor.add_node(node)
         print(f"recording to {writer.path}", flush=True)
-        t_end = time.monotonic() + args.duration if args.duration > 0 else None
-        while not stop["flag"] and (t_end is None or time.monotonic() < t_end):
-            executor.spin_once(timeout_sec=0.05)
-        # drain what the middleware already holds
-        last, quiet_since = -1, time.monotonic()
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-            if node.received != last:
-                last, quiet_since = node.received, time.monotonic()
-            elif time.monotonic() - quiet_since > 0.3:
+        t_end = time.monotonic() + args.duration if args.duration > 0 else math.inf
+        while "at" not in stop:
+            if time.monotonic() >= t_end:
+                stop.update(signal="--duration", wall_ns=time.time_ns(), at=time.monotonic())
                 break
+            executor.spin_once(timeout_sec=0.05)
+            node.take_queued(time.monotonic() + BATCH)
+        node.discovery.cancel()
+        _, cut = node.take_queued(stop["at"] + STOP_BUDGET, stop["wall_ns"])
     finally:
         writer.close()
+        if "at" in stop:
+            print(f"{stop['signal']}: {writer.path} closed {time.monotonic() - stop['at']:.2f} s "
+                  "after the stop", flush=True)
+        if cut:
+            print(f"{prog}: warning: more arrived before the stop than {STOP_BUDGET:g} s could "
+                  "write; the rest is not in the file", file=sys.stderr, flush=True)
         if node is not None:
             executor.remove_node(node)
             node.destroy_node()
@@ -225,6 +272,20 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     counts = node.counts if node is not None else {}
     print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}",
           flush=True)
+    return 1 if cut else 0
+
+
+def repair_main(args, prog: str = "fowt record") -> int:
+    """`fowt record --repair FILE [-o OUT]`: one line saying what was recovered; 2 if refused."""
+    try:
+        report = repair(args.repair, args.output, overwrite=args.overwrite)
+    except (OSError, ValueError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    if report.complete:
+        print(f"{report.path}: complete ({report.messages:,} messages), nothing to repair")
+    else:
+        print(f"repaired {report.line()}; written to {args.output or args.repair}")
     return 0
 
 

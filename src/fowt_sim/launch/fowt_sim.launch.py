@@ -99,8 +99,13 @@ def _graph(context, *args, **kwargs):
     nodes = []
     if parsed.record:
         rec_args = ["-o", str(Path(parsed.record).resolve())] + (["--overwrite"] if parsed.overwrite else [])
+        # launch signals every process at once at shutdown; the recorder writes what had
+        # arrived and closes its file within 2 s of SIGINT, then ends its ROS side, which a
+        # loaded machine makes slow: it gets the grace `fowt launch` gives it
         nodes.append(Node(package="fowt_sim", executable="recorder", arguments=rec_args,
-                          parameters=typed("recorder"), output="screen"))
+                          parameters=typed("recorder"), output="screen",
+                          sigterm_timeout=str(launcher.RECORDER_SIGINT_GRACE),
+                          sigkill_timeout=str(launcher.SIGTERM_GRACE)))
     nodes.append(Node(package="fowt_sim", executable="disturbance",
                       parameters=typed("disturbance"), output="screen"))
     if parsed.compose:

@@ -1,7 +1,8 @@
 """Read rosbag2 MCAP recordings (a file or a split directory) without ROS.
 
-`iter_raw` yields the serialized messages (tolerating a file cut short by a killed
-recorder: everything up to its last complete chunk is read); `read_messages` decodes them
+`iter_raw` yields the serialized messages, checked by `scan` (CRCs; a file cut short by a
+killed recorder or damaged is read up to its last good chunk, with one warning saying what
+was recovered; a non-MCAP file is refused); `read_messages` decodes them
 with `mcap-ros2-support`; `read_run` turns a FOWT recording into time-aligned numpy arrays
 in the model's (paper's) units, aligned on the plant's pose stamps (simulated time).
 """
@@ -9,6 +10,7 @@ in the model's (paper's) units, aligned on the plant's pose stamps (simulated ti
 from __future__ import annotations
 
 import csv
+import logging
 import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -18,24 +20,17 @@ from typing import Any, NamedTuple
 import numpy as np
 import yaml
 from mcap.exceptions import McapError
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
 from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
 
+from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
 
-class RawMessage(NamedTuple):
-    topic: str
-    type: str
-    data: bytes
-    log_time_ns: int
-    publish_time_ns: int
-    sequence: int
-    channel: Channel
-    schema: Schema | None
+__all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
+           "Run", "bag_files", "check", "is_complete", "iter_raw", "read_messages", "read_run",
+           "topic_counts"]
+log = logging.getLogger(__name__)
 
 
 class MissingTopicsError(ValueError):
@@ -69,85 +64,42 @@ def _split_index(p: Path):
     return (int(tail) if tail.isdigit() else math.inf, stem)
 
 
-def read_bag_metadata(path) -> dict:
-    """The `rosbag2` metadata record of the (last) file: rosbag2's BagMetadata as a dict."""
-    out: dict = {}
-    for f in bag_files(path):
-        with open(f, "rb") as fh:
-            try:
-                for md in SeekingReader(fh).iter_metadata():
-                    if md.name == "rosbag2":
-                        out = yaml.safe_load(md.metadata.get("serialized_metadata", "")) or {}
-            except Exception:  # noqa: BLE001 - truncated file: no metadata record
-                pass
-    return out
-
-
 def _iter_file(path: Path, topics: set[str] | None, log_time_order: bool) -> Iterator[RawMessage]:
-    with open(path, "rb") as fh:
-        complete = True
-        try:
-            reader = SeekingReader(fh)
-            reader.get_summary()
-        except Exception:  # noqa: BLE001 - no readable footer/summary: cut-short file
-            complete = False
-        if complete:
-            fh.seek(0)
-            reader = SeekingReader(fh)
-            for schema, channel, msg in reader.iter_messages(
-                    topics=list(topics) if topics is not None else None,
-                    log_time_order=log_time_order):
-                yield _raw(schema, channel, msg)
-            return
-        fh.seek(0)
-        yield from _iter_linear(fh, topics)
-
-
-def _iter_linear(fh, topics: set[str] | None) -> Iterator[RawMessage]:
-    """Linear scan of every complete record; stops quietly at the first incomplete one."""
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    records = StreamReader(fh, skip_magic=False).records
-    while True:
-        try:
-            rec = next(records)
-        except StopIteration:
-            return
-        except Exception:  # noqa: BLE001 - EndOfFile, bad length, bad CRC, zstd error...
-            return               # truncated or damaged tail: everything before it was yielded
-        if isinstance(rec, Schema):
-            schemas[rec.id] = rec
-        elif isinstance(rec, Channel):
-            channels[rec.id] = rec
-        elif isinstance(rec, Message):
-            ch = channels.get(rec.channel_id)
-            if ch is None or (topics is not None and ch.topic not in topics):
-                continue
-            yield _raw(schemas.get(ch.schema_id), ch, rec)
-
-
-def _raw(schema, channel, msg) -> RawMessage:
-    return RawMessage(channel.topic, schema.name if schema else "", msg.data, msg.log_time,
-                      msg.publish_time, msg.sequence, channel, schema)
+    report = FileReport(path)
+    msgs = (m for m in scan_messages(path, report) if topics is None or m.topic in topics)
+    if log_time_order:
+        msgs = iter(sorted(msgs, key=lambda m: m.log_time_ns))
+    yield from msgs
+    if not report.complete:
+        log.warning(report.line())
 
 
 def iter_raw(path, topics: Iterable[str] | None = None, log_time_order: bool = True
              ) -> Iterator[RawMessage]:
-    """Serialized messages of a file or split directory (file after file, each in log-time order)."""
+    """Serialized messages of a file or split directory (file after file, each in log-time order).
+
+    A file cut short or damaged is read up to its first problem, and one warning (logger
+    `fowt_sim.mcap_io.reader`) says what was wrong and what was recovered; a file that is
+    not MCAP raises `McapFileError`.
+    """
     sel = set(topics) if topics is not None else None
     for f in bag_files(path):
         yield from _iter_file(f, sel, log_time_order)
 
 
-def is_complete(path) -> bool:
-    """True if every file of the recording has its summary (was closed properly)."""
+def check(path) -> list[FileReport]:
+    """One checked pass over every file of a recording (no warning: the reports say it)."""
+    reports = []
     for f in bag_files(path):
-        with open(f, "rb") as fh:
-            try:
-                SeekingReader(fh).get_summary()
-            except Exception:  # noqa: BLE001
-                return False
-    return True
+        reports.append(FileReport(f))
+        for _ in scan_messages(f, reports[-1]):
+            pass
+    return reports
+
+
+def is_complete(path) -> bool:
+    """True if every file of the recording was closed properly and all its CRCs match."""
+    return all(r.complete for r in check(path))
 
 
 def topic_counts(path) -> dict[str, int]:
@@ -184,7 +136,12 @@ def read_messages(path, topics: Iterable[str] | None = None) -> Iterator[Decoded
     """Decoded messages (mcap-ros2-support dynamic types; attribute access like ROS messages)."""
     decode = _Decoders()
     for m in iter_raw(path, topics):
-        yield DecodedMessage(m.topic, m.type, decode(m), m.log_time_ns, m.publish_time_ns)
+        try:
+            msg = decode(m)
+        except (*DAMAGE, IndexError) as exc:
+            raise McapFileError(f"{path}: {m.topic} message at log time {m.log_time_ns} ns does "
+                                f"not decode as {m.type or 'a ros2msg type'} ({exc})") from None
+        yield DecodedMessage(m.topic, m.type, msg, m.log_time_ns, m.publish_time_ns)
 
 
 # ---------------------------------------------------------------------------- FOWT runs
@@ -256,6 +213,20 @@ def quaternion_to_euler(x, y, z, w):
     return roll, pitch, yaw
 
 
+def _rotations(q: np.ndarray, log_ns: list[int], path) -> np.ndarray:
+    """Rows whose quaternion is a rotation (finite, norm > 0: convert.euler_from_quaternion's
+    rule). A pose that is not one is left out of the run (its row would carry made-up
+    angles), with one warning naming the topic, how many and the first one's log time."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        norm = np.sqrt(np.sum(q * q, axis=1))
+    ok = np.isfinite(norm) & (norm > 0.0)
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        log.warning(f"{path}: {T.PLATFORM_POSE.name}: {bad.size} pose(s) with a zero or "
+                    f"non-finite quaternion left out (first at log time {log_ns[bad[0]] / 1e9:.6f} s)")
+    return ok
+
+
 def _joint(msg, name: str, attr: str, default_index: int) -> float:
     names = list(msg.name)
     values = list(getattr(msg, attr))
@@ -283,12 +254,16 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     [deg]; generator_torque [kN*m, HSS]; wave_elevation [m]; wave_elevation_rate [m/s];
     wave_heading [deg]; wind_speed [m/s]; and where recorded the DoF rates (m/s, deg/s) and
     the commanded blade_pitch_cmd [deg] / generator_torque_cmd [kN*m]. Disturbances and
-    commands are taken at the pose stamps (exact match or previous-value hold).
+    commands are taken at the pose stamps (exact match or previous-value hold). A pose whose
+    quaternion is zero or not finite is left out, with one warning.
     """
     wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
     series: dict[str, list] = {name: [] for name in wanted}
+    pose_log_ns = []
     for m in read_messages(path, topics=wanted):
         series[m.topic].append(m.msg)
+        if m.topic == T.PLATFORM_POSE.name:
+            pose_log_ns.append(m.log_time_ns)
     missing = [t for t in require if not series.get(t)]
     if missing:
         present = sorted(topic_counts(path))
@@ -304,6 +279,8 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     p = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z,
                    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
                    m.pose.orientation.w] for m in poses], dtype=float).reshape(-1, 7)
+    ok = _rotations(p[:, 3:], [pose_log_ns[i] for i in first], path)
+    t, p = t[ok], p[ok]
     cols["surge"], cols["sway"], cols["heave"] = p[:, 0], p[:, 1], p[:, 2]
     roll, pitch, yaw = quaternion_to_euler(p[:, 3], p[:, 4], p[:, 5], p[:, 6])
     cols["roll"], cols["pitch"], cols["yaw"] = (U.rad_to_deg(roll), U.rad_to_deg(pitch),

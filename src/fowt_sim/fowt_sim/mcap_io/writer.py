@@ -8,8 +8,9 @@ per type (encoding `ros2msg`, rosbag2's complete definition text); one channel p
 bag's metadata YAML; chunk index, message indexes and a Statistics record (written by
 `mcap.writer.Writer.finish`). CDR payloads are written untouched.
 
-Chunks are small and closed at least every `flush_interval` seconds, each followed by a
-flush to the OS, so a killed writer leaves everything up to its last chunk readable.
+Chunks are small and closed at least every `flush_interval` seconds (checked on every
+`write`, and by `tick` when nothing arrives), each followed by a flush to the OS, so a
+killed writer loses at most its last `flush_interval` (see `mcap_io.repair`).
 
 Splitting (`max_bag_size` bytes / `max_bag_duration` seconds, either > 0): the output is a
 directory `<dir>` holding `metadata.yaml` and `<dir>_0.mcap`, `<dir>_1.mcap`, ... (rosbag2's
@@ -152,7 +153,9 @@ class McapWriter:
     def _open_file(self) -> None:
         info = _FileInfo(self._file_path(len(self.files)))
         self._stream = open(info.path, "wb")
-        self._mcap = _McapWriter(self._stream, chunk_size=1 << 62, compression=self._ctype)
+        # chunks are closed here (size or age), not by mcap; data CRC: the reader checks it
+        self._mcap = _McapWriter(self._stream, chunk_size=1 << 62, compression=self._ctype,
+                                 enable_data_crcs=True)
         self._mcap.start(profile="ros2", library=LIBRARY)
         self._schema_ids: dict[str, int] = {}
         self._channel_ids: dict[str, int] = {}
@@ -161,6 +164,7 @@ class McapWriter:
         self.files.append(info)
         for topic in self.topics.values():
             self._register(topic)
+        self._stream.flush()          # a writer killed before its first chunk leaves an MCAP file
 
     def _register(self, topic: TopicInfo) -> None:
         sid = self._schema_ids.get(topic.type)
@@ -224,7 +228,8 @@ class McapWriter:
             cur.start_ns = log_time_ns if cur.start_ns is None else min(cur.start_ns, log_time_ns)
             cur.end_ns = log_time_ns if cur.end_ns is None else max(cur.end_ns, log_time_ns)
             self._pending += len(data) + 40
-            if self._pending >= self.chunk_size:
+            if (self._pending >= self.chunk_size
+                    or time.monotonic() - self._last_flush >= self.flush_interval):
                 self._flush_locked()
 
     def _should_split(self, cur: _FileInfo, log_time_ns: int, size: int) -> bool:

@@ -1,0 +1,185 @@
+"""One checked pass over an MCAP file: its messages in file order, and what was wrong with it.
+
+A file that is not MCAP at all is refused (`McapFileError`, naming the file). Anything else
+is read up to its first problem, and `FileReport` says what that was and what was recovered
+before it: a file cut short by a killed writer (no footer), a chunk whose CRC does not match
+or that does not decompress (its byte offset; nothing after it is read, so no wrong value is
+returned), a data section CRC that does not match. A chunk's messages are returned only after
+the whole chunk was decompressed and CRC-checked.
+
+The record framing (opcode, length, offset) is done here and not by mcap's `StreamReader`,
+because that reader reports no byte offsets, takes a record cut short by the end of the file
+as padding, and skips unknown opcodes silently (a damaged opcode would drop a whole chunk
+unnoticed). The record bodies, chunk decompression and chunk CRC checks are mcap's
+(`Record.read`, `breakup_chunk(validate_crc=True)`).
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from io import BytesIO
+from pathlib import Path
+from typing import NamedTuple
+
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import CRCValidationError, breakup_chunk
+from mcap.writer import MCAP0_MAGIC
+
+try:
+    from zstandard import ZstdError
+except ImportError:                       # mcap then refuses zstd chunks with a McapError
+    ZstdError = McapError
+
+# what damaged bytes make mcap's parsers and the decompressors raise (lz4: RuntimeError)
+DAMAGE = (McapError, ValueError, struct.error, RuntimeError, ZstdError)
+RECORD_HEAD = struct.Struct("<BQ")        # opcode, record length
+PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
+          Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata, Opcode.DATA_END: DataEnd,
+          Opcode.FOOTER: Footer}
+KNOWN_OPCODES = frozenset(int(o) for o in Opcode)
+PRIVATE_OPCODES = 0x80                    # 0x80-0xFF: user records, skipped as the spec says
+
+
+class McapFileError(ValueError):
+    """The file is not an MCAP file at all: refused, nothing read."""
+
+
+class RawMessage(NamedTuple):
+    topic: str
+    type: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+    sequence: int
+    channel: Channel
+    schema: Schema | None
+
+
+@dataclass
+class FileReport:
+    """What one pass over a file found: `complete` (footer read, every CRC right) or `problem`."""
+
+    path: Path
+    complete: bool = False
+    problem: str = ""
+    messages: int = 0
+    first_ns: int | None = None
+    last_ns: int | None = None
+
+    def add(self, log_time_ns: int) -> None:
+        self.messages += 1
+        self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns, log_time_ns)
+        self.last_ns = log_time_ns if self.last_ns is None else max(self.last_ns, log_time_ns)
+
+    @property
+    def span_s(self) -> float:
+        """Seconds of log time between the first and the last recovered message."""
+        return 0.0 if self.first_ns is None else (self.last_ns - self.first_ns) * 1e-9
+
+    def line(self) -> str:
+        """One line: the problem and what was recovered before it."""
+        what = self.problem or "complete"
+        return f"{self.path}: {what}; recovered {self.messages:,} messages, 0-{self.span_s:.1f} s"
+
+
+def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
+    """The messages of one file in file order; `report` is filled in as the pass goes."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    for offset, rec in _records(Path(path), report):
+        if isinstance(rec, Schema):
+            schemas[rec.id] = rec
+        elif isinstance(rec, Channel):
+            channels[rec.id] = rec
+        elif isinstance(rec, Message):
+            ch = channels.get(rec.channel_id)
+            if ch is None:
+                report.problem = f"message on undeclared channel {rec.channel_id} at byte {offset}"
+                return
+            report.add(rec.log_time)
+            schema = schemas.get(ch.schema_id)
+            yield RawMessage(ch.topic, schema.name if schema else "", rec.data, rec.log_time,
+                             rec.publish_time, rec.sequence, ch, schema)
+
+
+def _open_checked(path: Path):
+    """The open file after its magic, its size, and whether it ends with the closing magic."""
+    size, n = path.stat().st_size, len(MCAP0_MAGIC)
+    fh = open(path, "rb")
+    if fh.read(n) != MCAP0_MAGIC:
+        fh.close()
+        why = "empty" if size == 0 else "too short" if size < n else "bad magic"
+        raise McapFileError(f"{path}: not an MCAP file ({why})")
+    closed = False
+    if size >= 2 * n:
+        fh.seek(size - n)
+        closed = fh.read(n) == MCAP0_MAGIC
+        fh.seek(n)
+    return fh, size, closed
+
+
+def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
+    """(offset, record) of the data section, chunks opened; stops at the first problem."""
+    fh, size, closed = _open_checked(path)
+    with fh:
+        crc, offset, data_end = zlib.crc32(MCAP0_MAGIC), len(MCAP0_MAGIC), False
+        while True:
+            head = fh.read(RECORD_HEAD.size)
+            if len(head) < RECORD_HEAD.size:
+                report.problem = f"no footer (truncated at byte {offset})"
+                return
+            opcode, length = RECORD_HEAD.unpack(head)
+            if offset + RECORD_HEAD.size + length > size:
+                report.problem = (f"record at byte {offset} runs past the end of the file (damaged)"
+                                  if closed else f"no footer (truncated at byte {offset})")
+                return
+            body = fh.read(length)
+            try:
+                rec = _parse(opcode, body)
+                inner = breakup_chunk(rec, validate_crc=True) if isinstance(rec, Chunk) else None
+            except CRCValidationError:
+                report.problem = f"chunk at byte {offset}: CRC mismatch (read stopped there)"
+                return
+            except DAMAGE as exc:
+                report.problem = f"{_name(opcode)} at byte {offset} is damaged ({exc}; read stopped there)"
+                return
+            if isinstance(rec, DataEnd):
+                data_end = True
+                if rec.data_section_crc not in (0, crc):
+                    report.problem = f"data section CRC mismatch (data end at byte {offset})"
+                    return
+            elif isinstance(rec, Footer):
+                report.complete = closed
+                if not closed:
+                    report.problem = f"no closing magic after the footer at byte {offset}"
+                return
+            elif rec is not None and not data_end:     # the summary repeats schemas, channels
+                for r in inner if inner is not None else (rec,):
+                    yield offset, r
+            crc = zlib.crc32(body, zlib.crc32(head, crc))
+            offset += RECORD_HEAD.size + length
+
+
+def _parse(opcode: int, body: bytes):
+    """The record (None for the indexes and statistics, which reading needs none of)."""
+    stream = ReadDataStream(BytesIO(body))
+    if opcode == Opcode.MESSAGE:
+        return Message.read(stream, len(body))
+    if opcode in PARSED:
+        return PARSED[opcode].read(stream)
+    if opcode in KNOWN_OPCODES or opcode >= PRIVATE_OPCODES:
+        return None
+    raise McapError(f"unknown record opcode 0x{opcode:02x}")
+
+
+def _name(opcode: int) -> str:
+    try:
+        return Opcode(opcode).name.lower().replace("_", " ")
+    except ValueError:
+        return "record"
