@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import shutil
 import sys
@@ -10,11 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
+from mcap.records import Message as McapMessage
+from mcap.stream_reader import StreamReader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.reader import read_ros2_messages
 
 from fowt_sim.mcap_io import reader as R
+from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import SEPARATOR, find_msg_file, message_definition, msg_dependencies
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
@@ -88,7 +94,7 @@ def quat_pitch(theta):
 QOS = qos_to_yaml([qos_dict(depth=100)])
 
 
-def write_fowt(path, n=200, dt=0.01, cmd_every=5, topics=None, **kw):
+def write_fowt(path, n=200, dt=0.01, cmd_every=5, topics=None, bad_pose_at=None, **kw):
     enc = {t: encoder(t) for t in ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TwistStamped",
                                    "sensor_msgs/msg/JointState", "geometry_msgs/msg/Vector3Stamped")}
     all_topics = {"/fowt/platform/pose": "geometry_msgs/msg/PoseStamped",
@@ -117,6 +123,9 @@ def write_fowt(path, n=200, dt=0.01, cmd_every=5, topics=None, **kw):
             "/fowt/wave": vec3(t, 0.5 * math.sin(t), 0.5 * math.cos(t), math.radians(30.0)),
             "/fowt/wind": vec3(t, 14.0 + i, 0.0, 0.0),
         }
+        if bad_pose_at and i in bad_pose_at:
+            q = dict(zip("xyzw", bad_pose_at[i]))
+            msgs["/fowt/platform/pose"]["pose"]["orientation"] = q
         if i % cmd_every == 0:
             msgs["/fowt/cmd/actuators"] = {"header": header(t), "name": ["blade_pitch", "generator"],
                                            "position": [math.radians(i / 10), 0.0], "velocity": [],
@@ -285,3 +294,230 @@ def test_read_run_names_missing_topics(tmp_path):
     assert "/fowt/rotor/joint_states" in msg and "/fowt/wind" in msg and "/fowt/wave," not in msg
     with pytest.raises(FileNotFoundError):
         R.read_run(tmp_path / "nothing.mcap")
+
+
+# ----------------------------------------------------------------------------- damaged files
+def chunk_layout(path):
+    """(offset, length, messages) of every chunk: the offsets from the file's summary, the
+    messages counted by mcap's own stream reader on each chunk's bytes."""
+    data = path.read_bytes()
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    out = []
+    for c in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        piece = io.BytesIO(data[c.chunk_start_offset:c.chunk_start_offset + c.chunk_length])
+        n = 0
+        with contextlib.suppress(EndOfFile):               # a chunk is not a whole file
+            for r in StreamReader(piece, skip_magic=True).records:
+                n += isinstance(r, McapMessage)
+        out.append((c.chunk_start_offset, c.chunk_length, n))
+    return out
+
+
+def winds(path):
+    return [m.msg.vector.x for m in R.read_messages(path, ["/fowt/wind"])]
+
+
+def one_warning(caplog, *words):
+    lines = [r.getMessage() for r in caplog.records if r.name.startswith("fowt_sim.mcap_io")]
+    assert len(lines) == 1, lines
+    assert all(w in lines[0] for w in words), (lines[0], words)
+    return lines[0]
+
+
+@pytest.mark.parametrize("compression", ["none", "zstd"])
+def test_flipped_bytes_stop_at_the_named_chunk(tmp_path, caplog, compression):
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=300, topics=["/fowt/wind"], chunk_size=2048, compression=compression).close()
+    chunks = chunk_layout(path)
+    assert len(chunks) >= 4
+    k = len(chunks) // 2
+    offset, length, _ = chunks[k]
+    data = bytearray(path.read_bytes())
+    for i in range(offset + length // 2, offset + length // 2 + 50):    # 50 bytes inside chunk k
+        data[i] ^= 0x5A
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    before = sum(c[2] for c in chunks[:k])
+    assert winds(bad) == [14.0 + i for i in range(before)]             # nothing wrong, nothing after
+    one_warning(caplog, f"{bad}: chunk at byte {offset}", f"recovered {before:,} messages")
+    assert not R.is_complete(bad) and R.is_complete(path)
+
+
+def test_flipped_bytes_in_a_run_leave_no_wrong_value(tmp_path, caplog):
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=400, chunk_size=8192).close()
+    good = R.read_run(path)
+    chunks = chunk_layout(path)
+    offset, length, _ = chunks[2]
+    data = bytearray(path.read_bytes())
+    for i in range(offset + 100, offset + 150):
+        data[i] ^= 0xFF
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    run = R.read_run(bad)
+    assert 0 < len(run) < len(good)
+    for name in run.names:                         # every row kept is the undamaged one
+        np.testing.assert_array_equal(run[name][:-1], good[name][:len(run) - 1])
+    one_warning(caplog, f"at byte {offset}")
+
+
+def test_truncated_file_recovers_every_complete_chunk(tmp_path, caplog):
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=300, topics=["/fowt/wind", "/fowt/wave"], chunk_size=3000).close()
+    chunks = chunk_layout(path)
+    data = path.read_bytes()
+    end_of_data = chunks[-1][0] + chunks[-1][1]
+    cuts = [8, 20, chunks[1][0], chunks[1][0] + 5, chunks[2][0] + chunks[2][1] // 2,
+            chunks[-1][0] + chunks[-1][1] - 1, len(data) - 30]
+    for cut in cuts:
+        caplog.clear()
+        cut_file = tmp_path / f"cut{cut}.mcap"
+        cut_file.write_bytes(data[:cut])
+        expected = sum(c[2] for c in chunks if c[0] + c[1] <= cut)
+        if cut > end_of_data:
+            expected = sum(c[2] for c in chunks)
+        assert len(list(R.iter_raw(cut_file))) == expected, cut
+        one_warning(caplog, f"{cut_file}: no footer (truncated at byte", f"recovered {expected:,} messages")
+        (report,) = R.check(cut_file)
+        assert not report.complete and report.messages == expected
+
+
+def test_the_warning_gives_the_recovered_seconds(tmp_path, caplog):
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=200, topics=["/fowt/wind"], chunk_size=1500).close()
+    chunks = chunk_layout(path)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[:chunks[3][0] + 10])
+    n = sum(c[2] for c in chunks[:3])
+    assert len(list(R.iter_raw(cut))) == n
+    # messages are 10 ms apart in log time: n messages span (n - 1) * 0.01 s
+    line = one_warning(caplog, f"recovered {n:,} messages, 0-{(n - 1) * 0.01:.1f} s")
+    assert line.count("\n") == 0
+
+
+@pytest.mark.parametrize("content,why", [(b"", "empty"), (b"\x89MC", "too short"),
+                                         (b"time [s],pitch [deg]\n0,1\n", "bad magic"),
+                                         (bytes(range(256)) * 10, "bad magic")])
+def test_non_mcap_files_are_refused_naming_the_file(tmp_path, content, why):
+    path = tmp_path / "x.mcap"
+    path.write_bytes(content)
+    for read in (lambda p: list(R.iter_raw(p)), R.read_run, R.check):
+        with pytest.raises(R.McapFileError) as exc:
+            read(path)
+        assert str(exc.value) == f"{path}: not an MCAP file ({why})"
+
+
+def test_zero_quaternion_rows_are_left_out_with_one_warning(tmp_path, caplog):
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=100, bad_pose_at={10: (0.0, 0.0, 0.0, 0.0), 20: (math.nan, 0, 0, 1.0)}).close()
+    run = R.read_run(path)
+    assert len(run) == 98
+    assert 0.1 not in run.time and 0.2 not in np.round(run.time, 9)
+    np.testing.assert_allclose(run["pitch"][:10], np.degrees(0.001 * np.arange(10)), atol=1e-9)
+    one_warning(caplog, "/fowt/platform/pose: 2 pose(s) with a zero or non-finite quaternion",
+                f"log time {(1_700_000_000_000_000_000 + 10 * 10_000_000) / 1e9:.6f} s")
+
+
+# ----------------------------------------------------------------------------- repair
+def killed_copy(tmp_path, n=250):
+    """A file as a killed recorder leaves it: chunks flushed, no summary, a chunk cut short."""
+    path = tmp_path / "live.mcap"
+    w = write_fowt(path, n=n, chunk_size=4000)
+    w.flush()
+    w.write("/fowt/wind", encoder("geometry_msgs/msg/Vector3Stamped")(vec3(9.0, 1.0, 0, 0)), 3)
+    data = path.read_bytes()
+    killed = tmp_path / "killed.mcap"
+    killed.write_bytes(data + data[100:180])                 # the start of a chunk never finished
+    w.close()
+    return killed, n * 5 + (n + 4) // 5
+
+
+def test_repair_opens_with_the_standard_reader_and_rosbags(tmp_path, caplog):
+    from rosbags.rosbag2 import Reader as RosbagsReader
+
+    killed, n = killed_copy(tmp_path)
+    with open(killed, "rb") as fh, pytest.raises(Exception):  # noqa: B017 - what users saw
+        make_reader(fh).get_summary()
+    original = killed.read_bytes()
+    out = tmp_path / "repaired.mcap"
+    report = repair(killed, out)
+    assert killed.read_bytes() == original                    # the input is left alone
+    assert not report.complete and report.messages == n and "no footer" in report.problem
+    with open(out, "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        summary = reader.get_summary()
+        msgs = list(reader.iter_messages())
+    assert summary.statistics.message_count == len(msgs) == n
+    assert [m.data for _, _, m in msgs] == [m.data for m in R.iter_raw(killed)]
+    assert R.is_complete(out)
+    ros_msgs = list(read_ros2_messages(str(out)))
+    assert len(ros_msgs) == n
+    with RosbagsReader(out) as bag:
+        assert bag.message_count == n
+        assert {c.topic for c in bag.connections} == {c.topic for _, c, _ in msgs}
+        assert sum(1 for _ in bag.messages()) == n
+    assert R.read_run(out).time.size == 250
+    in_place = tmp_path / "again.mcap"
+    in_place.write_bytes(original)
+    repair(in_place)
+    assert R.is_complete(in_place) and len(list(R.iter_raw(in_place))) == n
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_repair_leaves_complete_and_refused_files_alone(tmp_path, monkeypatch):
+    import fowt_sim.mcap_io.repair as repair_mod
+
+    path = tmp_path / "run.mcap"
+    write_fowt(path, n=20).close()
+    before = path.read_bytes()
+    assert repair(path).complete and path.read_bytes() == before
+    garbage = tmp_path / "g.mcap"
+    garbage.write_bytes(b"garbage" * 10)
+    with pytest.raises(R.McapFileError, match="not an MCAP file"):
+        repair(garbage)
+    killed, _ = killed_copy(tmp_path)
+    original = killed.read_bytes()
+
+    def fail(*args, **kwargs):
+        raise OSError("disk full")
+    monkeypatch.setattr(repair_mod.McapWriter, "write", fail)
+    with pytest.raises(OSError, match="disk full"):
+        repair(killed)
+    assert killed.read_bytes() == original
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.mcap", "killed.mcap", "live.mcap",
+                                                          "run.mcap"]
+
+
+# ----------------------------------------------------------------------------- command line
+@pytest.mark.parametrize("content", [b"", b"time,pitch\n0,1\n", bytes(range(256)) * 4])
+def test_commands_refuse_a_non_mcap_file_in_one_line(tmp_path, capsys, content):
+    from fowt_control.cli import main
+
+    bad = tmp_path / "x.mcap"
+    bad.write_bytes(content)
+    good = tmp_path / "good.mcap"
+    write_fowt(good, n=20).close()
+    for argv in (["identify", str(bad), "--out", str(tmp_path / "p.yaml")],
+                 ["validate", str(bad), "--params", "nrel5mw_itibarge.yaml"],
+                 ["replay", str(bad)],
+                 ["analyze", "compare", str(good), str(bad)]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{bad}: not an MCAP file" in err[0], (argv, err)
+
+
+def test_record_repair_command(tmp_path, capsys):
+    from fowt_control.cli import main
+
+    killed, n = killed_copy(tmp_path)
+    out = tmp_path / "fixed.mcap"
+    assert main(["record", "--repair", str(killed), "-o", str(out)]) == 0
+    line = capsys.readouterr().out.strip().splitlines()
+    assert len(line) == 1 and line[0].startswith(f"repaired {killed}: no footer")
+    assert f"recovered {n:,} messages" in line[0] and str(out) in line[0]
+    assert R.is_complete(out)
+    assert main(["record", "--repair", str(killed), "-o", str(out)]) == 2       # exists
+    assert "exists" in capsys.readouterr().err
+    assert main(["record", "--repair", str(out)]) == 0
+    assert "nothing to repair" in capsys.readouterr().out

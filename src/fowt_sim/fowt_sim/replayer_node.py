@@ -22,7 +22,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.mcap_io.reader import iter_raw
+from fowt_sim.mcap_io.reader import bag_files, iter_raw
+from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.schema import get_message_class
 from fowt_sim.mcap_io.writer import qos_from_yaml
 
@@ -214,8 +215,11 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
     args = parse_args(argv[:len(argv) - len(ros_args)], prog)
     from pathlib import Path
 
-    if not Path(args.file).exists():
-        print(f"{prog}: error: no such recording: {args.file}", file=sys.stderr)
+    try:                    # refused before any ROS set-up
+        for f in bag_files(args.file):
+            refuse_non_mcap(f)
+    except (OSError, ValueError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     holder: dict = {}
 
@@ -239,7 +243,9 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
         holder["node"] = node
         node.stop_requested = holder.get("stop", False)
         if not node.messages:
-            print(f"{prog}: nothing to replay in {args.file}", file=sys.stderr)
+            print(f"{prog}: error: nothing to replay in {args.file} (no messages"
+                  + (" on the selected topics)" if args.topics else ")"), file=sys.stderr)
+            return 2
         if args.wait_for_subscribers > 0 and not node.wait_for_subscribers(args.wait_for_subscribers):
             print(f"{prog}: warning: not every topic has a subscriber", file=sys.stderr)
         if args.delay > 0:

@@ -108,14 +108,28 @@ def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
                              rec.publish_time, rec.sequence, ch, schema)
 
 
+def refuse_non_mcap(path) -> None:
+    """Raise McapFileError unless the file starts with the MCAP magic (a cheap first check)."""
+    with open(path, "rb") as fh:
+        _check_magic(fh, Path(path))
+
+
+def _check_magic(fh, path: Path) -> None:
+    head = fh.read(len(MCAP0_MAGIC))
+    if head != MCAP0_MAGIC:
+        why = "empty" if not head else "too short" if len(head) < len(MCAP0_MAGIC) else "bad magic"
+        raise McapFileError(f"{path}: not an MCAP file ({why})")
+
+
 def _open_checked(path: Path):
     """The open file after its magic, its size, and whether it ends with the closing magic."""
     size, n = path.stat().st_size, len(MCAP0_MAGIC)
     fh = open(path, "rb")
-    if fh.read(n) != MCAP0_MAGIC:
+    try:
+        _check_magic(fh, path)
+    except McapFileError:
         fh.close()
-        why = "empty" if size == 0 else "too short" if size < n else "bad magic"
-        raise McapFileError(f"{path}: not an MCAP file ({why})")
+        raise
     closed = False
     if size >= 2 * n:
         fh.seek(size - n)
