@@ -256,6 +256,30 @@ def test_nothing_lost_on_reliable_topics(ros_env, recorder, tmp_path, rate, dura
         assert all(same_msg(m.data, t, i, dt) for i, m in enumerate(raw[t]))
 
 
+def start_publisher(env, tmp_path, rate, duration, topics, ack_timeout=0.5):
+    res = tmp_path / "pub.json"
+    res.unlink(missing_ok=True)
+    proc = subprocess.Popen([PYTHON, str(HERE), "publish", "--rate", str(rate), "--duration",
+                             str(duration), "--topics", *topics, "--out", str(res),
+                             "--ack-timeout", str(ack_timeout)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return proc, res
+
+
+def wait_sent(res, topic, n, proc):
+    t0 = time.monotonic()
+    while not (res.exists() and json.loads(res.read_text() or "{}").get("sent", {}).get(topic, 0) >= n):
+        assert proc.poll() is None and time.monotonic() - t0 < 60, "publisher did not start"
+        time.sleep(0.05)
+    return json.loads(res.read_text())["sent"][topic]
+
+
+def closing_line(log: str, sig: str) -> str:
+    lines = [ln for ln in log.splitlines() if ln.startswith(f"{sig}: ") and " closed " in ln]
+    assert len(lines) == 1, log
+    return lines[0]
+
+
 def test_sigterm_and_sigint_close_a_complete_file(ros_env, recorder, tmp_path):
     from fowt_sim.mcap_io.reader import is_complete
 
@@ -267,35 +291,67 @@ def test_sigterm_and_sigint_close_a_complete_file(ros_env, recorder, tmp_path):
         assert rec.returncode == 0, log
         assert is_complete(out)
         assert len(recorded_by_topic(out)[ALL_FOWT[0]]) == pub["sent"][ALL_FOWT[0]]
+        closing_line(log, sig.name)
 
 
-def test_sigkill_leaves_everything_up_to_the_last_chunk(ros_env, recorder, tmp_path):
-    from fowt_sim.mcap_io.reader import is_complete
+def test_a_stop_during_a_fast_stream_closes_a_complete_file(ros_env, recorder, tmp_path):
+    """The recorder stops taking messages at the signal: it does not wait for a quiet topic."""
+    from mcap.reader import make_reader
+
+    out = tmp_path / "live.mcap"
+    topics = ALL_FOWT[:3]
+    rec = recorder(out, "--topics", *topics)
+    pub, res = start_publisher(ros_env, tmp_path, 1000, 60.0, topics)
+    try:
+        wait_sent(res, topics[0], 500, pub)
+        log = stop(rec, signal.SIGINT)        # the publisher keeps sending
+    finally:
+        kill_and_clean_shm(pub)
+    assert rec.returncode == 0, log
+    closing_line(log, "SIGINT")
+    with open(out, "rb") as fh:               # mcap's own reader, CRCs checked
+        reader = make_reader(fh, validate_crcs=True)
+        n = reader.get_summary().statistics.message_count
+        assert n == sum(1 for _ in reader.iter_messages())
+    raw = recorded_by_topic(out)
+    assert sum(len(v) for v in raw.values()) == n
+    for t in topics:
+        assert len(raw[t]) > 0 and all(same_msg(m.data, t, i, 0.001) for i, m in enumerate(raw[t]))
+
+
+def test_sigkill_leaves_everything_up_to_the_last_chunk(ros_env, recorder, tmp_path, caplog):
+    from mcap.reader import make_reader
+
+    from fowt_sim.mcap_io.reader import check, is_complete, iter_raw
+    from fowt_sim.mcap_io.repair import repair
 
     out = tmp_path / "killed.mcap"
     topics = ALL_FOWT[:2]
     rec = recorder(out, "--topics", *topics)
-    res = tmp_path / "pub.json"
-    pub = subprocess.Popen([PYTHON, str(HERE), "publish", "--rate", "100", "--duration", "3.5",
-                            "--topics", *topics, "--out", str(res), "--ack-timeout", "0.5"], env=ros_env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pub, res = start_publisher(ros_env, tmp_path, 100, 3.5, topics)
     try:
-        t0 = time.monotonic()
-        while not (res.exists() and json.loads(res.read_text() or "{}").get("sent", {})
-                   .get(topics[0], 0) >= 200):
-            assert time.monotonic() - t0 < 60, "publisher did not start"
-            time.sleep(0.05)
+        wait_sent(res, topics[0], 200, pub)
         sent_at_kill = json.loads(res.read_text())["sent"][topics[0]]
         kill_and_clean_shm(rec)
     finally:
         pub.wait(timeout=60)
     assert not is_complete(out)
     raw = recorded_by_topic(out)
+    warning = [r.getMessage() for r in caplog.records if "no footer" in r.getMessage()]
+    assert len(warning) == 1 and f"recovered {sum(len(v) for v in raw.values()):,} messages" in warning[0]
     for t in topics:
         got = raw.get(t, [])
         # at most the last 0.5 s flush interval (+ scheduling slack) is lost
         assert len(got) >= sent_at_kill - 100, (t, len(got), sent_at_kill)
         assert all(same_msg(m.data, t, i, 0.01) for i, m in enumerate(got))
+    (report,) = check(out)
+    fixed = tmp_path / "fixed.mcap"
+    assert repair(out, fixed).messages == report.messages == sum(len(v) for v in raw.values())
+    with open(fixed, "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        assert reader.get_summary().statistics.message_count == report.messages
+        assert [m.data for _, _, m in reader.iter_messages(log_time_order=False)] == [
+            m.data for m in iter_raw(out, log_time_order=False)]
 
 
 def test_bad_arguments_print_one_line(tmp_path, capsys):

@@ -252,12 +252,13 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
             executor.spin_once(timeout_sec=0.05)
             node.take_queued(time.monotonic() + BATCH)
         node.discovery.cancel()
-        _, cut = node.take_queued(stop["at"] + STOP_BUDGET, stop["wall_ns"])
+        stop["backlog"], cut = node.take_queued(stop["at"] + STOP_BUDGET, stop["wall_ns"])
     finally:
         writer.close()
         if "at" in stop:
             print(f"{stop['signal']}: {writer.path} closed {time.monotonic() - stop['at']:.2f} s "
-                  "after the stop", flush=True)
+                  f"after the stop ({stop.get('backlog', 0)} queued messages written after it)",
+                  flush=True)
         if cut:
             print(f"{prog}: warning: more arrived before the stop than {STOP_BUDGET:g} s could "
                   "write; the rest is not in the file", file=sys.stderr, flush=True)
