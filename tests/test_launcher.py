@@ -288,6 +288,10 @@ def test_launch_file_builds_the_same_graph(monkeypatch, tmp_path):
     assert set(nodes) == {"recorder", "disturbance", "controller", "plant"}
     assert nodes["controller"]["package"] == "fowt_control"
     assert nodes["recorder"]["arguments"] == ["-o", str(tmp_path / "run.mcap")]
+    # launch's own escalation (5 s to SIGTERM, 5 s to SIGKILL) would kill a recorder ending
+    # its ROS side on a loaded machine after it closed its file: it gets fowt launch's grace
+    assert float(nodes["recorder"]["sigterm_timeout"]) == launcher.RECORDER_SIGINT_GRACE >= 10
+    assert float(nodes["recorder"]["sigkill_timeout"]) == launcher.SIGTERM_GRACE
     dist = nodes["disturbance"]["parameters"][0]
     assert dist["heading"] == 30.0 and isinstance(dist["heading"], float)
     assert dist["use_sim_time"] is True and dist["sea_state"] == 6 and "hs" not in dist
