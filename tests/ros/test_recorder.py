@@ -256,14 +256,16 @@ def test_nothing_lost_on_reliable_topics(ros_env, recorder, tmp_path, rate, dura
         assert all(same_msg(m.data, t, i, dt) for i, m in enumerate(raw[t]))
 
 
-def start_publisher(env, tmp_path, rate, duration, topics, ack_timeout=0.5):
-    res = tmp_path / "pub.json"
-    res.unlink(missing_ok=True)
-    proc = subprocess.Popen([PYTHON, str(HERE), "publish", "--rate", str(rate), "--duration",
-                             str(duration), "--topics", *topics, "--out", str(res),
-                             "--ack-timeout", str(ack_timeout)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return proc, res
+def record_a_stream(recorder, env, out, rate, duration, topics):
+    """A recorder on `topics` and a publisher sending to it in the background (its counts
+    in the returned JSON file)."""
+    rec = recorder(out, "--topics", *topics)
+    res = out.with_suffix(".pub.json")
+    pub = subprocess.Popen([PYTHON, str(HERE), "publish", "--rate", str(rate), "--duration",
+                            str(duration), "--topics", *topics, "--out", str(res),
+                            "--ack-timeout", "0.5"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return rec, pub, res
 
 
 def wait_sent(res, topic, n, proc):
@@ -298,10 +300,8 @@ def test_a_stop_during_a_fast_stream_closes_a_complete_file(ros_env, recorder, t
     """The recorder stops taking messages at the signal: it does not wait for a quiet topic."""
     from mcap.reader import make_reader
 
-    out = tmp_path / "live.mcap"
-    topics = ALL_FOWT[:3]
-    rec = recorder(out, "--topics", *topics)
-    pub, res = start_publisher(ros_env, tmp_path, 1000, 60.0, topics)
+    out, topics = tmp_path / "live.mcap", ALL_FOWT[:3]
+    rec, pub, res = record_a_stream(recorder, ros_env, out, 1000, 60.0, topics)
     try:
         wait_sent(res, topics[0], 500, pub)
         log = stop(rec, signal.SIGINT)        # the publisher keeps sending
@@ -325,10 +325,8 @@ def test_sigkill_leaves_everything_up_to_the_last_chunk(ros_env, recorder, tmp_p
     from fowt_sim.mcap_io.reader import check, is_complete, iter_raw
     from fowt_sim.mcap_io.repair import repair
 
-    out = tmp_path / "killed.mcap"
-    topics = ALL_FOWT[:2]
-    rec = recorder(out, "--topics", *topics)
-    pub, res = start_publisher(ros_env, tmp_path, 100, 3.5, topics)
+    out, topics = tmp_path / "killed.mcap", ALL_FOWT[:2]
+    rec, pub, res = record_a_stream(recorder, ros_env, out, 100, 3.5, topics)
     try:
         wait_sent(res, topics[0], 200, pub)
         sent_at_kill = json.loads(res.read_text())["sent"][topics[0]]

@@ -35,7 +35,7 @@ from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, 
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
 SUBSCRIPTION_DEPTH = 5000
-STOP_BUDGET = 1.0      # s after SIGINT/SIGTERM to write what had arrived: the file is closed < 2 s
+STOP_BUDGET = 1.5      # s after SIGINT/SIGTERM to write what had arrived: the file is closed < 2 s
 BATCH = 0.05           # s of taking messages between two executor turns (timers, discovery)
 INFINITE_NS = 9223372036854775807
 
