@@ -27,7 +27,7 @@ from typing import NamedTuple
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema
 from mcap.stream_reader import CRCValidationError, breakup_chunk
 from mcap.writer import MCAP0_MAGIC
 
@@ -40,8 +40,7 @@ except ImportError:                       # mcap then refuses zstd chunks with a
 DAMAGE = (McapError, ValueError, struct.error, RuntimeError, ZstdError)
 RECORD_HEAD = struct.Struct("<BQ")        # opcode, record length
 PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
-          Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata, Opcode.DATA_END: DataEnd,
-          Opcode.FOOTER: Footer}
+          Opcode.CHUNK: Chunk, Opcode.DATA_END: DataEnd, Opcode.FOOTER: Footer}
 KNOWN_OPCODES = frozenset(int(o) for o in Opcode)
 PRIVATE_OPCODES = 0x80                    # 0x80-0xFF: user records, skipped as the spec says
 
@@ -181,7 +180,7 @@ def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
 
 
 def _parse(opcode: int, body: bytes):
-    """The record (None for the indexes and statistics, which reading needs none of)."""
+    """The record (None for indexes, statistics, metadata, attachments: reading needs none)."""
     stream = ReadDataStream(BytesIO(body))
     if opcode == Opcode.MESSAGE:
         return Message.read(stream, len(body))
