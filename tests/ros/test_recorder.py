@@ -70,7 +70,10 @@ def same_msg(data: bytes, topic: str, i: int, dt: float) -> bool:
 
 # ----------------------------------------------------------------------------- helper process
 def publish_main(argv) -> int:
-    """Publish `rate` Hz on every topic for `duration` s once the recorder subscribed."""
+    """Publish `rate` Hz on every topic for `duration` s once the recorder subscribed, as the
+    plant's writers do faster than real time: KEEP_ALL history and node_runtime.Outbox, so a
+    recorder that falls behind on a loaded machine slows the publisher instead of losing samples
+    (a keep-last writer overwrites what the reader has not acknowledged yet)."""
     import rclpy
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -84,7 +87,9 @@ def publish_main(argv) -> int:
     a = p.parse_args(argv)
     rclpy.init()
     node = Node("test_publisher")
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+    from fowt_sim.node_runtime import FAST_DEPTH, Outbox
+
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=FAST_DEPTH,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
     pubs = {t: node.create_publisher(type(make_msg(t, 0, 0.01)), t, qos) for t in a.topics}
     t0 = time.monotonic()
@@ -97,18 +102,19 @@ def publish_main(argv) -> int:
     dt = 1.0 / a.rate
     n = int(round(a.rate * a.duration))
     sent = dict.fromkeys(a.topics, 0)
+    outbox = Outbox(node.get_logger())
     start = time.monotonic()
     for i in range(n):
         delay = start + i * dt - time.monotonic()
         if delay > 0:
             time.sleep(delay)
         for t, pb in pubs.items():
-            pb.publish(make_msg(t, i, dt))
-            sent[t] += 1
+            sent[t] += outbox.publish(pb, make_msg(t, i, dt))
         if i % 50 == 0:
             Path(a.out).write_text(json.dumps({"sent": sent, "done": False}))
     acked = all(pb.wait_for_all_acked(rclpy.duration.Duration(seconds=a.ack_timeout)) for pb in pubs.values())
     Path(a.out).write_text(json.dumps({"sent": sent, "done": True, "acked": acked, "dt": dt,
+                                       "dropped": outbox.dropped,
                                        "elapsed": time.monotonic() - start}))
     node.destroy_node()
     rclpy.shutdown()
@@ -246,7 +252,7 @@ def test_nothing_lost_on_reliable_topics(ros_env, recorder, tmp_path, rate, dura
     out = tmp_path / "loss.mcap"
     rec = recorder(out, "--topics", *topics)
     pub = run_publisher(ros_env, tmp_path, rate, duration, topics, timeout=duration * 3 + 60)
-    assert pub["acked"]
+    assert pub["acked"] and not pub["dropped"], pub
     log = stop(rec)
     assert rec.returncode == 0, log
     raw = recorded_by_topic(out)
