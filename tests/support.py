@@ -3,9 +3,13 @@ sys.path). No rclpy here, so collection never needs ROS."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import fcntl
 import os
+import signal
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -22,15 +26,51 @@ needs_reference = pytest.mark.skipif(
     "(../shared/reference beside the repository, or set FOWT_REFERENCE)")
 
 
+def domain_in_use(did: int) -> bool:
+    """A DDS participant is on ROS domain `did` on this host: a UDP port of the domain's RTPS
+    range (7400 + 250 * did, 250 ports: discovery and every participant's unicast ports,
+    the same for every DDS vendor) is bound, or a Fast DDS shared-memory port of that range
+    is locked by a live process (a participant with shared memory only). A lock file alone
+    is not enough: a `fowt launch` or another user's test run does not take it."""
+    ports = range(7400 + 250 * did, 7650 + 250 * did)
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            rows = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        if any(int(row.split()[1].rsplit(":", 1)[1], 16) in ports for row in rows):
+            return True
+    for port in ports:
+        try:
+            fd = os.open(f"/dev/shm/fastrtps_port{port}_el", os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)   # its owner holds it exclusively
+        except OSError:
+            return True
+        finally:
+            os.close(fd)
+    return False
+
+
 @contextlib.contextmanager
 def claim_domain_id(ids):
-    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id), or skip."""
+    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id) and no
+    participant is on (domain_in_use), or skip."""
+    held = busy = 0
     for did in ids:
         fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             fh.close()
+            held += 1
+            continue
+        if domain_in_use(did):
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+            busy += 1
             continue
         try:
             yield did
@@ -38,4 +78,53 @@ def claim_domain_id(ids):
             fcntl.flock(fh, fcntl.LOCK_UN)
             fh.close()
         return
-    pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1}")
+    pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1} ({held} held by other test "
+                f"processes, {busy} with a DDS participant on them)")
+
+
+# ----------------------------------------------------------------------------- child processes
+_SPAWNED: list[subprocess.Popen] = []
+
+
+def spawn(argv, **kwargs) -> subprocess.Popen:
+    """A child in a process group of its own that ends with this test process however it
+    ends: the kernel sends it SIGTERM if pytest is killed (fowt_sim.child_process), and
+    end_spawned ends its whole group when pytest exits or is terminated."""
+    from fowt_sim import child_process
+
+    proc = child_process.popen(argv, **kwargs)
+    _SPAWNED.append(proc)
+    return proc
+
+
+def end_spawned(grace: float = 3.0) -> None:
+    """SIGTERM every spawned process group still alive, SIGKILL what is left after `grace`,
+    and remove the Fast DDS shared-memory segments the killed ones could not."""
+    from fowt_sim.launcher import _group_alive, _group_pids, owned_shm_segments
+
+    groups = [p.pid for p in _SPAWNED if _group_alive(p.pid)]
+    _SPAWNED.clear()
+    for pgid in groups:
+        os.killpg(pgid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline and any(_group_alive(g) for g in groups):
+        time.sleep(0.05)
+    for pgid in [g for g in groups if _group_alive(g)]:
+        segments = owned_shm_segments(_group_pids(pgid))
+        os.killpg(pgid, signal.SIGKILL)
+        for path in segments:
+            path.unlink(missing_ok=True)
+
+
+def end_spawned_at_exit() -> None:
+    """Run end_spawned when this process exits normally or on SIGTERM / SIGHUP (which then
+    ends it as before): a killed or interrupted test run leaves no node behind."""
+    atexit.register(end_spawned)
+
+    def on_signal(signum, frame):
+        end_spawned()
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, on_signal)

@@ -20,7 +20,7 @@ import pytest
 DOMAIN_IDS = range(43, 60)     # 42 is the Makefile's default for `make run`
 # The test modules here also run as child scripts (publishers): find support.py without pytest.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from support import claim_domain_id  # noqa: E402
+from support import claim_domain_id, spawn  # noqa: E402
 
 PYTHON = sys.executable
 
@@ -175,8 +175,7 @@ class NodeProcesses:
 
         args = [PYTHON, "-m", *args]
         log = open(self.log_dir / f"{name}_{len(self.procs)}.log", "w+")
-        proc = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True)
+        proc = spawn(args, env=self.env, stdout=log, stderr=subprocess.STDOUT)
         proc.log = log
         self.procs.append(proc)
         return proc

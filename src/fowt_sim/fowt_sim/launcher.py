@@ -9,7 +9,8 @@
 
 Everything is validated before anything starts (a bad flag or parameter file: one line,
 exit 2). Then recorder (if any), disturbance, controller and plant start, each as
-`python -m <module>` in its own process group (with --compose the controller shares the
+`python -m <module>` in its own process group, ended with this supervisor however it ends
+(fowt_sim.child_process; with --compose the controller shares the
 plant's process, `fowt_control.container`), so a Ctrl-C in the terminal reaches only
 this supervisor and the nodes stop in the order chosen here: the recorder last, so it
 receives everything and closes its file. The run ends when the plant has simulated the
@@ -35,6 +36,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import child_process
 from .params import ParameterError, load_params, params_path
 from .realtime import not_a_multiple
 from .scenario import Scenario, add_scenario_arguments, config_from_args
@@ -354,9 +356,9 @@ def _pump(child: Child, pipe, stream) -> None:
 
 
 def start(child: Child, env: dict) -> None:
-    child.proc = subprocess.Popen(
-        child.argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, start_new_session=True)  # own process group and session
+    # own process group and session; ended by the kernel if this supervisor dies (SIGKILL)
+    child.proc = child_process.popen(child.argv, env=env, stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     for pipe, stream in ((child.proc.stdout, sys.stdout), (child.proc.stderr, sys.stderr)):
         t = threading.Thread(target=_pump, args=(child, pipe, stream), daemon=True)
         t.start()

@@ -1,0 +1,113 @@
+"""No orphans: every node ends when the process that started it ends, however it ends.
+
+`fowt launch` killed with SIGKILL, and a stand-in for pytest (it starts a node the way the
+fixtures do, support.spawn) killed with SIGKILL or SIGTERM: the nodes they started must be
+gone, checked by pid in /proc (a zombie counts as gone: it runs nothing).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from support import claim_domain_id, spawn
+
+from fowt_sim.launcher import child_env
+
+PYTHON = sys.executable
+HERE = Path(__file__).resolve().parent
+STARTED = re.compile(r"\[launch\] started ([\w+]+) \(pid (\d+)\)")
+# A stand-in for pytest: starts a lockstep plant as the fixtures do (its output to the file
+# argv[1]), prints its pid, waits.
+PARENT = f"""
+import sys, time
+sys.path.insert(0, {str(HERE)!r})
+import support
+from fowt_sim.launcher import MODULES, ros_args
+support.end_spawned_at_exit()
+proc = support.spawn([sys.executable, "-m", MODULES["plant"],
+                      *ros_args({{"mode": "lockstep", "duration": 600.0}})],
+                     stdout=open(sys.argv[1], "wb"), stderr=-2)
+print(proc.pid, flush=True)
+time.sleep(600)
+"""
+
+
+@pytest.fixture
+def domain_id():
+    with claim_domain_id(range(90, 102)) as did:
+        yield did
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
+def _wait_gone(pids, timeout: float) -> set[int]:
+    """The pids still running after `timeout` (empty: all ended)."""
+    deadline = time.monotonic() + timeout
+    left = set(pids)
+    while left and time.monotonic() < deadline:
+        time.sleep(0.1)
+        left = {p for p in left if _running(p)}
+    return left
+
+
+def _wait_output(path: Path, pattern: str, proc, timeout: float) -> str:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        text = path.read_text(errors="replace")
+        if re.search(pattern, text, re.M):
+            return text
+        time.sleep(0.1)
+    return path.read_text(errors="replace")
+
+
+def test_sigkill_of_fowt_launch_leaves_no_node(tmp_path, domain_id):
+    out = tmp_path / "launch.txt"
+    with open(out, "wb") as fh:
+        launch = spawn([PYTHON, "-m", "fowt_sim.launcher", "--domain-id", str(domain_id), "--mode",
+                        "lockstep", "--duration", "600", "--record", "run.mcap"],
+                       env=child_env(domain_id, "LOCALHOST"), stdout=fh, stderr=subprocess.STDOUT,
+                       cwd=tmp_path)
+    text = _wait_output(out, r"^\[plant\] ", launch, 60)
+    nodes = {name: int(pid) for name, pid in STARTED.findall(text)}
+    assert set(nodes) == {"recorder", "disturbance", "controller", "plant"}, text[-3000:]
+    assert all(_running(pid) for pid in nodes.values()), text[-3000:]
+    launch.send_signal(signal.SIGKILL)
+    launch.wait(timeout=10)
+    left = _wait_gone(nodes.values(), 60)
+    for pid in left:                    # do not leave them to the next test
+        os.killpg(pid, signal.SIGKILL)
+    assert not left, f"left behind by a killed fowt launch: {left}"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_killed_test_process_leaves_no_node(sig, tmp_path, domain_id):
+    log = tmp_path / "plant.txt"
+    parent = subprocess.Popen([PYTHON, "-c", PARENT, str(log)], stdout=subprocess.PIPE,
+                              env=child_env(domain_id, "LOCALHOST"), start_new_session=True)
+    try:
+        node = int(parent.stdout.readline())
+        text = _wait_output(log, r"lockstep", parent, 60)
+        assert _running(node) and "lockstep" in text, text
+        parent.send_signal(sig)
+        assert parent.wait(timeout=30) == -sig
+        left = _wait_gone([node], 60)
+        if left:
+            os.killpg(node, signal.SIGKILL)
+        assert not left, f"the node of a test process ended by {sig.name} is left behind"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+        parent.stdout.close()
