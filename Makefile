@@ -13,7 +13,7 @@ export ROS_DOMAIN_ID ?= 42
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
 
-.PHONY: run test lint bench clean venv
+.PHONY: run test test-under-load lint bench clean venv
 
 venv: $(STAMP)
 
@@ -29,6 +29,11 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests
+
+# The same suite beside two busy CPU loops and a second `fowt launch --mode lockstep --record`
+# graph on domain 42 (tests/under_load.py), all ended when the suite ends.
+test-under-load: $(STAMP)
+	$(PY) tests/under_load.py -q tests
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests bench

@@ -40,9 +40,17 @@ def domain_in_use(did: int) -> bool:
             continue
         if any(int(row.split()[1].rsplit(":", 1)[1], 16) in ports for row in rows):
             return True
-    for port in ports:
+    try:
+        names = os.listdir("/dev/shm")
+    except OSError:
+        names = []
+    for name in names:
+        port = name[len("fastrtps_port"):-len("_el")]
+        if not (name.startswith("fastrtps_port") and name.endswith("_el") and port.isdigit()
+                and int(port) in ports):
+            continue
         try:
-            fd = os.open(f"/dev/shm/fastrtps_port{port}_el", os.O_RDONLY)
+            fd = os.open(f"/dev/shm/{name}", os.O_RDONLY)
         except OSError:
             continue
         try:

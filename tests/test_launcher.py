@@ -12,14 +12,13 @@ import ast
 import os
 import re
 import signal
-import subprocess
 import sys
 import time
 import types
 from pathlib import Path
 
 import pytest
-from support import claim_domain_id
+from support import claim_domain_id, spawn
 
 from fowt_sim import launcher
 
@@ -63,7 +62,7 @@ class Run:
     def __init__(self, tmp_path: Path, did: int, *args: str):
         self.out, self.err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
         with open(self.out, "wb") as out, open(self.err, "wb") as err:
-            self.proc = subprocess.Popen(
+            self.proc = spawn(
                 [PYTHON, "-m", "fowt_sim.launcher", "--domain-id", str(did), *args],
                 env=_env(did), stdout=out, stderr=err, cwd=tmp_path)
 

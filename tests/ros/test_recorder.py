@@ -21,6 +21,7 @@ import pytest
 HERE = Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parent))
 from conftest import PYTHON, kill_and_clean_shm  # noqa: E402
+from support import spawn  # noqa: E402
 
 ALL_FOWT = ["/fowt/platform/pose", "/fowt/platform/twist", "/fowt/rotor/joint_states",
             "/fowt/wave", "/fowt/wind", "/fowt/cmd/actuators"]
@@ -117,8 +118,8 @@ def publish_main(argv) -> int:
 
 # ----------------------------------------------------------------------------- fixtures
 def start_recorder(env, out: Path, *extra):
-    return subprocess.Popen([PYTHON, "-m", "fowt_sim.recorder_node", "-o", str(out), *extra],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return spawn([PYTHON, "-m", "fowt_sim.recorder_node", "-o", str(out), *extra],
+                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 def run_publisher(env, tmp_path, rate, duration, topics, timeout):

@@ -18,6 +18,7 @@ import pytest
 HERE = Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parent))
 from conftest import PYTHON, kill_and_clean_shm  # noqa: E402
+from support import spawn  # noqa: E402
 
 T0 = 1_700_000_000_000_000_000
 
@@ -99,8 +100,8 @@ def procs():
 
 def listen(ros_env, procs, tmp_path, topics, expect, timeout=30):
     out = tmp_path / f"listen{len(procs)}.json"
-    p = subprocess.Popen([PYTHON, str(HERE), "listen", "--topics", *topics, "--expect",
-                          str(expect), "--timeout", str(timeout), "--out", str(out)], env=ros_env)
+    p = spawn([PYTHON, str(HERE), "listen", "--topics", *topics, "--expect",
+               str(expect), "--timeout", str(timeout), "--out", str(out)], env=ros_env)
     procs.append(p)
     t0 = time.monotonic()
     while not Path(str(out) + ".ready").exists():
@@ -110,9 +111,9 @@ def listen(ros_env, procs, tmp_path, topics, expect, timeout=30):
 
 
 def replay(ros_env, procs, path, *args, wait=True):
-    p = subprocess.Popen([PYTHON, "-m", "fowt_sim.replayer_node", str(path),
-                          "--wait-for-subscribers", "15", "--delay", "0.3", *args],
-                         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = spawn([PYTHON, "-m", "fowt_sim.replayer_node", str(path),
+               "--wait-for-subscribers", "15", "--delay", "0.3", *args],
+              env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     procs.append(p)
     if wait:
         out, _ = p.communicate(timeout=120)
