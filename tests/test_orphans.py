@@ -92,22 +92,27 @@ def test_sigkill_of_fowt_launch_leaves_no_node(tmp_path, domain_id):
     assert not left, f"left behind by a killed fowt launch: {left}"
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_a_killed_test_process_leaves_no_node(sig, tmp_path, domain_id):
-    log = tmp_path / "plant.txt"
-    parent = subprocess.Popen([PYTHON, "-c", PARENT, str(log)], stdout=subprocess.PIPE,
-                              env=child_env(domain_id, "LOCALHOST"), start_new_session=True)
+def test_a_killed_test_process_leaves_no_node(tmp_path, domain_id):
+    """Two stand-ins at once (the nodes start in parallel): one killed with SIGKILL (the
+    kernel's death signal ends its node), one with SIGTERM (its handler ends the group)."""
+    env = child_env(domain_id, "LOCALHOST")
+    parents = {sig: subprocess.Popen([PYTHON, "-c", PARENT, str(tmp_path / f"plant{int(sig)}.txt")],
+                                     stdout=subprocess.PIPE, env=env, start_new_session=True)
+               for sig in (signal.SIGKILL, signal.SIGTERM)}
     try:
-        node = int(parent.stdout.readline())
-        text = _wait_output(log, r"lockstep", parent, 60)
-        assert _running(node) and "lockstep" in text, text
-        parent.send_signal(sig)
-        assert parent.wait(timeout=30) == -sig
-        left = _wait_gone([node], 60)
-        if left:
-            os.killpg(node, signal.SIGKILL)
-        assert not left, f"the node of a test process ended by {sig.name} is left behind"
+        nodes = {sig: int(p.stdout.readline()) for sig, p in parents.items()}
+        for sig, parent in parents.items():
+            text = _wait_output(tmp_path / f"plant{int(sig)}.txt", r"lockstep", parent, 60)
+            assert _running(nodes[sig]) and "lockstep" in text, text
+        for sig, parent in parents.items():
+            parent.send_signal(sig)
+            assert parent.wait(timeout=30) == -sig
+        left = {sig.name: pid for sig, pid in nodes.items() if _wait_gone([pid], 60)}
+        for pid in left.values():
+            os.killpg(pid, signal.SIGKILL)
+        assert not left, f"left behind by a test process ended by: {left}"
     finally:
-        if parent.poll() is None:
-            parent.kill()
-        parent.stdout.close()
+        for parent in parents.values():
+            if parent.poll() is None:
+                parent.kill()
+            parent.stdout.close()

@@ -5,7 +5,6 @@ Wall time ~12 s."""
 from __future__ import annotations
 
 import math
-import time
 
 RAD = math.pi / 180
 
@@ -29,14 +28,21 @@ def test_bad_commands_rejected_or_limited(nodes, probe):
         probe.send_command(*command)
     assert probe.wait_for(lambda: probe.last_diagnostics().get("commands_rejected") == str(len(bad)),
                           timeout=5), probe.last_diagnostics()
-    time.sleep(0.5)
+    seen = len(probe.joints)
+    assert probe.wait_for(lambda: len(probe.joints) >= seen + 50, timeout=10)   # 0.5 s of steps
     with probe.lock:
         beta = probe.joints[-1][1][1] / RAD
     assert abs(beta - 9.0) < 1e-9                        # the last good command is kept
     # Out of range: 40 deg blade pitch and 10x the torque are limited to beta_nom + 8 deg and
     # tau0 + the torque range, at the rate limits on the way.
     probe.send_command(["generator", "blade_pitch"], [0.0, 40.0 * RAD], [430900.0, 0.0])
-    time.sleep(2.0)
+
+    def limited() -> bool:       # the pitch has reached its limit, the torque is on the way
+        with probe.lock:
+            _, position, _, effort = probe.joints[-1]
+        return (abs(position[1] / RAD - 16.0) < 1e-9
+                and int(probe.last_diagnostics().get("limited_generator_torque_range", "0")) > 0)
+    assert probe.wait_for(limited, timeout=10), probe.last_diagnostics()
     diag = probe.last_diagnostics()
     with probe.lock:
         _, position, _, effort = probe.joints[-1]

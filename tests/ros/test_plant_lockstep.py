@@ -2,7 +2,8 @@
 and with the controller in the plant's process) against the core's batch simulation of
 the same seed, and run-to-run determinism.
 
-Wall time on the 2-core dev machine: about 2 x 25 s for the two 300 s runs.
+60 s runs (6000 steps, 1200 round trips each; LOCKSTEP_S=300 for longer ones): a divergence
+shows at the first step it happens, the length adds no check.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import os
 
 import numpy as np
 
-DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 300.0)), 0.05, 7
+DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 60.0)), 0.05, 7
 N = int(round(DURATION / DT))
 
 

@@ -73,8 +73,8 @@ def listen_main(argv) -> int:
     for spec in a.topics:
         name, typ = spec.split("=")
 
-        def cb(data, _name=name):
-            got.append((_name, data.hex(), time.monotonic()))
+        def cb(data, info, _name=name):
+            got.append((_name, data.hex(), time.monotonic(), info["source_timestamp"]))
         node.create_subscription(get_message_class(typ), name, cb, qos, raw=True)
     Path(a.out + ".ready").write_text("1")
     t_end = time.monotonic() + a.timeout
@@ -121,9 +121,15 @@ def replay(ros_env, procs, path, *args, wait=True):
     return p
 
 
-def received(listener, out):
+def received(listener, out, order="received"):
+    """(topic, data, receive time) in the order they arrived, or with order="published" in
+    the order the writers sent them (their source timestamps: the listener's executor takes
+    the samples of two subscriptions in its own order, whatever the replayer did)."""
     listener.wait(timeout=60)
-    return [(t, bytes.fromhex(h), r) for t, h, r in json.loads(out.read_text())]
+    got = json.loads(out.read_text())
+    if order == "published":
+        got.sort(key=lambda g: g[3])
+    return [(t, bytes.fromhex(h), r) for t, h, r, _ in got]
 
 
 V3 = "geometry_msgs/msg/Vector3Stamped"
@@ -138,8 +144,9 @@ def test_replay_keeps_every_message_its_order_and_payload(ros_env, procs, tmp_pa
     assert len(got) == len(rec)
     for topic in ("/fowt/wave", "/fowt/wind"):
         assert [d for t, d, _ in got if t == topic] == [d for _, t, d in rec if t == topic]
-    # messages 3 ms apart arrive in recorded order across topics too
-    assert [(t, d) for t, d, _ in got] == [(t, d) for _, t, d in rec]
+    # messages 3 ms apart are sent in recorded order across topics too
+    sent = received(lst, out, order="published")
+    assert [(t, d) for t, d, _ in sent] == [(t, d) for _, t, d in rec]
 
 
 def test_rate_5_plays_in_a_fifth_of_the_duration(ros_env, procs, tmp_path):
