@@ -19,10 +19,9 @@ def write_table(path, columns: dict[str, np.ndarray], units: dict[str, str]) -> 
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
     with path.open("w", newline="") as fh:
         fh.write("# units: " + ", ".join(f"{n} [{units.get(n, '-')}]" for n in names) + "\n")
-        writer = csv.writer(fh)
-        writer.writerow(names)
-        for row in data:
-            writer.writerow([repr(float(v)) for v in row])
+        csv.writer(fh).writerow(names)
+        # repr: the shortest text that reads back to the same float; joined in C, not per cell
+        fh.writelines(",".join(map(repr, row)) + "\r\n" for row in data.tolist())
 
 
 def read_table(path) -> dict[str, np.ndarray]:
