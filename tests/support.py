@@ -100,28 +100,33 @@ def spawn(argv, **kwargs) -> subprocess.Popen:
     end_spawned ends its whole group when pytest exits or is terminated."""
     from fowt_sim import child_process
 
+    _SPAWNED[:] = [p for p in _SPAWNED if p.poll() is None]
     proc = child_process.popen(argv, **kwargs)
     _SPAWNED.append(proc)
     return proc
 
 
 def end_spawned(grace: float = 3.0) -> None:
-    """SIGTERM every spawned process group still alive, SIGKILL what is left after `grace`,
-    and remove the Fast DDS shared-memory segments the killed ones could not."""
-    from fowt_sim.launcher import _group_alive, _group_pids, owned_shm_segments
+    """SIGTERM the process group of every spawned child still running, SIGKILL what is left
+    after `grace`, and remove the Fast DDS shared-memory segments the killed ones could not.
+    (Only children not reaped yet: a reaped one's pid may already belong to someone else.)"""
+    from fowt_sim.launcher import _group_pids, owned_shm_segments
 
-    groups = [p.pid for p in _SPAWNED if _group_alive(p.pid)]
+    running = [p for p in _SPAWNED if p.poll() is None]
     _SPAWNED.clear()
-    for pgid in groups:
-        os.killpg(pgid, signal.SIGTERM)
-    deadline = time.monotonic() + grace
-    while time.monotonic() < deadline and any(_group_alive(g) for g in groups):
-        time.sleep(0.05)
-    for pgid in [g for g in groups if _group_alive(g)]:
-        segments = owned_shm_segments(_group_pids(pgid))
-        os.killpg(pgid, signal.SIGKILL)
-        for path in segments:
-            path.unlink(missing_ok=True)
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        deadline = time.monotonic() + grace
+        for proc in running:
+            segments = owned_shm_segments(_group_pids(proc.pid)) if sig == signal.SIGKILL else ()
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                pass
+            for path in segments:
+                path.unlink(missing_ok=True)
+        while time.monotonic() < deadline and any(p.poll() is None for p in running):
+            time.sleep(0.05)
+        running = [p for p in running if p.poll() is None]
 
 
 def end_spawned_at_exit() -> None:
