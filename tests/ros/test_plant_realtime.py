@@ -1,13 +1,12 @@
-"""Realtime mode, 30 s at 100 Hz with the disturbance and the controller: the step count and
+"""Realtime mode, 60 s at 100 Hz with the disturbance and the controller: the step count and
 the deadline statistics the plant publishes against the step times this test observes.
-Loose on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~35 s."""
+Loose on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~65 s."""
 
 from __future__ import annotations
 
 import numpy as np
 
-DT, DURATION = 0.01, 30.0
-N = int(round(DURATION / DT))
+DT, DURATION = 0.01, 60.0
 
 
 def test_realtime_steps_and_deadline_statistics(nodes, probe):
@@ -15,17 +14,17 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     nodes.start("controller", law="pd", period=0.05)
     plant = nodes.start("plant", mode="realtime", dt=DT, duration=DURATION, diagnostics_period=1.0)
     assert plant.wait(timeout=DURATION + 60) == 0, nodes.output(plant)
-    assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == str(N), timeout=5)
+    assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == "6000", timeout=5)
     diag = probe.last_diagnostics()
     with probe.lock:
         received = np.array(probe.received, dtype=float)
-    assert int(diag["step_count"]) == N
+    assert int(diag["step_count"]) == 6000
     # The probe may join a moment after step 0 (realtime does not wait for discovery), so the
     # wall-clock check runs over the steps it saw: as many steps as 100 Hz gives in that time.
     stamps, arrival = received[:, 0] * 1e-9, received[:, 1]
     assert np.all(np.diff(stamps) > 0)
     n, span = len(received), arrival[-1] - arrival[0]
-    assert n > N - 1000, n            # the probe joins within 10 s
+    assert n > 5000, n
     assert abs(n - (span / DT + 1)) < 0.01 * n, (n, span)
     assert abs((stamps[-1] - stamps[0]) - span) < 0.01 * span
     observed_ms = (arrival - stamps) * 1e3
@@ -38,4 +37,4 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     assert abs(np.percentile(jitter_obs, 99) - float(diag["jitter_p99_ms"])) < 5.0
     assert int(diag["overruns"]) <= int(diag["step_count"])
     assert diag["watchdog"] == "ok"                  # the controller answered throughout
-    assert int(diag["commands_received"]) > N // 5 - 200   # 20 Hz, 10 s to join
+    assert int(diag["commands_received"]) > 1000
