@@ -3,11 +3,15 @@ sys.path). No rclpy here, so collection never needs ROS."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import fcntl
 import os
 import platform
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -24,15 +28,59 @@ needs_reference = pytest.mark.skipif(
     "(../shared/reference beside the repository, or set FOWT_REFERENCE)")
 
 
+def domain_in_use(did: int) -> bool:
+    """A DDS participant is on ROS domain `did` on this host: a UDP port of the domain's RTPS
+    range (7400 + 250 * did, 250 ports: discovery and every participant's unicast ports,
+    the same for every DDS vendor) is bound, or a Fast DDS shared-memory port of that range
+    is locked by a live process (a participant with shared memory only). A lock file alone
+    is not enough: a `fowt launch` or another user's test run does not take it."""
+    ports = range(7400 + 250 * did, 7650 + 250 * did)
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            rows = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        if any(int(row.split()[1].rsplit(":", 1)[1], 16) in ports for row in rows):
+            return True
+    try:
+        names = os.listdir("/dev/shm")
+    except OSError:
+        names = []
+    for name in names:
+        port = name[len("fastrtps_port"):-len("_el")]
+        if not (name.startswith("fastrtps_port") and name.endswith("_el") and port.isdigit()
+                and int(port) in ports):
+            continue
+        try:
+            fd = os.open(f"/dev/shm/{name}", os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)   # its owner holds it exclusively
+        except OSError:
+            return True
+        finally:
+            os.close(fd)
+    return False
+
+
 @contextlib.contextmanager
 def claim_domain_id(ids):
-    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id), or skip."""
+    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id) and no
+    participant is on (domain_in_use), or skip."""
+    held = busy = 0
     for did in ids:
         fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             fh.close()
+            held += 1
+            continue
+        if domain_in_use(did):
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+            busy += 1
             continue
         try:
             yield did
@@ -40,7 +88,8 @@ def claim_domain_id(ids):
             fcntl.flock(fh, fcntl.LOCK_UN)
             fh.close()
         return
-    pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1}")
+    pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1} ({held} held by other test "
+                f"processes, {busy} with a DDS participant on them)")
 
 
 # The rosco wheel (law rosco) exists for Linux x86_64 and Python >= 3.11, where the Makefile
@@ -49,3 +98,56 @@ ROSCO_WHEEL_HERE = (sys.platform == "linux" and platform.machine() == "x86_64"
                     and sys.version_info >= (3, 11))
 needs_rosco_wheel = pytest.mark.skipif(not ROSCO_WHEEL_HERE,
                                        reason="the rosco wheel is for Linux x86_64, Python >= 3.11")
+
+
+# ----------------------------------------------------------------------------- child processes
+_SPAWNED: list[subprocess.Popen] = []
+
+
+def spawn(argv, **kwargs) -> subprocess.Popen:
+    """A child in a process group of its own that ends with this test process however it
+    ends: the kernel sends it SIGTERM if pytest is killed (fowt_sim.child_process), and
+    end_spawned ends its whole group when pytest exits or is terminated."""
+    from fowt_sim import child_process
+
+    _SPAWNED[:] = [p for p in _SPAWNED if p.poll() is None]
+    proc = child_process.popen(argv, **kwargs)
+    _SPAWNED.append(proc)
+    return proc
+
+
+def end_spawned(grace: float = 3.0) -> None:
+    """SIGTERM the process group of every spawned child still running, SIGKILL what is left
+    after `grace`, and remove the Fast DDS shared-memory segments the killed ones could not.
+    (Only children not reaped yet: a reaped one's pid may already belong to someone else.)"""
+    from fowt_sim.launcher import _group_pids, owned_shm_segments
+
+    running = [p for p in _SPAWNED if p.poll() is None]
+    _SPAWNED.clear()
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        deadline = time.monotonic() + grace
+        for proc in running:
+            segments = owned_shm_segments(_group_pids(proc.pid)) if sig == signal.SIGKILL else ()
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                pass
+            for path in segments:
+                path.unlink(missing_ok=True)
+        while time.monotonic() < deadline and any(p.poll() is None for p in running):
+            time.sleep(0.05)
+        running = [p for p in running if p.poll() is None]
+
+
+def end_spawned_at_exit() -> None:
+    """Run end_spawned when this process exits normally or on SIGTERM / SIGHUP (which then
+    ends it as before): a killed or interrupted test run leaves no node behind."""
+    atexit.register(end_spawned)
+
+    def on_signal(signum, frame):
+        end_spawned()
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, on_signal)
