@@ -212,29 +212,50 @@ def _state(topic: str, msg) -> tuple:
     return v.x, v.y, v.z, w.x, w.y, w.z
 
 
-def read_recording(path: Path) -> dict:
-    """With the standard reader: per topic the stamps recorded (first message of each kept, with
-    the state for pose and twist), messages per topic, the last /diagnostics of each node."""
-    from mcap.reader import make_reader
+def _read_with(reader_class, path: Path) -> tuple[dict, str]:
     from mcap_ros2.decoder import DecoderFactory
 
-    stamps: dict[str, dict[int, tuple | None]] = {}
-    messages: dict[str, int] = {}
-    diagnostics: dict[str, dict[str, str]] = {}
+    rec = {"stamps": {}, "messages": {}, "diagnostics": {}}
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, _, msg in reader.iter_decoded_messages():
-            topic = channel.topic
-            messages[topic] = messages.get(topic, 0) + 1
-            if topic == "/diagnostics":
-                for s in msg.status:
-                    diagnostics[s.name] = {kv.key: kv.value for kv in s.values}
-                continue
-            seen = stamps.setdefault(topic, {})
-            stamp = _stamp_ns(topic, msg)
-            if stamp not in seen:
-                seen[stamp] = _state(topic, msg) if topic in (POSE, TWIST) else None
-    return {"stamps": stamps, "messages": messages, "diagnostics": diagnostics}
+        try:
+            reader = reader_class(f, decoder_factories=[DecoderFactory()])
+            # file order: in log-time order a non-seeking reader yields nothing before the end
+            for _, channel, _, msg in reader.iter_decoded_messages(log_time_order=False):
+                _add(rec, channel.topic, msg)
+        except Exception as exc:  # noqa: BLE001 - what the standard reader refuses is the result
+            return rec, type(exc).__name__
+    return rec, ""
+
+
+def read_recording(path: Path) -> dict:
+    """With the standard reader: per topic the stamps recorded (first message of each kept, with
+    the state for pose and twist), messages per topic, the last /diagnostics of each node.
+    A file the seeking reader refuses (no footer) is read again record by record up to its
+    first bad one; `reader` says which way it was read."""
+    from mcap.reader import NonSeekingReader, SeekingReader
+
+    if not path.exists():
+        return {"stamps": {}, "messages": {}, "diagnostics": {}, "reader": "no file"}
+    rec, refused = _read_with(SeekingReader, path)
+    rec["reader"] = "opens"
+    if refused:
+        rec, error = _read_with(NonSeekingReader, path)
+        rec["reader"] = (f"refused ({refused}); read record by record "
+                         + (f"up to {error}" if error else "to the end"))
+    return rec
+
+
+def _add(rec: dict, topic: str, msg) -> None:
+    rec["messages"][topic] = rec["messages"].get(topic, 0) + 1
+    if topic == "/diagnostics":
+        for s in msg.status:
+            rec["diagnostics"][s.name] = {kv.key: kv.value for kv in s.values}
+    if topic not in (*STEP_TOPICS, CMD):        # /rosout, /diagnostics: counted only
+        return
+    seen = rec["stamps"].setdefault(topic, {})
+    stamp = _stamp_ns(topic, msg)
+    if stamp not in seen:
+        seen[stamp] = _state(topic, msg) if topic in (POSE, TWIST) else None
 
 
 def expected_stamps(steps: int, dt: float, lockstep: bool) -> dict[str, set[int]]:
@@ -291,6 +312,9 @@ def compare_states(a: dict[int, bytes], b: dict[int, bytes], dt: float) -> str:
     only = len(a.keys() ^ b.keys())
     if not differ and not only and common:
         return f"yes: {len(common)} of {len(common)} steps bit-identical"
+    if not differ and common:
+        return (f"NO: the {len(common)} common steps are bit-identical, but {only} steps are "
+                "recorded in one run only")
     first = f", first difference at t = {differ[0] / NS:.2f} s" if differ else ""
     worst = max((max(abs(x - y) for x, y in zip(struct.unpack("13d", a[s]), struct.unpack("13d", b[s])))
                  for s in differ), default=0.0)
@@ -308,6 +332,7 @@ def determinism(procs: Processes, domains: list[int], duration: float, seed: int
     steps = round(duration / dt)
     rows = [("command", *(r.command for r in runs)),
             ("`fowt launch` exit status, wall time", *(f"{c}, {r.wall:.0f} s" for c, r in zip(codes, runs))),
+            ("standard `mcap` reader", *(rec["reader"] for rec in recs)),
             ("steps recorded (pose and twist) / expected",
              *(f"{len(_states(rec))} / {steps}" for rec in recs))]
     counters = [plant_counters(rec, r.text()) for rec, r in zip(recs, runs)]
@@ -324,12 +349,10 @@ def loss_row(name: str, rec: dict, run: Launch, steps: int, dt: float, lockstep:
     lost = {t: len(want - rec["stamps"].get(t, {}).keys()) for t, want in expected.items()}
     n_exp = sum(len(v) for v in expected.values())
     summary = re.findall(r"\[recorder\] (recorded .*)", run.text())
-    extra = {t: n for t, n in rec["messages"].items() if t not in expected and t != "/diagnostics"}
     counters = plant_counters(rec, run.text())
     return (name, f"{n_exp}", f"{n_exp - sum(lost.values())}", f"**{sum(lost.values())}**",
             ", ".join(f"{t} {n}" for t, n in lost.items() if n) or "-",
-            ", ".join(f"{k} {v}" for k, v in counters.items()) +
-            (f"; not checked: {', '.join(f'{t} {n}' for t, n in extra.items())}" if extra else ""),
+            ", ".join(f"{k} {v}" for k, v in counters.items()), rec["reader"],
             summary[-1] if summary else "(no summary line)")
 
 
@@ -661,14 +684,14 @@ def run_sections(a, procs: Processes, domains: list[int]) -> list[str]:
         out.append(table(f"Determinism: two lockstep runs of seed {a.seed} at once (domains {domains[0]}, "
                          f"{domains[1]})", ("measure", "run 1", "run 2"), rows))
     if "loss" in a.only:
-        short = (5.0, 20.0) if a.quick else (30.0, 120.0)
+        short = (3.0, 10.0) if a.quick else (30.0, 120.0)
         recordings.update(loss(procs, domains[0], [("lockstep", 0.001, short[0]), ("fast", 0.01, short[1])],
                                a.seed))
     if recordings:
         out.append(table("Recorder loss: stamps expected vs recorded (pose, twist, joints, /clock, wave, "
                          "wind; commands in lockstep)",
                          ("run", "expected", "recorded", "lost", "lost per topic", "plant counters",
-                          "recorder's summary"),
+                          "standard `mcap` reader", "recorder's summary"),
                          [loss_row(name, *rec) for name, rec in recordings.items()]))
     if "stop" in a.only:
         rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after 'recording to' "
