@@ -11,8 +11,8 @@ markdown tables:
    the "falling back" lines it logged).
 2. recorder loss: `fowt launch --record` at 1 kHz (lockstep) and at 100 Hz (fast): stamps
    expected vs recorded per topic (the two runs of 1. add two lockstep rows).
-3. stop cycles: `fowt launch --record` stopped with SIGINT 1-6 s (seeded) after the recorder
-   said "recording to"; and `fowt record` alone, fed by a `fowt launch` graph without a
+3. stop cycles: `fowt launch --record` stopped with SIGINT 1-6 s (seeded) after its plant
+   is up; and `fowt record` alone, fed by a `fowt launch` graph without a
    recorder, stopped as `ros2 launch` does (SIGINT, SIGTERM 5 s later, SIGKILL 10 s after
    that). Counted: files the standard `mcap` reader opens (a summary, and every message
    iterated), time from SIGINT to the recorder's exit p50 / max.
@@ -56,6 +56,7 @@ POSE, TWIST, JOINTS = "/fowt/platform/pose", "/fowt/platform/twist", "/fowt/roto
 WAVE, WIND, CMD, CLOCK = "/fowt/wave", "/fowt/wind", "/fowt/cmd/actuators", "/clock"
 STEP_TOPICS = (POSE, TWIST, JOINTS, CLOCK, WAVE, WIND)      # one message per plant step
 CONTROL_PERIOD = 0.05                                       # fowt launch's default
+PLANT_UP = re.compile(r"\[plant\] .* mode, dt ")                 # the plant node's first line
 COUNTER = re.compile(r"^(rejected |dropped |fallback|commands_re|fallbacks)")
 
 
@@ -372,16 +373,17 @@ def loss(procs: Processes, domain: int, runs: list[tuple[str, float, float]], se
 
 # ----------------------------------------------------------------------------- 3. stop cycles
 def launch_stop_cycles(procs: Processes, domain: int, n: int, rng: random.Random) -> list[dict]:
-    """`fowt launch --record` SIGINTed 1-6 s after its recorder said "recording to"."""
+    """`fowt launch --record` SIGINTed 1-6 s after its plant is up (its first line: under load
+    the other nodes take seconds to start, and a stop before the run tests no backlog)."""
     results = []
     for i in range(n):
         path = procs.tmp / f"stop_launch_{i}.mcap"
         run = Launch(procs, f"stop_launch_{i}", domain, "lockstep", 3600, path, seed=i)
-        ready = wait_for(lambda r=run: "[recorder] recording to" in r.text(), 90, 0.05)
+        ready = wait_for(lambda r=run: PLANT_UP.search(r.text()), 120, 0.05)
         pid = run.pid_of("recorder")
         if ready is None or pid is None:
             run.wait(0)
-            results.append({"ok": False, "error": "recorder did not start", "rc": None})
+            results.append({"ok": False, "error": "plant or recorder did not start", "rc": None})
             continue
         time.sleep(rng.uniform(1.0, 6.0))
         t0 = time.monotonic()
@@ -419,7 +421,7 @@ def escalation_cycles(procs: Processes, domain: int, n: int, rng: random.Random)
     feeder = Launch(procs, "feeder", domain, "lockstep", 1e5, seed=7)
     results = []
     try:
-        wait_for(lambda: feeder.pid_of("plant") is not None, 90, 0.05)
+        wait_for(lambda: PLANT_UP.search(feeder.text()), 120, 0.05)
         for i in range(n):
             path, log = procs.tmp / f"stop_record_{i}.mcap", procs.tmp / f"stop_record_{i}.log"
             rec = procs.spawn([PYTHON, "-m", "fowt_control.cli", "record", "-o", str(path)], domain, log)
@@ -694,7 +696,7 @@ def run_sections(a, procs: Processes, domains: list[int]) -> list[str]:
                           "standard `mcap` reader", "recorder's summary"),
                          [loss_row(name, *rec) for name, rec in recordings.items()]))
     if "stop" in a.only:
-        rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after 'recording to' "
+        rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after the plant is up "
                          f"(x{a.cycles})", launch_stop_cycles(procs, domains[2], a.cycles, rng)),
                 stop_row(f"`fowt record` fed by a lockstep graph, ros2-launch escalation SIGINT / 5 s "
                          f"SIGTERM / 10 s SIGKILL (x{a.cycles})",
