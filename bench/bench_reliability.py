@@ -11,8 +11,8 @@ markdown tables:
    the "falling back" lines it logged).
 2. recorder loss: `fowt launch --record` at 1 kHz (lockstep) and at 100 Hz (fast): stamps
    expected vs recorded per topic (the two runs of 1. add two lockstep rows).
-3. stop cycles: `fowt launch --record` stopped with SIGINT 1-6 s (seeded) after its plant
-   is up; and `fowt record` alone, fed by a `fowt launch` graph without a
+3. stop cycles: `fowt launch --record` stopped with SIGINT 1-6 s (seeded) after its plant's
+   first /clock; and `fowt record` alone, fed by a `fowt launch` graph without a
    recorder, stopped as `ros2 launch` does (SIGINT, SIGTERM 5 s later, SIGKILL 10 s after
    that). Counted: files the standard `mcap` reader opens (a summary, and every message
    iterated), time from SIGINT to the recorder's exit p50 / max.
@@ -56,7 +56,6 @@ POSE, TWIST, JOINTS = "/fowt/platform/pose", "/fowt/platform/twist", "/fowt/roto
 WAVE, WIND, CMD, CLOCK = "/fowt/wave", "/fowt/wind", "/fowt/cmd/actuators", "/clock"
 STEP_TOPICS = (POSE, TWIST, JOINTS, CLOCK, WAVE, WIND)      # one message per plant step
 CONTROL_PERIOD = 0.05                                       # fowt launch's default
-PLANT_UP = re.compile(r"\[plant\] .* mode, dt ")                 # the plant node's first line
 COUNTER = re.compile(r"^(rejected |dropped |fallback|commands_re|fallbacks)")
 
 
@@ -199,6 +198,60 @@ class Launch:
         return rc
 
 
+class Peer:
+    """A node of this process on `domain`: its publishers, the commands and /diagnostics it hears."""
+
+    def __init__(self, domain: int):
+        import threading
+
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.node = rclpy.create_node("bench_reliability", context=self.ctx)
+        self.diag: dict[str, tuple[float, dict]] = {}      # status name -> (received at, values)
+        self.answers: set[int] = set()
+        self.clocks = 0
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
+        self.node.create_subscription(JointState, CMD, lambda m: self.answers.add(_stamp_ns(CMD, m)), 1000)
+        self.node.create_subscription(Clock, CLOCK, self._on_clock, 10)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.running = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self.running:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _on_clock(self, msg):
+        self.clocks += 1
+
+    def _on_diag(self, msg):
+        for s in msg.status:
+            self.diag[s.name] = (time.monotonic(), {kv.key: kv.value for kv in s.values})
+
+    def publisher(self, msg_type, topic: str):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        return self.node.create_publisher(msg_type, topic, QoSProfile(
+            depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+
+    def close(self):
+        import rclpy
+
+        self.running = False
+        self.thread.join(2)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
 # ----------------------------------------------------------------------------- recordings
 def _stamp_ns(topic: str, msg) -> int:
     t = msg.clock if topic == CLOCK else msg.header.stamp
@@ -307,7 +360,7 @@ def _states(rec: dict) -> dict[int, bytes]:
     return {s: struct.pack("13d", *pose[s], *twist[s]) for s in pose.keys() & twist.keys()}
 
 
-def compare_states(a: dict[int, bytes], b: dict[int, bytes], dt: float) -> str:
+def compare_states(a: dict[int, bytes], b: dict[int, bytes]) -> str:
     common = sorted(a.keys() & b.keys())
     differ = [s for s in common if a[s] != b[s]]
     only = len(a.keys() ^ b.keys())
@@ -339,7 +392,7 @@ def determinism(procs: Processes, domains: list[int], duration: float, seed: int
     counters = [plant_counters(rec, r.text()) for rec, r in zip(recs, runs)]
     for key in counters[0]:
         rows.append((key, *(c.get(key, "") for c in counters)))
-    rows.append(("states bit-identical, run 1 vs run 2", compare_states(*map(_states, recs), dt), ""))
+    rows.append(("states bit-identical, run 1 vs run 2", compare_states(*map(_states, recs)), ""))
     return rows, {f"lockstep 100 Hz x {duration:g} s (determinism run {i + 1})": (rec, r, steps, dt, True)
                   for i, (rec, r) in enumerate(zip(recs, runs))}
 
@@ -373,28 +426,35 @@ def loss(procs: Processes, domain: int, runs: list[tuple[str, float, float]], se
 
 # ----------------------------------------------------------------------------- 3. stop cycles
 def launch_stop_cycles(procs: Processes, domain: int, n: int, rng: random.Random) -> list[dict]:
-    """`fowt launch --record` SIGINTed 1-6 s after its plant is up (its first line: under load
-    the other nodes take seconds to start, and a stop before the run tests no backlog)."""
+    """`fowt launch --record` SIGINTed 1-6 s after its plant's first /clock (under load the
+    graph takes seconds to start, and a stop before the run tests no backlog)."""
     results = []
-    for i in range(n):
-        path = procs.tmp / f"stop_launch_{i}.mcap"
-        run = Launch(procs, f"stop_launch_{i}", domain, "lockstep", 3600, path, seed=i)
-        ready = wait_for(lambda r=run: PLANT_UP.search(r.text()), 120, 0.05)
-        pid = run.pid_of("recorder")
-        if ready is None or pid is None:
-            run.wait(0)
-            results.append({"ok": False, "error": "plant or recorder did not start", "rc": None})
-            continue
-        time.sleep(rng.uniform(1.0, 6.0))
-        t0 = time.monotonic()
-        run.proc.send_signal(signal.SIGINT)          # the launcher alone, as a Ctrl-C would
-        rec_exit = wait_for(lambda p=pid: exited(p), 60)
-        rc = run.wait(60)
-        ok, messages, error = standard_open(path)
-        results.append({"ok": ok, "messages": messages, "error": error, "rc": rc,
-                        "close_s": rec_exit, "launcher_s": time.monotonic() - t0,
-                        "failed": "FAILED" in run.text()})
+    peer = Peer(domain)
+    try:
+        for i in range(n):
+            results.append(_launch_stop(procs, peer, domain, i, rng))
+    finally:
+        peer.close()
     return results
+
+
+def _launch_stop(procs: Processes, peer: Peer, domain: int, i: int, rng: random.Random) -> dict:
+    path = procs.tmp / f"stop_launch_{i}.mcap"
+    clocks = peer.clocks
+    run = Launch(procs, f"stop_launch_{i}", domain, "lockstep", 3600, path, seed=i)
+    ready = wait_for(lambda: peer.clocks > clocks, 120, 0.05)
+    pid = run.pid_of("recorder")
+    if ready is None or pid is None:
+        run.wait(0)
+        return {"ok": False, "error": "the run did not start", "rc": None}
+    time.sleep(rng.uniform(1.0, 6.0))
+    t0 = time.monotonic()
+    run.proc.send_signal(signal.SIGINT)          # the launcher alone, as a Ctrl-C would
+    rec_exit = wait_for(lambda: exited(pid), 60)
+    rc = run.wait(60)
+    ok, messages, error = standard_open(path)
+    return {"ok": ok, "messages": messages, "error": error, "rc": rc, "close_s": rec_exit,
+            "launcher_s": time.monotonic() - t0, "failed": "FAILED" in run.text()}
 
 
 def escalate(proc: subprocess.Popen) -> tuple[str, float]:
@@ -421,11 +481,15 @@ def escalation_cycles(procs: Processes, domain: int, n: int, rng: random.Random)
     feeder = Launch(procs, "feeder", domain, "lockstep", 1e5, seed=7)
     results = []
     try:
-        wait_for(lambda: PLANT_UP.search(feeder.text()), 120, 0.05)
+        peer = Peer(domain)
+        wait_for(lambda: peer.clocks > 0, 120, 0.05)        # the feeder steps
+        peer.close()
         for i in range(n):
             path, log = procs.tmp / f"stop_record_{i}.mcap", procs.tmp / f"stop_record_{i}.log"
-            rec = procs.spawn([PYTHON, "-m", "fowt_control.cli", "record", "-o", str(path)], domain, log)
-            if wait_for(lambda f=log: "recording to" in _read(f), 90, 0.05) is None:
+            rec = procs.spawn([PYTHON, "-m", "fowt_control.cli", "record", "-o", str(path), "--overwrite"],
+                              domain, log)
+            wait_for(lambda f=log, p=rec: "recording to" in _read(f) or p.poll() is not None, 90, 0.05)
+            if "recording to" not in _read(log):
                 escalate(rec)
                 results.append({"ok": False, "error": "recorder did not start", "rc": rec.returncode})
                 continue
@@ -456,54 +520,6 @@ def stop_row(name: str, results: list[dict]) -> tuple:
 
 
 # ----------------------------------------------------------------------------- 4. fuzz
-class Peer:
-    """A node of this process on `domain`: its publishers, the commands and /diagnostics it hears."""
-
-    def __init__(self, domain: int):
-        import threading
-
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
-        from sensor_msgs.msg import JointState
-
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = rclpy.create_node("bench_reliability", context=self.ctx)
-        self.diag: dict[str, tuple[float, dict]] = {}      # status name -> (received at, values)
-        self.answers: set[int] = set()
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
-        self.node.create_subscription(JointState, CMD, lambda m: self.answers.add(_stamp_ns(CMD, m)), 1000)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
-        self.running = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self):
-        while self.running:
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def _on_diag(self, msg):
-        for s in msg.status:
-            self.diag[s.name] = (time.monotonic(), {kv.key: kv.value for kv in s.values})
-
-    def publisher(self, msg_type, topic: str):
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        return self.node.create_publisher(msg_type, topic, QoSProfile(
-            depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-
-    def close(self):
-        import rclpy
-
-        self.running = False
-        self.thread.join(2)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
-
-
 def _stamp(ns: int):
     from builtin_interfaces.msg import Time
 
@@ -696,7 +712,7 @@ def run_sections(a, procs: Processes, domains: list[int]) -> list[str]:
                           "standard `mcap` reader", "recorder's summary"),
                          [loss_row(name, *rec) for name, rec in recordings.items()]))
     if "stop" in a.only:
-        rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after the plant is up "
+        rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after the first /clock "
                          f"(x{a.cycles})", launch_stop_cycles(procs, domains[2], a.cycles, rng)),
                 stop_row(f"`fowt record` fed by a lockstep graph, ros2-launch escalation SIGINT / 5 s "
                          f"SIGTERM / 10 s SIGKILL (x{a.cycles})",
