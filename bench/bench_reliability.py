@@ -35,7 +35,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import ctypes
-import fcntl
 import math
 import os
 import random
@@ -51,6 +50,7 @@ from pathlib import Path
 
 PYTHON = sys.executable
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))          # support.py: the tests' domain claim
 NS = 1_000_000_000
 POSE, TWIST, JOINTS = "/fowt/platform/pose", "/fowt/platform/twist", "/fowt/rotor/joint_states"
 WAVE, WIND, CMD, CLOCK = "/fowt/wave", "/fowt/wind", "/fowt/cmd/actuators", "/clock"
@@ -139,28 +139,27 @@ def busy_loops(procs: Processes, n: int = 2) -> None:
         procs.spawn([PYTHON, "-c", "while True: pass"])
 
 
-def free_domains(spec: str, count: int) -> tuple[list[int], list]:
-    """`count` domain ids of "A-B" that no test holds (flock) and no participant uses (UDP ports
-    7400 + 250 * id ... + 249 unbound); the locks are held until the benchmark ends."""
+def free_domains(spec: str, count: int, stack: contextlib.ExitStack) -> list[int]:
+    """`count` domain ids of "A-B" that no test holds (tests/support.py's claim, held until
+    `stack` closes) and no participant uses (no UDP port 7400 + 250 * id ... + 249 bound)."""
+    import pytest
+    from support import claim_domain_id
+
     low, _, high = spec.partition("-")
     bound = set()
     for table in ("/proc/net/udp", "/proc/net/udp6"):
         for line in _read(Path(table)).splitlines()[1:]:
             bound.add(int(line.split()[1].rsplit(":", 1)[1], 16))
-    ids, locks = [], []
+    ids = []
     for did in range(int(low), int(high or low) + 1):
         if any(7400 + 250 * did + k in bound for k in range(250)):
             continue
-        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
         try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
+            ids.append(stack.enter_context(claim_domain_id(range(did, did + 1))))
+        except pytest.skip.Exception:       # another process holds it
             continue
-        ids.append(did)
-        locks.append(fh)
         if len(ids) == count:
-            return ids, locks
+            return ids
     raise SystemExit(f"bench_reliability: fewer than {count} free ROS domains in {spec}")
 
 
@@ -734,7 +733,8 @@ def main(argv=None) -> int:
     env.pop("ROS_LOCALHOST_ONLY", None)
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", AMENT_PREFIX_PATH=env["AMENT_PREFIX_PATH"])
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))     # run the finally below
-    domains, locks = free_domains(a.domains, 4)
+    claims = contextlib.ExitStack()
+    domains = free_domains(a.domains, 4, claims)
     tmp = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="bench_reliability_"))
     tmp.mkdir(parents=True, exist_ok=True)
     procs = Processes(env, tmp)
@@ -744,8 +744,7 @@ def main(argv=None) -> int:
         tables = run_sections(a, procs, domains)
     finally:
         procs.close()
-        for fh in locks:
-            fh.close()
+        claims.close()
         if not a.keep:
             import shutil
 
