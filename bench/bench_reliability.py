@@ -452,7 +452,7 @@ def _launch_stop(procs: Processes, peer: Peer, domain: int, i: int, rng: random.
     rec_exit = wait_for(lambda: exited(pid), 60)
     rc = run.wait(60)
     ok, messages, error = standard_open(path)
-    return {"ok": ok, "messages": messages, "error": error, "rc": rc, "close_s": rec_exit,
+    return {"ok": ok, "messages": messages, "error": error, "rc": rc, "close_s": rec_exit, "path": path,
             "launcher_s": time.monotonic() - t0, "failed": "FAILED" in run.text()}
 
 
@@ -496,14 +496,32 @@ def escalation_cycles(procs: Processes, domain: int, n: int, rng: random.Random)
             ended_by, close_s = escalate(rec)
             ok, messages, error = standard_open(path)
             results.append({"ok": ok, "messages": messages, "error": error, "rc": rec.returncode,
-                            "close_s": close_s, "ended_by": ended_by})
+                            "path": path, "close_s": close_s, "ended_by": ended_by})
     finally:
         feeder.proc.send_signal(signal.SIGINT)
         feeder.wait(60)
     return results
 
 
-def stop_row(name: str, results: list[dict]) -> tuple:
+def repaired(env: dict, results: list[dict]) -> str:
+    """How many of the files the standard reader refused it opens after `fowt record --repair`
+    (where the recorder has that flag; the repaired file: FILE itself or a new FILE*.mcap)."""
+    refused = [r["path"] for r in results if not r["ok"] and r.get("path") and r["path"].exists()]
+    if not refused:
+        return "-"
+    cli = [PYTHON, "-m", "fowt_control.cli", "record"]
+    if "--repair" not in subprocess.run([*cli, "--help"], env=env, capture_output=True, text=True).stdout:
+        return "(no `fowt record --repair` yet)"
+    opened = 0
+    for path in refused:
+        before = {p: p.stat().st_mtime for p in path.parent.glob(f"{path.stem}*.mcap")}
+        subprocess.run([*cli, "--repair", str(path)], env=env, capture_output=True, timeout=300)
+        after = [p for p in path.parent.glob(f"{path.stem}*.mcap") if before.get(p) != p.stat().st_mtime]
+        opened += any(standard_open(p)[0] for p in after or [path])
+    return f"{opened} / {len(refused)}"
+
+
+def stop_row(name: str, results: list[dict], env: dict) -> tuple:
     from collections import Counter
 
     times = [r["close_s"] for r in results if r.get("close_s") is not None]
@@ -515,7 +533,7 @@ def stop_row(name: str, results: list[dict]) -> tuple:
             ", ".join(f"{k}: {v}" for k, v in sorted(ends.items()))
             + (f"; 'FAILED' said {failed}x" if failed else ""),
             f"{statistics.median(r.get('messages', 0) for r in results):.0f}",
-            ", ".join(errors) or "-")
+            ", ".join(errors) or "-", repaired(env, results))
 
 
 # ----------------------------------------------------------------------------- 4. fuzz
@@ -712,13 +730,14 @@ def run_sections(a, procs: Processes, domains: list[int]) -> list[str]:
                          [loss_row(name, *rec) for name, rec in recordings.items()]))
     if "stop" in a.only:
         rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after the first /clock "
-                         f"(x{a.cycles})", launch_stop_cycles(procs, domains[2], a.cycles, rng)),
+                         f"(x{a.cycles})", launch_stop_cycles(procs, domains[2], a.cycles, rng), procs.env),
                 stop_row(f"`fowt record` fed by a lockstep graph, ros2-launch escalation SIGINT / 5 s "
                          f"SIGTERM / 10 s SIGKILL (x{a.cycles})",
-                         escalation_cycles(procs, domains[3], a.cycles, rng))]
+                         escalation_cycles(procs, domains[3], a.cycles, rng), procs.env)]
         out.append(table("Stop cycles: files the standard `mcap` reader opens",
                          ("cycles", "files opened", "SIGINT -> recorder exit p50 / max", "ended by",
-                          "messages per file (median)", "reader errors"), rows))
+                          "messages per file (median)", "reader errors", "refused, opened after repair"),
+                         rows))
     if "fuzz" in a.only:
         out.append(table(f"Fuzz: malformed messages ({a.fuzz} per node)",
                          ("node", "topic", "sent", "alive after", "answers a valid pose after", "counters"),
