@@ -24,8 +24,12 @@ markdown tables:
     .venv/bin/python bench/bench_reliability.py [--quick] [--duration 120] [--cycles 20]
         [--domains 60-99] [--only determinism loss stop fuzz] [--keep DIR]
 
-`--quick` (about 4 minutes): 20 s runs, 3 + 3 stop cycles, fewer fuzz messages. Every
-process the benchmark starts is in a process group of its own and is ended when it ends.
+`--quick`: 20 s determinism runs, 1 kHz x 3 s and 100 Hz x 10 s loss runs, 3 + 3 stop
+cycles, 50 fuzz messages (8 min here with other work at load 16). The full run (120 s,
+1 kHz x 30 s, 100 Hz x 120 s, 20 + 20 cycles, 200 messages) aims at ~15 min beside the two
+loops alone; a loaded machine makes every lockstep row slower, not different. Every
+process the benchmark starts is in a process group of its own (and gets SIGKILL if the
+benchmark dies) and is ended when it ends.
 Domains: the first free ones of `--domains` (free: no flock held by a test process on
 /tmp/fowt_ros_domain_<id>.lock and no UDP port of that domain bound on this host).
 """
