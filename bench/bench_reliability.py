@@ -715,38 +715,38 @@ def parse_args(argv=None) -> argparse.Namespace:
     return a
 
 
-def run_sections(a, procs: Processes, domains: list[int]) -> list[str]:
+def run_sections(a, procs: Processes, domains: list[int]):
+    """Yields each table as soon as it is measured."""
     rng = random.Random(a.seed)
-    out, recordings = [], {}
+    recordings = {}
     if "determinism" in a.only:
         rows, recordings = determinism(procs, domains, a.duration, a.seed)
-        out.append(table(f"Determinism: two lockstep runs of seed {a.seed} at once (domains {domains[0]}, "
-                         f"{domains[1]})", ("measure", "run 1", "run 2"), rows))
+        yield table(f"Determinism: two lockstep runs of seed {a.seed} at once (domains {domains[0]}, "
+                    f"{domains[1]})", ("measure", "run 1", "run 2"), rows)
     if "loss" in a.only:
         short = (3.0, 10.0) if a.quick else (30.0, 120.0)
         recordings.update(loss(procs, domains[0], [("lockstep", 0.001, short[0]), ("fast", 0.01, short[1])],
                                a.seed))
     if recordings:
-        out.append(table("Recorder loss: stamps expected vs recorded (pose, twist, joints, /clock, wave, "
-                         "wind; commands in lockstep)",
-                         ("run", "expected", "recorded", "lost", "lost per topic", "plant counters",
-                          "standard `mcap` reader", "recorder's summary"),
-                         [loss_row(name, *rec) for name, rec in recordings.items()]))
+        yield table("Recorder loss: stamps expected vs recorded (pose, twist, joints, /clock, wave, "
+                    "wind; commands in lockstep)",
+                    ("run", "expected", "recorded", "lost", "lost per topic", "plant counters",
+                     "standard `mcap` reader", "recorder's summary"),
+                    [loss_row(name, *rec) for name, rec in recordings.items()])
     if "stop" in a.only:
         rows = [stop_row(f"`fowt launch --mode lockstep --record`, SIGINT 1-6 s after the first /clock "
                          f"(x{a.cycles})", launch_stop_cycles(procs, domains[2], a.cycles, rng), procs.env),
                 stop_row(f"`fowt record` fed by a lockstep graph, ros2-launch escalation SIGINT / 5 s "
                          f"SIGTERM / 10 s SIGKILL (x{a.cycles})",
                          escalation_cycles(procs, domains[3], a.cycles, rng), procs.env)]
-        out.append(table("Stop cycles: files the standard `mcap` reader opens",
-                         ("cycles", "files opened", "SIGINT -> recorder exit p50 / max", "ended by",
-                          "messages per file (median)", "reader errors", "refused, opened after repair"),
-                         rows))
+        yield table("Stop cycles: files the standard `mcap` reader opens",
+                    ("cycles", "files opened", "SIGINT -> recorder exit p50 / max", "ended by",
+                     "messages per file (median)", "reader errors", "refused, opened after repair"),
+                    rows)
     if "fuzz" in a.only:
-        out.append(table(f"Fuzz: malformed messages ({a.fuzz} per node)",
-                         ("node", "topic", "sent", "alive after", "answers a valid pose after", "counters"),
-                         fuzz(procs, domains[1], a.fuzz)))
-    return out
+        yield table(f"Fuzz: malformed messages ({a.fuzz} per node)",
+                    ("node", "topic", "sent", "alive after", "answers a valid pose after", "counters"),
+                    fuzz(procs, domains[1], a.fuzz))
 
 
 def main(argv=None) -> int:
@@ -761,10 +761,15 @@ def main(argv=None) -> int:
     tmp = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="bench_reliability_"))
     tmp.mkdir(parents=True, exist_ok=True)
     procs = Processes(env, tmp)
-    t0, load0 = time.monotonic(), os.getloadavg()[0]
+    t0 = time.monotonic()
+    commit = subprocess.run(["git", "-C", str(ROOT), "log", "-1", "--format=%h %cs"], capture_output=True,
+                            text=True).stdout.strip()
+    print(f"FOWT reliability benchmark ({commit}; {os.cpu_count()} cores, two busy CPU loops beside it; "
+          f"load avg {os.getloadavg()[0]:.1f} at start)", flush=True)
     try:
         busy_loops(procs)
-        tables = run_sections(a, procs, domains)
+        for text in run_sections(a, procs, domains):
+            print(text, flush=True)
     finally:
         procs.close()
         claims.close()
@@ -772,11 +777,7 @@ def main(argv=None) -> int:
             import shutil
 
             shutil.rmtree(tmp, ignore_errors=True)
-    commit = subprocess.run(["git", "-C", str(ROOT), "log", "-1", "--format=%h %cs"], capture_output=True,
-                            text=True).stdout.strip()
-    print(f"\nFOWT reliability benchmark ({commit}; {os.cpu_count()} cores, two busy CPU loops beside it; "
-          f"load avg {load0:.1f} at start, {os.getloadavg()[0]:.1f} at end; {time.monotonic() - t0:.0f} s)")
-    print("\n".join(tables))
+    print(f"\n(load avg {os.getloadavg()[0]:.1f} at the end; {time.monotonic() - t0:.0f} s in all)")
     return 0
 
 
