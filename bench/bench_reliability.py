@@ -541,6 +541,11 @@ def stop_row(name: str, results: list[dict], env: dict) -> tuple:
 
 
 # ----------------------------------------------------------------------------- 4. fuzz
+# s between two malformed messages: the subscriptions keep the last 100, and a busy node must
+# not lose them to its queue (that would be a QoS loss, not a rejection)
+PACE = 0.01
+
+
 def _stamp(ns: int):
     from builtin_interfaces.msg import Time
 
@@ -609,9 +614,9 @@ def fuzz_plant(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
         msg = kinds[i % len(kinds)][1]
         msg.header.stamp = _stamp(now + i * 10_000_000)
         pub.publish(msg)
-        time.sleep(0.002)
+        time.sleep(PACE)
     pub.wait_for_all_acked(_duration(10))
-    alive, values = _node_state(peer, plant, "fowt plant", time.monotonic())
+    alive, values = _node_state(peer, plant, "fowt plant", time.monotonic() + 1.0)
     counters = {k: v for k, v in values.items() if COUNTER.match(k) or k == "commands_received"}
     _killpg(plant.pid, signal.SIGINT)
     wait_for(lambda: plant.poll() is not None, 10)
@@ -647,14 +652,14 @@ def fuzz_controller(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
         msg.header.stamp = twist.header.stamp = _stamp(stamp)
         pose_pub.publish(msg)
         twist_pub.publish(twist)
-        time.sleep(0.002)
+        time.sleep(PACE)
     last = (n + 1) * period + 10**6 * NS + period          # beyond every stamp sent
     good = bad_poses()[-1][1]
     good.header.stamp = twist.header.stamp = _stamp(last)
     pose_pub.publish(good)
     twist_pub.publish(twist)
     answered = wait_for(lambda: last in peer.answers, 10, 0.05) is not None
-    alive, values = _node_state(peer, ctrl, "fowt controller", time.monotonic())
+    alive, values = _node_state(peer, ctrl, "fowt controller", time.monotonic() + 1.0)
     counters = {k: v for k, v in values.items() if COUNTER.match(k) or k in ("ticks", "repeated_stamps")}
     _killpg(ctrl.pid, signal.SIGINT)
     wait_for(lambda: ctrl.poll() is not None, 10)
