@@ -268,10 +268,9 @@ def record_a_stream(recorder, env, out, rate, duration, topics):
     in the returned JSON file)."""
     rec = recorder(out, "--topics", *topics)
     res = out.with_suffix(".pub.json")
-    pub = subprocess.Popen([PYTHON, str(HERE), "publish", "--rate", str(rate), "--duration",
-                            str(duration), "--topics", *topics, "--out", str(res),
-                            "--ack-timeout", "0.5"], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pub = spawn([PYTHON, str(HERE), "publish", "--rate", str(rate), "--duration",
+                 str(duration), "--topics", *topics, "--out", str(res), "--ack-timeout", "0.5"],
+                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return rec, pub, res
 
 
