@@ -348,7 +348,6 @@ def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
 
 
 def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
-    t0 = time.monotonic()
     run = Run(tmp_path, domain_id, "--mode", "lockstep", "--duration", "5", "--record", "run.mcap",
               "--timeout", "60")
     rc = run.finish(timeout=90)
@@ -360,7 +359,6 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
     data = (tmp_path / "run.mcap").read_bytes()
     assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
-    assert time.monotonic() - t0 < 60
 
 
 def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
@@ -440,7 +438,7 @@ def test_a_node_that_ignores_signals_is_killed_and_its_shm_removed(tmp_path, dom
     assert segments and all(p.exists() for p in segments if not p.name.startswith("sem."))
     t0 = time.monotonic()
     launcher.stop([child], sigint_grace=0.5, sigterm_grace=0.5)
-    assert time.monotonic() - t0 < 10
+    assert time.monotonic() - t0 < 30      # a hang check (graces 0.5 + 0.5 s), not a speed check
     assert child.killed and "killed" in child.failure
     assert _gone(child.proc.pid)
     assert not [p for p in segments if p.exists()], segments

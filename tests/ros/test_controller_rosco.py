@@ -9,8 +9,6 @@ import time
 import pytest
 from support import needs_rosco_wheel
 
-from fowt_control.discon import DisconError
-
 pytestmark = needs_rosco_wheel
 
 
@@ -21,7 +19,9 @@ def test_refused_at_start_in_one_line(nodes, tmp_path):
     assert len(out) == 1 and "discon_library" in out[0] and "no such file" in out[0], out
 
 
-def test_rosco_answers_ticks_and_skips_one_it_cannot_compute(nodes, probe):
+def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
+    """A tick is answered when pose, twist and joints of its stamp arrived (ROSCO reads the
+    rotor speed of that step); stamp 0 gets no joints and so no answer."""
     from geometry_msgs.msg import PoseStamped, TwistStamped
     from sensor_msgs.msg import JointState
 
@@ -38,15 +38,13 @@ def test_rosco_answers_ticks_and_skips_one_it_cannot_compute(nodes, probe):
     assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 2, timeout=30)
     time.sleep(0.5)
     law = make_controller("rosco", load_params(), 0.05, 0.05)
-    with pytest.raises(DisconError):          # the first tick comes before any rotor speed
-        law.update(0.0, [0.0, 0.0, math.nan])
     expected = {}
     for k in range(6):
         stamp_ns, rate, pitch, rotor = k * 50_000_000, 0.2 * math.sin(k), math.cos(k), 12.1 + 0.3 * k
         y = [0.0] * 14
         y[8], y[9], y[13] = rate, pitch, rotor
         stamp = convert.stamp_from_ns(stamp_ns)
-        if k:                                 # joints before the stamp's pose and twist
+        if k:                                 # stamp 0: pose and twist only
             pub_joints.publish(convert.joints_from_outputs(y, 8.0, 0.0, 43.09, 0.0, 97.0, stamp))
             time.sleep(0.2)
             expected[stamp_ns] = law.update(stamp_ns * 1e-9, [rate, pitch, rotor])
@@ -55,8 +53,9 @@ def test_rosco_answers_ticks_and_skips_one_it_cannot_compute(nodes, probe):
         time.sleep(0.2)
     law.close()
     assert probe.wait_for(lambda: len(probe.commands) >= 5, timeout=10)
-    assert probe.wait_for(lambda: probe.last_diagnostics("fowt controller").get("discon failures") == "1",
+    assert probe.wait_for(lambda: probe.last_diagnostics("fowt controller").get("ticks") == "5",
                           timeout=10)
+    assert probe.last_diagnostics("fowt controller")["discon failures"] == "0"
     with probe.lock:
         commands = {s: convert.command_from_msg(m) for s, m in probe.commands}
     assert sorted(commands) == sorted(expected)          # nothing for stamp 0

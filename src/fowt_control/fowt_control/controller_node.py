@@ -125,13 +125,15 @@ class ControllerNode(Node):
         self.rejections = node_runtime.Rejections(self)
         self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
         self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
-        self.rotor_speed = None
         if self.needs_joints:
             self.rejections.subscribe(JointState, topics.ROTOR_JOINTS, self._on_joints)
         self.rejections.guard_sim_clock()
-        # Checked values (convert.pose_from_msg, twist_from_msg) by stamp.
+        # Checked values (convert.pose_from_msg, twist_from_msg, rotor_speed_from_msg) by stamp;
+        # a tick is answered once all the law reads for that stamp is there.
         self.pose: dict[int, tuple] = {}
         self.twist: dict[int, tuple] = {}
+        self.rotor: dict[int, float] = {}
+        self.pending = (self.pose, self.twist) + ((self.rotor,) if self.needs_joints else ())
         self.answered_stamp = -1
         self.answer = None
         self.ticks = self.repeats = self.discon_failures = 0
@@ -186,13 +188,18 @@ class ControllerNode(Node):
             self._try(stamp)
 
     def _on_joints(self, msg):
-        self.rotor_speed = convert.rotor_speed_from_msg(msg, self._window())
+        value = convert.rotor_speed_from_msg(msg, self._window())
+        stamp = convert.ns_from_stamp(msg.header.stamp)
+        if self._is_tick(stamp):
+            self.rotor[stamp] = value
+            self._try(stamp)
 
     def _try(self, stamp: int) -> None:
-        if stamp not in self.pose or stamp not in self.twist:
+        if any(stamp not in pending for pending in self.pending):
             return
         pose, twist = self.pose.pop(stamp), self.twist.pop(stamp)
-        for pending in (self.pose, self.twist):     # a lost partner never completes: forget it
+        rotor_speed = self.rotor.pop(stamp, None)
+        for pending in self.pending:                # a lost partner never completes: forget it
             for old in [s for s in pending if s < stamp]:
                 del pending[old]
         if stamp == self.answered_stamp:
@@ -200,7 +207,7 @@ class ControllerNode(Node):
         elif stamp > self.answered_stamp:
             if self.origin_ns is None:
                 self.origin_ns = stamp if stamp >= WALL_STAMP else 0
-            y = convert.outputs_from_values(pose, twist, self.rotor_speed)
+            y = convert.outputs_from_values(pose, twist, rotor_speed)
             t = (stamp - self.origin_ns) / NS
             self.answered_stamp = stamp
             self.ticks += 1

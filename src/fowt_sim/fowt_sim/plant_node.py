@@ -1,7 +1,7 @@
 """The plant node: the core's `Plant` stepped on ROS 2 topics.
 
-Every step k publishes the outputs y_k stamped t_k (pose and twist, then, once the
-command for [t_k, t_k+1) is taken, rotor joints and `/clock` in fast/lockstep; with
+Every step k publishes the outputs y_k stamped t_k (pose, twist and rotor joints, then,
+once the command for [t_k, t_k+1) is taken, `/clock` in fast/lockstep; with
 `publish_period` only every that many seconds and at every control tick), then takes
 the disturbance for [t_k, t_k+1) and calls `Plant.step` (plant.py's timing convention).
 
@@ -437,8 +437,8 @@ class PlantNode(Node):
             stamp_ns = self.t0_ns + k * self.dt_ns
             tick = k % self.every == 0
             y = self.plant.outputs().tolist()
-            # What the controller reads goes out first and its answer is awaited; joints and
-            # /clock follow (nothing waits for them: the disturbance node runs ahead).
+            # What the controller reads goes out first and its answer is awaited; /clock
+            # follows (nothing waits for it: the disturbance node runs ahead).
             published = tick or k % self.publish_every == 0
             if published:
                 stamp = convert.stamp_from_ns(stamp_ns)
@@ -447,7 +447,7 @@ class PlantNode(Node):
             if command is None:      # stopped while waiting
                 break
             if published:
-                self._publish_rest(y, stamp)
+                self._publish_clock(stamp)
             self._advance_azimuth(y)
             if k % self.disturbance_every == 0:
                 self._held_disturbance = self._disturbance(k, stamp_ns)
@@ -528,12 +528,15 @@ class PlantNode(Node):
                     self.sent_at.pop(min(self.sent_at))
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
+        self._send(self.pub_joints, self._joints(y, stamp))
         self._last_outputs = (y, stamp_ns)
 
-    def _publish_rest(self, y, stamp) -> None:
-        self._send(self.pub_joints, convert.joints_from_outputs(
-            y, self.plant.beta, self.plant.beta_rate, self.plant.tau, self.azimuth, self.gearbox, stamp,
-            out=self._joints_msg))
+    def _joints(self, y, stamp, out=None):
+        """Rotor speed and the actuators applied up to t_k (a law such as ROSCO reads them)."""
+        return convert.joints_from_outputs(y, self.plant.beta, self.plant.beta_rate, self.plant.tau,
+                                           self.azimuth, self.gearbox, stamp, out=out or self._joints_msg)
+
+    def _publish_clock(self, stamp) -> None:
         if self.pub_clock is not None:
             self._clock_msg.clock = stamp
             self._send(self.pub_clock, self._clock_msg)
@@ -553,6 +556,7 @@ class PlantNode(Node):
             return
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
+        self._send(self.pub_joints, self._joints(y, stamp, out=JointState()))
 
     def _disturbance(self, k: int, stamp_ns: int):
         """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting as long as the
