@@ -16,6 +16,7 @@ RUN apt-get update \
     && apt-get install -y --no-install-recommends \
         python3-numpy python3-scipy python3-yaml python3-matplotlib python3-jinja2 python3-pip python3-pytest \
     && pip3 install --no-cache-dir --break-system-packages mcap mcap-ros2-support control \
+        pyarrow "dask[distributed]" tqdm \
     && rm -rf /var/lib/apt/lists/*
 
 # ros2_ws/src holds symlinks to ../../src/<pkg>; copy the real trees to the same places so

@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "fowt_control"
@@ -6,12 +8,14 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["templates/*.j2"]},
+    package_data={package_name: ["templates/*.j2", "studies/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/studies", glob(package_name + "/studies/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2"],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2", "PyYAML", "pyarrow",
+                      "dask[distributed]", "tqdm"],
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",

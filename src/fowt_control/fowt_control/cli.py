@@ -21,6 +21,7 @@ COMMANDS = {
     "report": ("fowt_control.report", "report_main", "HTML page of tables and figures"),
     "experiment": ("fowt_control.commands.experiment", "main",
                    "the paper's identification experiment end to end"),
+    "study": ("fowt_control.commands.study", "main", "a grid of runs into Parquet (local or Dask)"),
 }
 
 

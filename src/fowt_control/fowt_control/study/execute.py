@@ -1,0 +1,153 @@
+"""Executors of a study: in-process, a local process pool, a Dask cluster.
+
+All three map the same function (run.run_chunk) over the same chunks of runs; only where
+a chunk runs differs. The driver writes each finished chunk as a part file at once, so a
+stop (Ctrl-C, a killed worker) keeps what is done and a restart skips it. A chunk whose
+task fails as a whole (a worker died) leaves its runs undone and is counted: the
+restart runs them.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .run import run_chunk, runs_per_task
+from .spec import expand
+from .table import ResultFolder
+
+
+def in_process(study, chunks):
+    for chunk in chunks:
+        yield chunk, run_chunk(study, chunk)
+
+
+def process_pool(workers: int):
+    def run(study, chunks):
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_chunk, study, c): c for c in chunks}
+            try:
+                for future in as_completed(futures):
+                    yield futures[future], _result(future)
+            finally:
+                pool.shutdown(wait=False, cancel_futures=True)
+    return run
+
+
+def dask_cluster(address):
+    """On a dask.distributed scheduler at `address` (or a Client-compatible object)."""
+
+    def run(study, chunks):
+        from distributed import Client
+        from distributed import as_completed as completed
+
+        with Client(address, timeout="30s") as client:
+            # The study goes to the workers once, not with every task.
+            shared = client.scatter(study, broadcast=True)
+            futures = {client.submit(run_chunk, shared, c, pure=False): i for i, c in enumerate(chunks)}
+            try:
+                for future in completed(futures):
+                    yield chunks[futures[future]], _result(future)
+            finally:
+                client.cancel(list(futures))
+    return run
+
+
+def _result(future):
+    """A task's rows, or the exception that ended the task (a dead worker, a lost pickle)."""
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - counted, the runs stay undone for the restart
+        return exc
+
+
+@dataclass
+class Outcome:
+    total: int
+    skipped: int = 0                 # already in the output (resume)
+    done: int = 0                    # finished this time
+    failed_runs: int = 0             # rows with an error
+    lost_chunks: list = field(default_factory=list)   # (runs, error text) of failed tasks
+    interrupted: bool = False
+
+    @property
+    def complete(self) -> bool:
+        return self.skipped + self.done == self.total
+
+
+class Progress:
+    """tqdm on a terminal, a plain line every few seconds otherwise, nothing when quiet."""
+
+    def __init__(self, total: int, initial: int, quiet: bool, every: float = 5.0):
+        self.total, self.count, self.quiet, self.every = total, initial, quiet, every
+        self.start = self.last = time.monotonic()
+        self.initial = initial
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+                self.bar = tqdm(total=total, initial=initial, unit="run", file=sys.stderr)
+            except ImportError:
+                pass
+
+    def add(self, n: int) -> None:
+        self.count += n
+        if self.bar is not None:
+            self.bar.update(n)
+        elif not self.quiet and (time.monotonic() - self.last >= self.every or self.count == self.total):
+            self.last = time.monotonic()
+            rate = (self.count - self.initial) / max(self.last - self.start, 1e-9)
+            left = (self.total - self.count) / rate if rate > 0 else float("inf")
+            print(f"study: {self.count}/{self.total} runs, {rate:.2f} runs/s, {left:.0f} s left",
+                  file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def chunked(runs: list, size: int) -> list[list]:
+    return [runs[i:i + size] for i in range(0, len(runs), size)]
+
+
+def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -> Outcome:
+    """Run the study's missing runs into `out` and combine the tables; keeps what is done
+    on Ctrl-C (then re-raises KeyboardInterrupt)."""
+    folder = ResultFolder(out, study)
+    folder.open()
+    runs = expand(study)
+    done = folder.done_ids()
+    todo = [r for r in runs if r["run_id"] not in done]
+    outcome = Outcome(total=len(runs), skipped=len(runs) - len(todo))
+    progress = Progress(len(runs), outcome.skipped, quiet)
+    try:
+        for chunk, rows in executor(study, chunked(todo, runs_per_task(study))):
+            if isinstance(rows, Exception):
+                outcome.lost_chunks.append((len(chunk), f"{type(rows).__name__}: {rows}"))
+                continue
+            folder.write_part(rows)
+            outcome.done += len(rows)
+            progress.add(len(rows))
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+        raise
+    finally:
+        progress.close()
+        table = folder.combine()
+        outcome.failed_runs = sum(e is not None for e in table.column("error").to_pylist())
+    return outcome
+
+
+@contextmanager
+def local_cluster(n_workers: int = 2):
+    """A dask.distributed LocalCluster of processes on this machine (tests, bench); yields
+    its scheduler address."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        yield cluster.scheduler_address

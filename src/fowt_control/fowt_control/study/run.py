@@ -1,0 +1,109 @@
+"""One run of a study -> one row of statistics; a chunk of runs -> its rows.
+
+The run itself is `fowt simulate`'s: Scenario inputs, the law of make_controller with the
+study's gains, fowt_sim.simulate (the exact LTI path where no limit acts, the step loop
+where one does). A run that raises, or whose outputs are not finite, is a row with its
+error text and no statistics: the study goes on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import time
+
+import numpy as np
+from fowt_sim.actuators import ActuatorLimits
+from fowt_sim.params import load_params
+from fowt_sim.scenario import Scenario, ScenarioConfig
+from fowt_sim.simulate import simulate
+
+from ..commands.simulate import make_controller
+
+ACTUATORS = ("blade_pitch", "generator_torque")
+ACTUATOR_STATS = ("travel", "max_rate", "limit_hits")
+# The run's inputs as they appear in a row (gains as JSON text: one column for every law).
+INPUT_COLUMNS = ("run_id", "model", "sea_state", "hs", "tp", "gamma", "heading", "wind", "turbulence",
+                 "controller", "law", "gains", "seed")
+
+
+def stat_columns(study: dict) -> list[str]:
+    cols = [f"{c}_{s}" for c in study["channels"] for s in study["statistics"]]
+    return cols + [f"{a}_{s}" for a in ACTUATORS for s in ACTUATOR_STATS]
+
+
+@functools.lru_cache(maxsize=8)
+def _params(path: str):
+    return load_params(path)
+
+
+def _law(run: dict, params):
+    law = make_controller(run["law"], params, run["gains"].get("period"))
+    return dataclasses.replace(law, **run["gains"]) if law is not None and run["gains"] else law
+
+
+def _actuator_stats(name, applied, low, high, rate, dt) -> dict:
+    """Travel (sum of |steps|), largest rate, and steps where a range or rate limit holds it."""
+    steps = np.abs(np.diff(applied))
+    tol = 1e-9 * max(1.0, abs(high))
+    at_range = (applied <= low + tol) | (applied >= high - tol)
+    at_rate = np.concatenate([[False], steps >= rate * dt * (1 - 1e-9)])
+    return {f"{name}_travel": float(steps.sum()), f"{name}_max_rate": float(steps.max(initial=0.0) / dt),
+            f"{name}_limit_hits": int(np.count_nonzero(at_range | at_rate))}
+
+
+def _statistics(study: dict, run: dict) -> dict:
+    params = _params(run["model_path"])
+    n_steps = int(round(study["duration"] / study["dt"]))
+    config = ScenarioConfig(sea_state=run["sea_state"], hs=run["hs"], tp=run["tp"], gamma=run["gamma"],
+                            heading=run["heading"], wind=run["wind"], turbulence=run["turbulence"],
+                            seed=run["seed"], duration=study["duration"])
+    inputs = Scenario(config, params).inputs(n_steps, study["dt"])
+    result = simulate(params, inputs, controller=_law(run, params), apply_limits=study["limits"],
+                      outputs=study["channels"])
+    keep = result.time >= study["transient"]
+    row = {}
+    for channel in study["channels"]:
+        y = result[channel][keep]
+        if not np.all(np.isfinite(y)):
+            raise FloatingPointError(f"{channel}: non-finite output (the run diverged)")
+        values = {"mean": y.mean(), "std": y.std(), "min": y.min(), "max": y.max()}
+        row.update({f"{channel}_{s}": float(values[s]) for s in study["statistics"]})
+    lim = ActuatorLimits.from_params(params)
+    row.update(_actuator_stats("blade_pitch", result.blade_pitch[keep], lim.beta_min, lim.beta_max,
+                               lim.beta_rate, study["dt"]))
+    row.update(_actuator_stats("generator_torque", result.generator_torque[keep], lim.tau_min,
+                               lim.tau_max, lim.tau_rate, study["dt"]))
+    info = result.limit_steps      # which path ran: the exact LTI one, or the step loop
+    row["step_loop"] = bool(info.get("limited_runs", 0)) if info.get("linear_fast_path") \
+        else "linear_fast_path" in info
+    return row
+
+
+def run_row(study: dict, run: dict) -> dict:
+    """The row of one run: its inputs, then its statistics or its error."""
+    row = {k: run[k] for k in INPUT_COLUMNS if k != "gains"}
+    row["gains"] = json.dumps(run["gains"], sort_keys=True)
+    start = time.perf_counter()
+    try:
+        row.update(_statistics(study, run))
+        row["error"] = None
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end of the study
+        row["error"] = f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
+    row["wall_s"] = time.perf_counter() - start
+    return row
+
+
+def run_chunk(study: dict, runs: list[dict]) -> list[dict]:
+    """The unit of work of every executor (in-process, process pool, Dask task)."""
+    return [run_row(study, run) for run in runs]
+
+
+def runs_per_task(study: dict, target_steps: float = 600_000) -> int:
+    """Runs batched into one task: about target_steps plant steps (a few s in the step loop
+    at ~5 us a step), so the per-task overhead of a pool or a scheduler stays small."""
+    if study.get("runs_per_task"):
+        return study["runs_per_task"]
+    return max(1, int(target_steps // math.ceil(study["duration"] / study["dt"])))

@@ -1,0 +1,209 @@
+"""The study file: schema, validation (one line naming the key), grid expansion.
+
+A study is a YAML mapping; every axis is a list and the runs are their product
+(model x sea state x heading x wind x controller x seed, seeds innermost so the runs of
+one condition are neighbours). The validated study is a plain dict (JSON types only):
+it is what a worker receives, and its fingerprint ties an output folder to it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+from pathlib import Path
+
+import yaml
+from fowt_sim.params import ParameterError, load_params, params_path
+
+from ..commands.simulate import DOF_COLUMNS, make_controller
+
+LAWS = ("off", "pd", "roll-pitch", "roll-torque")
+STATISTICS = ("mean", "std", "min", "max")
+MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
+KEYS = ("name", "duration", "dt", "transient", "sea_states", "headings", "wind", "seeds",
+        "controllers", "models", "channels", "statistics", "limits", "runs_per_task")
+
+
+class StudyError(ValueError):
+    """A refused study file: the message names the file and the key."""
+
+
+def _number(value, key, low, high, low_open=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or not ((low < value) if low_open else (low <= value)) or value > high:
+        bracket = "(" if low_open else "["
+        raise StudyError(f"{key}: {value!r} is not a number in {bracket}{low}, {high}]")
+    return float(value)
+
+
+def _integer(value, key, low, high):
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise StudyError(f"{key}: {value!r} is not an integer in [{low}, {high}]")
+    return value
+
+
+def _items(data, key, default):
+    value = data.get(key, default)
+    if not isinstance(value, list) or not value:
+        raise StudyError(f"{key}: must be a non-empty list, got {value!r}")
+    return value
+
+
+def _mapping(item, key, allowed):
+    if not isinstance(item, dict):
+        raise StudyError(f"{key}: must be a mapping, got {item!r}")
+    for name in item:
+        if name not in allowed:
+            raise StudyError(f"{key}.{name}: unknown key (allowed: {', '.join(allowed)})")
+    return item
+
+
+def _sea_state(item, key):
+    if not isinstance(item, dict):
+        return {"sea_state": _integer(item, key, 0, 9), "hs": None, "tp": None, "gamma": None}
+    _mapping(item, key, ("hs", "tp", "gamma"))
+    for name in ("hs", "tp"):
+        if name not in item:
+            raise StudyError(f"{key}.{name}: missing (give a preset 0-9 or both hs and tp)")
+    gamma = item.get("gamma")
+    return {"sea_state": None, "hs": _number(item["hs"], f"{key}.hs", 0.0, 30.0),
+            "tp": _number(item["tp"], f"{key}.tp", 1.0, 30.0),
+            "gamma": None if gamma is None else _number(gamma, f"{key}.gamma", 1.0, 10.0)}
+
+
+def _wind(item, key):
+    item = {"mean": item} if not isinstance(item, dict) else _mapping(item, key, ("mean", "turbulence"))
+    turbulence = item.get("turbulence")
+    if turbulence not in (None, "A", "B", "C"):
+        raise StudyError(f"{key}.turbulence: {turbulence!r} is not A, B or C (IEC class) or null")
+    return {"wind": _number(item.get("mean", 14.0), f"{key}.mean", 0.0, 40.0), "turbulence": turbulence}
+
+
+def _controller(item, key, params):
+    if not isinstance(item, dict):
+        raise StudyError(f"{key}: must be a mapping (name, law, gains), got {item!r}")
+    name = item.get("name")
+    if not isinstance(name, str) or not name:
+        raise StudyError(f"{key}.name: missing (a label for the controller)")
+    law = item.get("law", name)
+    law = "off" if law is False else law        # YAML 1.1 reads a bare off as false
+    if law not in LAWS:
+        raise StudyError(f"{key}.law: {law!r} is not one of {', '.join(LAWS)}")
+    gains = {k: v for k, v in item.items() if k not in ("name", "law")}
+    base = make_controller(law, params, gains.get("period"))
+    allowed = sorted(f.name for f in dataclasses.fields(base) if f.type in ("float", "float | None")) \
+        if base is not None else []
+    for gain, value in gains.items():
+        if gain not in allowed:
+            raise StudyError(f"{key}.{gain}: not a gain of {law} (one of {', '.join(allowed) or 'none'})")
+        _number(value, f"{key}.{gain}", -1e6, 1e6, low_open=False)
+    return {"controller": name, "law": law, "gains": {k: float(v) for k, v in sorted(gains.items())}}
+
+
+def _model(item, key, folder: Path):
+    if item is not None and not isinstance(item, str):
+        raise StudyError(f"{key}: {item!r} is not a parameter file name or path (or null: bundled)")
+    local = folder / item if item is not None else None
+    path = local if local is not None and local.exists() else params_path(item)
+    try:
+        params = load_params(path)
+    except ParameterError as exc:
+        raise StudyError(f"{key}: {str(exc).splitlines()[0]}") from None
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    return {"model": item or "bundled", "model_path": str(Path(path).resolve()), "model_sha": digest}, params
+
+
+def _subset(data, key, allowed, default):
+    values = _items(data, key, list(default))
+    for i, v in enumerate(values):
+        if v not in allowed:
+            raise StudyError(f"{key}[{i}]: {v!r} is not one of {', '.join(allowed)}")
+    return list(dict.fromkeys(values))
+
+
+def _seeds(value):
+    if isinstance(value, int) and not isinstance(value, bool):
+        return list(range(_integer(value, "seeds", 1, 1_000_000)))
+    if not isinstance(value, list) or not value:
+        raise StudyError(f"seeds: {value!r} is not a count or a non-empty list of seeds")
+    return [_integer(s, f"seeds[{i}]", 0, 2**31 - 1) for i, s in enumerate(value)]
+
+
+def _run_settings(data) -> dict:
+    duration = _number(data.get("duration", 600.0), "duration", 0.0, 1e6, low_open=True)
+    dt = _number(data.get("dt", 0.01), "dt", 0.0, 1.0, low_open=True)
+    if round(duration / dt) > MAX_STEPS:
+        raise StudyError(f"duration/dt: {round(duration / dt)} steps, more than the {MAX_STEPS:,} allowed")
+    transient = _number(data.get("transient", 0.0), "transient", 0.0, duration)
+    if transient >= duration:
+        raise StudyError(f"transient: {transient} s leaves nothing of the {duration} s run")
+    limits = data.get("limits", True)
+    if not isinstance(limits, bool):
+        raise StudyError(f"limits: {limits!r} is not true or false")
+    per_task = data.get("runs_per_task")
+    return {"duration": duration, "dt": dt, "transient": transient, "limits": limits,
+            "runs_per_task": None if per_task is None else _integer(per_task, "runs_per_task", 1, 100_000)}
+
+
+def validate(data, folder: Path) -> dict:
+    """The normalized study (a JSON-able dict) or StudyError naming the key."""
+    if not isinstance(data, dict):
+        raise StudyError("the study must be a YAML mapping of keys (sea_states, controllers, ...)")
+    for key in data:
+        if key not in KEYS:
+            raise StudyError(f"{key}: unknown key (allowed: {', '.join(KEYS)})")
+    name = data.get("name", "study")
+    if not isinstance(name, str):
+        raise StudyError(f"name: {name!r} is not a string")
+    models = [_model(m, f"models[{i}]", folder) for i, m in enumerate(_items(data, "models", [None]))]
+    controllers = [_controller(c, f"controllers[{i}]", models[0][1])
+                   for i, c in enumerate(_items(data, "controllers", [{"name": "pd"}]))]
+    labels = [c["controller"] for c in controllers]
+    if len(set(labels)) != len(labels):
+        raise StudyError(f"controllers: names must be unique, got {labels}")
+    return {
+        "name": name, **_run_settings(data),
+        "models": [m for m, _ in models],
+        "sea_states": [_sea_state(s, f"sea_states[{i}]") for i, s in enumerate(_items(data, "sea_states", [6]))],
+        "headings": [_number(h, f"headings[{i}]", -360.0, 360.0)
+                     for i, h in enumerate(_items(data, "headings", [30.0]))],
+        "wind": [_wind(w, f"wind[{i}]") for i, w in enumerate(_items(data, "wind", [14.0]))],
+        "controllers": controllers,
+        "seeds": _seeds(data.get("seeds", 1)),
+        "channels": _subset(data, "channels", DOF_COLUMNS, DOF_COLUMNS),
+        "statistics": _subset(data, "statistics", STATISTICS, STATISTICS),
+    }
+
+
+def load_study(path) -> dict:
+    """Read and validate a study file; StudyError names the file and the key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise StudyError(f"{path}: cannot read the study file ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise StudyError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    try:
+        return validate(data, path.parent)
+    except StudyError as exc:
+        raise StudyError(f"{path}: {exc}") from None
+
+
+def fingerprint(study: dict) -> str:
+    """What an output folder's rows depend on (runs_per_task only sizes the tasks)."""
+    keyed = {k: v for k, v in study.items() if k != "runs_per_task"}
+    return hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def expand(study: dict) -> list[dict]:
+    """Every run of the grid with its run_id (its place in the product)."""
+    axes = (study["models"], study["sea_states"], study["headings"], study["wind"],
+            study["controllers"], study["seeds"])
+    runs = []
+    for run_id, (model, sea, heading, wind, ctrl, seed) in enumerate(itertools.product(*axes)):
+        runs.append({"run_id": run_id, **model, **sea, "heading": heading, **wind, **ctrl, "seed": seed})
+    return runs

@@ -1,0 +1,144 @@
+"""`fowt study`: a grid of runs into Parquet, the same rows in-process and on a real Dask
+LocalCluster of processes, resumable, a failed run as an error row, bad files refused."""
+
+from __future__ import annotations
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from fowt_control.commands import study as study_cmd
+from fowt_control.study import (dask_cluster, expand, in_process, load_study, local_cluster,
+                                process_pool, run_study)
+from fowt_control.study import run as run_module
+
+# Four runs of 60 s: the strong PD in 9 m seas drives blade pitch into its limits (step
+# loop), the paper's same gain in sea state 1 stays inside them (exact LTI path).
+TINY = {
+    "name": "tiny", "duration": 60.0, "dt": 0.05, "transient": 10.0,
+    "sea_states": [1, 9], "headings": [30],
+    "wind": [{"mean": 14}], "seeds": [0, 1],
+    "controllers": [{"name": "paper", "law": "pd"}],
+    "runs_per_task": 1,
+}
+
+
+def _write(tmp_path, data, name="study.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _rows(out):
+    rows = pq.read_table(out / "runs.parquet").to_pylist()
+    for r in rows:
+        r.pop("wall_s")
+    return rows
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    return load_study(_write(tmp_path, TINY))
+
+
+def test_in_process_rows_and_summary(tiny, tmp_path):
+    outcome = run_study(tiny, tmp_path / "a")
+    rows = _rows(tmp_path / "a")
+    assert outcome.complete and outcome.failed_runs == 0
+    assert [r["run_id"] for r in rows] == [0, 1, 2, 3]
+    assert [r["seed"] for r in rows] == [0, 1, 0, 1]
+    assert {r["step_loop"] for r in rows} == {True, False}
+    limited = [r for r in rows if r["step_loop"]]
+    assert all(r["blade_pitch_limit_hits"] > 0 for r in limited)
+    assert all(r["pitch_min"] <= r["pitch_mean"] <= r["pitch_max"] and r["pitch_std"] > 0 for r in rows)
+    summary = pq.read_table(tmp_path / "a" / "summary.parquet").to_pylist()
+    assert [s["runs"] for s in summary] == [2, 2]
+    first = [r["pitch_std"] for r in rows if r["sea_state"] == 1]
+    match = [s for s in summary if s["sea_state"] == 1][0]
+    assert match["pitch_std_mean_over_seeds"] == pytest.approx(sum(first) / 2)
+
+
+def test_local_cluster_and_pool_equal_in_process(tiny, tmp_path):
+    run_study(tiny, tmp_path / "inproc")
+    with local_cluster(2) as address:
+        outcome = run_study(tiny, tmp_path / "dask", dask_cluster(address))
+    assert outcome.complete and not outcome.lost_chunks
+    run_study(tiny, tmp_path / "pool", process_pool(2))
+    assert _rows(tmp_path / "dask") == _rows(tmp_path / "inproc")
+    assert _rows(tmp_path / "pool") == _rows(tmp_path / "inproc")
+
+
+def test_resume_runs_only_what_is_missing(tiny, tmp_path):
+    def stops_after_two(study, chunks):
+        for i, item in enumerate(in_process(study, chunks)):
+            if i == 2:
+                raise KeyboardInterrupt
+            yield item
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(tiny, tmp_path / "r", stops_after_two)
+    assert [r["run_id"] for r in _rows(tmp_path / "r")] == [0, 1]
+    ran = []
+
+    def counting(study, chunks):
+        ran.extend(r["run_id"] for c in chunks for r in c)
+        yield from in_process(study, chunks)
+
+    outcome = run_study(tiny, tmp_path / "r", counting)
+    assert ran == [2, 3] and outcome.skipped == 2 and outcome.complete
+    run_study(tiny, tmp_path / "full")
+    assert _rows(tmp_path / "r") == _rows(tmp_path / "full")
+
+
+def test_a_failing_run_is_an_error_row(tmp_path, monkeypatch, capsys):
+    real = run_module.simulate
+
+    def fails_in_high_seas(params, inputs, **kw):
+        if inputs.wave_elevation.std() > 2.0:     # sea state 9 only
+            raise RuntimeError("solver refused")
+        return real(params, inputs, **kw)
+
+    monkeypatch.setattr(run_module, "simulate", fails_in_high_seas)
+    path = _write(tmp_path, TINY)
+    assert study_cmd.main([str(path), "--out", str(tmp_path / "e"), "--quiet"]) == 1
+    rows = _rows(tmp_path / "e")
+    assert [r["error"] for r in rows] == [None, None, "RuntimeError: solver refused",
+                                          "RuntimeError: solver refused"]
+    assert rows[2]["pitch_std"] is None and rows[0]["pitch_std"] > 0
+    assert "2 failed" in capsys.readouterr().err
+
+
+def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert study_cmd.main([str(_write(tmp_path, {**TINY, "seeds": [0]})), "--out", str(out), "--quiet"]) == 0
+    assert study_cmd.main([str(_write(tmp_path, {**TINY, "seeds": [5]}, "b.yaml")), "--out", str(out)]) == 2
+    assert "holds the results of another study" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"sea_state": 3}, "sea_state: unknown key"),
+    ({"sea_states": [3, 12]}, "sea_states[1]: 12 is not an integer in [0, 9]"),
+    ({"sea_states": [{"hs": 2.0}]}, "sea_states[0].tp: missing"),
+    ({"wind": [{"mean": 55}]}, "wind[0].mean: 55 is not a number in [0.0, 40.0]"),
+    ({"wind": [{"mean": 14, "turbulence": "D"}]}, "wind[0].turbulence: 'D' is not A, B or C"),
+    ({"controllers": [{"name": "x", "law": "pd", "kq": 1.0}]}, "controllers[0].kq: not a gain of pd"),
+    ({"controllers": [{"name": "x", "law": "lqr"}]}, "controllers[0].law: 'lqr' is not one of"),
+    ({"seeds": 0}, "seeds: 0 is not an integer in [1, 1000000]"),
+    ({"models": ["nowhere.yaml"]}, "models[0]: "),
+    ({"channels": ["pitch", "tilt"]}, "channels[1]: 'tilt' is not one of"),
+    ({"dt": 0}, "dt: 0 is not a number in (0.0, 1.0]"),
+    ({"transient": 60.0}, "transient: 60.0 s leaves nothing"),
+])
+def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, change, message):
+    path = _write(tmp_path, {**TINY, **change})
+    assert study_cmd.main([str(path), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and str(path) in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_example_study_is_valid():
+    from importlib import resources
+
+    study = load_study(resources.files("fowt_control") / "studies" / "example.yaml")
+    assert len(expand(study)) == 96
