@@ -8,8 +8,15 @@ import pytest
 import yaml
 
 from fowt_control.commands import study as study_cmd
-from fowt_control.study import (dask_cluster, expand, in_process, load_study, local_cluster,
-                                process_pool, run_study)
+from fowt_control.study import (
+    dask_cluster,
+    expand,
+    in_process,
+    load_study,
+    local_cluster,
+    process_pool,
+    run_study,
+)
 from fowt_control.study import run as run_module
 
 # Four runs of 60 s: the strong PD in 9 m seas drives blade pitch into its limits (step
@@ -75,8 +82,7 @@ def test_resume_runs_only_what_is_missing(tiny, tmp_path):
                 raise KeyboardInterrupt
             yield item
 
-    with pytest.raises(KeyboardInterrupt):
-        run_study(tiny, tmp_path / "r", stops_after_two)
+    assert run_study(tiny, tmp_path / "r", stops_after_two).interrupted
     assert [r["run_id"] for r in _rows(tmp_path / "r")] == [0, 1]
     ran = []
 

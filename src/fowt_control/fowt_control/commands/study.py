@@ -45,6 +45,10 @@ def main(argv):
     out = Path(args.out) if args.out else Path(args.study).with_name(Path(args.study).stem + "-results")
     outcome = run_study(study, out, _executor(args), quiet=args.quiet)
     done = outcome.skipped + outcome.done
+    if outcome.interrupted:
+        print(f"fowt study: interrupted: {done}/{outcome.total} runs kept in {out}; "
+              "run again to resume", file=sys.stderr)
+        return 130
     lost = sum(n for n, _ in outcome.lost_chunks)
     print(f"study {study['name']}: {done}/{outcome.total} runs in {out} "
           f"({outcome.skipped} kept from before, {outcome.failed_runs} failed)", file=sys.stderr)

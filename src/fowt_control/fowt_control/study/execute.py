@@ -115,8 +115,8 @@ def chunked(runs: list, size: int) -> list[list]:
 
 
 def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -> Outcome:
-    """Run the study's missing runs into `out` and combine the tables; keeps what is done
-    on Ctrl-C (then re-raises KeyboardInterrupt)."""
+    """Run the study's missing runs into `out` and combine the tables; on Ctrl-C keep what
+    is done and return (outcome.interrupted)."""
     folder = ResultFolder(out, study)
     folder.open()
     runs = expand(study)
@@ -132,9 +132,8 @@ def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -
             folder.write_part(rows)
             outcome.done += len(rows)
             progress.add(len(rows))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:        # Ctrl-C: what is done is kept (combined below)
         outcome.interrupted = True
-        raise
     finally:
         progress.close()
         table = folder.combine()

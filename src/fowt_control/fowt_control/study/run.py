@@ -15,6 +15,7 @@ import math
 import time
 
 import numpy as np
+
 from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.params import load_params
 from fowt_sim.scenario import Scenario, ScenarioConfig

@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 import yaml
+
 from fowt_sim.params import ParameterError, load_params, params_path
 
 from ..commands.simulate import DOF_COLUMNS, make_controller
@@ -50,6 +51,11 @@ def _items(data, key, default):
     if not isinstance(value, list) or not value:
         raise StudyError(f"{key}: must be a non-empty list, got {value!r}")
     return value
+
+
+def _each(data, key, default, parse) -> list:
+    """parse(item, 'key[i]') of every item of the list under key."""
+    return [parse(item, f"{key}[{i}]") for i, item in enumerate(_items(data, key, default))]
 
 
 def _mapping(item, key, allowed):
@@ -158,19 +164,18 @@ def validate(data, folder: Path) -> dict:
     name = data.get("name", "study")
     if not isinstance(name, str):
         raise StudyError(f"name: {name!r} is not a string")
-    models = [_model(m, f"models[{i}]", folder) for i, m in enumerate(_items(data, "models", [None]))]
-    controllers = [_controller(c, f"controllers[{i}]", models[0][1])
-                   for i, c in enumerate(_items(data, "controllers", [{"name": "pd"}]))]
+    models = _each(data, "models", [None], lambda m, key: _model(m, key, folder))
+    controllers = _each(data, "controllers", [{"name": "pd"}],
+                        lambda c, key: _controller(c, key, models[0][1]))
     labels = [c["controller"] for c in controllers]
     if len(set(labels)) != len(labels):
         raise StudyError(f"controllers: names must be unique, got {labels}")
     return {
         "name": name, **_run_settings(data),
         "models": [m for m, _ in models],
-        "sea_states": [_sea_state(s, f"sea_states[{i}]") for i, s in enumerate(_items(data, "sea_states", [6]))],
-        "headings": [_number(h, f"headings[{i}]", -360.0, 360.0)
-                     for i, h in enumerate(_items(data, "headings", [30.0]))],
-        "wind": [_wind(w, f"wind[{i}]") for i, w in enumerate(_items(data, "wind", [14.0]))],
+        "sea_states": _each(data, "sea_states", [6], _sea_state),
+        "headings": _each(data, "headings", [30.0], lambda h, key: _number(h, key, -360.0, 360.0)),
+        "wind": _each(data, "wind", [14.0], _wind),
         "controllers": controllers,
         "seeds": _seeds(data.get("seeds", 1)),
         "channels": _subset(data, "channels", DOF_COLUMNS, DOF_COLUMNS),

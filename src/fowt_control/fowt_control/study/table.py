@@ -65,7 +65,8 @@ class ResultFolder:
 
     def write_part(self, rows: list[dict]) -> None:
         first = min(r["run_id"] for r in rows)
-        _atomic_table(pa.Table.from_pylist(rows, schema=self.schema), self.parts / f"part-{first:09d}.parquet")
+        part = self.parts / f"part-{first:09d}.parquet"
+        _atomic_table(pa.Table.from_pylist(rows, schema=self.schema), part)
 
     def combine(self) -> pa.Table:
         """runs.parquet from everything finished, then the summary; the parts go once folded in."""
