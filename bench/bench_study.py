@@ -41,7 +41,7 @@ def timed(study, executor, folder) -> tuple[float, int, int]:
 
 
 def task_overhead(submit_many) -> float:
-    """s per empty task (run_chunk of no runs), pipelined: the path's cost beyond the runs."""
+    """s per empty task (run_chunk of no runs), pipelined: what the path costs beyond the runs."""
     start = time.perf_counter()
     submit_many()
     return (time.perf_counter() - start) / EMPTY_TASKS

@@ -77,6 +77,7 @@ def test_executables_launch_file_params_and_index(install):
     share = install / "fowt_sim" / "share" / "fowt_sim"
     assert (share / "launch" / "fowt_sim.launch.py").is_file()
     assert (share / "params" / "nrel5mw_itibarge.yaml").is_file()
+    assert (install / "fowt_control" / "share" / "fowt_control" / "studies" / "example.yaml").is_file()
     for build_dir in ("build", "install", "log"):
         assert not (REPO / "ros2_ws" / build_dir).exists()
         for pkg in PACKAGES:

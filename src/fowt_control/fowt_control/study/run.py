@@ -41,7 +41,7 @@ def _params(path: str):
 
 
 def _law(run: dict, params):
-    law = make_controller(run["law"], params, run["gains"].get("period"))
+    law = make_controller(run["law"], params, None)
     return dataclasses.replace(law, **run["gains"]) if law is not None and run["gains"] else law
 
 

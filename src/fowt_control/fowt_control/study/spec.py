@@ -99,9 +99,9 @@ def _controller(item, key, params):
     if law not in LAWS:
         raise StudyError(f"{key}.law: {law!r} is not one of {', '.join(LAWS)}")
     gains = {k: v for k, v in item.items() if k not in ("name", "law")}
-    base = make_controller(law, params, gains.get("period"))
-    allowed = sorted(f.name for f in dataclasses.fields(base) if f.type in ("float", "float | None")) \
-        if base is not None else []
+    base = make_controller(law, params, None)
+    numeric = ("float", "float | None")
+    allowed = [] if base is None else sorted(f.name for f in dataclasses.fields(base) if f.type in numeric)
     for gain, value in gains.items():
         if gain not in allowed:
             raise StudyError(f"{key}.{gain}: not a gain of {law} (one of {', '.join(allowed) or 'none'})")
