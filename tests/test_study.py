@@ -96,6 +96,20 @@ def test_resume_runs_only_what_is_missing(tiny, tmp_path):
     assert _rows(tmp_path / "r") == _rows(tmp_path / "full")
 
 
+def test_a_lost_task_leaves_its_runs_for_the_restart(tiny, tmp_path, capsys):
+    def loses_the_first(study, chunks):
+        for i, (chunk, rows) in enumerate(in_process(study, chunks)):
+            yield chunk, (OSError("worker died") if i == 0 else rows)
+
+    outcome = run_study(tiny, tmp_path / "l", loses_the_first)
+    assert not outcome.complete and outcome.lost_chunks == [(1, "OSError: worker died")]
+    assert [r["run_id"] for r in _rows(tmp_path / "l")] == [1, 2, 3]
+    path = _write(tmp_path, TINY)
+    assert study_cmd.main([str(path), "--out", str(tmp_path / "l"), "--quiet"]) == 0
+    assert "3 kept from before" in capsys.readouterr().err
+    assert [r["run_id"] for r in _rows(tmp_path / "l")] == [0, 1, 2, 3]
+
+
 def test_a_failing_run_is_an_error_row(tmp_path, monkeypatch, capsys):
     real = run_module.simulate
 

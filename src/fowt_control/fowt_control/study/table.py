@@ -17,15 +17,13 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from .run import ACTUATORS, INPUT_COLUMNS, stat_columns
+from .run import INPUT_COLUMNS, stat_columns
 from .spec import fingerprint
 
 _TYPES = {"run_id": pa.int64(), "model": pa.string(), "sea_state": pa.int64(), "hs": pa.float64(),
           "tp": pa.float64(), "gamma": pa.float64(), "heading": pa.float64(), "wind": pa.float64(),
           "turbulence": pa.string(), "controller": pa.string(), "law": pa.string(),
           "gains": pa.string(), "seed": pa.int64()}
-# Where a run is kept apart from its statistics: not compared between executors.
-TIMING_COLUMNS = ("wall_s",)
 
 
 def schema(study: dict) -> pa.Schema:
@@ -119,4 +117,4 @@ def _atomic_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-__all__ = ["ResultFolder", "summarize", "schema", "ACTUATORS", "TIMING_COLUMNS"]
+__all__ = ["ResultFolder", "summarize", "schema"]
