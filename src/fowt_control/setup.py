@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "fowt_control"
@@ -6,16 +8,19 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    # The report template; ROSCO's NREL-5MW controller input and the rotor performance file it
-    # names (Apache-2.0).
-    package_data={package_name: ["templates/*.j2", "rosco/DISCON.IN", "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
+    # The report template, the example studies; ROSCO's NREL-5MW controller input and the
+    # rotor performance file it names (Apache-2.0).
+    package_data={package_name: ["templates/*.j2", "studies/*.yaml", "rosco/DISCON.IN",
+                                 "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/rosco", ["fowt_control/rosco/DISCON.IN",
                                               "fowt_control/rosco/Cp_Ct_Cq.NREL5MW.txt"]),
+        ("share/" + package_name + "/studies", glob(package_name + "/studies/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2"],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2", "PyYAML", "pyarrow",
+                      "dask[distributed]", "tqdm"],
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",
