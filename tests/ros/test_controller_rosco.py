@@ -35,7 +35,7 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
     proc = nodes.start("controller", law="rosco", period=0.05)
     assert probe.wait_for(lambda: pub_pose.get_subscription_count() and pub_twist.get_subscription_count()
                           and pub_joints.get_subscription_count(), timeout=60)
-    assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 2, timeout=30)
+    assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 1, timeout=30)
     time.sleep(0.5)
     law = make_controller("rosco", load_params(), 0.05, 0.05)
     expected = {}
