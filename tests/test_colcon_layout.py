@@ -77,6 +77,9 @@ def test_executables_launch_file_params_and_index(install):
     share = install / "fowt_sim" / "share" / "fowt_sim"
     assert (share / "launch" / "fowt_sim.launch.py").is_file()
     assert (share / "params" / "nrel5mw_itibarge.yaml").is_file()
+    layout = share / "foxglove" / "fowt_run.json"     # the Foxglove / Lichtblick layout
+    assert layout.is_file() and layout.read_bytes() == (REPO / "src" / "fowt_sim" / "foxglove"
+                                                        / "fowt_run.json").read_bytes()
     for build_dir in ("build", "install", "log"):
         assert not (REPO / "ros2_ws" / build_dir).exists()
         for pkg in PACKAGES:

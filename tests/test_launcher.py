@@ -359,6 +359,39 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
     data = (tmp_path / "run.mcap").read_bytes()
     assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
+    _assert_markers_follow_the_pose(tmp_path / "run.mcap", duration=5.0)
+
+
+def _pose_values(pose) -> tuple:
+    p, q = pose.position, pose.orientation
+    return p.x, p.y, p.z, q.x, q.y, q.z, q.w
+
+
+def _assert_markers_follow_the_pose(path: Path, duration: float) -> None:
+    """The turbine markers, decoded by the independent reader (mcap_ros2), one set every
+    0.2 s of simulated time, the barge at the platform pose of the same stamp, the rotor turning."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    poses, marker_sets = {}, {}
+    for m in read_ros2_messages(str(path), topics=["/fowt/platform/pose", "/fowt/markers"]):
+        if m.channel.topic == "/fowt/platform/pose":
+            stamp = m.ros_msg.header.stamp
+            poses[(stamp.sec, stamp.nanosec)] = m.ros_msg.pose
+        else:
+            stamp = m.ros_msg.markers[0].header.stamp
+            marker_sets[(stamp.sec, stamp.nanosec)] = m.ros_msg.markers
+    assert len(marker_sets) == round(duration / 0.2), sorted(marker_sets)
+    barges = set()
+    for stamp, markers in marker_sets.items():
+        assert [mk.id for mk in markers] == list(range(7))
+        assert {mk.header.frame_id for mk in markers} == {"world"}
+        barge, pose = _pose_values(markers[0].pose), _pose_values(poses[stamp])
+        assert barge == pose, stamp
+        barges.add(barge)
+    assert len(barges) > len(marker_sets) / 2       # the platform moves in the waves
+    blades = {(mk.pose.orientation.x, mk.pose.orientation.w)
+              for markers in marker_sets.values() for mk in markers if mk.id == 4}
+    assert len(blades) == len(marker_sets)          # the blade is somewhere else every time
 
 
 def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):

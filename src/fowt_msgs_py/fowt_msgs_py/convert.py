@@ -25,8 +25,9 @@ from typing import NamedTuple
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from sensor_msgs.msg import JointState
+from visualization_msgs.msg import Marker, MarkerArray
 
-from . import topics
+from . import markers, topics
 from .units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 
 NS = 1_000_000_000
@@ -203,12 +204,37 @@ def pose_from_outputs(y, stamp: Time, frame_id: str = topics.PLATFORM_POSE.frame
     one costs about as much as publishing it)."""
     msg = PoseStamped() if out is None else out
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
-    p = msg.pose.position
-    p.x, p.y, p.z = float(y[SURGE]), float(y[SWAY]), float(y[HEAVE])
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = quaternion_from_euler(float(y[ROLL]) * DEG_TO_RAD, float(y[PITCH]) * DEG_TO_RAD,
-                                               float(y[YAW]) * DEG_TO_RAD)
+    p, o = msg.pose.position, msg.pose.orientation
+    (p.x, p.y, p.z), (o.x, o.y, o.z, o.w) = platform_pose(y)
     return msg
+
+
+def platform_pose(y) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """Position [m] and orientation (x, y, z, w) of the platform in the outputs y."""
+    return ((float(y[SURGE]), float(y[SWAY]), float(y[HEAVE])),
+            quaternion_from_euler(float(y[ROLL]) * DEG_TO_RAD, float(y[PITCH]) * DEG_TO_RAD,
+                                  float(y[YAW]) * DEG_TO_RAD))
+
+
+_MARKER_SHAPES = {markers.CUBE: Marker.CUBE, markers.CYLINDER: Marker.CYLINDER}
+
+
+def markers_from_outputs(y, rotor_azimuth: float, stamp: Time,
+                         frame_id: str = topics.MARKERS.frame_id) -> MarkerArray:
+    """The turbine (markers.turbine_parts) at the platform pose of y, the rotor at
+    `rotor_azimuth` [rad], as one marker per part (same ids every time: a viewer replaces them)."""
+    array = MarkerArray()
+    for part in markers.turbine_parts(*platform_pose(y), rotor_azimuth):
+        m = Marker()
+        m.header.stamp, m.header.frame_id = stamp, frame_id
+        m.ns, m.id, m.type, m.action = "fowt", part.id, _MARKER_SHAPES[part.shape], Marker.ADD
+        p, o = m.pose.position, m.pose.orientation
+        (p.x, p.y, p.z), (o.x, o.y, o.z, o.w) = part.position, part.orientation
+        m.scale.x, m.scale.y, m.scale.z = part.scale
+        m.color.r, m.color.g, m.color.b, m.color.a = part.color
+        m.text = part.name
+        array.markers.append(m)
+    return array
 
 
 def twist_from_outputs(y, stamp: Time, frame_id: str = topics.PLATFORM_TWIST.frame_id,

@@ -66,6 +66,11 @@ ACTUATOR_CMD = Topic(
     "effort[1] = generator torque command [N*m, high-speed shaft]; header.stamp = the plant "
     "step the command is for",
     "control period (20-100 Hz)", "controller", lease=LIVELINESS_LEASE)
+MARKERS = Topic(
+    f"{NAMESPACE}/markers", "visualization_msgs/msg/MarkerArray",
+    "markers[] = barge (id 0), tower (1), nacelle (2), rotor disc (3) and blades (4-6) in "
+    "`world` [m], placed by the platform pose, the rotor turned by its azimuth (for a 3D view)",
+    "plant `markers_period` (0.2 s simulated)", "plant", depth=10, frame_id=FRAME_WORLD)
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", "clock = simulated time [s]",
               "plant step in fast and lockstep modes", "plant", depth=10)
 DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
@@ -75,7 +80,7 @@ DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
                     "dropped (its reader gone), `fallback steps` = plant steps on the watchdog fallback",
                     "1 Hz", "plant, controller, disturbance", depth=10)
 
-ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, CLOCK,
+ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, MARKERS, CLOCK,
               DIAGNOSTICS)
 BY_NAME = {t.name: t for t in ALL_TOPICS}
 DISTURBANCE_TOPICS = (WAVE.name, WIND.name)

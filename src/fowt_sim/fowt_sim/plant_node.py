@@ -4,6 +4,8 @@ Every step k publishes the outputs y_k stamped t_k (pose, twist and rotor joints
 once the command for [t_k, t_k+1) is taken, `/clock` in fast/lockstep; with
 `publish_period` only every that many seconds and at every control tick), then takes
 the disturbance for [t_k, t_k+1) and calls `Plant.step` (plant.py's timing convention).
+Every `markers_period` of simulated time the turbine goes out as markers (/fowt/markers,
+fowt_msgs_py.markers) for a 3D viewer, after the step's command: off the lockstep round trip.
 
 Modes (parameter `mode`, fixed at start):
 - realtime: steps on absolute wall-clock deadlines (realtime.DeadlineScheduler) in
@@ -49,6 +51,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
 from fowt_msgs_py import convert, topics, units
 
@@ -193,6 +196,8 @@ PLANT_PARAMETERS = {
     "disturbance_period": Spec(0.0, "period of the wave and wind samples [s], a multiple of dt "
                                "(the disturbance node's dt; 0 = every step); each sample is held "
                                "until the next", 0.0, 100.0, read_only=True),
+    "markers_period": Spec(0.2, "period of the turbine markers on /fowt/markers [s simulated], a "
+                           "multiple of dt (0 = none)", 0.0, 100.0, read_only=True),
     "command_timeout": Spec(0.5, "watchdog [s]: wall seconds without a command in realtime, "
                             "simulated seconds in fast mode; in lockstep, wall seconds the command "
                             "or disturbance sender has been absent", 0.001, 3600.0),
@@ -246,6 +251,7 @@ class PlantNode(Node):
         self.control_period = p["control_period"]
         self.publish_period = p["publish_period"]
         self.disturbance_period = p["disturbance_period"]
+        self.markers_every = int(round(p["markers_period"] / self.dt))
         self._derive_counts()
         self.diag_period = p["diagnostics_period"]
         self.wait_subs = p["wait_for_subscribers"]
@@ -271,6 +277,9 @@ class PlantNode(Node):
                                                 self._output_qos(topics.ROTOR_JOINTS))
         self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, self._output_qos(topics.CLOCK))
                           if self.mode != "realtime" else None)
+        self.pub_markers = (self.create_publisher(MarkerArray, topics.MARKERS.name,
+                                                  self._output_qos(topics.MARKERS))
+                            if self.markers_every else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
         self.rejections = node_runtime.Rejections(self)
@@ -324,6 +333,7 @@ class PlantNode(Node):
         period = new.get("control_period")
         for name, value, base, base_name in (("publish_period", new.get("publish_period"), dt, "dt"),
                                              ("disturbance_period", new.get("disturbance_period"), dt, "dt"),
+                                             ("markers_period", new.get("markers_period"), dt, "dt"),
                                              ("control_period", period, dt, "dt"),
                                              ("control_period", period, publish, "publish_period")):
             reason = value and base and not_a_multiple(name, value, base, base_name)
@@ -448,6 +458,9 @@ class PlantNode(Node):
                 break
             if published:
                 self._publish_clock(stamp)
+            if self.markers_every and k % self.markers_every == 0:     # after the command: off the round trip
+                self._send(self.pub_markers, convert.markers_from_outputs(y, self.azimuth,
+                                                                          convert.stamp_from_ns(stamp_ns)))
             self._advance_azimuth(y)
             if k % self.disturbance_every == 0:
                 self._held_disturbance = self._disturbance(k, stamp_ns)
@@ -470,8 +483,8 @@ class PlantNode(Node):
         for is broken: lockstep steps on a fallback (unless allow_fallback), samples lost
         while recording (wait_for_recorder)."""
         self._publish_diagnostics()
-        self.outbox.drain([self.pub_pose, self.pub_twist, self.pub_joints, self.pub_diag]
-                          + ([self.pub_clock] if self.pub_clock is not None else []))
+        self.outbox.drain([pub for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_diag,
+                                           self.pub_clock, self.pub_markers) if pub is not None])
         done = self.n_end is not None and self.plant.step_count >= self.n_end
         line = (f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
                 f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
@@ -693,7 +706,8 @@ class PlantNode(Node):
                            "fallback steps": self.fallback_steps})
         if self.mode != "realtime":      # (realtime writers keep the last samples: no waiting)
             values.update({f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
-                           for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock)})
+                           for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock,
+                                       self.pub_markers) if pub is not None})
         values.update(self.rejections.values())
         values.update({"limited_steps": self.limited_steps,
                        "limited_blade_pitch_range": self.limited[BETA_RANGE],
