@@ -337,6 +337,32 @@ def test_launch_file_builds_the_same_graph(monkeypatch, tmp_path):
     assert ("ROS_DOMAIN_ID", "95") in env
 
 
+def test_launch_file_reports_only_nodes_that_exit_before_the_plant(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    _, actions = _launch_graph(monkeypatch, mode="lockstep", duration="60", record="run.mcap")
+    handlers = {h.args[0].kwargs["target_action"].kwargs["executable"]: h.args[0].kwargs["on_exit"]
+                for h in actions if type(h).__name__ == "RegisterEventHandler"}
+    running = types.SimpleNamespace(is_shutdown=False)
+
+    def exit_of(name, returncode, context=running):
+        said = handlers[name](types.SimpleNamespace(name=f"{name}-1", returncode=returncode), context)
+        return [a.kwargs["msg"] for a in said if type(a).__name__ == "LogInfo"], \
+            [a for a in said if type(a).__name__ == "EmitEvent"]
+
+    # a node dying mid-run is named and ends the launch
+    logged, shutdown = exit_of("controller", -9)
+    assert logged == ["controller-1 exited (code -9) before the plant finished"] and shutdown
+    # after a user's Ctrl-C (launch shutting down) a stopped node is no failure
+    logged, shutdown = exit_of("disturbance", -2, types.SimpleNamespace(is_shutdown=True))
+    assert logged == ["disturbance-1 stopped (exit code -2)"] and not shutdown
+    logged, shutdown = exit_of("plant", 0)
+    assert logged == ["plant finished the duration"] and shutdown
+    # the plant has finished: every node launch stops then is reported as stopped
+    for name in ("recorder", "disturbance", "controller"):
+        logged, shutdown = exit_of(name, 0)
+        assert logged == [f"{name}-1 stopped (exit code 0)"] and not shutdown
+
+
 def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
     with pytest.raises(RuntimeError, match="--dt"):
         _launch_graph(monkeypatch, mode="fast", duration="10", dt="-1")

@@ -8,8 +8,8 @@ into `fowt launch` flags and validated by fowt_sim.launcher (a bad value or para
 stops the launch before any node starts), and the node parameters come from the same
 function, typed in Python (a launch substitution would make `heading:=30` an integer).
 The plant exits by itself after `duration` of simulated time; its exit shuts the launch
-down, and so does any other node's exit (a node that dies would otherwise leave the rest
-waiting). Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE
+down, and so does any other node's exit before it (a node that dies would otherwise leave
+the rest waiting); the nodes launch stops after that are reported as stopped, not failed. Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE
 unless domain_id:=N / discovery_range:=R are given.
 """
 
@@ -122,13 +122,29 @@ def _graph(context, *args, **kwargs):
                               parameters=typed("controller"), output="screen"))
         plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
     nodes.append(plant)
+    finished = []         # the plant has exited: the nodes stopped after it are no failures
     for node in nodes:
-        reason = ("plant finished the duration (or failed: see its exit code)" if node is plant
-                  else "a node exited before the plant finished")
         actions.append(RegisterEventHandler(OnProcessExit(
-            target_action=node,
-            on_exit=[LogInfo(msg=reason), EmitEvent(event=Shutdown(reason=reason))])))
+            target_action=node, on_exit=_on_exit(node is plant, finished))))
     return actions + nodes
+
+
+def _on_exit(is_plant: bool, finished: list):
+    """What launch does when a node exits (event: launch's ProcessExited): the plant's exit ends
+    the launch; another node's exit does too, and is reported as one, unless the plant had
+    finished or the launch was already shutting down (launch stops every node then)."""
+    def handler(event, context):
+        name = event.name        # the process's name, e.g. recorder-1
+        if is_plant:
+            finished.append(event.returncode)
+            reason = ("plant finished the duration" if event.returncode == 0
+                      else f"plant failed (exit code {event.returncode}): see its closing line")
+        elif finished or context.is_shutdown:
+            return [LogInfo(msg=f"{name} stopped (exit code {event.returncode})")]
+        else:
+            reason = f"{name} exited (code {event.returncode}) before the plant finished"
+        return [LogInfo(msg=reason), EmitEvent(event=Shutdown(reason=reason))]
+    return handler
 
 
 def generate_launch_description():
