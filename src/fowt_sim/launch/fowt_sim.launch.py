@@ -9,8 +9,9 @@ stops the launch before any node starts), and the node parameters come from the 
 function, typed in Python (a launch substitution would make `heading:=30` an integer).
 The plant exits by itself after `duration` of simulated time; its exit shuts the launch
 down, and so does any other node's exit before it (a node that dies would otherwise leave
-the rest waiting); the nodes launch stops after that are reported as stopped, not failed. Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE
-unless domain_id:=N / discovery_range:=R are given.
+the rest waiting); the nodes launch stops after that are reported as stopped, not failed.
+Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE unless
+domain_id:=N / discovery_range:=R are given.
 """
 
 from pathlib import Path
