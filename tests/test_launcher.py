@@ -258,6 +258,36 @@ def test_the_reason_a_plant_gives_for_failing_is_named(capsys):
             "lost: 3 dropped on /fowt/wave") in err, err
 
 
+PROGRESSING_PLANT = """
+for t in (1.0, 2.0):
+    print(f"[INFO] [1.0] [plant]: progress: {t:.3f} s simulated of 4 s, real-time factor 3.50", flush=True)
+print("[INFO] [2.0] [plant]: done after 400 steps", flush=True)
+"""
+
+
+def test_the_plants_progress_lines_become_the_progress_report(capsys):
+    import io
+
+    from fowt_sim.progress import Progress
+
+    shown = io.StringIO()      # not a terminal: a plain line (every 0 s here) instead of a bar
+    child = launcher.Child("plant", [PYTHON, "-c", PROGRESSING_PLANT])
+    progress = Progress("fowt launch", 4.0, "s simulated", stream=shown, every=0.0, clock=lambda: 0.0)
+    assert launcher.supervise([child], dict(os.environ), progress=progress) == 0
+    out = capsys.readouterr().out
+    assert "progress:" not in out and "[plant] [INFO] [2.0] [plant]: done after 400 steps" in out, out
+    lines = shown.getvalue().splitlines()
+    assert lines[:2] == ["fowt launch: 1/4 s simulated (25%), real-time factor 3.50, 0 s left",
+                         "fowt launch: 2/4 s simulated (50%), real-time factor 3.50, 0 s left"], lines
+
+
+def test_quiet_launch_asks_the_plant_for_no_progress(capsys, no_spawn):
+    for flags, period in (([], "progress_period:=1.0"), (["--quiet"], None)):
+        launcher.launch_main(["--mode", "fast", "--duration", "5", "--print-commands", *flags])
+        plant = capsys.readouterr().out.splitlines()[-1]
+        assert (period in plant) if period else "progress_period" not in plant, plant
+
+
 # ---------------------------------------------------------------------------- launch file
 
 

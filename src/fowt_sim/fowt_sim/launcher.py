@@ -40,6 +40,7 @@ from pathlib import Path
 
 from . import child_process
 from .params import ParameterError, load_params, params_path
+from .progress import Progress
 from .realtime import not_a_multiple
 from .scenario import Scenario, add_scenario_arguments, config_from_args
 
@@ -52,6 +53,7 @@ SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
 # its ROS side, which takes seconds on a loaded machine: killing it then would call a
 # complete recording a failure
 RECORDER_SIGINT_GRACE = 15.0
+PROGRESS_PERIOD = 1.0         # s wall between the plant's progress lines
 RECORDER_READY_TIMEOUT = 10.0  # s to wait for the recorder's first line before starting the rest
 # exit statuses of a node stopped by us that count as a clean stop
 CLEAN_STOP = {0, 130, 143, -signal.SIGINT, -signal.SIGTERM}
@@ -113,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "SUBNET to reach a hardware-in-the-loop rig)")
     p.add_argument("--timeout", type=float, default=0.0, metavar="S",
                    help="wall-clock limit [s]: stop and fail if the run takes longer (0: none)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (on a terminal) or progress lines (every few seconds otherwise)")
     p.add_argument("--print-commands", action="store_true",
                    help="validate, print the environment and the node commands, start nothing")
     add_scenario_arguments(p)
@@ -306,7 +310,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             if sim_time else None,
             "wait_for_recorder": "fowt_recorder" if args.record else None,
             # the disturbance and controller may still be starting: name their topics too
-            "wait_for_topics": ",".join(t.name for t in recorded_topics(args)) if args.record else None},
+            "wait_for_topics": ",".join(t.name for t in recorded_topics(args)) if args.record else None,
+            "progress_period": None if args.quiet else PROGRESS_PERIOD},
     }
 
 
@@ -349,15 +354,18 @@ def format_commands(children: list[Child], env: dict) -> str:
 # ---------------------------------------------------------------------------- supervision
 
 _print_lock = threading.Lock()
+_progress = Progress("", quiet=True)    # of the run being supervised: its bar steps aside for lines
 
 
 def say(text: str, stream=None) -> None:
-    with _print_lock:
+    with _print_lock, _progress.printing():
         print(f"[launch] {text}", file=stream or sys.stdout, flush=True)
 
 
 # What a node's closing line says about a guarantee it broke (plant_node, node_runtime.Outbox)
 VERDICT = re.compile(r"not deterministic: \d+ steps on fallback|lost: [^;]*")
+# The plant's progress line (plant_node, `progress_period`): drawn as the bar, not echoed
+PROGRESS = re.compile(r"progress: ([\d.]+) s simulated of ([\d.]+) s, (real-time factor [\d.]+)")
 
 
 def _pump(child: Child, pipe, stream) -> None:
@@ -368,7 +376,12 @@ def _pump(child: Child, pipe, stream) -> None:
         found = VERDICT.findall(line)
         if found:
             child.verdict = "; ".join(found)
-        with _print_lock:
+        progress = PROGRESS.search(line) if "plant" in child.name.split("+") else None
+        if progress:
+            with _print_lock:
+                _progress.update(float(progress[1]), progress[3])
+            continue
+        with _print_lock, _progress.printing():
             stream.write(prefix + line + "\n")
             stream.flush()
     pipe.close()
@@ -500,8 +513,13 @@ def _because(child: Child) -> str:
     return f": {child.verdict}" if child.verdict else ""
 
 
-def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
+def supervise(children: list[Child], env: dict, timeout: float = 0.0,
+              progress: Progress | None = None) -> int:
+    """Start the children, wait for the plant to finish, stop them all; the exit status.
+    `progress`: shows the plant's progress lines (its bar or lines on stderr)."""
+    global _progress
     interrupted = {"signal": 0}
+    _progress = progress or _progress
 
     def on_signal(signum, frame):
         interrupted["signal"] = interrupted["signal"] or signum
@@ -541,6 +559,9 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0) -> int:
         if interrupted["signal"]:
             say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
     finally:
+        with _print_lock:
+            _progress.close()
+            _progress = Progress("", quiet=True)
         stop(children)      # also when starting one failed: none of them is left behind
         for s, h in old.items():
             signal.signal(s, h)
@@ -575,7 +596,7 @@ def launch_main(argv=None) -> int:
     say(f"mode {args.mode}, {args.duration:g} s, controller {args.controller}, "
         f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}"
         + (f", recording to {args.record}" if args.record else ""))
-    return supervise(children, env, args.timeout)
+    return supervise(children, env, args.timeout, Progress(PROG, args.duration, "s simulated", args.quiet))
 
 
 if __name__ == "__main__":

@@ -205,6 +205,9 @@ PLANT_PARAMETERS = {
                            "then not deterministic)"),
     "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file"),
     "diagnostics_period": Spec(1.0, "period of /diagnostics [wall s]", 0.01, 3600.0),
+    "progress_period": Spec(0.0, "log `progress: T s simulated of D s, real-time factor X` every "
+                            "that many wall seconds (fowt launch draws its progress bar from it; "
+                            "0 = never)", 0.0, 3600.0),
     "wait_for_subscribers": Spec(0, "fast/lockstep: wait (up to 30 s) until the pose topic has this "
                                  "many subscribers before step 0", 0, 100, read_only=True),
     "wait_for_recorder": Spec("", "node name of a recorder that must subscribe to every published "
@@ -254,6 +257,7 @@ class PlantNode(Node):
         self.markers_every = int(round(p["markers_period"] / self.dt))
         self._derive_counts()
         self.diag_period = p["diagnostics_period"]
+        self.progress_period = p["progress_period"]
         self.wait_subs = p["wait_for_subscribers"]
         self.wait_recorder = p["wait_for_recorder"]
         self.wait_topics = p["wait_for_topics"]
@@ -371,6 +375,8 @@ class PlantNode(Node):
                     self.plant.apply_limits = prm.value
                 elif prm.name == "diagnostics_period":
                     self.diag_period = prm.value
+                elif prm.name == "progress_period":
+                    self.progress_period = prm.value
         return result
 
     # -- subscriptions (executor thread; a MalformedMessage is counted and logged by the guard)
@@ -435,6 +441,7 @@ class PlantNode(Node):
             self.scheduler.start(time.monotonic() + (self.t0_ns - now_ns) / NS)
         self.run_start = time.monotonic()
         next_diag = time.monotonic() + self.diag_period
+        next_progress = time.monotonic() + self.progress_period
         self.wall_start = None
         while not self.stop:
             k = self.plant.step_count
@@ -476,6 +483,10 @@ class PlantNode(Node):
             if time.monotonic() >= next_diag:
                 self._publish_diagnostics()
                 next_diag = time.monotonic() + self.diag_period
+            if self.progress_period and time.monotonic() >= next_progress:
+                self.get_logger().info(f"progress: {self.plant.time:.3f} s simulated of {self.duration:g} s, "
+                                       f"real-time factor {self._rtf():.2f}")
+                next_progress = time.monotonic() + self.progress_period
         return self._finish()
 
     def _finish(self) -> int:

@@ -83,7 +83,8 @@ def _graph(context, *args, **kwargs):
     from fowt_sim import launcher
 
     try:
-        parsed = launcher.build_parser().parse_args(_flags(context))
+        # --quiet: no progress lines from the plant (launch draws no progress bar)
+        parsed = launcher.build_parser().parse_args(_flags(context) + ["--quiet"])
         params_file, _ = launcher.validate(parsed)
     except launcher.UsageError as exc:
         raise RuntimeError(f"fowt_sim.launch.py: {exc}") from None
