@@ -14,7 +14,7 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 # Ubuntu 24.04 marks the system Python as externally managed, hence the flag.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
-        python3-numpy python3-scipy python3-yaml python3-matplotlib python3-jinja2 python3-pip python3-pytest \
+        python3-numpy python3-scipy python3-yaml python3-matplotlib python3-jinja2 python3-tqdm python3-pip python3-pytest \
     && pip3 install --no-cache-dir --break-system-packages mcap mcap-ros2-support control \
     && rm -rf /var/lib/apt/lists/*
 

@@ -7,6 +7,10 @@ physics that generated the data, not anything the identification computes.
 
 from __future__ import annotations
 
+import io
+import json
+import sys
+
 import numpy as np
 import pytest
 
@@ -111,6 +115,28 @@ def test_too_little_excitation(default):
     flat["pitch"] = 0.1 * np.sin(0.5 * t)        # moves, but nothing that drives it does
     with pytest.raises(DataError, match="too little excitation"):
         identify(flat, (0, 100), (100, 200), dofs=("pitch",), prior=default)
+
+
+def test_cli_progress_per_equation_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    csv = tmp_path / "run.csv"
+    run.save(csv)
+    args = [str(csv), "--train", "0:600", "--validate", "600:1200", "--out", str(tmp_path / "id.yaml"),
+            "--dofs", "pitch,roll", "--json"]
+    for quiet in ([], ["--quiet"]):
+        shown = Terminal()
+        monkeypatch.setattr(sys, "stderr", shown)
+        assert identify_main(args + quiet) == 0
+        assert json.loads(capsys.readouterr().out)["out"] == str(tmp_path / "id.yaml")
+        # two equations, then the coupled validation: a bar of three steps, none when quiet
+        bar = shown.getvalue()
+        if quiet:
+            assert bar == ""
+        else:
+            assert "fowt identify: 100%|" in bar and "3/3 steps" in bar and "pitch done" in bar, bar
 
 
 def test_cli_csv_round_trip_and_errors(run, tmp_path, capsys):

@@ -16,7 +16,7 @@ setup(
         ("share/" + package_name + "/params", glob(package_name + "/params/*.yaml")),
         ("share/" + package_name + "/foxglove", glob("foxglove/*.json")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "PyYAML", "mcap", "mcap-ros2-support"],
+    install_requires=["setuptools", "numpy", "scipy", "PyYAML", "mcap", "mcap-ros2-support", "tqdm"],
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",

@@ -22,7 +22,7 @@ class Progress:
     """`update(done)` as the work advances (done, total in `unit`), `close()` at the end.
 
     A short job stays silent when not on a terminal: the first plain line comes after
-    `every` seconds, and the closing line only if one came before.
+    `every` seconds, and a closing line (the final state) only if one came before.
     """
 
     def __init__(self, label: str, total: float | None = None, unit: str = "", quiet: bool = False,
@@ -34,23 +34,25 @@ class Progress:
         self.done, self.note = 0.0, ""
         self.start = self.last = clock()
         self.lines = 0
-        self.bar = None
-        if not quiet and getattr(self.stream, "isatty", lambda: False)():
-            from tqdm import tqdm
+        self.bar = None          # drawn once the total is known
+        self.terminal = not quiet and getattr(self.stream, "isatty", lambda: False)()
 
-            self.bar = tqdm(total=total, desc=label, unit=f" {unit}" if unit else "it", file=self.stream,
-                            dynamic_ncols=True, leave=False,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.6g}/{total:.6g}{unit} "
-                                       "[{elapsed}<{remaining}{postfix}]")
+    def _bar(self):
+        from tqdm import tqdm
+
+        return tqdm(total=self.total, desc=self.label, unit=f" {self.unit}" if self.unit else "",
+                    file=self.stream, dynamic_ncols=True, leave=False,
+                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.6g}/{total:.6g}{unit} "
+                               "[{elapsed}<{remaining}{postfix}]")
 
     def update(self, done: float, note: str = "", total: float | None = None) -> None:
         """The work done so far (absolute), what to say beside it, the total if known only now."""
         self.done, self.note = done, note
         if total is not None:
             self.total = total
+        if self.terminal and self.bar is None and self.total:
+            self.bar = self._bar()
         if self.bar is not None:
-            if total is not None:
-                self.bar.total = total
             self.bar.n = done
             self.bar.set_postfix_str(note, refresh=False)
             self.bar.refresh()
@@ -68,6 +70,7 @@ class Progress:
             parts.insert(1, self.note)
         print(f"{self.label}: {', '.join(parts)}", file=self.stream, flush=True)
         self.lines += 1
+        self.shown = self.done
 
     def printing(self):
         """Context for writing other lines (to stdout or stderr) while a bar is shown: the bar
@@ -78,7 +81,7 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
-        elif self.lines and not self.quiet:
+        elif self.lines and self.shown != self.done:
             self._line()
 
     def __enter__(self) -> Progress:

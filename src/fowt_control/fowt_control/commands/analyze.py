@@ -231,9 +231,9 @@ def sweep_command(argv):
                    help="energy ratio a design must reach for the actuator ranking (default 0.6)")
     p.add_argument("--top", type=int, default=10, help="designs listed per ranking")
     p.add_argument("--out", help="write every design to this CSV/NPZ")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     args = p.parse_args(argv)
-    import sys
-    import time
+    from fowt_sim.progress import Progress
 
     from ..analysis import parse_grid, sweep
 
@@ -245,20 +245,11 @@ def sweep_command(argv):
         coefs[name.strip()] = parse_grid(grid)
     senses = {"file": (None,), "same": (False,), "counter": (True,), "both": (False, True)}
     hs, tp, gamma = resolve_sea(args)
-    started = time.perf_counter()
-
-    def progress(done, total):
-        # Only long sweeps talk: a line on stderr at most every half second.
-        if total >= 2000 and (done == total or time.perf_counter() - progress.last > 0.5):
-            progress.last = time.perf_counter()
-            rate = done / max(progress.last - started, 1e-9)
-            end = "\n" if done == total else "\r"
-            print(f"sweep: {done}/{total} designs ({rate:.0f}/s)", end=end, file=sys.stderr, flush=True)
-
-    progress.last = started
-    res = sweep(load_params(args.params), parse_grid(args.kp), parse_grid(args.kd), coefs,
-                senses[args.generator_sense], hs, tp, gamma, args.heading, progress=progress,
-                energy_target=args.energy_target)
+    with Progress("fowt analyze sweep", unit="designs", quiet=args.quiet) as progress:
+        res = sweep(load_params(args.params), parse_grid(args.kp), parse_grid(args.kd), coefs,
+                    senses[args.generator_sense], hs, tp, gamma, args.heading,
+                    progress=lambda done, total: progress.update(done, total=total),
+                    energy_target=args.energy_target)
     data = res.to_dict(top=args.top)
     out = figure_dir(args)
     if out:

@@ -27,6 +27,9 @@ def build_parser() -> Parser:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--method", choices=("arx", "oe", "both"), default="arx")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress of the run and the identification on stderr (a bar on a "
+                        "terminal, a line every few seconds otherwise)")
     return p
 
 
@@ -63,6 +66,8 @@ def main(argv):
               "--seed", str(args.seed), "--record", str(bag), "--overwrite"]
     if args.domain_id is not None:
         launch += ["--domain-id", str(args.domain_id)]
+    quiet = ["--quiet"] if args.quiet else []
+    launch += quiet
     code = launch_main(launch)
     if code != 0:
         return _failed("the ROS graph", code)
@@ -71,7 +76,8 @@ def main(argv):
     start = _step("2/4 identify Eqs. (26)-(32) by ARX (train first half, validate second half)")
     code = identify_main([str(bag), "--train", f"0:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
                           "--method", args.method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
-                          "--plots", str(out / "plots"), "--summary", str(out / "identification.json")])
+                          "--plots", str(out / "plots"), "--summary", str(out / "identification.json"),
+                          *quiet])
     if code != 0:
         return _failed("identification", code)
     timings["identify_s"] = time.perf_counter() - start

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fowt_control.commands.common import HEADING, Parser, command, positive
 from fowt_sim.params import ParameterError
+from fowt_sim.progress import Progress
 from fowt_sim.schema import DOFS
 
 from .arx import IdentificationError
@@ -46,20 +47,25 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR", help="write Figs. 6-8-style PNGs here")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     return p
 
 
 @command("fowt identify")
 def identify_main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    dofs = tuple(d for d in args.dofs.split(",") if d)
+    # one step per equation, then the coupled validation
+    progress = Progress("fowt identify", len(dofs) + 1, "steps", args.quiet)
     try:
-        res = identify(
-            args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
-            method=args.method, prior=args.prior, dt_id=args.dt_id,
-            dofs=tuple(d for d in args.dofs.split(",") if d),
-            extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
-            fit_lag=not args.no_lag, heading=args.heading,
-            allow_prior=tuple(d for d in args.allow_prior.split(",") if d))
+        with progress:
+            res = identify(
+                args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
+                method=args.method, prior=args.prior, dt_id=args.dt_id, dofs=dofs,
+                extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
+                fit_lag=not args.no_lag, heading=args.heading,
+                allow_prior=tuple(d for d in args.allow_prior.split(",") if d),
+                progress=lambda done, dof: progress.update(done, f"{dof} done"))
         res.save(args.out)
         plots = res.plot(args.plots) if args.plots else []
     except (DataError, IdentificationError, ParameterError, OSError) as exc:

@@ -150,8 +150,9 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
              prior=None, dt_id: float = 0.1, dofs=DOFS, extra_terms=(), fit_lag: bool = True,
              lag_max: float = 4.0, lag_tolerance: float = 0.1, heading: float | None = None,
              coupled: bool = True, max_rel_stderr: float = 0.5,
-             allow_prior=()) -> IdentificationResult:
-    """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s."""
+             allow_prior=(), progress=None) -> IdentificationResult:
+    """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s.
+    `progress(done, dof)`: called after each equation (and after the coupled validation)."""
     if method not in METHODS:
         raise DataError(f"--method {method!r}: use arx, oe or both")
     _check_names(dofs, extra_terms, allow_prior)
@@ -250,6 +251,8 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
                 dof, "oe", r.model, sorted((free - {"c"}) | set(own)), kept, series.dt, fit_t,
                 fit_percent(q[iv0:iv1], yv), rmse(q[iv0:iv1], yv), dt_oe, oe_notes,
                 q[iv0:iv1] + op_value(prior, dof), yv + op_value(prior, dof))
+        if progress is not None:
+            progress(len(equations["arx"]), dof)
 
     chosen = {}
     for dof in dofs:
@@ -278,6 +281,8 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
         for m in list(methods) + ["final"]:
             coupled_results[m] = validate_model(params[m], series, validate[0], validate[1])
         timings["coupled"] = time.perf_counter() - t0
+        if progress is not None:
+            progress(len(dofs) + 1, "coupled validation")
     timings["total"] = time.perf_counter() - t_start
     return IdentificationResult(series, train, validate, prior, heading, methods, equations, chosen,
                                 params, coupled_results, timings, notes)

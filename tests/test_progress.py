@@ -1,0 +1,68 @@
+"""fowt_sim.progress: what a person sees of long work (no ROS)."""
+
+from __future__ import annotations
+
+import io
+
+from fowt_sim.progress import Progress
+
+
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def _run(stream, quiet=False, steps=12, every=5.0):
+    clock = [0.0]
+    with Progress("fowt launch", 600.0, "s simulated", quiet=quiet, stream=stream, every=every,
+                  clock=lambda: clock[0]) as progress:
+        for i in range(1, steps + 1):
+            clock[0] = float(i)                  # 1 s wall per 50 s simulated
+            progress.update(50.0 * i, "real-time factor 50")
+    return stream.getvalue()
+
+
+def test_a_file_gets_a_plain_line_every_few_seconds_and_a_closing_one():
+    lines = _run(io.StringIO()).splitlines()
+    assert lines == ["fowt launch: 250/600 s simulated (42%), real-time factor 50, 7 s left",
+                     "fowt launch: 500/600 s simulated (83%), real-time factor 50, 2 s left",
+                     "fowt launch: 600/600 s simulated (100%), real-time factor 50, 0 s left"]
+
+
+def test_short_work_and_quiet_work_say_nothing():
+    assert _run(io.StringIO(), steps=4) == ""
+    assert _run(io.StringIO(), quiet=True) == ""
+    assert _run(Terminal(), quiet=True) == ""
+
+
+def test_a_terminal_gets_a_bar():
+    shown = _run(Terminal())
+    assert "fowt launch: 100%|" in shown and "600/600 s simulated" in shown, shown
+    assert "real-time factor 50" in shown
+
+
+def test_sweep_progress_goes_to_stderr_and_json_stays_clean(capsys, monkeypatch):
+    import json
+
+    from fowt_control.commands.analyze import main as analyze
+
+    for quiet in ([], ["--quiet"]):
+        shown = Terminal()
+        monkeypatch.setattr("sys.stderr", shown)
+        assert analyze(["sweep", "--kp", "0:2:5", "--kd", "0:2:5", "--json", *quiet]) == 0
+        assert json.loads(capsys.readouterr().out)["n_designs"] == 25
+        assert ("25/25 designs" in shown.getvalue()) is not bool(quiet), shown.getvalue()
+
+
+def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monkeypatch, capsys):
+    from fowt_control.commands import experiment
+    from fowt_control.identification import cli
+    from fowt_sim import launcher
+
+    asked = {}
+    monkeypatch.setattr(launcher, "launch_main", lambda argv: asked.setdefault("launch", argv) and 0)
+    monkeypatch.setattr(cli, "identify_main", lambda argv: asked.setdefault("identify", argv) and 3)
+    for quiet in ([], ["--quiet"]):
+        asked.clear()
+        assert experiment.main(["--out", str(tmp_path), *quiet]) == 3     # stops after identify
+        assert [("--quiet" in asked[step]) for step in ("launch", "identify")] == [bool(quiet)] * 2
