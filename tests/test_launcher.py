@@ -277,7 +277,7 @@ def test_the_plants_progress_lines_become_the_progress_report(capsys):
     out = capsys.readouterr().out
     assert "progress:" not in out and "[plant] [INFO] [2.0] [plant]: done after 400 steps" in out, out
     lines = shown.getvalue().splitlines()
-    assert lines[:2] == ["fowt launch: 1/4 s simulated (25%), real-time factor 3.50, 0 s left",
+    assert lines[:2] == ["fowt launch: 1/4 s simulated (25%), real-time factor 3.50",
                          "fowt launch: 2/4 s simulated (50%), real-time factor 3.50, 0 s left"], lines
 
 

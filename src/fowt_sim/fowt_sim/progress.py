@@ -32,8 +32,11 @@ class Progress:
         self.every, self.clock = every, clock
         self.quiet = quiet
         self.done, self.note = 0.0, ""
-        self.start = self.last = clock()
+        self.last = clock()
         self.lines = 0
+        # (time, done) of the first update: the rate is measured from there, so a start-up
+        # before the work (processes, discovery) does not inflate the time left
+        self.origin: tuple[float, float] | None = None
         self.bar = None          # drawn once the total is known
         self.terminal = not quiet and getattr(self.stream, "isatty", lambda: False)()
 
@@ -48,6 +51,8 @@ class Progress:
     def update(self, done: float, note: str = "", total: float | None = None) -> None:
         """The work done so far (absolute), what to say beside it, the total if known only now."""
         self.done, self.note = done, note
+        if self.origin is None:
+            self.origin = (self.clock(), done)
         if total is not None:
             self.total = total
         if self.terminal and self.bar is None and self.total:
@@ -62,10 +67,12 @@ class Progress:
     def _line(self) -> None:
         self.last = self.clock()
         parts = [f"{self.done:.6g}" + (f"/{self.total:.6g}" if self.total else "") + f" {self.unit}".rstrip()]
-        if self.total and self.done > 0:
-            elapsed = self.last - self.start
+        if self.total:
             parts[0] += f" ({100 * self.done / self.total:.0f}%)"
-            parts.append(f"{_duration(elapsed * (self.total - self.done) / self.done)} left")
+            since, base = self.origin
+            if self.done > base:
+                left = (self.last - since) * (self.total - self.done) / (self.done - base)
+                parts.append(f"{_duration(left)} left")
         if self.note:
             parts.insert(1, self.note)
         print(f"{self.label}: {', '.join(parts)}", file=self.stream, flush=True)
