@@ -265,7 +265,8 @@ def recorded_topics(args):
     """The topics the launched graph publishes, which a recording must hold from the start."""
     from fowt_msgs_py import topics
 
-    graph = [topics.PLATFORM_POSE, topics.PLATFORM_TWIST, topics.ROTOR_JOINTS, topics.WAVE, topics.WIND]
+    graph = [topics.PLATFORM_POSE, topics.PLATFORM_TWIST, topics.ROTOR_JOINTS, topics.WAVE, topics.WIND,
+             topics.MARKERS]      # the plant's markers_period is on by default
     if args.mode != "realtime":
         graph.append(topics.CLOCK)
     if args.controller != "none":
