@@ -258,6 +258,36 @@ def test_the_reason_a_plant_gives_for_failing_is_named(capsys):
             "lost: 3 dropped on /fowt/wave") in err, err
 
 
+PROGRESSING_PLANT = """
+for t in (1.0, 2.0):
+    print(f"[INFO] [1.0] [plant]: progress: {t:.3f} s simulated of 4 s, real-time factor 3.50", flush=True)
+print("[INFO] [2.0] [plant]: done after 400 steps", flush=True)
+"""
+
+
+def test_the_plants_progress_lines_become_the_progress_report(capsys):
+    import io
+
+    from fowt_sim.progress import Progress
+
+    shown = io.StringIO()      # not a terminal: a plain line (every 0 s here) instead of a bar
+    child = launcher.Child("plant", [PYTHON, "-c", PROGRESSING_PLANT])
+    progress = Progress("fowt launch", 4.0, "s simulated", stream=shown, every=0.0, clock=lambda: 0.0)
+    assert launcher.supervise([child], dict(os.environ), progress=progress) == 0
+    out = capsys.readouterr().out
+    assert "progress:" not in out and "[plant] [INFO] [2.0] [plant]: done after 400 steps" in out, out
+    lines = shown.getvalue().splitlines()
+    assert lines[:2] == ["fowt launch: 1/4 s simulated (25%), real-time factor 3.50",
+                         "fowt launch: 2/4 s simulated (50%), real-time factor 3.50, 0 s left"], lines
+
+
+def test_quiet_launch_asks_the_plant_for_no_progress(capsys, no_spawn):
+    for flags, period in (([], "progress_period:=1.0"), (["--quiet"], None)):
+        launcher.launch_main(["--mode", "fast", "--duration", "5", "--print-commands", *flags])
+        plant = capsys.readouterr().out.splitlines()[-1]
+        assert (period in plant) if period else "progress_period" not in plant, plant
+
+
 # ---------------------------------------------------------------------------- launch file
 
 
@@ -337,6 +367,32 @@ def test_launch_file_builds_the_same_graph(monkeypatch, tmp_path):
     assert ("ROS_DOMAIN_ID", "95") in env
 
 
+def test_launch_file_reports_only_nodes_that_exit_before_the_plant(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    _, actions = _launch_graph(monkeypatch, mode="lockstep", duration="60", record="run.mcap")
+    handlers = {h.args[0].kwargs["target_action"].kwargs["executable"]: h.args[0].kwargs["on_exit"]
+                for h in actions if type(h).__name__ == "RegisterEventHandler"}
+    running = types.SimpleNamespace(is_shutdown=False)
+
+    def exit_of(name, returncode, context=running):
+        said = handlers[name](types.SimpleNamespace(name=f"{name}-1", returncode=returncode), context)
+        return [a.kwargs["msg"] for a in said if type(a).__name__ == "LogInfo"], \
+            [a for a in said if type(a).__name__ == "EmitEvent"]
+
+    # a node dying mid-run is named and ends the launch
+    logged, shutdown = exit_of("controller", -9)
+    assert logged == ["controller-1 exited (code -9) before the plant finished"] and shutdown
+    # after a user's Ctrl-C (launch shutting down) a stopped node is no failure
+    logged, shutdown = exit_of("disturbance", -2, types.SimpleNamespace(is_shutdown=True))
+    assert logged == ["disturbance-1 stopped (exit code -2)"] and not shutdown
+    logged, shutdown = exit_of("plant", 0)
+    assert logged == ["plant finished the duration"] and shutdown
+    # the plant has finished: every node launch stops then is reported as stopped
+    for name in ("recorder", "disturbance", "controller"):
+        logged, shutdown = exit_of(name, 0)
+        assert logged == [f"{name}-1 stopped (exit code 0)"] and not shutdown
+
+
 def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
     with pytest.raises(RuntimeError, match="--dt"):
         _launch_graph(monkeypatch, mode="fast", duration="10", dt="-1")
@@ -359,6 +415,39 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
     data = (tmp_path / "run.mcap").read_bytes()
     assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
+    _assert_markers_follow_the_pose(tmp_path / "run.mcap", duration=5.0)
+
+
+def _pose_values(pose) -> tuple:
+    p, q = pose.position, pose.orientation
+    return p.x, p.y, p.z, q.x, q.y, q.z, q.w
+
+
+def _assert_markers_follow_the_pose(path: Path, duration: float) -> None:
+    """The turbine markers, decoded by the independent reader (mcap_ros2), one set every
+    0.2 s of simulated time, the barge at the platform pose of the same stamp, the rotor turning."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    poses, marker_sets = {}, {}
+    for m in read_ros2_messages(str(path), topics=["/fowt/platform/pose", "/fowt/markers"]):
+        if m.channel.topic == "/fowt/platform/pose":
+            stamp = m.ros_msg.header.stamp
+            poses[(stamp.sec, stamp.nanosec)] = m.ros_msg.pose
+        else:
+            stamp = m.ros_msg.markers[0].header.stamp
+            marker_sets[(stamp.sec, stamp.nanosec)] = m.ros_msg.markers
+    assert len(marker_sets) == round(duration / 0.2), sorted(marker_sets)
+    barges = set()
+    for stamp, markers in marker_sets.items():
+        assert [mk.id for mk in markers] == list(range(7))
+        assert {mk.header.frame_id for mk in markers} == {"world"}
+        barge, pose = _pose_values(markers[0].pose), _pose_values(poses[stamp])
+        assert barge == pose, stamp
+        barges.add(barge)
+    assert len(barges) > len(marker_sets) / 2       # the platform moves in the waves
+    blades = {(mk.pose.orientation.x, mk.pose.orientation.w)
+              for markers in marker_sets.values() for mk in markers if mk.id == 4}
+    assert len(blades) == len(marker_sets)          # the blade is somewhere else every time
 
 
 def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
