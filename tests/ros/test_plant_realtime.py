@@ -1,6 +1,6 @@
 """Realtime mode, 60 s at 100 Hz with the disturbance and the controller: the step count and
 the deadline statistics the plant publishes against the step times this test observes.
-Loose on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~65 s."""
+One-sided on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~65 s."""
 
 from __future__ import annotations
 
@@ -30,11 +30,12 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     observed_ms = (arrival - stamps) * 1e3
     observed_p50, observed_p99 = np.percentile(observed_ms, [50, 99])
     latency_p50, latency_p99 = float(diag["latency_p50_ms"]), float(diag["latency_p99_ms"])
-    # The plant's own lateness is part of what the test observes, delivery adds the rest.
-    assert observed_p50 >= latency_p50 - 0.5
-    assert abs(observed_p99 - latency_p99) < 5.0, (observed_p99, latency_p99)
+    # The plant's own lateness is part of what the test observes and delivery only adds to it
+    # (by how much depends on the host's load: no upper bound here, that is bench_ros.py's),
+    # so a plant that over-reports its lateness or jitter fails.
+    assert observed_p50 >= latency_p50 - 0.5, (observed_p50, latency_p50)
+    assert observed_p99 >= latency_p99 - 0.5, (observed_p99, latency_p99)
     jitter_obs = np.abs(np.diff(arrival) - DT) * 1e3
-    assert abs(np.percentile(jitter_obs, 99) - float(diag["jitter_p99_ms"])) < 5.0
-    assert int(diag["overruns"]) <= int(diag["step_count"])
+    assert np.percentile(jitter_obs, 99) >= float(diag["jitter_p99_ms"]) - 1.0
     assert diag["watchdog"] == "ok"                  # the controller answered throughout
     assert int(diag["commands_received"]) > 1000

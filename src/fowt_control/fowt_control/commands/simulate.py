@@ -35,10 +35,10 @@ def build_parser() -> Parser:
     return p
 
 
-def make_controller(name: str, params, period, dt, discon=(None, None), wind=None):
+def make_controller(name: str, params, period, dt=None, discon=(None, None), wind=None):
     """The law behind --controller, with the file's operating point and actuator limits;
     for the rosco laws `discon` = (library, input file), `wind(t)` the hub wind (m/s) and the
-    period at least the step `dt`."""
+    period at least the step `dt` (which only they need)."""
     n = nominal_settings(params)
     pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
                  tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
