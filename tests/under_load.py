@@ -107,13 +107,13 @@ def main(argv=None) -> int:
     p.add_argument("--domain-id", type=int, default=42, help="the load graph's ROS_DOMAIN_ID (default 42)")
     p.add_argument("--cycle", type=float, default=600.0, metavar="S",
                    help="simulated seconds per run of the load graph (default 600)")
-    p.add_argument("pytest", nargs=argparse.REMAINDER, help="pytest arguments (default: -q tests)")
-    args = p.parse_args(argv)
+    # Everything else is pytest's (argparse's REMAINDER would not take a leading -q).
+    args, args.pytest = p.parse_known_args(argv)
     if args.domain_id in TEST_DOMAINS:
         print(f"under_load.py: error: --domain-id {args.domain_id} is one the tests claim "
               f"({TEST_DOMAINS.start}-{TEST_DOMAINS.stop - 1})", file=sys.stderr)
         return 2
-    args.pytest = args.pytest or ["-q", "tests"]
+    args.pytest = args.pytest or ["-q", "tests"]     # (pytest arguments; default: -q tests)
     return run(args)
 
 

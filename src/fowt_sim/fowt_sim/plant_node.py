@@ -509,7 +509,10 @@ class PlantNode(Node):
         lost = self.outbox.report()
         if lost:
             line += f"; {lost}" + ("" if self.wait_recorder else " (no recording asked for)")
-            broken = broken or bool(self.wait_recorder)
+            # Stopped by a signal, the whole graph stops with the plant: a reader leaving with
+            # samples pending is expected then (the recorder keeps what had arrived by its own
+            # signal), a dropped sample is not.
+            broken = broken or bool(self.wait_recorder and (done or self.outbox.dropped))
         if broken:
             self.get_logger().error(line)
         else:
