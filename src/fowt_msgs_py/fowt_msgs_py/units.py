@@ -1,31 +1,8 @@
-"""Paper units (model core) <-> SI units and radians (ROS messages, REP 103)."""
+"""Paper units (model core) <-> SI units and radians (ROS messages, REP 103): multiply a paper
+value by the factor to get SI, divide an SI value to get the paper's."""
 
 import math
 
 DEG_TO_RAD = math.pi / 180.0
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 KNM_TO_NM = 1000.0
-
-
-def deg_to_rad(value):
-    return value * DEG_TO_RAD
-
-
-def rad_to_deg(value):
-    return value / DEG_TO_RAD
-
-
-def rpm_to_rad_s(value):
-    return value * RPM_TO_RAD_S
-
-
-def rad_s_to_rpm(value):
-    return value / RPM_TO_RAD_S
-
-
-def knm_to_nm(value):
-    return value * KNM_TO_NM
-
-
-def nm_to_knm(value):
-    return value / KNM_TO_NM

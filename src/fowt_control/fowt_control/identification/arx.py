@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm, logm
+from scipy.linalg import logm
 from scipy.signal import butter, sosfiltfilt
 
 from .equations import Signal, discrete_pair
@@ -212,8 +212,3 @@ def _relative_errors(theta, cov, labels, signals, values, ts, D, K, dof) -> dict
         if label in values:
             out[label] = float(np.sqrt(max(cov[2 + i, 2 + i], 0.0)) / max(abs(theta[2 + i]), 1e-12))
     return out
-
-
-def zoh_check(D: float, K: float, ts: float) -> np.ndarray:
-    """Discrete poles of the continuous pair (a consistency helper for tests)."""
-    return np.linalg.eigvals(expm(np.array([[D, K], [1.0, 0.0]]) * ts))

@@ -90,9 +90,6 @@ class IdentificationResult:
     def final_method_label(self) -> str:
         return "/".join(sorted({r.method.upper() for r in self.chosen.values()}))
 
-    def fits(self, method: str) -> dict[str, float]:
-        return {d: r.fit_validate for d, r in self.equations[method].items()}
-
     def coefficient_table(self) -> str:
         from .report import coefficient_table
 
@@ -212,7 +209,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
             arx_method, ts = "arx", res.ts
         except IdentificationError as exc:
             arx_notes.append(f"ARX failed ({str(exc).removeprefix(f'{dof}: ')})")
-            arx_model = EquationModel(dof, dict(base), const=_prior_const(prior, dof))
+            arx_model = EquationModel(dof, dict(base), const=0.0)   # a prior equation has no offset
             arx_method, ts = "prior", dt_id
         fit_t, yv = evaluate(arx_model)
         dt_arx = time.perf_counter() - t0
@@ -313,10 +310,6 @@ def _check_identified(chosen: dict[str, EquationResult], allow_prior, notes: lis
             f"{dof}: could not identify its equation: {why}; "
             f"to write the prior's equation for it, list it in --allow-prior {','.join(refused)}")
     notes.extend(f"{d}: not identified, the prior's equation is written (--allow-prior)" for d in failed)
-
-
-def _prior_const(prior: ModelParams, dof: str) -> float:
-    return 0.0
 
 
 def assemble(prior: ModelParams, results: dict[str, EquationResult]) -> ModelParams:

@@ -63,10 +63,6 @@ class ChirpSegments:
         self.bands = tuple(bands)
         self.end_time = self.start_time + len(amplitudes) * self.segment_duration
 
-    @property
-    def max_amplitude(self) -> float:
-        return max(self.amplitudes)
-
     def _segment(self, k, tau):
         f0, f1 = self.bands[k]
         carrier = chirp(tau, f0, self.segment_duration, f1, method=SWEEPS[self.sweep], phi=-90.0)
