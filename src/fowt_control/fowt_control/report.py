@@ -12,6 +12,8 @@ sweep, and open/closed runs (Figs. 13-14) when given or found (*open*.csv|npz an
 *closed*.csv|npz). Without identified.yaml the analyses use --params or the bundled file.
 Every image is copied or drawn into `<page>_files/`, so the page and that folder can be
 moved together.
+A folder written by `fowt study` (it holds runs.parquet) gets the study's page instead
+(study/report.py).
 """
 
 from __future__ import annotations
@@ -531,7 +533,8 @@ def report_main(argv):
     p = Parser(prog="fowt report", description="One HTML page (and its _files folder) of what was run, "
                "the paper's numbers against this run's, the identification and validation figures, "
                "the coefficients and the section 6 analyses.")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by fowt experiment")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by fowt experiment, or by "
+                   "fowt study (it holds runs.parquet): the study's page")
     p.add_argument("--out", help="HTML file (default RUN_DIR/report.html; figures in <name>_files/)")
     p.add_argument("--params", help="model for the analyses (default RUN_DIR/identified.yaml, else bundled)")
     p.add_argument("--compare", nargs=2, metavar=("RUN_OPEN", "RUN_CLOSED"),
@@ -541,8 +544,13 @@ def report_main(argv):
     range_arguments(p)
     p.add_argument("--json", action="store_true", help="print what was written as JSON")
     args = p.parse_args(argv)
-    info = build_report(args.run_dir, args.out, args.params, args.compare, args.sweep_grid,
-                        args.roll_range, args.pitch_range)
+    if (Path(args.run_dir) / "runs.parquet").is_file():      # a `fowt study` folder
+        from .study.report import build_study_report
+
+        info = build_study_report(Path(args.run_dir), args.out)
+    else:
+        info = build_report(args.run_dir, args.out, args.params, args.compare, args.sweep_grid,
+                             args.roll_range, args.pitch_range)
     if args.json:
         print_json(info)
     else:

@@ -1,0 +1,156 @@
+"""`fowt report DIR` of a study folder (runs.parquet, summary.parquet, study.json): what was
+run, one figure per statistic kept (mean over seeds against the grid axis with the most
+values, error bars the std over seeds, a line per controller, small multiples over the
+other axes), and the summary as a table with named columns and units.
+
+`figure_data` is the plain data the figures are drawn from (report_plot draws it); the page
+is the experiment report's Page and template, so both pages look alike.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from fowt_sim.simulate import COLUMN_UNITS
+
+from .run import ACTUATORS, stat_columns
+
+# Condition axes of the grid in the order the x axis is chosen on a tie (seeds are
+# averaged over, controllers are the lines).
+AXES = ("sea state", "heading", "wind", "model")
+
+
+def axis_label(axis: str, item: dict) -> str:
+    """One value of an axis as the page shows it, from a grid item or a summary row."""
+    if axis == "sea state":
+        if item["sea_state"] is not None:
+            return f"SSN {item['sea_state']}"
+        return f"Hs {item['hs']:g} m, Tp {item['tp']:g} s"
+    if axis == "heading":
+        return f"{item['heading']:g} deg"
+    if axis == "wind":
+        return f"{item['wind']:g} m/s" + (f" ({item['turbulence']})" if item["turbulence"] else "")
+    return item["model"]
+
+
+def grid_axes(study: dict) -> dict[str, list[str]]:
+    items = {"sea state": study["sea_states"], "heading": [{"heading": h} for h in study["headings"]],
+             "wind": study["wind"], "model": study["models"]}
+    return {a: list(dict.fromkeys(axis_label(a, i) for i in items[a])) for a in AXES}
+
+
+def stat_label(column: str) -> str:
+    """'pitch_std' -> 'pitch std [deg]', 'blade_pitch_limit_hits' -> 'blade pitch limit hits [steps]'."""
+    for actuator in ACTUATORS:
+        if column.startswith(actuator + "_"):
+            stat = column[len(actuator) + 1:]
+            own = COLUMN_UNITS[actuator].replace("*", "·")
+            unit = {"travel": own, "max_rate": f"{own}/s", "limit_hits": "steps"}[stat]
+            return f"{actuator.replace('_', ' ')} {stat.replace('_', ' ')} [{unit}]"
+    channel, stat = column.rsplit("_", 1)
+    return f"{channel.replace('_', ' ')} {stat} [{COLUMN_UNITS[channel]}]"
+
+
+def _value(v) -> float:
+    return math.nan if v is None else float(v)
+
+
+def figure_data(study: dict, summary: list[dict]) -> dict:
+    """x axis (the one with the most values), panel axes (the others that vary), and per
+    statistic: per panel, per controller, the mean and std over seeds at every x value."""
+    axes = grid_axes(study)
+    x = max(AXES, key=lambda a: len(axes[a]))
+    panel_axes = [a for a in AXES if a != x and len(axes[a]) > 1]
+    controllers = [c["controller"] for c in study["controllers"]]
+    rows = {(r["controller"], *(axis_label(a, r) for a in AXES)): r for r in summary}
+    figures = []
+    for column in stat_columns(study):
+        panels = []
+        for combo in itertools.product(*(axes[a] for a in panel_axes)):
+            fixed = dict(zip(panel_axes, combo))
+            lines = []
+            for ctrl in controllers:
+                at = [rows.get((ctrl, *({**fixed, x: v}.get(a, axes[a][0]) for a in AXES)), {})
+                      for v in axes[x]]
+                lines.append({"controller": ctrl,
+                              "mean": [_value(r.get(f"{column}_mean_over_seeds")) for r in at],
+                              "std": [_value(r.get(f"{column}_std_over_seeds")) for r in at]})
+            panels.append({"title": ", ".join(f"{a} {v}" for a, v in fixed.items()), "lines": lines})
+        figures.append({"column": column, "label": stat_label(column), "panels": panels})
+    return {"x_axis": x, "x_values": axes[x], "panel_axes": panel_axes, "figures": figures}
+
+
+def what_was_run(study: dict, runs: list[dict]) -> list[tuple[str, str]]:
+    axes = grid_axes(study)
+    failed = [r for r in runs if r["error"] is not None]
+    expected = math.prod(len(v) for v in axes.values()) * len(study["controllers"]) * len(study["seeds"])
+    ctrl = [c["controller"] + (f" ({c['law']}" + "".join(f", {k} {v:g}" for k, v in c["gains"].items())
+                               + ")") for c in study["controllers"]]
+    facts = [("study", f"{study['name']}: {study['duration']:g} s runs, dt {study['dt']:g} s, the first "
+                       f"{study['transient']:g} s left out of the statistics, actuator limits "
+                       f"{'on' if study['limits'] else 'off'}")]
+    facts += [(a, ", ".join(v)) for a, v in axes.items()]
+    facts += [("controllers", ", ".join(ctrl)), ("seeds", ", ".join(str(s) for s in study["seeds"])),
+              ("runs", f"{len(runs)} of {expected}" + ("" if len(runs) == expected else
+                                                      " (incomplete: run fowt study again to resume)")),
+              ("failed runs", f"{len(failed)}" + (f" (first: run {failed[0]['run_id']}, {failed[0]['error']})"
+                                                  if failed else ""))]
+    return facts
+
+
+def summary_table(page, study: dict, summary: list[dict]):
+    axes = [a for a, v in grid_axes(study).items() if len(v) > 1] or ["sea state"]
+    stats = stat_columns(study)
+    columns = ["controller", *axes, "runs", "failed runs"]
+    columns += [f"{stat_label(c)} {w}" for c in stats for w in ("mean", "std over seeds")]
+    rows = [[r["controller"], *(axis_label(a, r) for a in axes), r["runs"], r["failed_runs"],
+             *(r[f"{c}_{w}_over_seeds"] for c in stats for w in ("mean", "std"))] for r in summary]
+    page.table("summary per condition: mean and std over seeds", columns, rows, ident="summary-table")
+
+
+def read_study(folder: Path):
+    marker = folder / "study.json"
+    try:
+        study = json.loads(marker.read_text())["study"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"{marker}: not readable as a fowt study's study.json ({exc})") from None
+    return (study, pq.read_table(folder / "runs.parquet").to_pylist(),
+            pq.read_table(folder / "summary.parquet").to_pylist())
+
+
+def build_study_report(folder: Path, out: Path | None = None) -> dict:
+    from ..report import Page, render
+    from .report_plot import plot_statistic
+
+    started = time.perf_counter()
+    study, runs, summary = read_study(folder)
+    out = Path(out) if out else folder / "report.html"
+    files_dir = out.parent / f"{out.stem}_files"
+    shutil.rmtree(files_dir, ignore_errors=True)       # a rebuilt page keeps no stale figure
+    files_dir.mkdir(parents=True)
+    page = Page(f"FOWT study report: {study['name']}", files_dir)
+    page.section("summary", "What was run")
+    data = figure_data(study, summary)
+    page.section("figures", "Statistics against the grid",
+                 f"Mean over seeds against {data['x_axis']}, error bars one std over seeds, a line per "
+                 "controller" + (f"; a panel per {' and '.join(data['panel_axes'])}." if data["panel_axes"]
+                                 else "."))
+    for fig in data["figures"]:
+        path = files_dir / f"{fig['column']}.png"
+        plot_statistic(fig, data["x_axis"], data["x_values"], path)
+        page.figure(path, f"{fig['label']} against {data['x_axis']}")
+    page.section("table", "Summary table")
+    summary_table(page, study, summary)
+    figures, tables = page.numbered()
+    out.write_text(render(page, facts=what_was_run(study, runs), passed=0, checked=0))
+    size = out.stat().st_size + sum(p.stat().st_size for p in files_dir.rglob("*") if p.is_file())
+    return {"report": str(out), "files": str(files_dir), "figures": figures, "tables": tables,
+            "runs": len(runs), "failed_runs": sum(r["error"] is not None for r in runs),
+            "size_bytes": size, "build_s": round(time.perf_counter() - started, 2)}

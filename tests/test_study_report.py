@@ -1,0 +1,114 @@
+"""`fowt report DIR` of a `fowt study` folder: what was run, a figure per statistic kept
+(controllers side by side, a panel per heading), the summary's numbers in a table, every
+image beside the page; loaded in headless Chromium when it is installed."""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from test_report import PROBE, Page, browse
+
+from fowt_control.report import report_main
+from fowt_control.study import load_study, run_study
+from fowt_control.study.report import stat_label
+from fowt_control.study.run import stat_columns
+
+# 2 sea states x 2 headings x 2 controllers x 2 seeds = 16 runs of 60 s.
+STUDY = {
+    "name": "tiny-report", "duration": 60.0, "dt": 0.05, "transient": 10.0,
+    "sea_states": [1, {"hs": 5.0, "tp": 10.0}], "headings": [0, 30], "wind": [{"mean": 14}],
+    "seeds": [0, 1], "controllers": [{"name": "open-loop", "law": "off"}, {"name": "pd-paper", "law": "pd"}],
+    "channels": ["roll", "pitch", "rotor_speed"], "statistics": ["std"],
+}
+
+
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    (d / "tiny.yaml").write_text(yaml.safe_dump(STUDY))
+    study = load_study(d / "tiny.yaml")
+    assert run_study(study, d / "out").complete
+    return d / "out", study
+
+
+@pytest.fixture(scope="module")
+def report(study_dir):
+    import sys
+    from io import StringIO
+
+    out, sys.stdout = sys.stdout, StringIO()
+    try:
+        assert report_main([str(study_dir[0]), "--json"]) == 0
+        info = json.loads(sys.stdout.getvalue())
+    finally:
+        sys.stdout = out
+    return info
+
+
+def test_study_page_figures_and_facts(report, study_dir):
+    folder, study = study_dir
+    page_path = folder / "report.html"
+    assert Path(report["report"]) == page_path
+    text = page_path.read_text()
+    page = Page(text)
+    stats = stat_columns(study)
+    assert len(stats) == 9 and len(page.srcs) == len(stats) == len(report["figures"])
+    assert all((folder / s).is_file() and s.startswith("report_files/") for s in page.srcs)
+    assert "reproduced within their tolerance" not in text and "None" not in text
+    # What was run: the study, its axes and values, the runs.
+    for words in ("tiny-report", "SSN 1, Hs 5 m, Tp 10 s", "0 deg, 30 deg", "open-loop (off)",
+                  "pd-paper (pd)", "16 of 16"):
+        assert words in text, words
+    assert re.search(r"<dt>failed runs</dt><dd>0</dd>", text)
+    captions = re.findall(r"<figcaption>Figure \d+: ([^<]*)</figcaption>", text)
+    assert captions[:3] == [f"{stat_label(c)} against sea state" for c in stats[:3]]
+    assert "roll std [deg]" in captions[0] and "blade pitch travel [deg]" in captions[3]
+
+
+def test_study_table_holds_the_summary(report, study_dir):
+    folder, study = study_dir
+    page = Page((folder / "report.html").read_text())
+    header, *rows = page.tables["summary-table"]
+    assert header[:4] == ["controller", "sea state", "heading", "runs"]
+    summary = pq.read_table(folder / "summary.parquet").to_pylist()
+    assert len(rows) == len(summary) == 8
+    by_key = {(r[0], r[1], r[2]): dict(zip(header, r)) for r in rows}
+    pitch = "pitch std [deg] mean"
+    for s in summary:
+        sea = "SSN 1" if s["sea_state"] == 1 else "Hs 5 m, Tp 10 s"
+        row = by_key[(s["controller"], sea, f"{s['heading']:g} deg")]
+        assert row["runs"] == "2" and row["failed runs"] == "0"
+        assert float(row[pitch]) == pytest.approx(s["pitch_std_mean_over_seeds"], rel=5e-4)
+        assert float(row["pitch std [deg] std over seeds"]) == pytest.approx(
+            s["pitch_std_std_over_seeds"], rel=5e-4, abs=1e-12)
+    # The controllers differ where they should: the PD damps pitch in 5 m seas.
+    open_, pd = (by_key[(c, "Hs 5 m, Tp 10 s", "30 deg")][pitch] for c in ("open-loop", "pd-paper"))
+    assert float(pd) < float(open_)
+
+
+def test_study_report_refuses_a_folder_without_study_json(study_dir, tmp_path, capsys):
+    folder, _ = study_dir
+    (tmp_path / "runs.parquet").write_bytes((folder / "runs.parquet").read_bytes())
+    assert report_main([str(tmp_path)]) == 2
+    assert "study.json: not readable as a fowt study's study.json" in capsys.readouterr().err
+
+
+def test_study_report_in_chromium(report, study_dir, tmp_path):
+    page = Path(report["report"])
+    probe = page.with_name("probe.html")
+    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
+    try:
+        dom = browse(probe, tmp_path / "profile", "--dump-dom")
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
+    assert found, dom[-2000:]
+    seen = json.loads(html.unescape(found.group(1)))
+    assert [s for s, _ in seen["images"]] == report["figures"]
+    assert all(w > 0 for _, w in seen["images"]), seen["images"]
