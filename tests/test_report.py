@@ -169,17 +169,22 @@ def browse(page: Path, profile: Path, *args: str) -> str:
     return done.stdout
 
 
-def test_report_in_chromium(report, experiment, tmp_path):
-    page = Path(report["report"])
+def probed(page: Path, profile: Path) -> dict:
+    """What PROBE saw of `page` in the browser (a copy with the probe beside the page)."""
     probe = page.with_name("probe.html")
     probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
     try:
-        dom = browse(probe, tmp_path / "profile", "--dump-dom")
+        dom = browse(probe, profile, "--dump-dom")
     finally:
         probe.unlink()
     found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
     assert found, dom[-2000:]
-    seen = json.loads(html.unescape(found.group(1)))
+    return json.loads(html.unescape(found.group(1)))
+
+
+def test_report_in_chromium(report, experiment, tmp_path):
+    page = Path(report["report"])
+    seen = probed(page, tmp_path / "profile")
     # Every image loaded, and none makes the page scroll sideways at 1280 px.
     assert [s for s, _ in seen["images"]] == report["figures"]
     assert all(w > 0 for _, w in seen["images"]), seen["images"]

@@ -4,7 +4,6 @@ image beside the page; loaded in headless Chromium when it is installed."""
 
 from __future__ import annotations
 
-import html
 import json
 import re
 from pathlib import Path
@@ -12,7 +11,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from test_report import PROBE, Page, browse
+from test_report import Page, probed
 
 from fowt_control.report import report_main
 from fowt_control.study import load_study, run_study
@@ -99,16 +98,8 @@ def test_study_report_refuses_a_folder_without_study_json(study_dir, tmp_path, c
     assert "study.json: not readable as a fowt study's study.json" in capsys.readouterr().err
 
 
-def test_study_report_in_chromium(report, study_dir, tmp_path):
-    page = Path(report["report"])
-    probe = page.with_name("probe.html")
-    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
-    try:
-        dom = browse(probe, tmp_path / "profile", "--dump-dom")
-    finally:
-        probe.unlink()
-    found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
-    assert found, dom[-2000:]
-    seen = json.loads(html.unescape(found.group(1)))
+def test_study_report_in_chromium(report, tmp_path):
+    seen = probed(Path(report["report"]), tmp_path / "profile")
     assert [s for s, _ in seen["images"]] == report["figures"]
     assert all(w > 0 for _, w in seen["images"]), seen["images"]
+    assert seen["innerWidth"] == 1280 and seen["scrollWidth"] <= seen["innerWidth"]
