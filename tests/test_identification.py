@@ -139,6 +139,44 @@ def test_cli_progress_per_equation_on_stderr_never_in_the_json(run, tmp_path, ca
             assert "fowt identify: 100%|" in bar and "3/3 steps" in bar and "pitch done" in bar, bar
 
 
+def test_oe_reports_its_stages_and_evaluations_and_fits_the_same(run, default):
+    """The OE progress only watches: the coefficients are identical with and without it."""
+    calls = []
+    kwargs = dict(method="oe", prior=default, dofs=("roll",), coupled=False, lag_max=0.5)
+    watched = identify(run, (0, 200), (200, 300), progress=lambda *a: calls.append(a), **kwargs)
+    plain = identify(run, (0, 200), (200, 300), **kwargs)
+    for m in ("arx", "oe"):
+        assert watched.equations[m]["roll"].model.coefficients == \
+            plain.equations[m]["roll"].model.coefficients
+        assert watched.equations[m]["roll"].model.const == plain.equations[m]["roll"].model.const
+    stages = [note for done, note in calls if done == 0]
+    # the lag grid 0, 0.25, 0.5 s, the final fit, evaluations counted up along the way
+    for stage in ("roll OE lag 0 s (1/3), 0 evaluations", "roll OE lag 0.5 s (3/3)",
+                  "roll OE final fit at lag"):
+        assert any(note.startswith(stage) for note in stages), (stage, stages)
+    counts = [int(note.split(", ")[-1].split()[0]) for note in stages]
+    assert counts == sorted(counts) and counts[-1] >= 20, counts
+    assert calls[-1] == (1, "roll done")
+
+
+def test_cli_oe_progress_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    csv = tmp_path / "run.csv"
+    run.save(csv)
+    shown = Terminal()
+    monkeypatch.setattr(sys, "stderr", shown)
+    assert identify_main([str(csv), "--train", "0:200", "--validate", "200:300", "--dofs", "roll",
+                          "--method", "oe", "--no-lag", "--out", str(tmp_path / "id.yaml"),
+                          "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["out"] == str(tmp_path / "id.yaml")
+    bar = shown.getvalue()
+    assert "roll OE fit, 20 evaluations" in bar and "2/2 steps" in bar, bar
+
+
 def test_cli_csv_round_trip_and_errors(run, tmp_path, capsys):
     csv = tmp_path / "run.csv"
     run.save(csv)

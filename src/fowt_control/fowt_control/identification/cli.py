@@ -55,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
 def identify_main(argv=None) -> int:
     args = _parser().parse_args(argv)
     dofs = tuple(d for d in args.dofs.split(",") if d)
-    # one step per equation, then the coupled validation
+    # one step per equation, then the coupled validation; OE reports its stages within a step
     progress = Progress("fowt identify", len(dofs) + 1, "steps", args.quiet)
     try:
         with progress:
@@ -65,7 +65,7 @@ def identify_main(argv=None) -> int:
                 extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
                 fit_lag=not args.no_lag, heading=args.heading,
                 allow_prior=tuple(d for d in args.allow_prior.split(",") if d),
-                progress=lambda done, dof: progress.update(done, f"{dof} done"))
+                progress=progress.update)
         res.save(args.out)
         plots = res.plot(args.plots) if args.plots else []
     except (DataError, IdentificationError, ParameterError, OSError) as exc:

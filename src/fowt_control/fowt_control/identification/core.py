@@ -149,7 +149,9 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
              coupled: bool = True, max_rel_stderr: float = 0.5,
              allow_prior=(), progress=None) -> IdentificationResult:
     """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s.
-    `progress(done, dof)`: called after each equation (and after the coupled validation)."""
+    `progress(done, note)`: called after each equation (done = equations finished), during
+    OE (done = those before it, note = its stage and residual evaluations) and after the
+    coupled validation (done = len(dofs) + 1)."""
     if method not in METHODS:
         raise DataError(f"--method {method!r}: use arx, oe or both")
     _check_names(dofs, extra_terms, allow_prior)
@@ -166,7 +168,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
     it0, it1 = series.index(train[0]), series.index(train[1])
     iv0, iv1 = series.index(validate[0]), series.index(validate[1])
 
-    for dof in dofs:
+    for done, dof in enumerate(dofs):
         signals = equation_signals(dof) + (CONST,)
 
         def inputs(lag, dof=dof, signals=signals):
@@ -237,9 +239,13 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
                 Ul = inputs(lag)[it0:it0 + n_oe * k, :-1]
                 return Ul.reshape(n_oe, k, -1).mean(axis=1)
 
+            def oe_progress(evaluations, stage, done=done, dof=dof):
+                progress(done, f"{dof} OE {stage}, {evaluations} evaluations")
+
             r = oe(start, signals[:-1], sorted(free - {"c"}), oe_inputs, q[it0:it0 + n_oe * k:k],
                    qdot[it0], series.dt * k, do_lag, lag_max=lag_max, lag_tolerance=lag_tolerance,
-                   decimate=max(1, int(round(0.1 / (series.dt * k)))))
+                   decimate=max(1, int(round(0.1 / (series.dt * k)))),
+                   progress=None if progress is None else oe_progress)
             fit_t, yv = evaluate(r.model)
             dt_oe = time.perf_counter() - t0
             timings["oe"] += dt_oe
@@ -249,7 +255,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
                 fit_percent(q[iv0:iv1], yv), rmse(q[iv0:iv1], yv), dt_oe, oe_notes,
                 q[iv0:iv1] + op_value(prior, dof), yv + op_value(prior, dof))
         if progress is not None:
-            progress(len(equations["arx"]), dof)
+            progress(done + 1, f"{dof} done")
 
     chosen = {}
     for dof in dofs:
@@ -279,7 +285,7 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
             coupled_results[m] = validate_model(params[m], series, validate[0], validate[1])
         timings["coupled"] = time.perf_counter() - t0
         if progress is not None:
-            progress(len(dofs) + 1, "coupled validation")
+            progress(len(dofs) + 1, "coupled validation done")
     timings["total"] = time.perf_counter() - t_start
     return IdentificationResult(series, train, validate, prior, heading, methods, equations, chosen,
                                 params, coupled_results, timings, notes)

@@ -11,6 +11,10 @@ plant uses, so the identified value runs unchanged there.
 
 The simulation error is not convex in the lag (it ripples with the wave period), so the lag
 starts from the best point of a coarse grid over 0..lag_max.
+
+Progress: least_squares has no callback in every scipy this runs on, so `progress` is told
+the count of residual evaluations (finite-difference Jacobians included) at each stage and
+every REPORT_EVERY evaluations; it only watches, the fit is the same without it.
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .equations import EquationModel, Signal, own_terms, simulate_equation
+
+REPORT_EVERY = 20      # residual evaluations between progress calls
 
 
 @dataclass
@@ -36,12 +42,13 @@ class OeResult:
 def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
        make_inputs: Callable[[float], np.ndarray], y: np.ndarray, qdot0: float, dt: float,
        fit_lag: bool, lag_max: float = 4.0, lag_step: float = 0.25,
-       lag_tolerance: float = 0.1, decimate: int = 1) -> OeResult:
+       lag_tolerance: float = 0.1, decimate: int = 1, progress=None) -> OeResult:
     """Refine `start` on one window.
 
     make_inputs(lag) -> U (N, m) deviation signals of the window for a wave lag (s);
     y (N,) the measured output deviation; free: term names to refine (D and K always are).
     decimate: residual on every n-th sample (the simulation still runs at dt).
+    progress(evaluations, stage): see the module docstring.
     """
     own = list(own_terms(start.dof))
     names = own + [n for n in free if n not in own]
@@ -52,6 +59,12 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
     upper[:2] = -1e-6
     x0[:2] = np.minimum(x0[:2], -1e-5)
     cache: dict[float, np.ndarray] = {}
+    count = {"evaluations": 0, "stage": ""}
+
+    def stage(name):
+        count["stage"] = name
+        if progress is not None:
+            progress(count["evaluations"], name)
 
     def inputs(lag):
         key = round(float(lag), 9)
@@ -66,8 +79,10 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
         coefs.update(zip(names, x[: len(names)]))
         return EquationModel(start.dof, coefs, const=float(x[len(names)]), wave_lag=float(lag))
 
-    def residual(x, lag=None):
-        lag = x[-1] if lag is None else lag
+    def residual(x, lag):
+        count["evaluations"] += 1
+        if progress is not None and count["evaluations"] % REPORT_EVERY == 0:
+            progress(count["evaluations"], count["stage"])
         m = model_of(x, lag)
         with np.errstate(all="ignore"):
             y_hat = simulate_equation(m, inputs(lag), signals, dt, y[0], qdot0)
@@ -85,7 +100,8 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
         norm = np.linalg.norm((y - y.mean())[::coarse])
         grid, xs = np.arange(0.0, lag_max + 1e-9, lag_step), None
         fits, sols = [], []
-        for lag in grid:
+        for i, lag in enumerate(grid):
+            stage(f"lag {lag:g} s ({i + 1}/{grid.size})")
             r = least_squares(lambda x, lag=lag: residual(x, lag)[:: max(1, coarse // decimate)],
                               x0 if xs is None else xs, bounds=(lower, upper), x_scale="jac",
                               max_nfev=15 * x0.size)
@@ -95,11 +111,13 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
         fits = np.array(fits)
         pick = int(np.flatnonzero(fits >= fits.max() - lag_tolerance)[0])
         lag = float(grid[pick])
+        stage(f"final fit at lag {lag:g} s")
         r = least_squares(lambda x: residual(x, lag), sols[pick], bounds=(lower, upper),
                           x_scale="jac", max_nfev=100 * x0.size)
         model = model_of(r.x, lag)
         grid_fits = dict(zip(np.round(grid, 3).tolist(), np.round(fits, 3).tolist()))
     else:
+        stage("fit")
         r = least_squares(lambda x: residual(x, start.wave_lag), x0, bounds=(lower, upper),
                           x_scale="jac", max_nfev=200 * x0.size)
         model = model_of(r.x, start.wave_lag)
