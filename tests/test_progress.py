@@ -66,3 +66,14 @@ def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monke
         asked.clear()
         assert experiment.main(["--out", str(tmp_path), *quiet]) == 3     # stops after identify
         assert [("--quiet" in asked[step]) for step in ("launch", "identify")] == [bool(quiet)] * 2
+
+
+def test_controllers_comparison_reports_every_run():
+    from fowt_control.analysis.controllers import compare_controllers
+    from fowt_sim.params import load_params
+    from fowt_sim.scenario import ScenarioConfig
+
+    calls = []
+    compare_controllers(load_params(), lambda name, wind: None, ScenarioConfig(duration=20.0), (1, 2),
+                        0.05, controllers=("off",), progress=lambda *a: calls.append(a))
+    assert calls == [(1, "seed 1 off done"), (2, "seed 2 off done")]

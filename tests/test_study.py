@@ -48,6 +48,24 @@ def tiny(tmp_path):
     return load_study(_write(tmp_path, TINY))
 
 
+def test_progress_on_stderr_counts_the_runs_resumed_too(tiny, tmp_path, monkeypatch):
+    import io
+    import sys
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    for expected in ("4/4 runs", "4/4 runs"):          # the second: a resume, all skipped
+        shown = Terminal()
+        monkeypatch.setattr(sys, "stderr", shown)
+        assert run_study(tiny, tmp_path / "p", quiet=False).complete
+        assert "fowt study: 100%|" in shown.getvalue() and expected in shown.getvalue(), shown.getvalue()
+    monkeypatch.setattr(sys, "stderr", shown := Terminal())
+    run_study(tiny, tmp_path / "p", quiet=True)
+    assert shown.getvalue() == ""
+
+
 def test_in_process_rows_and_summary(tiny, tmp_path):
     outcome = run_study(tiny, tmp_path / "a")
     rows = _rows(tmp_path / "a")

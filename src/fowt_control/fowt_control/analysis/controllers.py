@@ -47,9 +47,10 @@ def run_metrics(result, t_from: float, gearbox: float) -> dict[str, float]:
 
 
 def compare_controllers(params, make_law, config: ScenarioConfig, seeds, dt: float,
-                        t_from: float = 0.0, controllers=CONTROLLERS) -> dict:
+                        t_from: float = 0.0, controllers=CONTROLLERS, progress=None) -> dict:
     """{controller: {metric: {"mean", "spread", "runs": [per seed]}}}. `make_law(name, wind)`
-    gives the law of a controller name (None: open loop); `wind` is the run's hub wind (t -> m/s)."""
+    gives the law of a controller name (None: open loop); `wind` is the run's hub wind (t -> m/s).
+    `progress(done, note)`: called after each run (seed x controller)."""
     gearbox = params.gyroscopic["gearbox_ratio"]
     runs = {name: [] for name in controllers}
     n_steps = int(round(config.duration / dt))
@@ -62,6 +63,8 @@ def compare_controllers(params, make_law, config: ScenarioConfig, seeds, dt: flo
             finally:
                 getattr(law, "close", lambda: None)()
             runs[name].append(run_metrics(result, t_from, gearbox))
+            if progress is not None:
+                progress(sum(map(len, runs.values())), f"seed {seed} {name} done")
     return {name: {m: {"mean": float(np.mean([r[m] for r in rows])),
                        "spread": float(np.std([r[m] for r in rows])),
                        "runs": [r[m] for r in rows]} for m in METRICS}

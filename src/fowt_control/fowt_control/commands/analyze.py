@@ -291,10 +291,12 @@ def controllers_command(argv):
     p.add_argument("--t-from", type=float, default=100.0, help="ignore samples before this time [s]")
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's)")
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     args = p.parse_args(argv)
+    from fowt_sim.progress import Progress
     from fowt_sim.scenario import ScenarioConfig
 
-    from ..analysis.controllers import compare_controllers, markdown
+    from ..analysis.controllers import CONTROLLERS, compare_controllers, markdown
     from .simulate import make_controller
 
     params = load_params(args.params)
@@ -307,7 +309,10 @@ def controllers_command(argv):
         return make_controller(name, params, args.dt, args.dt, (args.discon_library, args.discon_infile),
                                wind)
 
-    table = compare_controllers(params, law, config, args.seeds, args.dt, args.t_from)
+    total = len(args.seeds) * len(CONTROLLERS)
+    with Progress("fowt analyze controllers", total, "runs", args.quiet) as progress:
+        table = compare_controllers(params, law, config, args.seeds, args.dt, args.t_from,
+                                    progress=progress.update)
     data = {"params": params.source, "sea": {"hs": hs, "tp": tp, "gamma": gamma}, "wind": args.wind,
             "turbulence": args.turbulence, "seeds": list(args.seeds), "duration_s": args.duration,
             "dt_s": args.dt, "t_from_s": args.t_from, "controllers": table}

@@ -9,12 +9,12 @@ restart runs them.
 
 from __future__ import annotations
 
-import sys
-import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from fowt_sim.progress import Progress
 
 from .run import run_chunk, runs_per_task
 from .spec import expand
@@ -79,37 +79,6 @@ class Outcome:
         return self.skipped + self.done == self.total
 
 
-class Progress:
-    """tqdm on a terminal, a plain line every few seconds otherwise, nothing when quiet."""
-
-    def __init__(self, total: int, initial: int, quiet: bool, every: float = 5.0):
-        self.total, self.count, self.quiet, self.every = total, initial, quiet, every
-        self.start = self.last = time.monotonic()
-        self.initial = initial
-        self.bar = None
-        if not quiet and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-                self.bar = tqdm(total=total, initial=initial, unit="run", file=sys.stderr)
-            except ImportError:
-                pass
-
-    def add(self, n: int) -> None:
-        self.count += n
-        if self.bar is not None:
-            self.bar.update(n)
-        elif not self.quiet and (time.monotonic() - self.last >= self.every or self.count == self.total):
-            self.last = time.monotonic()
-            rate = (self.count - self.initial) / max(self.last - self.start, 1e-9)
-            left = (self.total - self.count) / rate if rate > 0 else float("inf")
-            print(f"study: {self.count}/{self.total} runs, {rate:.2f} runs/s, {left:.0f} s left",
-                  file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def chunked(runs: list, size: int) -> list[list]:
     return [runs[i:i + size] for i in range(0, len(runs), size)]
 
@@ -123,7 +92,8 @@ def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -
     done = folder.done_ids()
     todo = [r for r in runs if r["run_id"] not in done]
     outcome = Outcome(total=len(runs), skipped=len(runs) - len(todo))
-    progress = Progress(len(runs), outcome.skipped, quiet)
+    progress = Progress("fowt study", len(runs), "runs", quiet)
+    progress.update(outcome.skipped)       # a resume: the rate counts this session's runs only
     try:
         for chunk, rows in executor(study, chunked(todo, runs_per_task(study))):
             if isinstance(rows, Exception):
@@ -131,7 +101,7 @@ def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -
                 continue
             folder.write_part(rows)
             outcome.done += len(rows)
-            progress.add(len(rows))
+            progress.update(outcome.skipped + outcome.done)
     except KeyboardInterrupt:        # Ctrl-C: what is done is kept (combined below)
         outcome.interrupted = True
     finally:
