@@ -6,6 +6,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import fcntl
+import io
 import os
 import platform
 import signal
@@ -151,3 +152,10 @@ def end_spawned_at_exit() -> None:
 
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
+
+
+class Terminal(io.StringIO):
+    """A stream that says it is a terminal: progress draws its bar there."""
+
+    def isatty(self):
+        return True

@@ -7,12 +7,12 @@ physics that generated the data, not anything the identification computes.
 
 from __future__ import annotations
 
-import io
 import json
 import sys
 
 import numpy as np
 import pytest
+from support import Terminal
 
 from fowt_control.identification import DataError, identify
 from fowt_control.identification.cli import identify_main
@@ -118,10 +118,6 @@ def test_too_little_excitation(default):
 
 
 def test_cli_progress_per_equation_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
-
     csv = tmp_path / "run.csv"
     run.save(csv)
     args = [str(csv), "--train", "0:600", "--validate", "600:1200", "--out", str(tmp_path / "id.yaml"),
@@ -160,15 +156,11 @@ def test_oe_reports_its_stages_and_evaluations_and_fits_the_same(run, default):
 
 
 def test_cli_oe_progress_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
-
-    csv = tmp_path / "run.csv"
-    run.save(csv)
+    npz = tmp_path / "run.npz"            # faster to write and read than CSV
+    run.save(npz)
     shown = Terminal()
     monkeypatch.setattr(sys, "stderr", shown)
-    assert identify_main([str(csv), "--train", "0:200", "--validate", "200:300", "--dofs", "roll",
+    assert identify_main([str(npz), "--train", "0:200", "--validate", "200:300", "--dofs", "roll",
                           "--method", "oe", "--no-lag", "--out", str(tmp_path / "id.yaml"),
                           "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -4,12 +4,9 @@ from __future__ import annotations
 
 import io
 
+from support import Terminal
+
 from fowt_sim.progress import Progress
-
-
-class Terminal(io.StringIO):
-    def isatty(self):
-        return True
 
 
 def _run(stream, quiet=False, steps=12, every=5.0):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pyarrow.parquet as pq
 import pytest
 import yaml
+from support import Terminal
 
 from fowt_control.commands import study as study_cmd
 from fowt_control.study import (
@@ -49,12 +50,7 @@ def tiny(tmp_path):
 
 
 def test_progress_on_stderr_counts_the_runs_resumed_too(tiny, tmp_path, monkeypatch):
-    import io
     import sys
-
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
 
     for expected in ("4/4 runs", "4/4 runs"):          # the second: a resume, all skipped
         shown = Terminal()
