@@ -6,6 +6,7 @@ from __future__ import annotations
 import pyarrow.parquet as pq
 import pytest
 import yaml
+from support import Terminal
 
 from fowt_control.commands import study as study_cmd
 from fowt_control.study import (
@@ -46,6 +47,19 @@ def _rows(out):
 @pytest.fixture
 def tiny(tmp_path):
     return load_study(_write(tmp_path, TINY))
+
+
+def test_progress_on_stderr_counts_the_runs_resumed_too(tiny, tmp_path, monkeypatch):
+    import sys
+
+    for expected in ("4/4 runs", "4/4 runs"):          # the second: a resume, all skipped
+        shown = Terminal()
+        monkeypatch.setattr(sys, "stderr", shown)
+        assert run_study(tiny, tmp_path / "p", quiet=False).complete
+        assert "fowt study: 100%|" in shown.getvalue() and expected in shown.getvalue(), shown.getvalue()
+    monkeypatch.setattr(sys, "stderr", shown := Terminal())
+    run_study(tiny, tmp_path / "p", quiet=True)
+    assert shown.getvalue() == ""
 
 
 def test_in_process_rows_and_summary(tiny, tmp_path):
