@@ -17,13 +17,13 @@ N = int(round(DURATION / DT))
 
 
 def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False,
-                 controller: dict | None = None, **plant_extra) -> np.ndarray:
+                 controller: dict | None = None, law: dict | None = None, **plant_extra) -> np.ndarray:
     n = int(round(duration / DT))
     with probe.lock:
         probe.pitch.clear()
         probe.received.clear()
     disturbance = nodes.start("disturbance", mode="lockstep", seed=SEED, dt=DT, turbulence="B")
-    law = dict(law="pd", period=PERIOD)
+    law = dict(law="pd", period=PERIOD) if law is None else law
     plant_params = dict(mode="lockstep", dt=DT, duration=duration, control_period=PERIOD,
                         wait_for_subscribers=2, **plant_extra)
     if compose:     # the controller in the plant's process (fowt_control container)

@@ -1,0 +1,69 @@
+"""ROSCO through ROS in lockstep (disturbance, controller with law rosco and plant in separate
+processes) against the per-step path (Plant.step + Rosco.update, as `fowt simulate
+--controller rosco` runs it), seed 7, SSN 6 at 30 deg, class-B turbulence at 14 m/s.
+
+The library computes in float32; what it reads crosses the messages as rad and rad/s and comes
+back to deg and rpm, a few ulp of a double away from the per-step values, far below a float32
+step: the library sees the same numbers and the runs agree to 1e-9.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from support import needs_rosco_wheel
+from test_plant_lockstep import DT, PERIOD, SEED, run_lockstep
+
+pytestmark = needs_rosco_wheel
+DURATION = 20.0        # 2000 steps, 400 ticks: a divergence shows at the tick it happens
+
+
+def per_step(n: int) -> dict:
+    """Plant.step + Rosco.update on the disturbance node's inputs; hub wind for the library
+    the parameter file's (as the controller node gives it)."""
+    from fowt_control.commands.simulate import make_controller
+    from fowt_sim.params import load_params
+    from fowt_sim.plant import Plant
+    from fowt_sim.scenario import Scenario, ScenarioConfig
+    from fowt_sim.schema import STATE_NAMES
+    from fowt_msgs_py.units import RPM_TO_RAD_S
+
+    params = load_params("nrel5mw_itibarge.yaml")
+    inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
+    law = make_controller("rosco", params, PERIOD, DT)
+    plant, rows, every = Plant(params, DT), [STATE_NAMES.index(m) for m in law.measured], round(PERIOD / DT)
+    law.reset()
+    out = {"pitch": [], "rotor": [], "commands": {}}
+    try:
+        for k in range(n):
+            y = plant.outputs()
+            out["pitch"].append(y[STATE_NAMES.index("pitch")])
+            out["rotor"].append(y[STATE_NAMES.index("rotor")] * RPM_TO_RAD_S)
+            if k % every == 0:
+                cmd = law.update(k * DT, [float(y[i]) for i in rows])
+                out["commands"][k * int(DT * 1e9)] = cmd
+            plant.step(inputs.wave_elevation[k], inputs.wave_heading, inputs.wind_speed[k], *cmd)
+    finally:
+        law.close()
+    return out
+
+
+def test_rosco_lockstep_equals_the_per_step_path(nodes, probe):
+    from fowt_msgs_py import convert
+
+    n = int(round(DURATION / DT))
+    pitch = run_lockstep(nodes, probe, DURATION, law=dict(law="rosco", period=PERIOD))
+    diag = probe.last_diagnostics()
+    assert diag["fallback steps"] == "0" and diag["fallbacks"] == "0", diag
+    assert probe.wait_for(lambda: "discon failures" in probe.last_diagnostics("fowt controller"), 10)
+    assert probe.last_diagnostics("fowt controller")["discon failures"] == "0"
+    with probe.lock:
+        rotor = dict((stamp, velocity[0]) for stamp, _, velocity, _ in probe.joints)
+        commands = {stamp: convert.command_from_msg(msg) for stamp, msg in probe.commands}
+    reference = per_step(n)
+    assert np.ptp([beta for beta, _ in reference["commands"].values()]) > 1.0   # ROSCO acts
+    assert sorted(commands) == sorted(reference["commands"])                       # every tick
+    np.testing.assert_allclose([commands[s] for s in sorted(commands)],
+                               [reference["commands"][s] for s in sorted(commands)], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(pitch, reference["pitch"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose([rotor[k * int(DT * 1e9)] for k in range(n)], reference["rotor"],
+                               rtol=0, atol=1e-9)
