@@ -21,11 +21,11 @@ def per_step(n: int) -> dict:
     """Plant.step + Rosco.update on the disturbance node's inputs; hub wind for the library
     the parameter file's (as the controller node gives it)."""
     from fowt_control.commands.simulate import make_controller
+    from fowt_msgs_py.units import RPM_TO_RAD_S
     from fowt_sim.params import load_params
     from fowt_sim.plant import Plant
     from fowt_sim.scenario import Scenario, ScenarioConfig
     from fowt_sim.schema import STATE_NAMES
-    from fowt_msgs_py.units import RPM_TO_RAD_S
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
