@@ -6,3 +6,15 @@ import math
 DEG_TO_RAD = math.pi / 180.0
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 KNM_TO_NM = 1000.0
+
+
+def rad_to_deg(value):
+    return value / DEG_TO_RAD
+
+
+def rad_s_to_rpm(value):
+    return value / RPM_TO_RAD_S
+
+
+def nm_to_knm(value):
+    return value / KNM_TO_NM
