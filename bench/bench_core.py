@@ -13,12 +13,12 @@ import time
 import numpy as np
 
 from fowt_control.laws import PitchPD
-from fowt_sim.disturbances import IrregularWaves
-from fowt_sim.params import load_params
-from fowt_sim.plant import Plant
-from fowt_sim.scenario import Scenario, ScenarioConfig, ramp
-from fowt_sim.schema import STATE_NAMES
-from fowt_sim.simulate import RunInputs, simulate
+from fowt_sim.core.disturbances import IrregularWaves
+from fowt_sim.core.params import load_params
+from fowt_sim.core.plant import Plant
+from fowt_sim.core.scenario import Scenario, ScenarioConfig, ramp
+from fowt_sim.core.schema import STATE_NAMES
+from fowt_sim.core.simulate import RunInputs, simulate
 
 DT, DURATION = 0.01, 1200.0
 N = int(DURATION / DT)

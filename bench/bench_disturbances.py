@@ -11,7 +11,7 @@ import timeit
 
 import numpy as np
 
-from fowt_sim.disturbances import (
+from fowt_sim.core.disturbances import (
     HubWind,
     blade_pitch_chirp,
     generator_torque_chirp,

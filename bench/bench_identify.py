@@ -10,9 +10,9 @@ from pathlib import Path
 
 from fowt_control.identification import identify
 from fowt_control.validation import validate
-from fowt_sim.params import load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 REF = next((p / "ITIBarge_chirp.out" for p in (ROOT.parent / "shared" / "reference" / "openfast_itibarge",)

@@ -56,7 +56,7 @@ def recorder_run(env, rate: float, duration: float, topics) -> dict:
 
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "b.mcap"
-        rec = subprocess.Popen([PYTHON, "-m", "fowt_sim.recorder_node", "-o", str(out),
+        rec = subprocess.Popen([PYTHON, "-m", "fowt_sim.nodes.recorder_node", "-o", str(out),
                                 "--topics", *topics], env=env, stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL)
         try:
@@ -89,7 +89,7 @@ def replay_timing(env, seconds: float) -> dict:
                 w.write(t, payload, 10**18 + i * 10_000_000 + k * 1000)
         w.close()
         stats = Path(d) / "s.json"
-        subprocess.run([PYTHON, "-m", "fowt_sim.replayer_node", str(path), "--rate", "1",
+        subprocess.run([PYTHON, "-m", "fowt_sim.nodes.replayer_node", str(path), "--rate", "1",
                         "--stats-json", str(stats)], env=env, check=True, timeout=seconds + 60,
                        stdout=subprocess.DEVNULL)
         return json.loads(stats.read_text())

@@ -54,7 +54,7 @@ def stop_cycle(env: dict, sig: int, directory: Path, k: int) -> dict:
     from mcap.reader import make_reader
 
     out = directory / f"{signal.Signals(sig).name}{k}.mcap"
-    rec = subprocess.Popen([PYTHON, "-m", "fowt_sim.recorder_node", "-o", str(out), "--topics",
+    rec = subprocess.Popen([PYTHON, "-m", "fowt_sim.nodes.recorder_node", "-o", str(out), "--topics",
                             *TOPICS], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                            text=True)
     pub = subprocess.Popen([PYTHON, str(PUBLISHER), "publish", "--rate", "1000", "--duration",

@@ -463,7 +463,7 @@ def _launch_stop(procs: Processes, peer: Peer, domain: int, i: int, rng: random.
 def escalate(proc: subprocess.Popen) -> tuple[str, float]:
     """ros2 launch's stop of one process: SIGINT, SIGTERM 5 s later, SIGKILL 10 s after that.
     Returns the signal that ended it and the time from SIGINT to its exit."""
-    from fowt_sim.launcher import _group_pids, owned_shm_segments
+    from fowt_control.bringup.launcher import _group_pids, owned_shm_segments
 
     t0 = time.monotonic()
     for sig, grace in ((signal.SIGINT, 5.0), (signal.SIGTERM, 10.0)):
@@ -603,7 +603,7 @@ def _node_state(peer: Peer, proc: subprocess.Popen, status: str, since: float) -
 def fuzz_plant(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     from sensor_msgs.msg import JointState
 
-    from fowt_sim.launcher import MODULES, ros_args
+    from fowt_control.bringup.launcher import MODULES, ros_args
 
     plant = procs.spawn([PYTHON, "-m", MODULES["plant"], *ros_args(
         {"mode": "realtime", "diagnostics_period": 0.5})], domain, procs.tmp / "fuzz_plant.log")
@@ -635,7 +635,7 @@ def fuzz_controller(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     then one valid pair: does it still answer?"""
     from geometry_msgs.msg import PoseStamped, TwistStamped
 
-    from fowt_sim.launcher import MODULES, ros_args
+    from fowt_control.bringup.launcher import MODULES, ros_args
 
     params = {"law": "pd", "period": CONTROL_PERIOD}
     ctrl = procs.spawn([PYTHON, "-m", MODULES["controller"], *ros_args(params)], domain,

@@ -6,9 +6,9 @@ of fast and lockstep with the full graph (disturbance + plant + controller) at t
 exchange, and lockstep closed loop with a 20 Hz control period, with the graph exchanging
 every plant step (100 Hz) and at the control rate (`--exchange-period 0.05`: outputs,
 /clock and disturbance at 20 Hz, the plant stepping at 100 Hz). Rows marked --compose run
-the controller in the plant's process (fowt_control.container), the disturbance apart. Every number is the
-plant's own /diagnostics at the end of its run. The baseline, measured in the same run,
-is a plain rclpy ping-pong between two processes (PoseStamped out, JointState back,
+the controller in the plant's process (fowt_control.nodes.container), the disturbance
+apart. Every number is the plant's own /diagnostics at the end of its run. The baseline,
+measured in the same run, is a plain rclpy ping-pong between two processes (PoseStamped out, JointState back,
 EventsExecutor, back to back): the floor for one exchange on this machine.
 
     .venv/bin/python bench/bench_ros.py [--domain 88] [--scale 1.0]
@@ -38,16 +38,16 @@ def popen(env, args):
 
 
 def start(env, node, **params):
-    from fowt_sim.launcher import MODULES, ros_args
+    from fowt_control.bringup.launcher import MODULES, ros_args
 
     return popen(env, [MODULES[node], *ros_args(params)])
 
 
 def start_container(env, nodes: dict[str, dict]):
-    """Several nodes in one process (fowt_control.container), each with its own parameters."""
-    from fowt_sim.launcher import container_arguments
+    """Several nodes in one process (fowt_control.nodes.container), each with its own parameters."""
+    from fowt_control.bringup.launcher import container_arguments
 
-    return popen(env, ["fowt_control.container", *container_arguments(nodes)])
+    return popen(env, ["fowt_control.nodes.container", *container_arguments(nodes)])
 
 
 def stop(proc):

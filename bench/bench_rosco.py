@@ -15,11 +15,11 @@ from bench_core import median_time
 from fowt_control.commands.simulate import make_controller
 from fowt_control.discon import Discon, DisconError, Measurements
 from fowt_control.laws import hub_wind
-from fowt_sim.params import load_params
-from fowt_sim.plant import Plant
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.schema import STATE_NAMES
-from fowt_sim.simulate import simulate
+from fowt_sim.core.params import load_params
+from fowt_sim.core.plant import Plant
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.schema import STATE_NAMES
+from fowt_sim.core.simulate import simulate
 
 DURATION = 1200.0
 

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from fowt_control.analysis import sweep
-from fowt_sim.params import load_params
+from fowt_sim.core.params import load_params
 
 CASES = [
     ("gains 100 x 100", np.linspace(0, 3, 100), np.linspace(0, 3, 100), {}),

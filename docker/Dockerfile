@@ -1,7 +1,7 @@
 # FOWT simulator on ROS 2 Jazzy: the colcon workspace built, `ros2 run` / `ros2 launch` ready.
 #
 #   docker build -f docker/Dockerfile -t fowt-sim .          (from the repository root)
-#   docker run --rm -it fowt-sim ros2 launch fowt_sim fowt_sim.launch.py mode:=fast duration:=60
+#   docker run --rm -it fowt-sim ros2 launch fowt_control fowt.launch.py mode:=fast duration:=60
 #
 # ros:jazzy is ros-base on Ubuntu 24.04: rclpy, launch, launch_ros and common_interfaces
 # (geometry, sensor, std, rosgraph, diagnostic msgs) are already there.

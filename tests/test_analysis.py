@@ -16,9 +16,9 @@ from fowt_control.analysis import (
 )
 from fowt_control.commands.analyze import main as analyze
 from fowt_control.laws import PitchPD
-from fowt_sim.params import default_params_path, load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
+from fowt_sim.core.params import default_params_path, load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 
 SSN6_PEAK = 2 * np.pi / 10.0   # rad/s, JONSWAP peak of Tp = 10 s
 

@@ -12,10 +12,10 @@ import pytest
 from support import REFERENCE_DIR, needs_reference
 
 from fowt_control.cli import main
-from fowt_sim.io_tables import write_table
-from fowt_sim.params import load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import COLUMN_UNITS, simulate
+from fowt_sim.core.io_tables import write_table
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import COLUMN_UNITS, simulate
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 DT, N = 0.05, 6000            # 300 s: enough for ARX at 0.1 s on one equation
@@ -191,9 +191,9 @@ def test_unknown_names_are_refused(columns, tmp_path, capsys):
 
 
 def test_experiment_errors_go_to_stderr(monkeypatch, tmp_path, capsys):
-    import fowt_sim.launcher
+    import fowt_control.bringup.launcher
 
-    monkeypatch.setattr(fowt_sim.launcher, "launch_main", lambda argv: 1)
+    monkeypatch.setattr(fowt_control.bringup.launcher, "launch_main", lambda argv: 1)
     assert main(["experiment", "--out", str(tmp_path)]) == 1
     captured = capsys.readouterr()
     assert captured.err.strip() == "fowt experiment: error: the ROS graph failed (exit 1)"

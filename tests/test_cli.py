@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from fowt_sim.io_tables import read_table
+from fowt_sim.core.io_tables import read_table
 
 
 def fowt(*args, timeout=120):

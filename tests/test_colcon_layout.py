@@ -75,7 +75,8 @@ def test_executables_launch_file_params_and_index(install):
         assert (install / pkg / "share" / "ament_index" / "resource_index" / "packages" / pkg).is_file()
         assert (install / pkg / "share" / pkg / "package.xml").is_file()
     share = install / "fowt_sim" / "share" / "fowt_sim"
-    assert (share / "launch" / "fowt_sim.launch.py").is_file()
+    assert (install / "fowt_control" / "share" / "fowt_control" / "launch" / "fowt.launch.py").is_file()
+    assert (share / "launch" / "fowt_sim.launch.py").is_file()     # the deprecated forwarder
     assert (share / "params" / "nrel5mw_itibarge.yaml").is_file()
     assert (install / "fowt_control" / "share" / "fowt_control" / "studies" / "example.yaml").is_file()
     layout = share / "foxglove" / "fowt_run.json"     # the Foxglove / Lichtblick layout

@@ -1,10 +1,10 @@
-"""fowt_control.container's command line: which ROS arguments belong to which node."""
+"""fowt_control.nodes.container's command line: which ROS arguments belong to which node."""
 
 from __future__ import annotations
 
 import pytest
 
-from fowt_control import container
+from fowt_control.nodes import container
 
 P = ["-p", "mode:=lockstep"]
 

@@ -11,7 +11,7 @@ from scipy.integrate import quad
 from scipy.signal import welch
 from support import REFERENCE_OUT
 
-from fowt_sim.disturbances import (
+from fowt_sim.core.disturbances import (
     SEA_STATES,
     ChirpSegments,
     CsvSeries,
@@ -430,7 +430,7 @@ def test_bad_arguments_name_the_argument_and_range(build, match):
 
 
 def test_no_ros_imports_in_the_core():
-    import fowt_sim.disturbances as package
+    import fowt_sim.core.disturbances as package
 
     for source in Path(package.__file__).parent.glob("*.py"):
         assert "rclpy" not in source.read_text(), source

@@ -16,9 +16,9 @@ from support import Terminal
 
 from fowt_control.identification import DataError, identify
 from fowt_control.identification.cli import identify_main
-from fowt_sim.params import load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import CSV_COLUMNS, simulate
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 
 DT, N = 0.01, 120_000          # 1200 s at 100 Hz
 # Dominant coefficients of every equation and the tolerance each must be recovered within.

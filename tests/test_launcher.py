@@ -1,4 +1,4 @@
-"""`fowt launch` (fowt_sim.launcher) and the ros2 launch file.
+"""`fowt launch` (fowt_control.bringup.launcher) and the ros2 launch file.
 
 Validation runs in-process with subprocess.Popen replaced by a trap, so "nothing started"
 is checked, not assumed. The supervision tests start the real nodes over real DDS, each
@@ -20,10 +20,10 @@ from pathlib import Path
 import pytest
 from support import claim_domain_id, spawn
 
-from fowt_sim import launcher
+from fowt_control.bringup import launcher
 
 REPO = Path(__file__).resolve().parent.parent
-LAUNCH_FILE = REPO / "src" / "fowt_sim" / "launch" / "fowt_sim.launch.py"
+LAUNCH_FILE = REPO / "src" / "fowt_control" / "launch" / "fowt.launch.py"
 PYTHON = sys.executable
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 STARTED = re.compile(r"\[launch\] started ([\w+]+) \(pid (\d+)\)")
@@ -57,13 +57,13 @@ def _gone(pid: int) -> bool:
 
 
 class Run:
-    """`python -m fowt_sim.launcher ...` in the background, output to files."""
+    """`python -m fowt_control.bringup.launcher ...` in the background, output to files."""
 
     def __init__(self, tmp_path: Path, did: int, *args: str):
         self.out, self.err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
         with open(self.out, "wb") as out, open(self.err, "wb") as err:
             self.proc = spawn(
-                [PYTHON, "-m", "fowt_sim.launcher", "--domain-id", str(did), *args],
+                [PYTHON, "-m", "fowt_control.bringup.launcher", "--domain-id", str(did), *args],
                 env=_env(did), stdout=out, stderr=err, cwd=tmp_path)
 
     def stdout(self) -> str:
@@ -172,7 +172,7 @@ def test_print_commands(tmp_path, capsys, monkeypatch, no_spawn):
     assert "export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in lines
     cmds = {line.rsplit("# ", 1)[1]: line for line in lines if "  # " in line}
     assert list(cmds) == ["recorder", "disturbance", "controller", "plant"]
-    assert f"-m fowt_sim.recorder_node -o {tmp_path / 'r.mcap'}" in cmds["recorder"]
+    assert f"-m fowt_sim.nodes.recorder_node -o {tmp_path / 'r.mcap'}" in cmds["recorder"]
     dist = cmds["disturbance"]
     # typed for rcl: floats keep their point, strings are quoted, hs/tp replace the preset
     for part in ("sea_state:=-1", "hs:=4.0", "heading:=45.0", "'wind_steps:=\"10:1\"'",
@@ -199,7 +199,7 @@ def test_compose_puts_the_controller_in_the_plant_process(capsys, monkeypatch, n
     cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
     assert list(cmds) == ["disturbance", "plant+controller"]
     line = cmds["plant+controller"]
-    assert "-m fowt_control.container plant --ros-args " in line
+    assert "-m fowt_control.nodes.container plant --ros-args " in line
     plant, controller = line.split(" -- controller --ros-args ")
     # each node its own parameters: the plant's duration is the run, the law is the controller's
     assert "duration:=30.0" in plant and "'mode:=\"lockstep\"'" in plant and "law:=" not in plant
@@ -537,7 +537,7 @@ def test_controller_none_leaves_the_commands_to_a_rig(capsys, monkeypatch, no_sp
     assert launcher.launch_main(["--mode", "lockstep", "--duration", "5", "--controller", "none",
                                  "--print-commands"]) == 0
     out = capsys.readouterr().out
-    assert "controller" not in out and "fowt_sim.plant_node" in out
+    assert "controller" not in out and "fowt_sim.nodes.plant_node" in out
     assert "wait_for_subscribers" not in out        # no local listener to wait for
     _, actions = _launch_graph(monkeypatch, mode="realtime", duration="5", controller="none")
     assert {a.kwargs["executable"] for a in actions if type(a).__name__ == "Node"} == {

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fowt_sim.model import INPUT_CHANNELS, build_model, gyro_sense_factor
-from fowt_sim.params import load_params
-from fowt_sim.plant import Plant
-from fowt_sim.schema import DOFS, TERMS
+from fowt_sim.core.model import INPUT_CHANNELS, build_model, gyro_sense_factor
+from fowt_sim.core.params import load_params
+from fowt_sim.core.plant import Plant
+from fowt_sim.core.schema import DOFS, TERMS
 
 W = np.array([0.03, 0.1, 0.3, 0.52, 0.8, 1.5, 3.0])   # rad/s
 S = 1j * W

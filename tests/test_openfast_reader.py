@@ -1,4 +1,4 @@
-"""OpenFAST text output reader (fowt_sim.openfast) and the common data loader."""
+"""OpenFAST text output reader (fowt_sim.core.openfast) and the common data loader."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from support import HAVE_REFERENCE, REFERENCE_DIR, needs_reference
 
 from fowt_control.identification.data import DataError, load_series, parse_window
-from fowt_sim.openfast import OpenFastError, read_out
+from fowt_sim.core.openfast import OpenFastError, read_out
 
 REF_DIR = REFERENCE_DIR if HAVE_REFERENCE else None
 needs_ref = needs_reference

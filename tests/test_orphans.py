@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from support import claim_domain_id, spawn
 
-from fowt_sim.launcher import child_env
+from fowt_control.bringup.launcher import child_env
 
 PYTHON = sys.executable
 HERE = Path(__file__).resolve().parent
@@ -29,7 +29,7 @@ PARENT = f"""
 import sys, time
 sys.path.insert(0, {str(HERE)!r})
 import support
-from fowt_sim.launcher import MODULES, ros_args
+from fowt_control.bringup.launcher import MODULES, ros_args
 support.end_spawned_at_exit()
 proc = support.spawn([sys.executable, "-m", MODULES["plant"],
                       *ros_args({{"mode": "lockstep", "duration": 600.0}})],
@@ -76,8 +76,8 @@ def _wait_output(path: Path, pattern: str, proc, timeout: float) -> str:
 def test_sigkill_of_fowt_launch_leaves_no_node(tmp_path, domain_id):
     out = tmp_path / "launch.txt"
     with open(out, "wb") as fh:
-        launch = spawn([PYTHON, "-m", "fowt_sim.launcher", "--domain-id", str(domain_id), "--mode",
-                        "lockstep", "--duration", "600", "--record", "run.mcap"],
+        launch = spawn([PYTHON, "-m", "fowt_control.bringup.launcher", "--domain-id", str(domain_id),
+                        "--mode", "lockstep", "--duration", "600", "--record", "run.mcap"],
                        env=child_env(domain_id, "LOCALHOST"), stdout=fh, stderr=subprocess.STDOUT,
                        cwd=tmp_path)
     text = _wait_output(out, r"^\[plant\] ", launch, 60)

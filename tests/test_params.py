@@ -5,8 +5,8 @@ import math
 import pytest
 import yaml
 
-from fowt_sim.params import ParameterError, default_params_path, load_params, save_params
-from fowt_sim.schema import DOFS, TERMS
+from fowt_sim.core.params import ParameterError, default_params_path, load_params, save_params
+from fowt_sim.core.schema import DOFS, TERMS
 
 # Eqs. (33)-(35) as printed in the paper.
 PAPER = {

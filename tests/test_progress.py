@@ -52,9 +52,9 @@ def test_sweep_progress_goes_to_stderr_and_json_stays_clean(capsys, monkeypatch)
 
 
 def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monkeypatch, capsys):
+    from fowt_control.bringup import launcher
     from fowt_control.commands import experiment
     from fowt_control.identification import cli
-    from fowt_sim import launcher
 
     asked = {}
     monkeypatch.setattr(launcher, "launch_main", lambda argv: asked.setdefault("launch", argv) and 0)
@@ -67,8 +67,8 @@ def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monke
 
 def test_controllers_comparison_reports_every_run():
     from fowt_control.analysis.controllers import compare_controllers
-    from fowt_sim.params import load_params
-    from fowt_sim.scenario import ScenarioConfig
+    from fowt_sim.core.params import load_params
+    from fowt_sim.core.scenario import ScenarioConfig
 
     calls = []
     compare_controllers(load_params(), lambda name, wind: None, ScenarioConfig(duration=20.0), (1, 2),

@@ -1,11 +1,11 @@
-"""fowt_sim.realtime: deadline scheduling and timing statistics, on a simulated clock."""
+"""fowt_sim.core.realtime: deadline scheduling and timing statistics, on a simulated clock."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fowt_sim.realtime import DeadlineScheduler, TimingStats
+from fowt_sim.core.realtime import DeadlineScheduler, TimingStats
 
 
 class FakeClock:

@@ -5,10 +5,10 @@ from rclpy.serialization import serialize_message
 
 from fowt_control.laws import PitchPD
 from fowt_msgs_py import convert, topics
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 from fowt_sim.mcap_io.writer import McapWriter
-from fowt_sim.params import load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
 
 DT, N = 0.05, 2400
 

@@ -16,9 +16,9 @@ import pytest
 from fowt_control.identification.cli import identify_main
 from fowt_control.report import report_main
 from fowt_control.validation import validate_main
-from fowt_sim.params import default_params_path, load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
+from fowt_sim.core.params import default_params_path, load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 
 T, DT = 300.0, 0.05       # s: long enough for the chirps' 0.01 Hz, short enough for a test
 

@@ -5,11 +5,11 @@ import pytest
 
 from fowt_control.frequency import pitch_loop
 from fowt_control.laws import PitchPD
-from fowt_sim.disturbances import IrregularWaves
-from fowt_sim.params import load_params
-from fowt_sim.plant import Plant
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import RESULT_NAMES, RunInputs, simulate
+from fowt_sim.core.disturbances import IrregularWaves
+from fowt_sim.core.params import load_params
+from fowt_sim.core.plant import Plant
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import RESULT_NAMES, RunInputs, simulate
 
 
 @pytest.fixture(scope="module")

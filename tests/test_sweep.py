@@ -9,8 +9,8 @@ from fowt_control.analysis import parse_grid, sweep
 from fowt_control.commands.analyze import main as analyze
 from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
 from fowt_control.laws import PAPER_GAIN, PitchPD
-from fowt_sim.model import build_model
-from fowt_sim.params import load_params
+from fowt_sim.core.model import build_model
+from fowt_sim.core.params import load_params
 
 
 @pytest.fixture(scope="module")

@@ -3,13 +3,18 @@
 <package format="3">
   <name>fowt_control</name>
   <version>0.1.0</version>
-  <description>FOWT control laws (pitch PD of Eq. 36, roll loops, chirp excitation), controller node, ARX/OE identification, analysis and the fowt command-line tool.</description>
+  <description>FOWT control laws (pitch PD of Eq. 36, roll loops, chirp excitation), controller node, ARX/OE identification, analysis, studies, the fowt command-line tool and the graph launch (fowt launch, launch/fowt.launch.py).</description>
   <maintainer email="fowt-sim@example.org">FOWT simulator developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>fowt_msgs_py</exec_depend>
   <exec_depend>fowt_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -15,6 +15,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/rosco", ["fowt_control/rosco/DISCON.IN",
                                               "fowt_control/rosco/Cp_Ct_Cq.NREL5MW.txt"]),
         ("share/" + package_name + "/studies", glob(package_name + "/studies/*.yaml")),
@@ -24,12 +25,12 @@ setup(
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",
-    description="FOWT control laws, controller node, identification, analysis, fowt CLI.",
+    description="FOWT control laws, controller node, identification, analysis, fowt CLI, launch.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "container = fowt_control.container:main",
-            "controller = fowt_control.controller_node:main",
+            "container = fowt_control.nodes.container:main",
+            "controller = fowt_control.nodes.controller_node:main",
             "fowt = fowt_control.cli:main",
         ],
     },

@@ -3,7 +3,7 @@
 <package format="3">
   <name>fowt_sim</name>
   <version>0.1.0</version>
-  <description>Control-oriented FOWT model (NREL 5-MW on the ITI barge): model core, disturbances, plant and disturbance nodes, MCAP recorder and replayer, launcher.</description>
+  <description>Control-oriented FOWT model (NREL 5-MW on the ITI barge): model core, disturbances, plant and disturbance nodes, MCAP recorder and replayer (the graph launch is in fowt_control).</description>
   <maintainer email="fowt-sim@example.org">FOWT simulator developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -16,7 +16,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
-  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -24,10 +24,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = fowt_sim.plant_node:main",
-            "disturbance = fowt_sim.disturbance_node:main",
-            "recorder = fowt_sim.recorder_node:main",
-            "replayer = fowt_sim.replayer_node:main",
+            "plant = fowt_sim.nodes.plant_node:main",
+            "disturbance = fowt_sim.nodes.disturbance_node:main",
+            "recorder = fowt_sim.nodes.recorder_node:main",
+            "replayer = fowt_sim.nodes.replayer_node:main",
         ],
     },
 )

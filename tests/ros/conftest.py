@@ -160,7 +160,7 @@ class NodeProcesses:
         self.env, self.log_dir, self.procs = env, log_dir, []
 
     def start(self, node: str, **params):
-        from fowt_sim.launcher import MODULES, ros_args
+        from fowt_control.bringup.launcher import MODULES, ros_args
 
         return self._popen(node, [MODULES[node], *ros_args(params)])
 
@@ -169,10 +169,10 @@ class NodeProcesses:
         return self._popen(name, args, module=False)
 
     def start_container(self, **nodes: dict):
-        """Several nodes in one process (fowt_control.container), each with its parameters."""
-        from fowt_sim.launcher import container_arguments
+        """Several nodes in one process (fowt_control.nodes.container), each with its parameters."""
+        from fowt_control.bringup.launcher import container_arguments
 
-        return self._popen("+".join(nodes), ["fowt_control.container", *container_arguments(nodes)])
+        return self._popen("+".join(nodes), ["fowt_control.nodes.container", *container_arguments(nodes)])
 
     def _popen(self, name: str, args: list[str], module: bool = True):
         import subprocess

@@ -27,7 +27,7 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
 
     from fowt_control.commands.simulate import make_controller
     from fowt_msgs_py import convert, topics
-    from fowt_sim.params import load_params
+    from fowt_sim.core.params import load_params
 
     pub_pose = probe.node.create_publisher(PoseStamped, topics.PLATFORM_POSE.name, 100)
     pub_twist = probe.node.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name, 100)

@@ -125,7 +125,7 @@ def test_plant_and_recorder_survive_malformed_commands_waves_winds(nodes, probe,
     rad = math.pi / 180
     fuzzed = (topics.ACTUATOR_CMD.name, topics.WAVE.name, topics.WIND.name)
     bag = tmp_path / "fuzz.mcap"
-    recorder = nodes._popen("recorder", ["fowt_sim.recorder_node", "-o", str(bag), "--topics", *fuzzed])
+    recorder = nodes._popen("recorder", ["fowt_sim.nodes.recorder_node", "-o", str(bag), "--topics", *fuzzed])
     plant = nodes.start("plant", mode="realtime", command_timeout=3600.0, diagnostics_period=0.1)
     cmd = deep_publisher(probe.node, JointState, topics.ACTUATOR_CMD.name)
     wave = deep_publisher(probe.node, Vector3Stamped, topics.WAVE.name)
@@ -312,7 +312,7 @@ def test_rclpys_clock_subscription_is_guarded(probe):
     from rosgraph_msgs.msg import Clock
 
     from fowt_msgs_py import topics
-    from fowt_sim.node_runtime import Rejections
+    from fowt_sim.nodes.node_runtime import Rejections
 
     for own in (False, True):
         node = rclpy.create_node(f"guarded_{int(own)}", context=probe.context,
@@ -338,7 +338,7 @@ def test_guard_counts_and_outlives_any_exception(probe):
     import rclpy
 
     from fowt_msgs_py.convert import MalformedMessage
-    from fowt_sim.node_runtime import Rejections
+    from fowt_sim.nodes.node_runtime import Rejections
 
     node = rclpy.create_node("guarded", context=probe.context)
     try:

@@ -49,9 +49,9 @@ def run_lockstep(nodes, probe, duration: float = DURATION, compose: bool = False
 def batch_run(n: int):
     """The core's batch simulation of the same seed, PD law and limits."""
     from fowt_control.laws import PitchPD
-    from fowt_sim.params import load_params
-    from fowt_sim.scenario import Scenario, ScenarioConfig
-    from fowt_sim.simulate import simulate
+    from fowt_sim.core.params import load_params
+    from fowt_sim.core.scenario import Scenario, ScenarioConfig
+    from fowt_sim.core.simulate import simulate
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
@@ -90,9 +90,9 @@ def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):
     """Exchange at 20 Hz (outputs, /clock and disturbance every 0.05 s) while the plant steps
     at 100 Hz: the published pitch equals the batch run on the disturbance held for 0.05 s."""
     from fowt_control.laws import PitchPD
-    from fowt_sim.params import load_params
-    from fowt_sim.scenario import Scenario, ScenarioConfig
-    from fowt_sim.simulate import RunInputs, simulate
+    from fowt_sim.core.params import load_params
+    from fowt_sim.core.scenario import Scenario, ScenarioConfig
+    from fowt_sim.core.simulate import RunInputs, simulate
 
     duration, every = 60.0, int(round(PERIOD / DT))
     n = int(round(duration / DT))
@@ -122,7 +122,7 @@ def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):
 
 SLOW_CONTROLLER = """
 import sys, time
-from fowt_control import controller_node
+from fowt_control.nodes import controller_node
 build_law = controller_node.build_law
 
 
@@ -141,7 +141,7 @@ sys.exit(controller_node.main())
 def test_a_controller_slower_than_the_watchdog_changes_nothing(nodes, probe, tmp_path):
     """Every command arrives 3x command_timeout late: lockstep waits (its sender is alive), the
     trajectory is the batch simulation's and no step ran on the fallback."""
-    from fowt_sim.launcher import ros_args
+    from fowt_control.bringup.launcher import ros_args
 
     duration, timeout = 2.0, 0.1
     n = int(round(duration / DT))

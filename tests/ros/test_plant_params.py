@@ -45,7 +45,7 @@ def test_bad_container_configuration(nodes, probe, nodes_params, needle):
 
 
 def test_bad_parameter_file_content(nodes, probe, tmp_path):
-    from fowt_sim.params import load_params
+    from fowt_sim.core.params import load_params
 
     text = open(load_params("nrel5mw_itibarge.yaml").source).read()
     bad = tmp_path / "bad.yaml"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-plant_node = pytest.importorskip("fowt_sim.plant_node")
+plant_node = pytest.importorskip("fowt_sim.nodes.plant_node")
 
 
 def test_watchdog_falls_back_and_resumes():

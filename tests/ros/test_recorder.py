@@ -88,7 +88,7 @@ def publish_main(argv) -> int:
     a = p.parse_args(argv)
     rclpy.init()
     node = Node("test_publisher")
-    from fowt_sim.node_runtime import FAST_DEPTH, Outbox
+    from fowt_sim.nodes.node_runtime import FAST_DEPTH, Outbox
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=FAST_DEPTH,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -124,7 +124,7 @@ def publish_main(argv) -> int:
 
 # ----------------------------------------------------------------------------- fixtures
 def start_recorder(env, out: Path, *extra):
-    return spawn([PYTHON, "-m", "fowt_sim.recorder_node", "-o", str(out), *extra],
+    return spawn([PYTHON, "-m", "fowt_sim.nodes.recorder_node", "-o", str(out), *extra],
                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
@@ -359,7 +359,7 @@ def test_sigkill_leaves_everything_up_to_the_last_chunk(ros_env, recorder, tmp_p
 
 
 def test_bad_arguments_print_one_line(tmp_path, capsys):
-    from fowt_sim.recorder_node import record_main
+    from fowt_sim.nodes.recorder_node import record_main
 
     for argv in (["--max-bag-size", "10", "-o", str(tmp_path / "a.mcap")],
                  ["-o", str(tmp_path / "b.mcap"), "--regex", "("],

@@ -111,7 +111,7 @@ def listen(ros_env, procs, tmp_path, topics, expect, timeout=30):
 
 
 def replay(ros_env, procs, path, *args, wait=True):
-    p = spawn([PYTHON, "-m", "fowt_sim.replayer_node", str(path),
+    p = spawn([PYTHON, "-m", "fowt_sim.nodes.replayer_node", str(path),
                "--wait-for-subscribers", "15", "--delay", "0.3", *args],
               env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     procs.append(p)
@@ -200,7 +200,7 @@ def test_loop_until_sigterm_and_bad_arguments(ros_env, procs, tmp_path, capsys):
     text, _ = p.communicate(timeout=20)
     assert p.returncode == 0 and "replayed" in text, text
 
-    from fowt_sim.replayer_node import replay_main
+    from fowt_sim.nodes.replayer_node import replay_main
 
     for argv in ([str(tmp_path / "r.mcap"), "--rate", "0"],
                  [str(tmp_path / "r.mcap"), "--remap", "/a=/b"]):

@@ -22,10 +22,10 @@ def per_step(n: int) -> dict:
     the parameter file's (as the controller node gives it)."""
     from fowt_control.commands.simulate import make_controller
     from fowt_msgs_py.units import RPM_TO_RAD_S
-    from fowt_sim.params import load_params
-    from fowt_sim.plant import Plant
-    from fowt_sim.scenario import Scenario, ScenarioConfig
-    from fowt_sim.schema import STATE_NAMES
+    from fowt_sim.core.params import load_params
+    from fowt_sim.core.plant import Plant
+    from fowt_sim.core.scenario import Scenario, ScenarioConfig
+    from fowt_sim.core.schema import STATE_NAMES
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fowt_sim.model import N_INPUTS, N_STATES, LinearModel, build_model, input_index, output_index
-from fowt_sim.params import ModelParams
+from fowt_sim.core.model import N_INPUTS, N_STATES, LinearModel, build_model, input_index, output_index
+from fowt_sim.core.params import ModelParams
 
 from .laws import PitchPD, RollLoop
 
@@ -117,7 +117,7 @@ class PitchLoopResult:
 
 
 def sea_spectrum(hs: float, tp: float, gamma: float, omega: np.ndarray = OMEGA) -> np.ndarray:
-    from fowt_sim.disturbances import jonswap_spectrum
+    from fowt_sim.core.disturbances import jonswap_spectrum
 
     return jonswap_spectrum(omega, hs, tp, gamma)
 

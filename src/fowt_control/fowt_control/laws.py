@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
-from fowt_sim.actuators import ActuatorLimits
-from fowt_sim.closed_loop import LinearLaw
+from fowt_sim.core.actuators import ActuatorLimits
+from fowt_sim.core.closed_loop import LinearLaw
 
 from .discon import Discon, DisconError, Measurements
 

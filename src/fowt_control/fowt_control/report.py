@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.params import default_params_path, load_params
-from fowt_sim.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
+from fowt_sim.core.params import default_params_path, load_params
+from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
 from .commands.common import Parser, command, print_json
 from .identification.report import PAPER as PAPER_COEFFICIENTS

@@ -1,6 +1,6 @@
 """Validate a parameter file against a run (OpenFAST `.out`, CSV, NPZ or MCAP).
 
-The whole coupled model (fowt_sim.simulate, limits off) is driven by the run's own inputs,
+The whole coupled model (fowt_sim.core.simulate, limits off) is driven by the run's own inputs,
 wave elevation (projected and lagged as the file says), wind, blade pitch and generator
 torque, from the run's measured state at the start, and every DoF and the rotor speed are
 compared with the run: fit % = 100 (1 - ||y - y_hat|| / ||y - mean(y)||), RMSE, the ratio of
@@ -20,12 +20,12 @@ import numpy as np
 from scipy.signal import welch
 
 from fowt_control.commands.common import HEADING, Parser, command
-from fowt_sim.effective_wave import effective_waves
-from fowt_sim.model import build_model
-from fowt_sim.params import ModelParams, ParameterError, load_params
-from fowt_sim.plant import output_offsets
-from fowt_sim.schema import DOF_UNITS, DOFS, STATE_NAMES
-from fowt_sim.simulate import RunInputs, simulate
+from fowt_sim.core.effective_wave import effective_waves
+from fowt_sim.core.model import build_model
+from fowt_sim.core.params import ModelParams, ParameterError, load_params
+from fowt_sim.core.plant import output_offsets
+from fowt_sim.core.schema import DOF_UNITS, DOFS, STATE_NAMES
+from fowt_sim.core.simulate import RunInputs, simulate
 
 from .identification.data import DataError, Series, load_series, resolve_heading
 

@@ -1,1 +1,2 @@
-"""Control-oriented FOWT model core (no ROS imports here) and the ROS nodes around it."""
+"""FOWT simulator: the ROS-free model core (`core`), the MCAP format core (`mcap_io`) and the
+ROS 2 nodes around them (`nodes`). Only `nodes` imports rclpy; ARCHITECTURE.md draws the map."""

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.io_tables import check_table, read_table
+from fowt_sim.core.io_tables import check_table, read_table
 
 RUN_COLUMNS = ("pitch", "blade_pitch")
 

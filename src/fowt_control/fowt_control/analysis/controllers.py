@@ -14,8 +14,8 @@ from dataclasses import replace
 import numpy as np
 
 from fowt_msgs_py.units import RPM_TO_RAD_S
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 
 from ..laws import hub_wind
 

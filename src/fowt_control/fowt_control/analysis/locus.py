@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from fowt_sim.model import N_INPUTS, N_STATES, build_model, input_index, output_index
-from fowt_sim.params import ModelParams
+from fowt_sim.core.model import N_INPUTS, N_STATES, build_model, input_index, output_index
+from fowt_sim.core.params import ModelParams
 
 from ..frequency import dof_mode
 from ..laws import max_gain

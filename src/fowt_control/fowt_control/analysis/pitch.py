@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import erfc
 
-from fowt_sim.model import build_model
-from fowt_sim.params import ModelParams
+from fowt_sim.core.model import build_model
+from fowt_sim.core.params import ModelParams
 
 from ..frequency import OMEGA, PitchLoopResult, closed_loop, pitch_loop, spectral_std
 from ..laws import PitchPD

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import find_peaks
 
-from fowt_sim.model import LinearModel, build_model, gyro_sense_factor
-from fowt_sim.params import ModelParams
-from fowt_sim.schema import DOF_UNITS, DOFS
+from fowt_sim.core.model import LinearModel, build_model, gyro_sense_factor
+from fowt_sim.core.params import ModelParams
+from fowt_sim.core.schema import DOF_UNITS, DOFS
 
 from ..frequency import OMEGA, dof_mode, sea_spectrum
 

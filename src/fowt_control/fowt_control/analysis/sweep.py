@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import erfc
 
-from fowt_sim.model import build_model, input_index, output_index
-from fowt_sim.params import ModelParams, ParameterError
-from fowt_sim.schema import DOFS
+from fowt_sim.core.model import build_model, input_index, output_index
+from fowt_sim.core.params import ModelParams, ParameterError
+from fowt_sim.core.schema import DOFS
 
 from ..frequency import OMEGA, sea_spectrum
 from ..laws import PAPER_GAIN

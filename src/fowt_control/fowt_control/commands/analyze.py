@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fowt_sim.params import load_params
+from fowt_sim.core.params import load_params
 
 from ..laws import PAPER_GAIN, PitchPD
 from .common import HEADING, CommandError, Parser, command, positive, print_json
@@ -38,7 +38,7 @@ def sea_arguments(p: Parser) -> None:
 
 
 def resolve_sea(args) -> tuple[float, float, float]:
-    from fowt_sim.disturbances import sea_state
+    from fowt_sim.core.disturbances import sea_state
 
     preset = sea_state(args.sea_state)
     return (args.hs or preset.hs, args.tp or preset.tp, args.gamma or preset.gamma)
@@ -171,7 +171,7 @@ def pitch_loop_command(argv):
         res.plot(out / "pitch_loop.png")
         data["figures"] = [str(out / "pitch_loop.png")]
     if args.spectra:
-        from fowt_sim.io_tables import write_table
+        from fowt_sim.core.io_tables import write_table
 
         cols = res.spectra()
         write_table(args.spectra, cols, {k: k.split("_", 1)[-1] for k in cols})
@@ -256,7 +256,7 @@ def sweep_command(argv):
         res.plot(out / "sweep.png")
         data["figures"] = [str(out / "sweep.png")]
     if args.out:
-        from fowt_sim.io_tables import write_table
+        from fowt_sim.core.io_tables import write_table
 
         write_table(args.out, res.columns(), {"kp": "deg/deg", "kd": "deg/(deg/s)", "energy_pitch": "m deg",
                                               "beta_std_deg": "deg", "pitch_std_deg": "deg"})
@@ -293,8 +293,8 @@ def controllers_command(argv):
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     args = p.parse_args(argv)
+    from fowt_sim.core.scenario import ScenarioConfig
     from fowt_sim.progress import Progress
-    from fowt_sim.scenario import ScenarioConfig
 
     from ..analysis.controllers import CONTROLLERS, compare_controllers, markdown
     from .simulate import make_controller

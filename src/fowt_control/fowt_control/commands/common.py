@@ -8,7 +8,7 @@ import json
 import math
 import sys
 
-from fowt_sim.params import ParameterError
+from fowt_sim.core.params import ParameterError
 
 
 class CommandError(Exception):

@@ -46,7 +46,7 @@ def _failed(step: str, code: int) -> int:
 
 @command("fowt experiment")
 def main(argv):
-    from fowt_sim.launcher import launch_main
+    from fowt_control.bringup.launcher import launch_main
 
     from ..identification.cli import identify_main
     from ..report import report_main

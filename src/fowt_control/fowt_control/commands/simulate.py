@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import time
 
-from fowt_sim.actuators import ActuatorLimits
-from fowt_sim.params import load_params
-from fowt_sim.realtime import not_a_multiple
-from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
-from fowt_sim.simulate import CSV_COLUMNS, simulate
+from fowt_sim.core.actuators import ActuatorLimits
+from fowt_sim.core.params import load_params
+from fowt_sim.core.realtime import not_a_multiple
+from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 
 from ..laws import Nominal, PitchPD, RollLoop, Rosco, hub_wind, nominal_settings
 from .common import Parser, command, positive, print_json

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 from fowt_control.commands.common import HEADING, Parser, command, positive
-from fowt_sim.params import ParameterError
+from fowt_sim.core.params import ParameterError
+from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
-from fowt_sim.schema import DOFS
 
 from .arx import IdentificationError
 from .core import identify

@@ -15,7 +15,7 @@ naming the DoF and why) unless the DoF is listed in `allow_prior` (`--allow-prio
 
 The equations are identified independently, driven by the measured coupling signals, then
 assembled into one parameter file (the prior's values for everything not identified) and
-the whole coupled model is re-simulated on the validation window with fowt_sim.simulate.
+the whole coupled model is re-simulated on the validation window with fowt_sim.core.simulate.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fowt_sim.params import ModelParams, load_params
-from fowt_sim.schema import DOF_UNITS, DOFS, TERMS
+from fowt_sim.core.params import ModelParams, load_params
+from fowt_sim.core.schema import DOF_UNITS, DOFS, TERMS
 
 from .arx import IdentificationError, arx
 from .data import DataError, Series, load_series, resolve_heading

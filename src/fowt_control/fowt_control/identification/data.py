@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import savgol_filter
 
-from fowt_sim.io_tables import check_table, strip_unit
+from fowt_sim.core.io_tables import check_table, strip_unit
 
 POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
@@ -163,14 +163,14 @@ def load_series(source, wave_heading: float | None = None) -> Series:
         raise DataError(f"{path}: no such file or directory")
     suffix = path.suffix.lower()
     if suffix == ".out":
-        from fowt_sim.openfast import read_out
+        from fowt_sim.core.openfast import read_out
 
         try:
             return from_columns(read_out(path).signals(), str(path), wave_heading)
         except ValueError as exc:
             raise DataError(str(exc)) from None
     if suffix in (".csv", ".npz"):
-        from fowt_sim.io_tables import read_table
+        from fowt_sim.core.io_tables import read_table
 
         try:
             return from_columns(read_table(path, REQUIRED), str(path), wave_heading)

@@ -12,7 +12,7 @@ no measured signal is ever differentiated: a coupling on another DoF's velocity 
 at s = 0 of the transfer function from that DoF's position.
 
 `simulate_equation` runs one equation exactly (ZOH at the data's step, the b1 terms realised
-with the state s = q_dot - sum b1_j u_j as in fowt_sim.model), from the measured initial state.
+with the state s = q_dot - sum b1_j u_j as in fowt_sim.core.model), from the measured initial state.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
-from fowt_sim.effective_wave import delay, projection_factors
-from fowt_sim.params import ModelParams
-from fowt_sim.schema import TERMS
+from fowt_sim.core.effective_wave import delay, projection_factors
+from fowt_sim.core.params import ModelParams
+from fowt_sim.core.schema import TERMS
 
 from .data import Series
 
@@ -151,7 +151,7 @@ def simulate_equation(model: EquationModel, U: np.ndarray, signals, dt: float, q
                       qdot0: float) -> np.ndarray:
     """q over the samples of U (N, m: the signals' deviations), starting from (q0, qdot0).
 
-    Zero-order hold at dt, as fowt_sim.simulate: the 2-state recursion x+ = Phi x + v runs
+    Zero-order hold at dt, as fowt_sim.core.simulate: the 2-state recursion x+ = Phi x + v runs
     in scipy.signal.lfilter, the initial state entering as the input one step before.
     """
     b1, b0 = model.b_vectors(signals)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.params import save_params
-from fowt_sim.schema import DOF_UNITS, DOFS, TERMS
+from fowt_sim.core.params import save_params
+from fowt_sim.core.schema import DOF_UNITS, DOFS, TERMS
 
 # The paper's printed values (Eqs. 33-35), for the comparison column.
 PAPER = {
@@ -55,7 +55,7 @@ def coefficient_table(res) -> str:
 
 def fit_table(res) -> str:
     """Validation fit % and RMSE per DoF: each equation simulated alone (measured couplings)
-    and the whole coupled model (fowt_sim.simulate) with the identified file."""
+    and the whole coupled model (fowt_sim.core.simulate) with the identified file."""
     methods = list(res.methods)
     head = f"{'DoF':<6} {'unit':<4} " + " ".join(
         f"{m.upper() + ' fit%':>9} {m.upper() + ' RMSE':>9}" for m in methods)

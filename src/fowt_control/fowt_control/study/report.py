@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from fowt_sim.simulate import COLUMN_UNITS
+from fowt_sim.core.simulate import COLUMN_UNITS
 
 from .run import ACTUATORS, stat_columns
 

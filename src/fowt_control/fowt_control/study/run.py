@@ -1,7 +1,7 @@
 """One run of a study -> one row of statistics; a chunk of runs -> its rows.
 
 The run itself is `fowt simulate`'s: Scenario inputs, the law of make_controller with the
-study's gains, fowt_sim.simulate (the exact LTI path where no limit acts, the step loop
+study's gains, fowt_sim.core.simulate (the exact LTI path where no limit acts, the step loop
 where one does). A run that raises, or whose outputs are not finite, is a row with its
 error text and no statistics: the study goes on.
 """
@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from fowt_sim.actuators import ActuatorLimits
-from fowt_sim.params import load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.simulate import simulate
+from fowt_sim.core.actuators import ActuatorLimits
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.simulate import simulate
 
 from ..commands.simulate import make_controller
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from fowt_sim.params import ParameterError, load_params, params_path
+from fowt_sim.core.params import ParameterError, load_params, params_path
 
 from ..commands.simulate import DOF_COLUMNS, make_controller
 

@@ -20,13 +20,13 @@ from __future__ import annotations
 import importlib
 import sys
 
-from fowt_sim.node_runtime import run_nodes
+from fowt_sim.nodes.node_runtime import run_nodes
 
 PROG = "container"
 NODES = {
-    "plant": "fowt_sim.plant_node:PlantNode",
-    "disturbance": "fowt_sim.disturbance_node:DisturbanceNode",
-    "controller": "fowt_control.controller_node:ControllerNode",
+    "plant": "fowt_sim.nodes.plant_node:PlantNode",
+    "disturbance": "fowt_sim.nodes.disturbance_node:DisturbanceNode",
+    "controller": "fowt_control.nodes.controller_node:ControllerNode",
 }
 USAGE = (f"usage: {PROG} [--ros-args ... --] NODE [--ros-args ... --] [NODE ...]; "
          f"NODE one of {', '.join(NODES)}")

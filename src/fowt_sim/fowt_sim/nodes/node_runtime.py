@@ -2,7 +2,7 @@
 declared with descriptors and refused with a reason, the stop flag, the executor, and
 `run_nodes`, the main() of a process holding one node or several.
 
-Several nodes in one process (`fowt_control.container`, ROS 2 composition the rclpy way)
+Several nodes in one process (`fowt_control.nodes.container`, ROS 2 composition the rclpy way)
 share one executor: a message between them takes Fast DDS's intra-process path (no
 transport, no thread hand-off when the receiving node spins in the sending thread).
 """
@@ -27,7 +27,7 @@ from rclpy.qos import HistoryPolicy
 from fowt_msgs_py import topics
 from fowt_msgs_py.convert import MalformedMessage, clock_from_msg
 
-from .params import ParameterError
+from ..core.params import ParameterError
 
 MODES = ("realtime", "fast", "lockstep")
 

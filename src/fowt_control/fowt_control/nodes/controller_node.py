@@ -28,12 +28,12 @@ from sensor_msgs.msg import JointState
 from fowt_control.discon import DisconError
 from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Rosco, Scheduled, nominal_settings
 from fowt_msgs_py import convert, topics
-from fowt_sim import node_runtime
-from fowt_sim.actuators import ActuatorLimits
-from fowt_sim.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
-from fowt_sim.params import DEFAULT_PARAMS, load_params
-from fowt_sim.scenario import Scenario, ScenarioConfig
-from fowt_sim.schema import STATE_NAMES
+from fowt_sim.core.actuators import ActuatorLimits
+from fowt_sim.core.params import DEFAULT_PARAMS, load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
+from fowt_sim.core.schema import STATE_NAMES
+from fowt_sim.nodes import node_runtime
+from fowt_sim.nodes.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 
 NS = convert.NS
 WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time

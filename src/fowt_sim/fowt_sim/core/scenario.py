@@ -184,7 +184,7 @@ def file_series(path: str, column: str, required: bool = True):
     from .io_tables import MissingColumn
 
     if str(path).endswith(".mcap") or Path(path).is_dir():
-        from .mcap_io.reader import read_run
+        from ..mcap_io.reader import read_run
 
         run = read_run(path)
         values = run.columns.get(column)

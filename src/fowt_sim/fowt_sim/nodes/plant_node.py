@@ -55,12 +55,12 @@ from visualization_msgs.msg import MarkerArray
 
 from fowt_msgs_py import convert, topics, units
 
+from ..core.actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
+from ..core.params import DEFAULT_PARAMS, load_params
+from ..core.plant import Plant
+from ..core.realtime import DeadlineScheduler, TimingStats, not_a_multiple
 from . import node_runtime
-from .actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
 from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
-from .params import DEFAULT_PARAMS, load_params
-from .plant import Plant
-from .realtime import DeadlineScheduler, TimingStats, not_a_multiple
 
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 STARTUP_ABSENCE = 30.0     # s wall a lockstep sender may be absent before its first message (start-up)

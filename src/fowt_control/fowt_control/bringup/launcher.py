@@ -11,7 +11,7 @@ Everything is validated before anything starts (a bad flag or parameter file: on
 exit 2). Then recorder (if any), disturbance, controller and plant start, each as
 `python -m <module>` in its own process group, ended with this supervisor however it ends
 (fowt_sim.child_process; with --compose the controller shares the
-plant's process, `fowt_control.container`), so a Ctrl-C in the terminal reaches only
+plant's process, `fowt_control.nodes.container`), so a Ctrl-C in the terminal reaches only
 this supervisor and the nodes stop in the order chosen here: the recorder last, so it
 receives everything and closes its file. The run ends when the plant has simulated the
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
@@ -38,11 +38,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import child_process
-from .params import ParameterError, load_params, params_path
-from .progress import Progress
-from .realtime import not_a_multiple
-from .scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim import child_process
+from fowt_sim.core.params import ParameterError, load_params, params_path
+from fowt_sim.core.realtime import not_a_multiple
+from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim.progress import Progress
 
 PROG = "fowt launch"
 DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
@@ -58,11 +58,11 @@ RECORDER_READY_TIMEOUT = 10.0  # s to wait for the recorder's first line before 
 # exit statuses of a node stopped by us that count as a clean stop
 CLEAN_STOP = {0, 130, 143, -signal.SIGINT, -signal.SIGTERM}
 MODULES = {
-    "recorder": "fowt_sim.recorder_node",
-    "disturbance": "fowt_sim.disturbance_node",
-    "controller": "fowt_control.controller_node",
-    "plant": "fowt_sim.plant_node",
-    "plant+controller": "fowt_control.container",
+    "recorder": "fowt_sim.nodes.recorder_node",
+    "disturbance": "fowt_sim.nodes.disturbance_node",
+    "controller": "fowt_control.nodes.controller_node",
+    "plant": "fowt_sim.nodes.plant_node",
+    "plant+controller": "fowt_control.nodes.container",
 }
 
 

@@ -25,11 +25,11 @@ from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
+from ..core.params import DEFAULT_PARAMS, load_params
+from ..core.realtime import DeadlineScheduler
+from ..core.scenario import Scenario, ScenarioConfig, parse_steps
 from . import node_runtime
 from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
-from .params import DEFAULT_PARAMS, load_params
-from .realtime import DeadlineScheduler
-from .scenario import Scenario, ScenarioConfig, parse_steps
 
 NS = convert.NS
 

@@ -1,0 +1,2 @@
+"""The ROS 2 shell of fowt_control: the controller node and the container that runs several
+nodes in one process. The laws they run are in fowt_control.laws (no rclpy there)."""

@@ -1,0 +1,155 @@
+"""The FOWT graph under `ros2 launch`: disturbance + plant + controller (+ recorder).
+
+    ros2 launch fowt_control fowt.launch.py mode:=lockstep duration:=600 controller:=pd \\
+        record:=run.mcap sea_state:=6 wind:=14.0 seed:=0 [compose:=true]
+
+The same graph as `fowt launch`, with the same checks: the launch arguments are turned
+into `fowt launch` flags and validated by fowt_control.bringup.launcher (a bad value or parameter file
+stops the launch before any node starts), and the node parameters come from the same
+function, typed in Python (a launch substitution would make `heading:=30` an integer).
+The plant exits by itself after `duration` of simulated time; its exit shuts the launch
+down, and so does any other node's exit before it (a node that dies would otherwise leave
+the rest waiting); the nodes launch stops after that are reported as stopped, not failed.
+Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE unless
+domain_id:=N / discovery_range:=R are given.
+"""
+
+from pathlib import Path
+
+from launch import LaunchDescription
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    LogInfo,
+    OpaqueFunction,
+    RegisterEventHandler,
+    SetEnvironmentVariable,
+)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch_ros.actions import Node
+
+# name, default, description; '' leaves the value to the node / scenario default
+ARGUMENTS = (
+    ("mode", "lockstep", "realtime | fast | lockstep"),
+    ("duration", "600.0", "simulated time [s]; the launch ends when the plant has done it"),
+    ("controller", "pd", "control law: pd | roll | off | chirp | none (no controller node)"),
+    ("control_period", "0.05", "controller period [s]"),
+    ("dt", "0.01", "plant step [s]"),
+    ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
+    ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
+    ("command_timeout", "0.5", "plant watchdog [s]"),
+    ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "
+     "(the run is then not deterministic)"),
+    ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
+    ("compose", "false", "run the controller in the plant's process (fowt_control container)"),
+    ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
+    ("overwrite", "false", "replace an existing record file"),
+    ("sea_state", "", "Douglas sea state 0-9 (default 6 unless hs/tp are given)"),
+    ("hs", "", "significant wave height [m]"),
+    ("tp", "", "peak period [s]"),
+    ("gamma", "", "JONSWAP peak shape (default 3.3)"),
+    ("heading", "30.0", "wave heading [deg]"),
+    ("waves", "irregular", "irregular | regular | none"),
+    ("wind", "14.0", "mean hub wind [m/s]"),
+    ("wind_steps", "", "wind steps T:DV,... [s:m/s], e.g. 300:1,700:-1"),
+    ("turbulence", "", "Kaimal turbulence, IEC class A | B | C ('' : none)"),
+    ("seed", "0", "random seed of waves, wind and excitation"),
+    ("wave_file", "", "CSV with time, wave_elevation [m] (replaces the wave generator)"),
+    ("wind_file", "", "CSV with time, wind_speed [m/s] (replaces the wind generator)"),
+    ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),
+    ("discovery_range", "", "ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST | SUBNET ('' : the shell's)"),
+)
+FLAGS_ONLY = ("overwrite", "compose", "allow_fallback")        # booleans: a bare `--flag` when true
+
+
+def _flags(context) -> list[str]:
+    """The launch arguments as `fowt launch` flags (empty ones left out)."""
+    argv = []
+    for name, _, _ in ARGUMENTS:
+        value = context.launch_configurations.get(name, "")
+        if name in ("domain_id", "discovery_range") or value == "":
+            continue
+        flag = "--" + name.replace("_", "-")
+        flag = "--params" if flag == "--params-file" else flag
+        if name in FLAGS_ONLY:
+            argv += [flag] if value.lower() in ("1", "true", "yes") else []
+        else:
+            argv += [flag, value]
+    return argv
+
+
+def _graph(context, *args, **kwargs):
+    from fowt_control.bringup import launcher
+
+    try:
+        # --quiet: no progress lines from the plant (launch draws no progress bar)
+        parsed = launcher.build_parser().parse_args(_flags(context) + ["--quiet"])
+        params_file, _ = launcher.validate(parsed)
+    except launcher.UsageError as exc:
+        raise RuntimeError(f"fowt.launch.py: {exc}") from None
+    params = launcher.node_parameters(parsed, params_file)
+
+    def typed(name):     # None means: the node's own default
+        return [{k: v for k, v in params[name].items() if v is not None}]
+
+    actions = []
+    domain_id = context.launch_configurations.get("domain_id", "")
+    if domain_id:
+        actions.append(SetEnvironmentVariable("ROS_DOMAIN_ID", str(int(domain_id))))
+    discovery = context.launch_configurations.get("discovery_range", "")
+    if discovery:
+        actions.append(SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", discovery))
+    nodes = []
+    if parsed.record:
+        rec_args = ["-o", str(Path(parsed.record).resolve())] + (["--overwrite"] if parsed.overwrite else [])
+        # launch signals every process at once at shutdown; the recorder writes what had
+        # arrived and closes its file within 2 s of SIGINT, then ends its ROS side, which a
+        # loaded machine makes slow: it gets the grace `fowt launch` gives it
+        nodes.append(Node(package="fowt_sim", executable="recorder", arguments=rec_args,
+                          parameters=typed("recorder"), output="screen",
+                          sigterm_timeout=str(launcher.RECORDER_SIGINT_GRACE),
+                          sigkill_timeout=str(launcher.SIGTERM_GRACE)))
+    nodes.append(Node(package="fowt_sim", executable="disturbance",
+                      parameters=typed("disturbance"), output="screen"))
+    if parsed.compose:
+        # one process, each node with its own --ros-args section (launch_ros `parameters`
+        # would apply to every node of the process)
+        plant = Node(package="fowt_control", executable="container",
+                     arguments=launcher.container_arguments({n: params[n] for n in ("plant", "controller")}),
+                     output="screen")
+    else:
+        if parsed.controller != "none":
+            nodes.append(Node(package="fowt_control", executable="controller",
+                              parameters=typed("controller"), output="screen"))
+        plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
+    nodes.append(plant)
+    finished = []         # the plant has exited: the nodes stopped after it are no failures
+    for node in nodes:
+        actions.append(RegisterEventHandler(OnProcessExit(
+            target_action=node, on_exit=_on_exit(node is plant, finished))))
+    return actions + nodes
+
+
+def _on_exit(is_plant: bool, finished: list):
+    """What launch does when a node exits (event: launch's ProcessExited): the plant's exit ends
+    the launch; another node's exit does too, and is reported as one, unless the plant had
+    finished or the launch was already shutting down (launch stops every node then)."""
+    def handler(event, context):
+        name = event.name        # the process's name, e.g. recorder-1
+        if is_plant:
+            finished.append(event.returncode)
+            reason = ("plant finished the duration" if event.returncode == 0
+                      else f"plant failed (exit code {event.returncode}): see its closing line")
+        elif finished or context.is_shutdown:
+            return [LogInfo(msg=f"{name} stopped (exit code {event.returncode})")]
+        else:
+            reason = f"{name} exited (code {event.returncode}) before the plant finished"
+        return [LogInfo(msg=reason), EmitEvent(event=Shutdown(reason=reason))]
+    return handler
+
+
+def generate_launch_description():
+    declared = [DeclareLaunchArgument(name, default_value=default, description=doc)
+                for name, default, doc in ARGUMENTS]
+    return LaunchDescription(declared + [OpaqueFunction(function=_graph)])
