@@ -1,5 +1,6 @@
 """The controller node with law rosco over DDS: refuses a library it cannot run at start, answers
-ticks with the library's numbers, and sends nothing (counted) for a tick it cannot compute."""
+ticks with the library's numbers (on the constant hub wind, said, without a disturbance node),
+and sends nothing (counted) for a tick it cannot compute."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
     pub_pose = probe.node.create_publisher(PoseStamped, topics.PLATFORM_POSE.name, 100)
     pub_twist = probe.node.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name, 100)
     pub_joints = probe.node.create_publisher(JointState, topics.ROTOR_JOINTS.name, 100)
-    proc = nodes.start("controller", law="rosco", period=0.05)
+    proc = nodes.start("controller", law="rosco", period=0.05, wind_startup_wait=1.0)
     assert probe.wait_for(lambda: pub_pose.get_subscription_count() and pub_twist.get_subscription_count()
                           and pub_joints.get_subscription_count(), timeout=60)
     assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 1, timeout=30)
@@ -55,10 +56,34 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
     assert probe.wait_for(lambda: len(probe.commands) >= 5, timeout=10)
     assert probe.wait_for(lambda: probe.last_diagnostics("fowt controller").get("ticks") == "5",
                           timeout=10)
-    assert probe.last_diagnostics("fowt controller")["discon failures"] == "0"
+    diag = probe.last_diagnostics("fowt controller")
+    # no disturbance node: the parameter file's hub wind (as `law` above has it), counted and said once
+    assert diag["discon failures"] == "0" and diag["constant wind ticks"] == "5", diag
     with probe.lock:
         commands = {s: convert.command_from_msg(m) for s, m in probe.commands}
     assert sorted(commands) == sorted(expected)          # nothing for stamp 0
     for stamp_ns, value in commands.items():     # (float32 inside the library: to its resolution)
         assert value == pytest.approx(expected[stamp_ns], rel=1e-6)
     assert nodes.stop(proc) == 0
+    assert nodes.output(proc).count("constant hub wind 14 m/s") == 1, nodes.output(proc)
+
+
+def test_hub_wind_waits_for_the_sample_holding_at_a_tick():
+    """HubWind on simulated stamps: samples every 0.1 s for ticks every 0.05 s; a tick waits
+    while a publisher is matched, takes the constant once it is gone or never came."""
+    from fowt_control.controller_node import HubWind
+
+    ms = 1_000_000
+    wind = HubWind(constant=14.0, startup_wait=2.0)
+    assert wind.at(0, matched=0, now=0.0) is None            # start-up: a publisher may come
+    wind.put(0, 13.0)
+    assert wind.at(0, matched=1, now=0.1) == 13.0
+    assert wind.at(50 * ms, matched=1, now=0.2) is None      # a sample stamped 0.05 s may still come
+    wind.put(100 * ms, 15.0)
+    assert wind.at(50 * ms, matched=1, now=0.3) == 13.0      # held from 0 s
+    assert wind.at(100 * ms, matched=1, now=0.3) == 15.0
+    wind.alive = 0                                           # its liveliness lost
+    assert wind.at(150 * ms, matched=1, now=0.4) == 14.0 and wind.constant_ticks == 1
+    never = HubWind(constant=14.0, startup_wait=2.0)
+    assert never.at(0, matched=0, now=5.0) is None
+    assert never.at(0, matched=0, now=7.0) == 14.0 and never.source == "constant"

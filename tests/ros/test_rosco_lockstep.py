@@ -1,6 +1,8 @@
 """ROSCO through ROS in lockstep (disturbance, controller with law rosco and plant in separate
 processes) against the per-step path (Plant.step + Rosco.update, as `fowt simulate
---controller rosco` runs it), seed 7, SSN 6 at 30 deg, class-B turbulence at 14 m/s.
+--controller rosco` runs it), seed 7, SSN 6 at 30 deg, class-B turbulence at 14 m/s. The
+library reads the turbulent hub wind on both paths (the controller node takes /fowt/wind at
+each tick's stamp); with the constant hub wind the commands would differ.
 
 The library computes in float32; what it reads crosses the messages as rad and rad/s and comes
 back to deg and rpm, a few ulp of a double away from the per-step values, far below a float32
@@ -17,10 +19,11 @@ pytestmark = needs_rosco_wheel
 DURATION = 20.0        # 2000 steps, 400 ticks: a divergence shows at the tick it happens
 
 
-def per_step(n: int) -> dict:
+def per_step(n: int, turbulent_hub_wind: bool = True) -> dict:
     """Plant.step + Rosco.update on the disturbance node's inputs; hub wind for the library
-    the parameter file's (as the controller node gives it)."""
+    the run's series (as `fowt simulate` gives it) or the parameter file's constant."""
     from fowt_control.commands.simulate import make_controller
+    from fowt_control.laws import hub_wind
     from fowt_msgs_py.units import RPM_TO_RAD_S
     from fowt_sim.params import load_params
     from fowt_sim.plant import Plant
@@ -29,7 +32,8 @@ def per_step(n: int) -> dict:
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
-    law = make_controller("rosco", params, PERIOD, DT)
+    law = make_controller("rosco", params, PERIOD, DT,
+                          wind=hub_wind(inputs.wind_speed, DT) if turbulent_hub_wind else None)
     plant, rows, every = Plant(params, DT), [STATE_NAMES.index(m) for m in law.measured], round(PERIOD / DT)
     law.reset()
     out = {"pitch": [], "rotor": [], "commands": {}}
@@ -55,7 +59,8 @@ def test_rosco_lockstep_equals_the_per_step_path(nodes, probe):
     diag = probe.last_diagnostics()
     assert diag["fallback steps"] == "0" and diag["fallbacks"] == "0", diag
     assert probe.wait_for(lambda: "discon failures" in probe.last_diagnostics("fowt controller"), 10)
-    assert probe.last_diagnostics("fowt controller")["discon failures"] == "0"
+    controller = probe.last_diagnostics("fowt controller")
+    assert controller["discon failures"] == "0" and controller["constant wind ticks"] == "0", controller
     with probe.lock:
         rotor = dict((stamp, velocity[0]) for stamp, _, velocity, _ in probe.joints)
         commands = {stamp: convert.command_from_msg(msg) for stamp, msg in probe.commands}
@@ -67,3 +72,5 @@ def test_rosco_lockstep_equals_the_per_step_path(nodes, probe):
     np.testing.assert_allclose(pitch, reference["pitch"], rtol=0, atol=1e-9)
     np.testing.assert_allclose([rotor[k * int(DT * 1e9)] for k in range(n)], reference["rotor"],
                                rtol=0, atol=1e-9)
+    constant = per_step(n, turbulent_hub_wind=False)["commands"]     # what the test tells apart
+    assert max(abs(commands[s][0] - constant[s][0]) for s in commands) > 1e-3

@@ -9,9 +9,14 @@ deterministic.
 
 Laws (`law`): pd (Eq. 36, PitchPD), roll (RollLoop through `actuator`), off (Nominal),
 chirp (the Fig. 4 excitation, Scenario.commands with `seed`), rosco and rosco+pd (a
-Bladed-style library, `discon_library` with `discon_infile`; laws.Rosco, hub wind the
-parameter file's). A library that fails at a tick (non-finite command, aviFAIL < 0)
-gets no command sent for that tick (counted: `discon failures`). Time passed to the law is
+Bladed-style library, `discon_library` with `discon_infile`; laws.Rosco). A library that
+fails at a tick (non-finite command, aviFAIL < 0) gets no command sent for that tick
+(counted: `discon failures`).
+
+The rosco laws read the hub wind of /fowt/wind, as `fowt simulate` gives the library the
+run's series: a tick also waits for the wind sample of its stamp (HubWind). Without a
+disturbance node the library gets the parameter file's constant hub wind, said in the log
+when the source changes and counted (`constant wind ticks`). Time passed to the law is
 the stamp in seconds; for wall-clock stamps (realtime plant) it is counted from the
 first stamp seen, so a chirp starts at its beginning.
 """
@@ -19,9 +24,13 @@ first stamp seen, so a chirp starts at its beginning.
 from __future__ import annotations
 
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+from rclpy.clock import Clock as WallClock
+from rclpy.clock import ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -63,6 +72,9 @@ CONTROLLER_PARAMETERS = {
                            "libdiscon.so)", read_only=True),
     "discon_infile": Spec("", "rosco: the library's input file (empty: the bundled NREL-5MW DISCON.IN)",
                           read_only=True),
+    "wind_startup_wait": Spec(10.0, "rosco: wall seconds the first tick waits for a publisher of "
+                              "/fowt/wind to be discovered before the library gets the constant hub "
+                              "wind", 0.0, 300.0, read_only=True),
     "params_file": Spec(DEFAULT_PARAMS, "chirp, rosco: parameter file (its nominal actuators and "
                         "limits)", read_only=True),
 }
@@ -72,8 +84,9 @@ FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_r
              "beta_range": "beta_range", "beta_rate": "beta_rate"}
 
 
-def build_law(p: dict):
-    """The control law of the parameters (ValueError with the reason if they don't fit)."""
+def build_law(p: dict, wind=None):
+    """The control law of the parameters (ValueError with the reason if they don't fit); `wind(t)`:
+    the hub wind a rosco law reads (m/s; None: the parameter file's)."""
     period = p["period"] or None
     if p["law"] == "pd":
         return PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], beta_nom=p["beta_nom"],
@@ -89,10 +102,62 @@ def build_law(p: dict):
         pd = PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], pitch_ref=p["pitch_ref"], period=period)
         return Rosco(period, ActuatorLimits.from_params(params), nominal_settings(params),
                      p["discon_library"] or None, p["discon_infile"] or None,
-                     pd=pd if p["law"] == "rosco+pd" else None)
+                     pd=pd if p["law"] == "rosco+pd" else None, wind=wind)
     scenario = Scenario(ScenarioConfig(wave="none", excitation="chirp", seed=p["seed"],
                                        duration=p["duration"]), load_params(p["params_file"]))
     return Scheduled(scenario.commands, period=period)
+
+
+class HubWind:
+    """The hub wind a rosco law reads at a tick, from the /fowt/wind samples by stamp (no ROS).
+
+    On simulated time (stamps below WALL_STAMP) a tick takes the sample holding at its stamp
+    (the newest stamped at or before it) once one stamped at or after it has come: the
+    disturbance node sends in stamp order, a coarser disturbance period included. Until then the tick waits, as long as a
+    publisher is there: matched and, once it has sent, alive by its liveliness lease. Before
+    the first sample a tick waits `startup_wait` wall seconds for a publisher to be matched
+    (start-up discovery; absence, never slowness, ends a wait). On system time (a realtime
+    plant and disturbance stamp by their own deadlines) the newest sample. Without a sample or
+    a publisher: `constant`, counted."""
+
+    def __init__(self, constant: float, startup_wait: float):
+        self.constant, self.startup_wait = constant, startup_wait
+        self.samples: dict[int, float] = {}
+        self.alive: int | None = None           # live publishers, from the liveliness events
+        self.heard = False
+        self.first_wait: float | None = None
+        self.constant_ticks = 0
+        self.source: str | None = None          # of the last tick: "topic" or "constant"
+
+    def put(self, stamp_ns: int, value: float) -> None:
+        if stamp_ns >= WALL_STAMP:
+            self.samples.clear()                # only the newest is used
+        self.samples[stamp_ns] = value
+        self.heard = True
+
+    def at(self, stamp_ns: int, matched: int, now: float) -> float | None:
+        """The wind of tick `stamp_ns` (`matched` publishers, `now` wall s); None: wait."""
+        samples, realtime = self.samples, stamp_ns >= WALL_STAMP
+        if samples and (realtime or max(samples) >= stamp_ns):
+            held = max((s for s in samples if s <= stamp_ns), default=min(samples))
+            for old in [s for s in samples if s < held]:
+                del samples[old]
+            self.source = "topic"
+            return samples[held]
+        if not realtime and self._present(matched, now):
+            return None
+        self.constant_ticks += 1
+        self.source = "constant"
+        return self.constant
+
+    def _present(self, matched: int, now: float) -> bool:
+        if self.heard:
+            return matched > 0 and self.alive != 0
+        if matched > 0:
+            return True
+        if self.first_wait is None:
+            self.first_wait = now
+        return now - self.first_wait < self.startup_wait
 
 
 class ControllerNode(Node):
@@ -106,6 +171,7 @@ class ControllerNode(Node):
         params_file = self.declare_parameter("params_file", file_spec.default,
                                              file_spec.descriptor("params_file")).value
         settings = nominal_settings(load_params(params_file))
+        self.wind_nom = self.hub_wind = settings["wind_nom"]    # the wind a rosco law reads this tick
         for name, key in FROM_FILE.items():
             old = specs[name]
             specs[name] = Spec(float(settings[key]), old.description + " (default: the parameter file's)",
@@ -127,6 +193,15 @@ class ControllerNode(Node):
         self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
         if self.needs_joints:
             self.rejections.subscribe(JointState, topics.ROTOR_JOINTS, self._on_joints)
+        self.wind = HubWind(self.wind_nom, self.values["wind_startup_wait"])
+        if self.needs_wind:
+            def liveliness(info):
+                self.wind.alive = info.alive_count
+            self.sub_wind = self.rejections.subscribe(Vector3Stamped, topics.WIND, self._on_wind,
+                                                      SubscriptionEventCallbacks(liveliness=liveliness))
+            # A tick waiting for a wind publisher that may be gone is looked at again (wall time:
+            # on simulated time a waiting plant's clock stands still).
+            self.create_timer(0.2, self._retry_ticks, clock=WallClock(clock_type=ClockType.STEADY_TIME))
         self.rejections.guard_sim_clock()
         # Checked values (convert.pose_from_msg, twist_from_msg, rotor_speed_from_msg) by stamp;
         # a tick is answered once all the law reads for that stamp is there.
@@ -142,22 +217,25 @@ class ControllerNode(Node):
         self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
 
     def _configure(self, values: dict) -> None:
-        law = build_law(values)
+        law = build_law(values, self._wind)
         getattr(getattr(self, "law", None), "close", lambda: None)()
         self.law = law
         self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
         self.needs_joints = any(n.startswith("rotor") for n in self.law.measured)
+        self.needs_wind = isinstance(self.law, Rosco)
         self.period_ns = int(round(values["period"] * NS))
 
     def _on_set(self, params):
         def rebuild(new: dict) -> str | None:
             values = dict(self.values, **new)
             try:
-                law = build_law(values)
+                law = build_law(values, self._wind)
             except ValueError as exc:
                 return str(exc)
             if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:
                 return f"law {values['law']}: reads the rotor, restart the node to subscribe to it"
+            if isinstance(law, Rosco) and not self.needs_wind:
+                return f"law {values['law']}: reads the hub wind, restart the node to subscribe to it"
             self.values = values
             self._configure(values)
             return None
@@ -194,9 +272,41 @@ class ControllerNode(Node):
             self.rotor[stamp] = value
             self._try(stamp)
 
+    def _on_wind(self, msg):
+        value = convert.wind_from_msg(msg, self._window())
+        self.wind.put(convert.ns_from_stamp(msg.header.stamp), value)
+        self._retry_ticks()
+
+    def _retry_ticks(self) -> None:
+        for tick in sorted(self.pose):               # ticks waiting for their wind
+            self._try(tick)
+
+    def _wind(self, t: float) -> float:
+        return self.hub_wind
+
+    def _hub_wind(self, stamp: int) -> float | None:
+        """The tick's hub wind (HubWind.at); the log says when its source changes."""
+        before = self.wind.source
+        value = self.wind.at(stamp, self.sub_wind.get_publisher_count(), time.monotonic())
+        if value is None or self.wind.source == before:
+            return value
+        if self.wind.source == "constant":
+            self.get_logger().warning(
+                f"no publisher of {topics.WIND.name} at stamp {stamp / NS:.3f} s: the controller library "
+                f"gets the parameter file's constant hub wind {self.wind_nom:g} m/s (counted: constant "
+                "wind ticks)")
+        else:
+            self.get_logger().info(f"hub wind from {topics.WIND.name} from stamp {stamp / NS:.3f} s")
+        return value
+
     def _try(self, stamp: int) -> None:
         if any(stamp not in pending for pending in self.pending):
             return
+        if self.needs_wind and stamp > self.answered_stamp:
+            wind = self._hub_wind(stamp)
+            if wind is None:
+                return                               # wait for the disturbance's sample
+            self.hub_wind = wind
         pose, twist = self.pose.pop(stamp), self.twist.pop(stamp)
         rotor_speed = self.rotor.pop(stamp, None)
         for pending in self.pending:                # a lost partner never completes: forget it
@@ -231,6 +341,7 @@ class ControllerNode(Node):
         values = {"law": self.values["law"], "period": self.values["period"], "ticks": self.ticks,
                   "repeated_stamps": self.repeats, "discon failures": self.discon_failures,
                   f"dropped {topics.ACTUATOR_CMD.name}": self.outbox.dropped.get(topics.ACTUATOR_CMD.name, 0),
+                  **({"constant wind ticks": self.wind.constant_ticks} if self.needs_wind else {}),
                   **self.rejections.values()}
         self.pub_diag.publish(convert.diagnostic_array("fowt controller", "controller", 0, "ok", values,
                                                        self.get_clock().now().to_msg()))

@@ -227,10 +227,10 @@ class Rejections:
         self.errors = 0
         self._guarded: set = set()
 
-    def subscribe(self, msg_type, topic, callback):
+    def subscribe(self, msg_type, topic, callback, event_callbacks=None):
         """A subscription to a topic of the table, with its QoS, its callback guarded."""
         return self.node.create_subscription(msg_type, topic.name, self.guard(topic.name, callback),
-                                             topics.qos_profile(topic))
+                                             topics.qos_profile(topic), event_callbacks=event_callbacks)
 
     def guard(self, topic: str, callback, with_info: bool = False, count: bool = True):
         """`callback` guarded (taking (msg, info) if `with_info`: rclpy passes the message info to
