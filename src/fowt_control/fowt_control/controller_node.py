@@ -113,10 +113,10 @@ class HubWind:
 
     On simulated time (stamps below WALL_STAMP) a tick takes the sample holding at its stamp
     (the newest stamped at or before it) once one stamped at or after it has come: the
-    disturbance node sends in stamp order, a coarser disturbance period included. Until then the tick waits, as long as a
-    publisher is there: matched and, once it has sent, alive by its liveliness lease. Before
-    the first sample a tick waits `startup_wait` wall seconds for a publisher to be matched
-    (start-up discovery; absence, never slowness, ends a wait). On system time (a realtime
+    disturbance node sends in stamp order, a coarser disturbance period included. Until then
+    the tick waits, as long as a publisher is there: matched and, once it has sent, alive by
+    its liveliness lease. Before the first sample a tick waits `startup_wait` wall seconds for
+    a publisher to be matched (start-up discovery; absence, never slowness, ends a wait). On system time (a realtime
     plant and disturbance stamp by their own deadlines) the newest sample. Without a sample or
     a publisher: `constant`, counted."""
 
