@@ -116,9 +116,9 @@ class HubWind:
     disturbance node sends in stamp order, a coarser disturbance period included. Until then
     the tick waits, as long as a publisher is there: matched and, once it has sent, alive by
     its liveliness lease. Before the first sample a tick waits `startup_wait` wall seconds for
-    a publisher to be matched (start-up discovery; absence, never slowness, ends a wait). On system time (a realtime
-    plant and disturbance stamp by their own deadlines) the newest sample. Without a sample or
-    a publisher: `constant`, counted."""
+    a publisher to be matched (start-up discovery; absence, never slowness, ends a wait). On
+    system time (a realtime plant and disturbance stamp by their own deadlines) the newest
+    sample. Without a sample or a publisher: `constant`, counted."""
 
     def __init__(self, constant: float, startup_wait: float):
         self.constant, self.startup_wait = constant, startup_wait
