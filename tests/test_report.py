@@ -12,6 +12,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+from support import needs_rosco_wheel
 
 from fowt_control.identification.cli import identify_main
 from fowt_control.report import report_main
@@ -101,7 +102,9 @@ def test_report_reads_top_down(report, experiment):
     page = Page(text)
     # Summary first, then the run's figures, the coefficients, the analysis and the sweep.
     assert page.h2[:2] == ["summary", None]          # None: the contents list after the summary
-    assert [h for h in page.h2 if h] == ["summary", "figures", "coefficients", "analysis", "sweep"]
+    assert [h for h in page.h2 if h] == ["summary", "figures", "coefficients", "analysis", "sweep",
+                                         "controllers"]
+    assert f"No controllers.json in {experiment}: run fowt analyze controllers --out {experiment}" in text
     assert next(iter(page.tables)) == "headline"
     # What was run: the source, the windows and the sea state recorded in it (SSN 6, 30 deg).
     assert f"{experiment / 'run.csv'}" in text and "train 0-150 s, validate 150-300 s" in text
@@ -149,10 +152,11 @@ def chromium() -> str:
 
 # Written into a copy of the page: what the browser loaded and laid out, put into the DOM.
 PROBE = """<script>window.addEventListener("load", () => {
-  const rows = [...document.querySelectorAll("#headline tbody tr")];
+  const rows = id => [...document.querySelectorAll(`#${id} tbody tr`)].map(
+    r => [...r.cells].map(c => c.textContent));
   const out = {images: [...document.images].map(i => [i.getAttribute("src"), i.naturalWidth]),
                scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth,
-               headline: rows.map(r => [...r.cells].map(c => c.textContent))};
+               headline: rows("headline"), controllers: rows("controllers")};
   const pre = document.createElement("pre");
   pre.id = "probe";
   pre.textContent = JSON.stringify(out);
@@ -234,3 +238,42 @@ def test_report_of_a_bare_folder(tmp_path, capsys):
 def test_report_refuses_missing_dir(tmp_path, capsys):
     assert report_main([str(tmp_path / "nope")]) == 2
     assert "not a directory" in capsys.readouterr().err
+
+
+@needs_rosco_wheel
+def test_report_shows_the_controller_comparison(tmp_path, capsys):
+    """`fowt analyze controllers --out DIR` (one seed, 10 s: the length proves nothing here) and
+    the page of DIR: its comparison table, seen in the browser, holds the file's numbers."""
+    from fowt_control.commands.analyze import main as analyze_main
+
+    shutil.copy(default_params_path(), tmp_path / "identified.yaml")
+    assert analyze_main(["controllers", "--seeds", "3", "--duration", "10", "--t-from", "0", "--quiet",
+                         "--json", "--out", str(tmp_path)]) == 0
+    written = json.loads(capsys.readouterr().out)
+    assert written["file"] == str(tmp_path / "controllers.json")
+    assert report_main([str(tmp_path), "--json", "--sweep-grid", ""]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["numbers"]["controllers"]["seeds"] == [3]
+    seen = probed(Path(info["report"]), tmp_path / "profile")
+    rows = {r[0]: r for r in seen["controllers"]}
+    table = written["controllers"]
+    assert len(rows) == 8 and list(table) == ["off", "pd", "rosco", "rosco+pd"]
+    for metric, label in (("rotor_speed_std", "rotor speed std"), ("pitch_std", "platform pitch std"),
+                          ("power_mean", "generator power mean")):
+        shown = [float(c.split(" ± ")[0]) for c in rows[label][2:]]
+        assert shown == pytest.approx([table[n][metric]["mean"] for n in table], rel=5e-4), label
+    assert rows["rotor speed std"][1] == "rpm"
+    # ROSCO regulates the rotor differently from open loop even in 10 s: the columns are the runs'.
+    assert table["rosco"]["rotor_speed_std"]["mean"] != table["off"]["rotor_speed_std"]["mean"]
+
+
+def test_a_broken_comparison_file_is_named(tmp_path):
+    """What the page says instead of the table (controllers_section shows the message)."""
+    from fowt_control.analysis.controllers import load
+
+    path = tmp_path / "controllers.json"
+    for text, why in (('{"controllers": {"pd": {}}}', "KeyError: 'sea'"), ("{", "JSONDecodeError")):
+        path.write_text(text)
+        with pytest.raises(ValueError, match=f"{path}: not a comparison of fowt analyze controllers "
+                          f"\\({why}"):
+            load(path)

@@ -8,8 +8,10 @@ file, sea state measured from the recorded waves), the paper's numbers against t
 with the tolerance each is judged by, a fit-per-DoF chart; the identification and
 validation figures (Figs. 6-8 style, PSDs) found in RUN_DIR/plots and RUN_DIR; the
 coefficient table; the section 6 analyses of the model (Figs. 9-12, Table 3), the co-design
-sweep, and open/closed runs (Figs. 13-14) when given or found (*open*.csv|npz and
-*closed*.csv|npz). Without identified.yaml the analyses use --params or the bundled file.
+sweep, open/closed runs (Figs. 13-14) when given or found (*open*.csv|npz and
+*closed*.csv|npz), and the controller comparison of `fowt analyze controllers --out RUN_DIR`
+(RUN_DIR/controllers.json: open loop, paper PD, ROSCO, ROSCO + PD). Without identified.yaml
+the analyses use --params or the bundled file.
 Every image is copied or drawn into `<page>_files/`, so the page and that folder can be
 moved together.
 A folder written by `fowt study` (it holds runs.parquet) gets the study's page instead
@@ -470,6 +472,33 @@ def find_compare(run_dir: Path):
     return (str(o), str(c)) if o and c else None
 
 
+def controllers_section(page: Page, run_dir: Path) -> dict | None:
+    """The table of RUN_DIR/controllers.json, or how to make it; its data (None: absent or bad)."""
+    from .analysis import controllers
+
+    path = run_dir / controllers.TABLE_FILE
+    page.section("controllers", "Controller comparison (open loop, paper PD, ROSCO, ROSCO + PD)")
+    if not path.is_file():
+        page.add({"kind": "text", "text": f"No {controllers.TABLE_FILE} in {run_dir}: run fowt analyze "
+                  f"controllers --out {run_dir} (SSN 6 at 30 deg, 14 m/s class-B turbulence, 1200 s, "
+                  "seeds 1,2,3 by default) and build the report again."})
+        return None
+    try:
+        data = controllers.load(path)
+    except ValueError as exc:
+        page.add({"kind": "text", "text": f"{exc}; write it again with fowt analyze controllers "
+                  f"--out {run_dir}."})
+        return None
+    table = data["controllers"]
+    page.add({"kind": "text", "text": f"From {path.name}: {controllers.describe(data)}; same waves and wind "
+              "for every controller."})
+    page.table("controllers on the same disturbances (mean ± std over seeds)",
+               ["metric", "unit", *(controllers.LABELS.get(n, n) for n in table)],
+               [[label, pretty(unit), *(controllers.cell(table[n][metric], 4) for n in table)]
+                for metric, (unit, label) in controllers.METRICS.items()], ident="controllers")
+    return data
+
+
 # -- the page -----------------------------------------------------------------------------------
 def render(page: Page, **context) -> str:
     import jinja2
@@ -508,6 +537,7 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
         sweep_section(page, params, sweep_grid, numbers)
     pair = compare or find_compare(run_dir)
     numbers["compare"] = compare_section(page, params, pair) if pair else None
+    numbers["controllers"] = controllers_section(page, run_dir)
     head = headline(files, numbers)
     rest, page.sections = page.sections[summary_at:], page.sections[:summary_at]
     headline_table(page, head)

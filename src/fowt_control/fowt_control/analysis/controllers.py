@@ -4,12 +4,15 @@ ROSCO and ROSCO + PD, on several seeds of one sea state and turbulent wind.
 Per run (after `t_from`): platform pitch and roll std (deg), rotor speed std and max (rpm),
 blade pitch travel (sum of |changes|, deg) and largest rate (deg/s), generator power mean and
 std (MW, torque times generator speed on the high-speed shaft, no losses). The table gives the
-mean over the seeds and the spread (std over seeds) of each.
+mean over the seeds and the spread (std over seeds) of each. `fowt analyze controllers --out
+RUN_DIR` writes it as RUN_DIR/controllers.json, which `fowt report RUN_DIR` shows.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -20,6 +23,8 @@ from fowt_sim.simulate import simulate
 from ..laws import hub_wind
 
 CONTROLLERS = ("off", "pd", "rosco", "rosco+pd")
+LABELS = {"off": "open loop", "pd": "paper PD (Eq. 36)", "rosco": "ROSCO", "rosco+pd": "ROSCO + PD"}
+TABLE_FILE = "controllers.json"
 METRICS = {  # name -> (unit, label)
     "pitch_std": ("deg", "platform pitch std"),
     "roll_std": ("deg", "platform roll std"),
@@ -71,11 +76,44 @@ def compare_controllers(params, make_law, config: ScenarioConfig, seeds, dt: flo
             for name, rows in runs.items()}
 
 
+def cell(entry: dict, digits: int = 3) -> str:
+    """A metric of one controller: 'mean ± spread'."""
+    return f"{entry['mean']:.{digits}g} ± {entry['spread']:.2g}"
+
+
 def markdown(table: dict) -> list[str]:
     """The table as markdown lines: a row per metric, a column per controller (mean +/- spread)."""
     names = list(table)
     lines = ["| metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
     for metric, (unit, label) in METRICS.items():
-        cells = [f"{table[n][metric]['mean']:.3g} ± {table[n][metric]['spread']:.2g}" for n in names]
-        lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} [{unit}] | " + " | ".join(cell(table[n][metric]) for n in names) + " |")
     return lines
+
+
+def describe(data: dict) -> str:
+    """What a comparison (the command's JSON) ran, in one line."""
+    sea = data["sea"]
+    return (f"Hs {sea['hs']:g} m, Tp {sea['tp']:g} s, wind {data['wind']:g} m/s class {data['turbulence']}, "
+            f"{data['duration_s']:g} s from {data['t_from_s']:g} s, seeds "
+            f"{','.join(map(str, data['seeds']))} (mean ± std over seeds)")
+
+
+def save(data: dict, run_dir) -> Path:
+    path = Path(run_dir) / TABLE_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1))
+    return path
+
+
+def load(path) -> dict:
+    """A comparison `save` wrote; ValueError naming the file and what is wrong with it."""
+    try:
+        data = json.loads(Path(path).read_text())
+        describe(data)
+        for metrics in data["controllers"].values():
+            for metric in METRICS:
+                float(metrics[metric]["mean"]), float(metrics[metric]["spread"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path}: not a comparison of fowt analyze controllers "
+                         f"({type(exc).__name__}: {exc})") from None
+    return data

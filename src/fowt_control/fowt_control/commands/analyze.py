@@ -292,11 +292,13 @@ def controllers_command(argv):
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's)")
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
+    p.add_argument("--out", metavar="RUN_DIR", help="also write the table as RUN_DIR/controllers.json "
+                   "(fowt report RUN_DIR shows it)")
     args = p.parse_args(argv)
     from fowt_sim.progress import Progress
     from fowt_sim.scenario import ScenarioConfig
 
-    from ..analysis.controllers import CONTROLLERS, compare_controllers, markdown
+    from ..analysis.controllers import CONTROLLERS, compare_controllers, describe, markdown, save
     from .simulate import make_controller
 
     params = load_params(args.params)
@@ -316,9 +318,10 @@ def controllers_command(argv):
     data = {"params": params.source, "sea": {"hs": hs, "tp": tp, "gamma": gamma}, "wind": args.wind,
             "turbulence": args.turbulence, "seeds": list(args.seeds), "duration_s": args.duration,
             "dt_s": args.dt, "t_from_s": args.t_from, "controllers": table}
-    lines = [f"Hs {hs:g} m, Tp {tp:g} s, wind {args.wind:g} m/s class {args.turbulence}, "
-             f"{args.duration:g} s from {args.t_from:g} s, seeds {','.join(map(str, args.seeds))} "
-             "(mean ± std over seeds)", *markdown(table)]
+    lines = [describe(data), *markdown(table)]
+    if args.out:
+        data = dict(data, file=str(save(data, args.out)))
+        lines.append(f"written to {data['file']}")
     return emit(args, data, lines)
 
 
