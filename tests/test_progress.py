@@ -74,3 +74,20 @@ def test_controllers_comparison_reports_every_run():
     compare_controllers(load_params(), lambda name, wind: None, ScenarioConfig(duration=20.0), (1, 2),
                         0.05, controllers=("off",), progress=lambda *a: calls.append(a))
     assert calls == [(1, "seed 1 off done"), (2, "seed 2 off done")]
+
+
+def test_simulate_progress_through_the_step_loop_on_stderr(capsys, monkeypatch):
+    """`fowt simulate` with a law run in the step loop (a control period of 5 steps): the bar
+    follows the simulated time; --quiet silences it; stdout holds only the JSON."""
+    import json
+
+    from fowt_control.commands.simulate import main as simulate
+
+    for quiet in ([], ["--quiet"]):
+        shown = Terminal()
+        monkeypatch.setattr("sys.stderr", shown)
+        assert simulate(["--duration", "20", "--controller", "pd", "--control-period", "0.05",
+                         "--waves", "none", "--json", *quiet]) == 0
+        assert json.loads(capsys.readouterr().out)["duration_s"] == 20
+        drawn = shown.getvalue().count("/20 s simulated")       # once per update of the bar
+        assert (drawn > 100 and "20/20 s simulated" in shown.getvalue()) if not quiet else drawn == 0

@@ -6,6 +6,7 @@ import time
 
 from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.params import load_params
+from fowt_sim.progress import Progress
 from fowt_sim.realtime import not_a_multiple
 from fowt_sim.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.simulate import CSV_COLUMNS, simulate
@@ -31,6 +32,7 @@ def build_parser() -> Parser:
     p.add_argument("--no-limits", action="store_true", help="do not apply actuator limits")
     p.add_argument("--out", help="write the time series (.csv or .npz)")
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     add_scenario_arguments(p)
     return p
 
@@ -60,6 +62,23 @@ def make_controller(name: str, params, period, dt=None, discon=(None, None), win
     return None if name == "off" else Nominal(n["beta_nom"], n["tau_nom"])
 
 
+class Reporting:
+    """A law that also moves `progress` on, to the simulated time of its ticks, every
+    `step` seconds (a law run in the step loop; the lifted fast paths take well under a second)."""
+
+    def __init__(self, law, progress: Progress, step: float):
+        self._law, self._progress, self._step, self._next = law, progress, step, 0.0
+
+    def __getattr__(self, name):
+        return getattr(self._law, name)
+
+    def update(self, t, y):
+        if t >= self._next:
+            self._progress.update(t)
+            self._next = t + self._step
+        return self._law.update(t, y)
+
+
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
@@ -73,10 +92,13 @@ def main(argv):
                                  (args.discon_library, args.discon_infile),
                                  hub_wind(inputs.wind_speed, args.dt))
     start = time.perf_counter()
-    try:
-        result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)
-    finally:
-        getattr(controller, "close", lambda: None)()
+    with Progress("fowt simulate", args.duration, "s simulated", args.quiet) as progress:
+        try:
+            law = None if controller is None else Reporting(controller, progress, args.duration / 200)
+            result = simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
+        finally:
+            getattr(controller, "close", lambda: None)()
+        progress.update(args.duration)
     wall = time.perf_counter() - start
     if args.out:
         result.save(args.out)
