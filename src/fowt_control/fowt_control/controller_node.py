@@ -41,6 +41,7 @@ from fowt_sim import node_runtime
 from fowt_sim.actuators import ActuatorLimits
 from fowt_sim.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
 from fowt_sim.params import DEFAULT_PARAMS, load_params
+from fowt_sim.plant_node import STARTUP_ABSENCE
 from fowt_sim.scenario import Scenario, ScenarioConfig
 from fowt_sim.schema import STATE_NAMES
 
@@ -72,9 +73,10 @@ CONTROLLER_PARAMETERS = {
                            "libdiscon.so)", read_only=True),
     "discon_infile": Spec("", "rosco: the library's input file (empty: the bundled NREL-5MW DISCON.IN)",
                           read_only=True),
-    "wind_startup_wait": Spec(10.0, "rosco: wall seconds the first tick waits for a publisher of "
-                              "/fowt/wind to be discovered before the library gets the constant hub "
-                              "wind", 0.0, 300.0, read_only=True),
+    "wind_startup_wait": Spec(STARTUP_ABSENCE, "rosco: wall seconds the first tick waits for a publisher "
+                              "of /fowt/wind to be discovered before the library gets the constant hub "
+                              "wind (as long as a lockstep plant waits for its first sample)", 0.0, 300.0,
+                              read_only=True),
     "params_file": Spec(DEFAULT_PARAMS, "chirp, rosco: parameter file (its nominal actuators and "
                         "limits)", read_only=True),
 }
