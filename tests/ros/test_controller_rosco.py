@@ -87,3 +87,53 @@ def test_hub_wind_waits_for_the_sample_holding_at_a_tick():
     never = HubWind(constant=14.0, startup_wait=2.0)
     assert never.at(0, matched=0, now=5.0) is None
     assert never.at(0, matched=0, now=7.0) == 14.0 and never.source == "constant"
+
+
+def test_malformed_winds_are_rejected_and_the_topic_still_feeds_the_library(nodes, probe):
+    """20 malformed /fowt/wind samples (NaN, inf, another frame, a bad stamp) are counted as
+    `rejected /fowt/wind` and kept from the library; the good ones after them feed its ticks
+    (no constant wind tick), and the node lives on."""
+    from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
+    from sensor_msgs.msg import JointState
+
+    from fowt_msgs_py import convert, topics
+
+    pubs = [probe.node.create_publisher(t, topic.name, 100) for t, topic in
+            ((PoseStamped, topics.PLATFORM_POSE), (TwistStamped, topics.PLATFORM_TWIST),
+             (JointState, topics.ROTOR_JOINTS))]
+    wind = probe.node.create_publisher(Vector3Stamped, topics.WIND.name, topics.qos_profile(topics.WIND))
+    proc = nodes.start("controller", law="rosco", period=0.05, wind_startup_wait=1.0)
+    assert probe.wait_for(lambda: all(p.get_subscription_count() for p in [*pubs, wind]), timeout=60)
+    assert probe.wait_for(lambda: probe.last_diagnostics("fowt controller"), timeout=30), nodes.output(proc)
+
+    def bad(i):
+        msg = convert.wind_msg(14.0, convert.stamp_from_ns(0))
+        if i % 4 == 0:
+            msg.vector.x = math.nan
+        elif i % 4 == 1:
+            msg.vector.x = math.inf
+        elif i % 4 == 2:
+            msg.header.frame_id = "map"
+        else:
+            msg.header.stamp.nanosec = 1_500_000_000
+        return msg
+    for i in range(20):
+        wind.publish(bad(i))
+    for k in range(1, 4):
+        stamp = convert.stamp_from_ns(k * 50_000_000)
+        y = [0.0] * 14
+        y[9], y[13] = 1.0, 12.1
+        wind.publish(convert.wind_msg(15.0, stamp))
+        pose, twist = convert.pose_from_outputs(y, stamp), convert.twist_from_outputs(y, stamp)
+        joints = convert.joints_from_outputs(y, 8.0, 0.0, 43.09, 0.0, 97.0, stamp)
+        for pub, msg in zip(pubs, (pose, twist, joints)):
+            pub.publish(msg)
+    key = f"rejected {topics.WIND.name}"
+    assert probe.wait_for(lambda: probe.last_diagnostics("fowt controller").get("ticks") == "3"
+                          and probe.last_diagnostics("fowt controller").get(key) == "20", timeout=20), \
+        probe.last_diagnostics("fowt controller")
+    diag = probe.last_diagnostics("fowt controller")
+    assert diag["constant wind ticks"] == "0" and diag["callback errors"] == "0", diag
+    assert len(probe.commands) == 3
+    assert proc.poll() is None and "Traceback" not in nodes.output(proc)
+    assert nodes.stop(proc) == 0
