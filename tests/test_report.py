@@ -256,6 +256,7 @@ def test_report_shows_the_controller_comparison(tmp_path, capsys):
     assert info["numbers"]["controllers"]["seeds"] == [3]
     seen = probed(Path(info["report"]), tmp_path / "profile")
     rows = {r[0]: r for r in seen["controllers"]}
+    assert seen["scrollWidth"] <= seen["innerWidth"]
     table = written["controllers"]
     assert len(rows) == 8 and list(table) == ["off", "pd", "rosco", "rosco+pd"]
     for metric, label in (("rotor_speed_std", "rotor speed std"), ("pitch_std", "platform pitch std"),
