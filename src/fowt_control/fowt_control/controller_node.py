@@ -219,7 +219,7 @@ class ControllerNode(Node):
         self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
 
     def _configure(self, values: dict) -> None:
-        law = build_law(values, self._wind)
+        law = build_law(values, self._law_wind)
         getattr(getattr(self, "law", None), "close", lambda: None)()
         self.law = law
         self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
@@ -231,7 +231,7 @@ class ControllerNode(Node):
         def rebuild(new: dict) -> str | None:
             values = dict(self.values, **new)
             try:
-                law = build_law(values, self._wind)
+                law = build_law(values, self._law_wind)
             except ValueError as exc:
                 return str(exc)
             if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:
@@ -283,7 +283,8 @@ class ControllerNode(Node):
         for tick in sorted(self.pose):               # ticks waiting for their wind
             self._try(tick)
 
-    def _wind(self, t: float) -> float:
+    def _law_wind(self, t: float) -> float:
+        """`wind(t)` of a rosco law: the hub wind of the tick being answered (_try sets it)."""
         return self.hub_wind
 
     def _hub_wind(self, stamp: int) -> float | None:
