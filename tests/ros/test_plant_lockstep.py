@@ -126,8 +126,8 @@ from fowt_control import controller_node
 build_law = controller_node.build_law
 
 
-def late_law(values):     # the real PD law, each new tick answered {delay} s late
-    law = build_law(values)
+def late_law(values, *wind):     # the real PD law, each new tick answered {delay} s late
+    law = build_law(values, *wind)
     update = law.update
     law.update = lambda t, y: (time.sleep({delay}), update(t, y))[1]
     return law
