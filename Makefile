@@ -30,13 +30,17 @@ $(STAMP): requirements.txt requirements-dev.txt src/fowt_msgs_py/setup.py src/fo
 run: $(STAMP)
 	$(VENV)/bin/fowt experiment --out $(OUT)
 
+# Two workers (pytest-xdist), one test file each at a time: module fixtures are built once, and
+# every ROS test claims its own free domain (tests/support.claim_domain_id), so files run side by side.
+PYTEST_ARGS ?= -n 2 --dist loadfile
+
 test: $(STAMP)
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q $(PYTEST_ARGS) tests
 
 # The same suite beside two busy CPU loops and a second `fowt launch --mode lockstep --record`
 # graph on domain 42 (tests/under_load.py), all ended when the suite ends.
 test-under-load: $(STAMP)
-	$(PY) tests/under_load.py -q tests
+	$(PY) tests/under_load.py -q $(PYTEST_ARGS) tests
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests bench
