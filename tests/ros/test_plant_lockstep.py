@@ -2,7 +2,7 @@
 and with the controller in the plant's process) against the core's batch simulation of
 the same seed, and run-to-run determinism.
 
-60 s runs (6000 steps, 1200 round trips each; LOCKSTEP_S=300 for longer ones): a divergence
+20 s runs (2000 steps, 400 round trips each; LOCKSTEP_S=300 for longer ones): a divergence
 shows at the first step it happens, the length adds no check.
 """
 
@@ -12,7 +12,9 @@ import os
 
 import numpy as np
 
-DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 60.0)), 0.05, 7
+# 20 s: a developed sea already (pitch std 0.42 deg, 0.43 over 60 s); two 120 s runs
+# started together are bench_reliability's determinism row.
+DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 20.0)), 0.05, 7
 N = int(round(DURATION / DT))
 
 
@@ -77,7 +79,7 @@ def test_lockstep_matches_batch_and_repeats(nodes, probe):
 def test_controller_in_the_plant_process_gives_the_same_trajectory(nodes, probe):
     """fowt_control container: the round trip takes the intra-process path, the disturbance
     still comes from its own process, and the run equals the batch simulation."""
-    duration = 60.0
+    duration = DURATION
     n = int(round(duration / DT))
     composed = run_lockstep(nodes, probe, duration, compose=True)
     np.testing.assert_allclose(composed, batch_pitch(n), rtol=0, atol=1e-9)
@@ -94,7 +96,7 @@ def test_lockstep_at_the_control_rate_matches_held_batch(nodes, probe):
     from fowt_sim.core.scenario import Scenario, ScenarioConfig
     from fowt_sim.core.simulate import RunInputs, simulate
 
-    duration, every = 60.0, int(round(PERIOD / DT))
+    duration, every = DURATION, int(round(PERIOD / DT))
     n = int(round(duration / DT))
     with probe.lock:
         probe.pitch.clear()
