@@ -54,6 +54,11 @@ def test_pitch_mode_and_pd_closed_loop(params):
     # SSN 6 ratios: pitch std 0.43, propagated energy about half (Fig. 12).
     assert d["std_ratio"] == pytest.approx(0.43, abs=0.02)
     assert d["energy_ratio"] == pytest.approx(0.5, abs=0.05)
+    # The README's "here" column, to the digits it prints.
+    here = (d["open_loop"]["damping_ratio"], d["open_loop"]["natural_frequency_rad_s"],
+            d["closed_loop"]["damping_ratio"], d["closed_loop"]["natural_frequency_rad_s"],
+            d["std_ratio"], d["energy_ratio"])
+    assert here == pytest.approx((0.101, 0.517, 0.269, 0.445, 0.437, 0.475), abs=5e-4)
     # The closed loop's gain peak moves below the open loop's, away from the wave peak.
     assert d["gain_peak_closed"]["frequency_rad_s"] < d["gain_peak_open"]["frequency_rad_s"] < SSN6_PEAK
     # Blade pitch stays well inside +/-8 deg against waves alone ("saturating only rarely").
@@ -67,6 +72,10 @@ def test_resonances_against_ssn6_peak(freq):
     for dof in ("roll", "pitch"):
         assert abs(d["resonances"][dof]["resonance_rad_s"] / SSN6_PEAK - 1) < 0.25
     assert d["resonances"]["yaw"]["resonance_rad_s"] < SSN6_PEAK / 3
+    # The README's 0.84 / 0.82 / 0.27 x peak.
+    ratios = [d["resonances"][dof]["resonance_rad_s"] / d["spectral_peak_rad_s"]
+              for dof in ("roll", "pitch", "yaw")]
+    assert ratios == pytest.approx([0.84, 0.82, 0.27], abs=5e-3)
     # Every DoF has a natural frequency and a damping ratio; the paper's pitch values.
     assert set(d["modes"]) == {"surge", "sway", "heave", "roll", "pitch", "yaw", "rotor"}
     assert d["modes"]["pitch"]["natural_frequency_rad_s"] == pytest.approx(np.sqrt(0.2678), rel=1e-6)
@@ -80,17 +89,20 @@ def test_gyroscopic_peaks_at_yaw_and_pitch(freq):
     w_pitch = freq.modes["pitch"]["natural_frequency_rad_s"]
     assert any(abs(p / w_yaw - 1) < 0.05 for p in peaks)
     assert any(abs(p / w_pitch - 1) < 0.05 for p in peaks)
+    assert sorted(peaks)[:2] == pytest.approx([0.171, 0.510], abs=5e-4)        # README
     # A secondary influence: below the direct wave -> pitch gain over the wave band.
     band = (freq.omega > 0.4) & (freq.omega < 1.5)
     assert np.all(freq.gyro_gain[band] < freq.gains["pitch"][band])
 
 
-@pytest.mark.parametrize("actuator,gain", [("blade-pitch", 0.8), ("generator-torque", 1.5)])
-def test_roll_loop_barely_moves(params, actuator, gain):
-    # Table 3 gains; Fig. 10: closed-loop poles "virtually overlapping" the open-loop ones.
+@pytest.mark.parametrize("actuator,gain,shift", [("blade-pitch", 0.8, 0.017),
+                                                  ("generator-torque", 1.5, 0.013)])
+def test_roll_loop_barely_moves(params, actuator, gain, shift):
+    # Table 3 gains; Fig. 10: closed-loop poles "virtually overlapping" the open-loop ones
+    # (README: 1.7% and 1.3%).
     r = root_locus(params, "roll", actuator, "p")
     assert r.max_gain == pytest.approx(gain)
-    assert r.pole_shift_relative < 0.10
+    assert r.pole_shift_relative == pytest.approx(shift, abs=5e-4)
     # The python-control locus at that gain agrees with the exactly closed full model.
     assert r.to_dict()["locus_vs_state_space_max_error"] < 1e-8
 
@@ -100,6 +112,7 @@ def test_pitch_loops_table3(params):
     pd = root_locus(params, "pitch", "blade-pitch", "pd")
     assert p.max_gain == pytest.approx(1.6) and pd.max_gain == pytest.approx(1.6)
     assert p.closed_mode["damping_ratio"] == pytest.approx(0.4, abs=0.05)       # "approximately 0.4"
+    assert p.closed_mode["damping_ratio"] == pytest.approx(0.43, abs=5e-3)      # README
     assert pd.closed_mode["damping_ratio"] == pytest.approx(0.27, abs=0.01)
     assert pd.closed_mode["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
     assert pd.to_dict()["kp"] == pytest.approx(1.12) and pd.to_dict()["kd"] == pytest.approx(1.12)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
+from fowt_control.frequency import closed_loop, dof_mode, energy_index, pitch_loop, spectral_std
 from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, max_gain
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import load_params
@@ -60,11 +60,12 @@ def test_table3_gains():
 
 
 def test_roll_loop_at_table3_gain_barely_moves_the_poles(params):
+    # README: the pole moves by 1.7% (blade pitch) and 1.3% (generator torque).
     model = build_model(params)
     open_mode = dof_mode(model, "roll")["pole"]
-    for actuator, gain in (("blade_pitch", 0.8), ("generator_torque", 1.5)):
+    for actuator, gain, shift in (("blade_pitch", 0.8, 0.017), ("generator_torque", 1.5, 0.013)):
         closed = dof_mode(closed_loop(model, RollLoop(actuator, kp=gain)), "roll")["pole"]
-        assert abs(closed - open_mode) / abs(open_mode) < 0.10
+        assert abs(closed - open_mode) / abs(open_mode) == pytest.approx(shift, abs=5e-4)
 
 
 def test_pd_saturates_and_rate_limits():
@@ -96,8 +97,13 @@ def test_roll_loop_rejects_unknown_actuator():
         RollLoop("rudder")
 
 
-def test_energy_index_uses_the_gain_not_its_square(result):
-    assert result.energy_open == pytest.approx(np.trapezoid(result.wave_psd * result.gain_open,
-                                                            result.omega))
-    assert math.isclose(result.std_open, np.sqrt(np.trapezoid(result.wave_psd * result.gain_open**2,
-                                                              result.omega)))
+def test_energy_index_uses_the_gain_not_its_square():
+    """By hand: S = 2 on [0, 1] rad/s through |H| = |3 + 4j| = 5 carries 2 * 5 = 10 (Fig. 12's
+    integral of S |H|), while the variance integral of S |H|^2 is 2 * 25 = 50."""
+    omega = np.linspace(0.0, 1.0, 11)
+    S, H = np.full(11, 2.0), np.full(11, 3 + 4j)
+    assert energy_index(S, H, omega) == pytest.approx(10.0, rel=1e-12)
+    assert spectral_std(S, H, omega) == pytest.approx(math.sqrt(50.0), rel=1e-12)
+    # A gain rising as omega on [0, 2] under S = 1: the energy is the triangle's area, 2.
+    ramp = np.linspace(0.0, 2.0, 201)
+    assert energy_index(np.ones(201), ramp * 1j, ramp) == pytest.approx(2.0, rel=1e-12)

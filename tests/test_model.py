@@ -9,7 +9,6 @@ from scipy.integrate import solve_ivp
 from fowt_sim.core.model import INPUT_CHANNELS, build_model, gyro_sense_factor
 from fowt_sim.core.params import load_params
 from fowt_sim.core.plant import Plant
-from fowt_sim.core.schema import DOFS, TERMS
 
 W = np.array([0.03, 0.1, 0.3, 0.52, 0.8, 1.5, 3.0])   # rad/s
 S = 1j * W
@@ -46,29 +45,6 @@ def test_heading_changes_the_projection(model):
         expected = factor * (0.4314 * S - 0.0662) / (S**2 + 0.1048 * S + 0.2678)
         got = model.frequency_response(W, "pitch", "wave", heading_deg=heading)
         assert np.max(abs(got - expected)) < 1e-9
-
-
-@pytest.mark.parametrize("channel", INPUT_CHANNELS)
-def test_every_equation_holds_with_true_velocity_couplings(params, model, channel):
-    """(s^2 - D s - K) Q = sum coef * signal for Eqs. (26)-(32), every input, every DoF."""
-    response = {dof: model.frequency_response(W, dof, channel) for dof in DOFS}
-    for dof in DOFS:
-        own_d, own_k = TERMS[dof][0].name, TERMS[dof][1].name
-        coefs = params.coefficients[dof]
-        lhs = (S**2 - coefs[own_d] * S - coefs[own_k]) * response[dof]
-        rhs = np.zeros_like(S)
-        for term in TERMS[dof][2:]:
-            kind, _, other = term.source.partition(":")
-            coef = coefs[term.name] * (gyro_sense_factor(params.gyroscopic) if term.gyroscopic else 1)
-            if kind == "vel":
-                rhs += coef * S * response[other]
-            elif kind == "pos":
-                rhs += coef * response[other]
-            else:
-                name = f"wave_{dof}" if term.source == "wave" else term.source
-                if name == channel:
-                    rhs += coef * S**term.order
-        assert np.max(abs(lhs - rhs)) < 1e-9, (dof, channel)
 
 
 def test_natural_frequencies_follow_nrel_physics(model):

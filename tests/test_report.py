@@ -4,6 +4,7 @@ headline holding the run's numbers)."""
 
 import html
 import json
+import math
 import os
 import re
 import shutil
@@ -116,12 +117,14 @@ def test_report_reads_top_down(report, experiment):
     assert "None" not in text and not re.search(r"\b(fits|coupled_fit_percent)\.\w+", text)
     for ident, rows in page.tables.items():
         assert rows[0] and all(rows[0]), ident
-    # Coefficients: 4 significant digits, units, the paper's value and the difference.
+    # Coefficients: 4 significant digits, units, and this run's difference from Eq. (34)'s
+    # D_phi = -0.1048 (the paper's, typed here).
     coef = {(r[0], r[1]): r for r in page.tables[report["tables"][1]][1:]}
     ident = load_params(experiment / "identified.yaml").coefficients
     d_phi = coef[("pitch", "D_phi")]
-    assert d_phi[2] == "1/s" and d_phi[4] == "-0.1048" and d_phi[5] == "paper"
+    assert d_phi[2] == "1/s" and d_phi[5] == "paper"
     assert float(d_phi[3]) == pytest.approx(ident["pitch"]["D_phi"], rel=5e-4)
+    assert float(d_phi[6]) == pytest.approx(100 * (ident["pitch"]["D_phi"] + 0.1048) / 0.1048, abs=1e-3)
     assert len(d_phi[3].lstrip("-").replace(".", "").lstrip("0")) <= 4
     assert coef[("pitch", "Fd_phi")][2] == "deg/(m·s)" and coef[("roll", "Te_ktheta")][2] == "deg/(kN·m·s²)"
     # Every in-page link lands.
@@ -194,9 +197,15 @@ def test_report_in_chromium(report, experiment, tmp_path):
     assert len(rows) == len(report["headline"]) >= 15
     ident = load_params(experiment / "identified.yaml").coefficients
     assert float(rows["pitch K_phi (Eqs. 33-35)"][2]) == pytest.approx(ident["pitch"]["K_phi"], rel=5e-4)
-    closed = report["numbers"]["pitch_loop"]["closed_loop"]["damping_ratio"]
+    # The PD's closed-loop damping of the identified Eq. (34) by hand: with beta = -K (ph_dot + ph),
+    # (1 + K b1) s^2 + (-D + K (b1 + b0)) s + (-K_phi + K b0) = 0 (pitch reads no other DoF here).
+    pitch, k = ident["pitch"], 1.12
+    assert pitch["Fh_phi_xdot"] == pitch["G_phi_psidot"] == pitch["Ta_phi_w"] == 0.0
+    a2 = 1 + k * pitch["Ta_dphi"]
+    a1 = -pitch["D_phi"] + k * (pitch["Ta_dphi"] + pitch["Ta_kphi"])
+    a0 = -pitch["K_phi"] + k * pitch["Ta_kphi"]
+    closed = a1 / (2 * math.sqrt(a0 * a2))
     assert float(rows["pitch PD (Eq. 36) closed-loop damping ratio"][2]) == pytest.approx(closed, rel=5e-4)
-    assert rows["pitch PD (Eq. 36) closed-loop damping ratio"][3] == "0.27"
     assert [r[5] == "✓" for r in seen["headline"]] == [h["ok"] for h in report["headline"]]
     # A screenshot of the first screen for a person to look at.
     shot = experiment / "report_first_screen.png"

@@ -33,13 +33,16 @@ def res(ref):
 
 
 def test_oe_validation_fits(res):
+    # The README's table, to the one decimal it prints (the run and the windows are fixed).
     oe = res.equations["oe"]
-    assert oe["pitch"].fit_validate >= 85.0
-    assert oe["heave"].fit_validate >= 80.0
-    assert oe["roll"].fit_validate >= 62.0
-    # The coupled model, re-simulated with the written parameters, holds the same fits.
+    fits = [oe[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
+    assert fits == pytest.approx([85.2, 85.5, 84.7, 47.2], abs=0.05)
+    assert (oe["pitch"].model.wave_lag, oe["roll"].model.wave_lag) == pytest.approx((0.75, 1.75))
+    # The coupled model, re-simulated with the written parameters, holds the same fits (the
+    # README's "OE file, coupled" column: these equations are the shipped file's).
     coupled = res.coupled["final"].fits
-    assert coupled["pitch"].fit >= 85.0 and coupled["heave"].fit >= 80.0 and coupled["roll"].fit >= 62.0
+    assert [coupled[dof].fit for dof in ("pitch", "roll", "heave")] == pytest.approx([85.3, 85.8, 84.5],
+                                                                                     abs=0.05)
 
 
 def test_oe_recovers_the_papers_coefficients(res):
@@ -55,10 +58,10 @@ def test_oe_recovers_the_papers_coefficients(res):
 
 def test_arx_reported_and_oe_never_worse(res):
     arx, oe = res.equations["arx"], res.equations["oe"]
-    # The paper's plain ARX lands where plain scripts did (pitch 68%, roll 60%, heave 73%).
-    assert arx["pitch"].fit_validate == pytest.approx(68.0, abs=3.0)
-    assert arx["roll"].fit_validate == pytest.approx(60.0, abs=3.0)
-    assert arx["heave"].fit_validate == pytest.approx(73.0, abs=3.0)
+    # The paper's plain ARX lands where plain scripts did (pitch 68%, roll 60%, heave 73%);
+    # the README prints this run's 67.3, 59.8, 73.1 and 32.0 (rotor).
+    fits = [arx[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
+    assert fits == pytest.approx([67.3, 59.8, 73.1, 32.0], abs=0.05)
     for dof, chosen in res.chosen.items():
         assert chosen.fit_validate >= max(arx[dof].fit_validate, oe[dof].fit_validate) - 1e-9
     # Wind is steady in this run: its terms keep the prior's values and say so.
@@ -90,8 +93,9 @@ def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
     assert validate_main([str(ref), "--params", "nrel5mw_itibarge_openfast.yaml", "--from", "700",
                           "--plots", str(plots), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["fits"]["pitch"]["fit_percent"] >= 85.0
-    assert out["fits"]["heave"]["fit_percent"] >= 80.0
+    # The README's "OE file, coupled" column, to its one decimal.
+    fits = [out["fits"][k]["fit_percent"] for k in ("pitch", "roll", "heave", "rotor_speed", "surge")]
+    assert fits == pytest.approx([85.3, 85.8, 84.5, 44.5, 12.3], abs=0.05)
     assert sorted(p.name for p in plots.iterdir()) == [
         "validation_psd.png", "validation_rotational.png", "validation_rotor.png",
         "validation_translational.png"]
