@@ -5,10 +5,17 @@ import math
 import pytest
 import yaml
 
-from fowt_sim.core.params import ParameterError, default_params_path, load_params, save_params
+from fowt_sim.core.params import (
+    ParameterError,
+    default_params_path,
+    load_params,
+    paper_coefficients,
+    save_params,
+)
 from fowt_sim.core.schema import DOFS, TERMS
 
-# Eqs. (33)-(35) as printed in the paper.
+# Eqs. (33)-(35) as printed in the paper, typed here on purpose: the production code reads them
+# from the bundled file (params.paper_coefficients), and this copy is the independent witness.
 PAPER = {
     "roll": dict(D_theta=-0.0182, K_theta=-0.2819, Th_dtheta=-0.5280, Th_ktheta=0.01895,
                  Ta_theta_v=0.00089, Ta_dtheta=0.02184, Ta_ktheta=0.00335, Te_dtheta=0.007686,
@@ -35,6 +42,10 @@ def test_rotational_coefficients_are_the_papers_verbatim():
     for dof, coefs in PAPER.items():
         for name, value in coefs.items():
             assert params.coefficients[dof][name] == value, name
+
+
+def test_paper_column_is_exactly_what_the_paper_prints():
+    assert paper_coefficients() == PAPER
 
 
 def test_every_term_of_eqs_26_to_32_is_present():

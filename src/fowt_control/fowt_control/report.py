@@ -27,11 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.core.params import default_params_path, load_params
+from fowt_sim.core.params import default_params_path, load_params, paper_coefficients
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
 from .commands.common import Parser, command, print_json
-from .identification.report import PAPER as PAPER_COEFFICIENTS
 from .laws import TABLE3
 
 TEMPLATE = "report.html.j2"
@@ -192,9 +191,10 @@ def check(quantity: str, unit: str, value, paper: float, tol: float, relative: b
 def headline(files: RunFiles, numbers: dict) -> list[dict]:
     rows = []
     if files.ident is not None:
+        printed = paper_coefficients()
         for dof, name in HEADLINE_COEFFICIENTS:
             rows.append(check(f"{dof} {name} (Eqs. 33-35)", coefficient_unit(dof, name),
-                              files.ident.coefficients[dof][name], PAPER_COEFFICIENTS[dof][name],
+                              files.ident.coefficients[dof][name], printed[dof][name],
                               COEFFICIENT_TOLERANCE, relative=True))
     pl, rl = numbers["pitch_loop"], numbers["root_locus"]
     rows += [
@@ -323,11 +323,12 @@ def coefficient_rows(files: RunFiles, reference) -> tuple[list[list], int]:
     the number of terms zero in both files (not listed)."""
     eqs = (files.summary or {}).get("equations", {})
     rows, dropped = [], 0
+    printed = paper_coefficients()
     for dof in DOFS:
         chosen = eqs.get(dof, {}).get(eqs.get(dof, {}).get("chosen"), {})
         for term in TERMS[dof]:
             value = files.ident.coefficients[dof][term.name]
-            paper = PAPER_COEFFICIENTS.get(dof, {}).get(term.name)
+            paper = printed.get(dof, {}).get(term.name)
             ref = paper if paper is not None else reference.coefficients[dof][term.name]
             if value == 0 and ref == 0:
                 dropped += 1

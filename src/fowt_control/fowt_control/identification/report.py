@@ -7,19 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fowt_sim.core.params import save_params
+from fowt_sim.core.params import paper_coefficients, save_params
 from fowt_sim.core.schema import DOF_UNITS, DOFS, TERMS
-
-# The paper's printed values (Eqs. 33-35), for the comparison column.
-PAPER = {
-    "roll": {"D_theta": -0.0182, "K_theta": -0.2819, "Th_dtheta": -0.5280, "Th_ktheta": 0.01895,
-             "Ta_theta_v": 0.00089, "Ta_dtheta": 0.02184, "Ta_ktheta": 0.00335,
-             "Te_dtheta": 0.007686, "Te_ktheta": 0.002594},
-    "pitch": {"D_phi": -0.1048, "K_phi": -0.2678, "Fd_phi": 0.4314, "Fk_phi": -0.0662,
-              "Ta_phi_v": 0.0214, "Ta_dphi": 0.1906, "Ta_kphi": -0.0244},
-    "yaw": {"D_psi": -0.01222, "K_psi": -0.02913, "Fd_psi": -0.1316, "Fk_psi": 0.04354,
-            "G_psi_phidot": 0.03978, "C_psi_wdot": 0.1542, "C_psi_w": 0.00808},
-}
 
 
 def _fmt(v) -> str:
@@ -34,11 +23,12 @@ def coefficient_table(res) -> str:
     head = f"{'DoF':<6} {'term':<14} {'paper':>9} {'prior':>9} " + " ".join(
         f"{m.upper():>9}" for m in methods) + "  note"
     rows = [head]
+    printed = paper_coefficients()
     for dof in res.chosen:
         for term in TERMS[dof]:
             name = term.name
             vals = [res.equations[m][dof].model.coefficients[name] for m in methods]
-            paper = PAPER.get(dof, {}).get(name)
+            paper = printed.get(dof, {}).get(name)
             prior = res.prior.coefficients[dof][name]
             eq = res.equations[methods[-1]][dof]
             note = "kept: " + eq.kept[name] if name in eq.kept else (

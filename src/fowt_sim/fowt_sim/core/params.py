@@ -31,6 +31,8 @@ ACTUATOR_KEYS = (
     "blade_pitch_range", "blade_pitch_rate", "generator_torque_range", "generator_torque_rate",
 )
 OPTIONAL_TOP = ("name", "provenance", "validation")
+# The DoFs whose equations the paper prints with numbers (Eqs. 33-35).
+PAPER_DOFS = ("roll", "pitch", "yaw")
 
 
 class ParameterError(ValueError):
@@ -109,6 +111,15 @@ _UNITS = {
 
 def default_params_path() -> Path:
     return Path(str(resources.files("fowt_sim") / "params" / DEFAULT_PARAMS))
+
+
+def paper_coefficients() -> dict[str, dict[str, float]]:
+    """The coefficients the paper prints, Eqs. (33)-(35), for comparison columns. The bundled
+    file holds them verbatim (its one copy); a term it has at 0 the paper dropped, and it has
+    no paper value."""
+    coefficients = load_params(default_params_path()).coefficients
+    return {dof: {name: value for name, value in coefficients[dof].items() if value != 0.0}
+            for dof in PAPER_DOFS}
 
 
 def params_path(name_or_path: str | Path | None) -> Path:

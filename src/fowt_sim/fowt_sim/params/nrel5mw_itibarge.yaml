@@ -6,7 +6,8 @@
 # A term the identification dropped is present with value 0: set it to switch it on.
 #
 # Provenance
-#   roll, pitch, yaw: the paper's Eqs. (33)-(35), verbatim.
+#   roll, pitch, yaw: the paper's Eqs. (33)-(35), verbatim; the code's one copy of them
+#   (the reports' "paper" column reads it: fowt_sim.core.params.paper_coefficients).
 #   surge, sway, heave, rotor: the paper prints no numbers; derived from public
 #   NREL data (Jonkman 2007 NREL/TP-500-41958; Jonkman & Matha 2011; Jonkman et
 #   al. 2009 NREL/TP-500-38060; the OpenFAST r-test ITI barge deck):
