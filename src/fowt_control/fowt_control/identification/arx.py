@@ -87,51 +87,16 @@ def arx(y: np.ndarray, U: np.ndarray, signals: tuple[Signal, ...], free: set[str
     free: term names to identify; known: term name -> fixed value (moved to the left side);
     terms in neither are zero (dropped). Returns continuous coefficients via the ZOH inverse.
     """
-    r = max(1, int(round(ts / dt)))
-    ts = r * dt
-    if r > 1:
-        # Anti-alias: one zero-phase low-pass on output and inputs alike (an LTI filter on
-        # both sides leaves the equation's relation intact) before decimating.
-        sos = butter(4, 0.8 / r, output="sos")
-        y = sosfiltfilt(sos, y)
-        U = sosfiltfilt(sos, U, axis=0)
-    yd, Ud = decimate_blocks(y, U, r)
-    n = len(yd)
-    if n < 30:
-        raise IdentificationError(f"{dof}: only {n} samples at Ts {ts:g} s in the training window")
+    yd, Ud, ts = _decimated(y, U, dt, ts, dof)
     y0, y1, y2 = yd[2:], yd[1:-1], yd[:-2]
     U1, U2 = Ud[1:-1], Ud[:-2]
 
     a = None
     D = K = None
     for npass in range(max_passes + 1):  # noqa: B007 (reported after the loop)
-        cols, labels, lhs = [-y1, -y2], [], y0.copy()
-        if a is None:
-            # First pass: the paper's plain ARX, two free taps for every free signal.
-            # Known terms ride along as free taps here, only to get the first poles.
-            for j, sig in enumerate(signals):
-                if any(t in free or known.get(t, 0.0) != 0.0 for t in sig.terms):
-                    cols += [U1[:, j], U2[:, j]]
-                    labels += [(j, "tap1"), (j, "tap2")]
-        else:
-            n1, n0 = zoh_numerators(D, K, ts)
-            for j, sig in enumerate(signals):
-                both_free = sig.b1 in free and sig.b0 in free
-                for term, num in ((sig.b1, n1), (sig.b0, n0)):
-                    if not term:
-                        continue
-                    reg = num[0] * U1[:, j] + num[1] * U2[:, j]
-                    if both_free:
-                        continue
-                    if term in free:
-                        cols.append(reg)
-                        labels.append((j, term))
-                    elif term in known:
-                        lhs -= known[term] * reg
-                if both_free:
-                    cols += [U1[:, j], U2[:, j]]
-                    labels += [(j, "tap1"), (j, "tap2")]
-        Phi = np.column_stack(cols)
+        extra, labels, lhs = _regressors(signals, free, known, y0, U1, U2,
+                                         None if a is None else zoh_numerators(D, K, ts))
+        Phi = np.column_stack([-y1, -y2] + extra)
         theta, *_ = np.linalg.lstsq(Phi, lhs, rcond=None)
         a_new = (theta[0], theta[1])
         D_new, K_new = continuous_poles(*a_new, ts, dof)
@@ -149,33 +114,8 @@ def arx(y: np.ndarray, U: np.ndarray, signals: tuple[Signal, ...], free: set[str
         raise IdentificationError(f"{dof}: the regressors are linearly dependent (a signal repeats "
                                   "another, or is not excited)") from None
 
-    # Discrete taps of every signal, then the ZOH inverse by the matrix logarithm.
-    n1, n0 = zoh_numerators(D, K, ts)
-    taps = np.zeros((len(signals), 2))
-    for (j, label), value in zip(labels, theta[2:]):
-        if label == "tap1":
-            taps[j, 0] += value
-        elif label == "tap2":
-            taps[j, 1] += value
-        else:
-            taps[j] += value * (n1 if label == signals[j].b1 else n0)
-    for j, sig in enumerate(signals):
-        for term, num in ((sig.b1, n1), (sig.b0, n0)):
-            if term in known and term not in free:
-                taps[j] += known[term] * num
-    Ad = np.array([[-a[0], 1.0], [-a[1], 0.0]])
-    m = len(signals)
-    aug = np.eye(2 + m)
-    aug[:2, :2], aug[:2, 2:] = Ad, taps.T
-    L = logm(aug)
-    if np.max(np.abs(L.imag)) > 1e-8 * max(1.0, np.max(np.abs(L.real))):
-        raise IdentificationError(f"{dof}: the ZOH inverse has no real logarithm at Ts {ts:g} s")
-    L = L.real / ts
-    Ac, Bc = L[:2, :2], L[:2, 2:]
-    Dc, Kc = float(np.trace(Ac)), float(-np.linalg.det(Ac))
-    # Transfer function [1 0](sI - Ac)^-1 Bc: numerator c1 s + c0.
-    c1 = Bc[0]
-    c0 = -Ac[1, 1] * Bc[0] + Ac[0, 1] * Bc[1]
+    taps = _taps(signals, free, known, labels, theta[2:], zoh_numerators(D, K, ts))
+    Dc, Kc, c1, c0 = _zoh_inverse(a, taps, ts, dof)
     values, structure = {}, 0.0
     for j, sig in enumerate(signals):
         if sig.b1 in free:
@@ -190,6 +130,88 @@ def arx(y: np.ndarray, U: np.ndarray, signals: tuple[Signal, ...], free: set[str
 
     rel = _relative_errors(theta, cov, labels, signals, values, ts, D, K, dof)
     return ArxResult(Dc, Kc, values, ts, (float(a[0]), float(a[1])), npass, rel, float(structure))
+
+
+def _decimated(y, U, dt: float, ts: float, dof: str):
+    """(output, inputs, Ts) on the identification grid: Ts a whole number of data steps."""
+    r = max(1, int(round(ts / dt)))
+    ts = r * dt
+    if r > 1:
+        # Anti-alias: one zero-phase low-pass on output and inputs alike (an LTI filter on
+        # both sides leaves the equation's relation intact) before decimating.
+        sos = butter(4, 0.8 / r, output="sos")
+        y = sosfiltfilt(sos, y)
+        U = sosfiltfilt(sos, U, axis=0)
+    yd, Ud = decimate_blocks(y, U, r)
+    if len(yd) < 30:
+        raise IdentificationError(f"{dof}: only {len(yd)} samples at Ts {ts:g} s in the training window")
+    return yd, Ud, ts
+
+
+def _regressors(signals, free, known, y0, U1, U2, numerators):
+    """The input columns of one least-squares pass, their labels, and the left side.
+
+    numerators None: the first pass, the paper's plain ARX with two free taps for every
+    free signal (known terms ride along as free taps, only to get the first poles). Then the
+    ZOH numerators of the previous poles impose the structure (module docstring)."""
+    cols, labels, lhs = [], [], y0.copy()
+    for j, sig in enumerate(signals):
+        if numerators is None:
+            if any(t in free or known.get(t, 0.0) != 0.0 for t in sig.terms):
+                cols += [U1[:, j], U2[:, j]]
+                labels += [(j, "tap1"), (j, "tap2")]
+            continue
+        both_free = sig.b1 in free and sig.b0 in free
+        if both_free:
+            cols += [U1[:, j], U2[:, j]]
+            labels += [(j, "tap1"), (j, "tap2")]
+            continue
+        for term, num in zip((sig.b1, sig.b0), numerators):
+            if not term:
+                continue
+            reg = num[0] * U1[:, j] + num[1] * U2[:, j]
+            if term in free:
+                cols.append(reg)
+                labels.append((j, term))
+            elif term in known:
+                lhs -= known[term] * reg
+    return cols, labels, lhs
+
+
+def _taps(signals, free, known, labels, theta, numerators) -> np.ndarray:
+    """Discrete taps (z^-1, z^-2) of every signal from the regression and the known terms."""
+    n1, n0 = numerators
+    taps = np.zeros((len(signals), 2))
+    for (j, label), value in zip(labels, theta):
+        if label == "tap1":
+            taps[j, 0] += value
+        elif label == "tap2":
+            taps[j, 1] += value
+        else:
+            taps[j] += value * (n1 if label == signals[j].b1 else n0)
+    for j, sig in enumerate(signals):
+        for term, num in ((sig.b1, n1), (sig.b0, n0)):
+            if term in known and term not in free:
+                taps[j] += known[term] * num
+    return taps
+
+
+def _zoh_inverse(a, taps: np.ndarray, ts: float, dof: str):
+    """(D, K, c1, c0): the continuous equation s^2 - D s - K with numerators c1 s + c0 per
+    signal, by the matrix logarithm of the augmented discrete system."""
+    Ad = np.array([[-a[0], 1.0], [-a[1], 0.0]])
+    m = len(taps)
+    aug = np.eye(2 + m)
+    aug[:2, :2], aug[:2, 2:] = Ad, taps.T
+    L = logm(aug)
+    if np.max(np.abs(L.imag)) > 1e-8 * max(1.0, np.max(np.abs(L.real))):
+        raise IdentificationError(f"{dof}: the ZOH inverse has no real logarithm at Ts {ts:g} s")
+    L = L.real / ts
+    Ac, Bc = L[:2, :2], L[:2, 2:]
+    # Transfer function [1 0](sI - Ac)^-1 Bc: numerator c1 s + c0.
+    c1 = Bc[0]
+    c0 = -Ac[1, 1] * Bc[0] + Ac[0, 1] * Bc[1]
+    return float(np.trace(Ac)), float(-np.linalg.det(Ac)), c1, c0
 
 
 def _relative_errors(theta, cov, labels, signals, values, ts, D, K, dof) -> dict[str, float]:

@@ -160,135 +160,178 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
     prior = prior if isinstance(prior, ModelParams) else load_params(prior)
     train = series.check_window(tuple(train), "--train")
     validate = series.check_window(tuple(validate), "--validate")
-    heading = resolve_heading(heading, series, prior)
+    run = _Run(series, prior, resolve_heading(heading, series, prior),
+               slice(series.index(train[0]), series.index(train[1])),
+               slice(series.index(validate[0]), series.index(validate[1])))
     methods = ("arx",) if method == "arx" else ("arx", "oe")
     equations: dict[str, dict[str, EquationResult]] = {m: {} for m in methods}
-    notes: list[str] = []
     timings = {"load": time.perf_counter() - t_start, "arx": 0.0, "oe": 0.0}
-    it0, it1 = series.index(train[0]), series.index(train[1])
-    iv0, iv1 = series.index(validate[0]), series.index(validate[1])
 
     for done, dof in enumerate(dofs):
-        signals = equation_signals(dof) + (CONST,)
-
-        def inputs(lag, dof=dof, signals=signals):
-            return np.column_stack([signal_values(series, dof, s.name, prior, heading, lag)
-                                    for s in signals])
-
-        U = inputs(0.0)
-        q, qdot = output_values(series, dof, prior)
-        if not _excited(q[it0:it1]):
-            raise DataError(f"{dof}: too little excitation: the output does not vary in the training "
-                            "window")
-        free, kept = _structure(dof, prior, extra_terms, U[it0:it1], signals)
-        free.add("c")
-        known = {t: prior.coefficients[dof][t] for t in kept}
-        own = own_terms(dof)
-        base = dict(prior.coefficients[dof])
-
-        def evaluate(model: EquationModel, dof=dof, signals=signals, q=q, qdot=qdot, inputs=inputs):
-            Ul = inputs(model.wave_lag)[:, :-1]
-            yt = simulate_equation(model, Ul[it0:it1], signals[:-1], series.dt, q[it0], qdot[it0])
-            yv = simulate_equation(model, Ul[iv0:iv1], signals[:-1], series.dt, q[iv0], qdot[iv0])
-            return fit_percent(q[it0:it1], yt), yv
-
-        # ARX, the paper's method.
-        t0 = time.perf_counter()
-        arx_notes: list[str] = []
-        try:
-            res = arx(q[it0:it1], U[it0:it1], signals, free, known, series.dt, dt_id, dof)
-            worst = {k: v for k, v in res.rel_stderr.items() if k in ("D", "K")}
-            if max(worst.values()) > max_rel_stderr:
-                name = own[0] if worst["D"] >= worst["K"] else own[1]
-                raise DataError(
-                    f"{dof}: too little excitation to identify {name} (relative standard error "
-                    f"{max(worst.values()):.0%} > {max_rel_stderr:.0%}); use a longer or richer "
-                    "training window")
-            coefs = dict(base)
-            coefs.update({k: v for k, v in res.values.items() if k != "c"})
-            coefs[own[0]], coefs[own[1]] = res.D, res.K
-            arx_model = EquationModel(dof, coefs, const=res.values.get("c", 0.0))
-            arx_method, ts = "arx", res.ts
-        except IdentificationError as exc:
-            arx_notes.append(f"ARX failed ({str(exc).removeprefix(f'{dof}: ')})")
-            arx_model = EquationModel(dof, dict(base), const=0.0)   # a prior equation has no offset
-            arx_method, ts = "prior", dt_id
-        fit_t, yv = evaluate(arx_model)
-        dt_arx = time.perf_counter() - t0
-        timings["arx"] += dt_arx
-        identified = sorted((free - {"c"}) | set(own)) if arx_method == "arx" else []
-        equations["arx"][dof] = EquationResult(
-            dof, arx_method, arx_model, identified, kept, ts, fit_t, fit_percent(q[iv0:iv1], yv),
-            rmse(q[iv0:iv1], yv), dt_arx, arx_notes, q[iv0:iv1] + op_value(prior, dof),
-            yv + op_value(prior, dof))
-
+        eq = _equation(run, dof, extra_terms)
+        equations["arx"][dof] = _arx_equation(eq, dt_id, max_rel_stderr)
         if "oe" in methods:
-            t0 = time.perf_counter()
-            # Start from ARX, or from the prior where ARX simulates worse on the training
-            # window (equation-error ARX is biased by measurement noise).
-            prior_model = EquationModel(dof, dict(base), const=0.0)
-            start = arx_model if equations["arx"][dof].fit_train >= evaluate(prior_model)[0] \
-                else prior_model
-            do_lag = fit_lag and any(s.name == "wave" and (set(s.terms) & free) for s in signals)
-            # OE simulates at no finer than 0.05 s: inputs block-averaged (the ZOH-consistent
-            # decimation, as for ARX), output sampled; 20 Hz resolves every pole here.
-            k = max(1, int(round(0.05 / series.dt)))
-            n_oe = (it1 - it0) // k
-
-            def oe_inputs(lag, inputs=inputs, k=k, n_oe=n_oe):
-                Ul = inputs(lag)[it0:it0 + n_oe * k, :-1]
-                return Ul.reshape(n_oe, k, -1).mean(axis=1)
-
-            def oe_progress(evaluations, stage, done=done, dof=dof):
-                progress(done, f"{dof} OE {stage}, {evaluations} evaluations")
-
-            r = oe(start, signals[:-1], sorted(free - {"c"}), oe_inputs, q[it0:it0 + n_oe * k:k],
-                   qdot[it0], series.dt * k, do_lag, lag_max=lag_max, lag_tolerance=lag_tolerance,
-                   decimate=max(1, int(round(0.1 / (series.dt * k)))),
-                   progress=None if progress is None else oe_progress)
-            fit_t, yv = evaluate(r.model)
-            dt_oe = time.perf_counter() - t0
-            timings["oe"] += dt_oe
-            oe_notes = [] if r.success else [f"least_squares: {r.message}"]
-            equations["oe"][dof] = EquationResult(
-                dof, "oe", r.model, sorted((free - {"c"}) | set(own)), kept, series.dt, fit_t,
-                fit_percent(q[iv0:iv1], yv), rmse(q[iv0:iv1], yv), dt_oe, oe_notes,
-                q[iv0:iv1] + op_value(prior, dof), yv + op_value(prior, dof))
+            oe_progress = None if progress is None else (
+                lambda evaluations, stage, done=done, dof=dof:
+                progress(done, f"{dof} OE {stage}, {evaluations} evaluations"))
+            equations["oe"][dof] = _oe_equation(eq, equations["arx"][dof], fit_lag, lag_max,
+                                                lag_tolerance, oe_progress)
+        for m in methods:
+            timings[m] += equations[m][dof].time_s
         if progress is not None:
             progress(done + 1, f"{dof} done")
 
-    chosen = {}
-    for dof in dofs:
-        a = equations["arx"][dof]
-        if "oe" in methods:
-            o = equations["oe"][dof]
-            if o.fit_validate >= a.fit_validate or not np.isfinite(a.fit_validate):
-                chosen[dof] = o
-            else:
-                note = (f"{dof}: OE validation fit {o.fit_validate:.1f}% is below ARX's "
-                        f"{a.fit_validate:.1f}%: the ARX equation is kept")
-                a.notes.append(note)
-                notes.append(note)
-                chosen[dof] = a
-        else:
-            chosen[dof] = a
+    notes: list[str] = []
+    chosen = _choose(equations, dofs, notes)
     _check_identified(chosen, allow_prior, notes)
-
     params = {m: assemble(prior, {d: equations[m][d] for d in dofs}) for m in methods}
     params["final"] = assemble(prior, chosen)
     coupled_results = {}
     if coupled:
-        from ..validation import validate as validate_model
-
         t0 = time.perf_counter()
-        for m in list(methods) + ["final"]:
-            coupled_results[m] = validate_model(params[m], series, validate[0], validate[1])
+        coupled_results = _coupled_validation(params, series, validate)
         timings["coupled"] = time.perf_counter() - t0
         if progress is not None:
             progress(len(dofs) + 1, "coupled validation done")
     timings["total"] = time.perf_counter() - t_start
-    return IdentificationResult(series, train, validate, prior, heading, methods, equations, chosen,
+    return IdentificationResult(series, train, validate, prior, run.heading, methods, equations, chosen,
                                 params, coupled_results, timings, notes)
+
+
+@dataclass
+class _Run:
+    """What every equation of one identify() call shares: the data, the prior, the windows."""
+
+    series: Series
+    prior: ModelParams
+    heading: float
+    train: slice
+    validate: slice
+
+
+@dataclass
+class _Equation:
+    """One equation's data: its signals (CONST last), output, and free and kept terms."""
+
+    run: _Run
+    dof: str
+    signals: tuple[Signal, ...]
+    U: np.ndarray                     # every signal at lag 0, whole run
+    q: np.ndarray
+    qdot: np.ndarray
+    free: set[str]                    # with "c", the offset
+    kept: dict[str, str]
+
+    def inputs(self, lag: float) -> np.ndarray:
+        return _signal_matrix(self.run, self.dof, self.signals, lag)
+
+    def evaluate(self, model: EquationModel) -> tuple[float, np.ndarray]:
+        """(training fit %, validation simulation) of an equation, from the measured states."""
+        tr, va, dt = self.run.train, self.run.validate, self.run.series.dt
+        Ul = self.inputs(model.wave_lag)[:, :-1]
+        yt = simulate_equation(model, Ul[tr], self.signals[:-1], dt, self.q[tr.start], self.qdot[tr.start])
+        yv = simulate_equation(model, Ul[va], self.signals[:-1], dt, self.q[va.start], self.qdot[va.start])
+        return fit_percent(self.q[tr], yt), yv
+
+    def prior_model(self) -> EquationModel:
+        return EquationModel(self.dof, dict(self.run.prior.coefficients[self.dof]), const=0.0)
+
+    def result(self, method, model, identified, ts, t0, notes) -> EquationResult:
+        fit_t, yv = self.evaluate(model)
+        q, op = self.q[self.run.validate], op_value(self.run.prior, self.dof)
+        return EquationResult(self.dof, method, model, identified, self.kept, ts, fit_t,
+                              fit_percent(q, yv), rmse(q, yv), time.perf_counter() - t0, notes,
+                              q + op, yv + op)
+
+
+def _signal_matrix(run: _Run, dof: str, signals, lag: float) -> np.ndarray:
+    return np.column_stack([signal_values(run.series, dof, s.name, run.prior, run.heading, lag)
+                            for s in signals])
+
+
+def _equation(run: _Run, dof: str, extra_terms) -> _Equation:
+    signals = equation_signals(dof) + (CONST,)
+    U = _signal_matrix(run, dof, signals, 0.0)
+    q, qdot = output_values(run.series, dof, run.prior)
+    if not _excited(q[run.train]):
+        raise DataError(f"{dof}: too little excitation: the output does not vary in the training "
+                        "window")
+    free, kept = _structure(dof, run.prior, extra_terms, U[run.train], signals)
+    return _Equation(run, dof, signals, U, q, qdot, free | {"c"}, kept)
+
+
+def _arx_equation(eq: _Equation, dt_id: float, max_rel_stderr: float) -> EquationResult:
+    """ARX, the paper's method; the prior's equation (method "prior") where it fails."""
+    t0 = time.perf_counter()
+    dof, tr, own = eq.dof, eq.run.train, own_terms(eq.dof)
+    known = {t: eq.run.prior.coefficients[dof][t] for t in eq.kept}
+    try:
+        res = arx(eq.q[tr], eq.U[tr], eq.signals, eq.free, known, eq.run.series.dt, dt_id, dof)
+        worst = {k: v for k, v in res.rel_stderr.items() if k in ("D", "K")}
+        if max(worst.values()) > max_rel_stderr:
+            name = own[0] if worst["D"] >= worst["K"] else own[1]
+            raise DataError(
+                f"{dof}: too little excitation to identify {name} (relative standard error "
+                f"{max(worst.values()):.0%} > {max_rel_stderr:.0%}); use a longer or richer "
+                "training window")
+    except IdentificationError as exc:
+        # a prior equation has no offset
+        return eq.result("prior", eq.prior_model(), [], dt_id, t0,
+                         [f"ARX failed ({str(exc).removeprefix(f'{dof}: ')})"])
+    coefs = dict(eq.run.prior.coefficients[dof])
+    coefs.update({k: v for k, v in res.values.items() if k != "c"})
+    coefs[own[0]], coefs[own[1]] = res.D, res.K
+    model = EquationModel(dof, coefs, const=res.values.get("c", 0.0))
+    return eq.result("arx", model, sorted((eq.free - {"c"}) | set(own)), res.ts, t0, [])
+
+
+def _oe_equation(eq: _Equation, arx_result: EquationResult, fit_lag: bool, lag_max: float,
+                 lag_tolerance: float, progress) -> EquationResult:
+    """The output-error refinement, from ARX or from the prior where ARX simulates worse on
+    the training window (equation-error ARX is biased by measurement noise)."""
+    t0 = time.perf_counter()
+    prior_model = eq.prior_model()
+    start = arx_result.model if arx_result.fit_train >= eq.evaluate(prior_model)[0] else prior_model
+    do_lag = fit_lag and any(s.name == "wave" and (set(s.terms) & eq.free) for s in eq.signals)
+    # OE simulates at no finer than 0.05 s: inputs block-averaged (the ZOH-consistent
+    # decimation, as for ARX), output sampled; 20 Hz resolves every pole here.
+    dt, it0 = eq.run.series.dt, eq.run.train.start
+    k = max(1, int(round(0.05 / dt)))
+    n_oe = (eq.run.train.stop - it0) // k
+
+    def oe_inputs(lag):
+        Ul = eq.inputs(lag)[it0:it0 + n_oe * k, :-1]
+        return Ul.reshape(n_oe, k, -1).mean(axis=1)
+
+    r = oe(start, eq.signals[:-1], sorted(eq.free - {"c"}), oe_inputs, eq.q[it0:it0 + n_oe * k:k],
+           eq.qdot[it0], dt * k, do_lag, lag_max=lag_max, lag_tolerance=lag_tolerance,
+           decimate=max(1, int(round(0.1 / (dt * k)))), progress=progress)
+    notes = [] if r.success else [f"least_squares: {r.message}"]
+    return eq.result("oe", r.model, sorted((eq.free - {"c"}) | set(own_terms(eq.dof))), dt, t0, notes)
+
+
+def _choose(equations: dict[str, dict[str, EquationResult]], dofs, notes: list[str]) -> dict:
+    """Per DoF the OE equation, unless ARX validates better (then a note says so)."""
+    chosen = {}
+    for dof in dofs:
+        a = equations["arx"][dof]
+        o = equations.get("oe", {}).get(dof)
+        if o is None or o.fit_validate >= a.fit_validate or not np.isfinite(a.fit_validate):
+            chosen[dof] = o or a
+            continue
+        note = (f"{dof}: OE validation fit {o.fit_validate:.1f}% is below ARX's "
+                f"{a.fit_validate:.1f}%: the ARX equation is kept")
+        a.notes.append(note)
+        notes.append(note)
+        chosen[dof] = a
+    return chosen
+
+
+def _coupled_validation(params: dict[str, ModelParams], series: Series, validate) -> dict:
+    """Every method's file, and the final one, re-simulated as one coupled model."""
+    from ..validation import validate as validate_model
+
+    return {m: validate_model(p, series, validate[0], validate[1]) for m, p in params.items()}
 
 
 def _check_names(dofs, extra_terms, allow_prior) -> None:

@@ -50,78 +50,93 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
     decimate: residual on every n-th sample (the simulation still runs at dt).
     progress(evaluations, stage): see the module docstring.
     """
-    own = list(own_terms(start.dof))
-    names = own + [n for n in free if n not in own]
-    x0 = np.array([start.coefficients[n] for n in names] + [start.const])
-    lower = np.full(x0.size, -np.inf)
-    upper = np.full(x0.size, np.inf)
-    # Stability of a 2nd-order equation: both own coefficients negative.
-    upper[:2] = -1e-6
-    x0[:2] = np.minimum(x0[:2], -1e-5)
-    cache: dict[float, np.ndarray] = {}
-    count = {"evaluations": 0, "stage": ""}
-
-    def stage(name):
-        count["stage"] = name
-        if progress is not None:
-            progress(count["evaluations"], name)
-
-    def inputs(lag):
-        key = round(float(lag), 9)
-        if key not in cache:
-            if len(cache) > 64:
-                cache.clear()
-            cache[key] = make_inputs(key)
-        return cache[key]
-
-    def model_of(x, lag):
-        coefs = dict(start.coefficients)
-        coefs.update(zip(names, x[: len(names)]))
-        return EquationModel(start.dof, coefs, const=float(x[len(names)]), wave_lag=float(lag))
-
-    def residual(x, lag):
-        count["evaluations"] += 1
-        if progress is not None and count["evaluations"] % REPORT_EVERY == 0:
-            progress(count["evaluations"], count["stage"])
-        m = model_of(x, lag)
-        with np.errstate(all="ignore"):
-            y_hat = simulate_equation(m, inputs(lag), signals, dt, y[0], qdot0)
-        err = (y_hat - y)[::decimate]
-        # A trial step into a violently unstable/fast corner: a large finite error, not NaN.
-        return err if np.all(np.isfinite(err)) else np.full(err.shape, 1e6)
-
+    problem = _Problem(start, signals, free, make_inputs, y, qdot0, dt, decimate, progress)
     if fit_lag:
-        # Coarse grid for the lag (residual on a coarser grid, cheap), the coefficients
-        # refined at every point. Waves are narrowband, so a delay and the b1/b0 ratio both
-        # move the phase at the wave peak and the cost is flat along that valley: take the
-        # shortest lag within lag_tolerance fit points (training) of the best, which keeps
-        # the wave term on the rate as in the paper and the plant's delay line short.
-        coarse = max(decimate, int(round(0.5 / dt)))
-        norm = np.linalg.norm((y - y.mean())[::coarse])
-        grid, xs = np.arange(0.0, lag_max + 1e-9, lag_step), None
-        fits, sols = [], []
-        for i, lag in enumerate(grid):
-            stage(f"lag {lag:g} s ({i + 1}/{grid.size})")
-            r = least_squares(lambda x, lag=lag: residual(x, lag)[:: max(1, coarse // decimate)],
-                              x0 if xs is None else xs, bounds=(lower, upper), x_scale="jac",
-                              max_nfev=15 * x0.size)
-            xs = r.x
-            fits.append(100.0 * (1.0 - np.sqrt(2.0 * r.cost) / norm))
-            sols.append(r.x)
-        fits = np.array(fits)
-        pick = int(np.flatnonzero(fits >= fits.max() - lag_tolerance)[0])
-        lag = float(grid[pick])
-        stage(f"final fit at lag {lag:g} s")
-        r = least_squares(lambda x: residual(x, lag), sols[pick], bounds=(lower, upper),
-                          x_scale="jac", max_nfev=100 * x0.size)
-        model = model_of(r.x, lag)
-        grid_fits = dict(zip(np.round(grid, 3).tolist(), np.round(fits, 3).tolist()))
+        r, lag, grid_fits = _fit_with_lag(problem, lag_max, lag_step, lag_tolerance)
     else:
-        stage("fit")
-        r = least_squares(lambda x: residual(x, start.wave_lag), x0, bounds=(lower, upper),
-                          x_scale="jac", max_nfev=200 * x0.size)
-        model = model_of(r.x, start.wave_lag)
-        grid_fits = {}
+        problem.stage("fit")
+        lag, grid_fits = start.wave_lag, {}
+        r = problem.solve(lambda x: problem.residual(x, lag), problem.x0, 200)
+    model = problem.model_of(r.x, lag)
     model.extra["lag_grid_train_fit"] = grid_fits
     return OeResult(model, float(r.cost), int(r.nfev), bool(r.success), str(r.message))
 
+
+class _Problem:
+    """The simulation error of one equation as a function of its parameters and wave lag:
+    x = [own D, own K, free terms..., offset c]."""
+
+    def __init__(self, start, signals, free, make_inputs, y, qdot0, dt, decimate, progress):
+        self.start, self.signals, self.make_inputs = start, signals, make_inputs
+        self.y, self.qdot0, self.dt, self.decimate, self.progress = y, qdot0, dt, decimate, progress
+        own = list(own_terms(start.dof))
+        self.names = own + [n for n in free if n not in own]
+        self.x0 = np.array([start.coefficients[n] for n in self.names] + [start.const])
+        self.lower = np.full(self.x0.size, -np.inf)
+        self.upper = np.full(self.x0.size, np.inf)
+        # Stability of a 2nd-order equation: both own coefficients negative.
+        self.upper[:2] = -1e-6
+        self.x0[:2] = np.minimum(self.x0[:2], -1e-5)
+        self.cache: dict[float, np.ndarray] = {}
+        self.evaluations, self.stage_name = 0, ""
+
+    def stage(self, name):
+        self.stage_name = name
+        if self.progress is not None:
+            self.progress(self.evaluations, name)
+
+    def inputs(self, lag):
+        key = round(float(lag), 9)
+        if key not in self.cache:
+            if len(self.cache) > 64:
+                self.cache.clear()
+            self.cache[key] = self.make_inputs(key)
+        return self.cache[key]
+
+    def model_of(self, x, lag) -> EquationModel:
+        coefs = dict(self.start.coefficients)
+        coefs.update(zip(self.names, x[: len(self.names)]))
+        return EquationModel(self.start.dof, coefs, const=float(x[len(self.names)]), wave_lag=float(lag))
+
+    def residual(self, x, lag):
+        self.evaluations += 1
+        if self.progress is not None and self.evaluations % REPORT_EVERY == 0:
+            self.progress(self.evaluations, self.stage_name)
+        m = self.model_of(x, lag)
+        with np.errstate(all="ignore"):
+            y_hat = simulate_equation(m, self.inputs(lag), self.signals, self.dt, self.y[0], self.qdot0)
+        err = (y_hat - self.y)[::self.decimate]
+        # A trial step into a violently unstable/fast corner: a large finite error, not NaN.
+        return err if np.all(np.isfinite(err)) else np.full(err.shape, 1e6)
+
+    def solve(self, fun, x0, nfev_per_parameter: int):
+        return least_squares(fun, x0, bounds=(self.lower, self.upper), x_scale="jac",
+                             max_nfev=nfev_per_parameter * self.x0.size)
+
+
+def _fit_with_lag(problem: _Problem, lag_max: float, lag_step: float, lag_tolerance: float):
+    """(least_squares result, lag, training fit per grid lag).
+
+    Coarse grid for the lag (residual on a coarser grid, cheap), the coefficients refined at
+    every point. Waves are narrowband, so a delay and the b1/b0 ratio both move the phase at
+    the wave peak and the cost is flat along that valley: take the shortest lag within
+    lag_tolerance fit points (training) of the best, which keeps the wave term on the rate as
+    in the paper and the plant's delay line short."""
+    y, decimate = problem.y, problem.decimate
+    coarse = max(decimate, int(round(0.5 / problem.dt)))
+    norm = np.linalg.norm((y - y.mean())[::coarse])
+    grid, xs = np.arange(0.0, lag_max + 1e-9, lag_step), None
+    fits, sols = [], []
+    for i, lag in enumerate(grid):
+        problem.stage(f"lag {lag:g} s ({i + 1}/{grid.size})")
+        r = problem.solve(lambda x, lag=lag: problem.residual(x, lag)[:: max(1, coarse // decimate)],
+                          problem.x0 if xs is None else xs, 15)
+        xs = r.x
+        fits.append(100.0 * (1.0 - np.sqrt(2.0 * r.cost) / norm))
+        sols.append(r.x)
+    fits = np.array(fits)
+    pick = int(np.flatnonzero(fits >= fits.max() - lag_tolerance)[0])
+    lag = float(grid[pick])
+    problem.stage(f"final fit at lag {lag:g} s")
+    r = problem.solve(lambda x: problem.residual(x, lag), sols[pick], 100)
+    return r, lag, dict(zip(np.round(grid, 3).tolist(), np.round(fits, 3).tolist()))

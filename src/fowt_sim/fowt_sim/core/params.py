@@ -181,52 +181,12 @@ def params_from_dict(data, check_stability: bool = True) -> ModelParams:
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ParameterError(f"{unknown[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
-
-    coefficients = {}
-    for dof in DOFS:
-        names = coefficient_names(dof)
-        block = _block(data, dof, names)
-        coefficients[dof] = {k: _number(dof, k, block[k]) for k in names}
-
-    op_block = _block(data, "operating_point", OPERATING_POINT_KEYS)
-    operating_point = {k: _number("operating_point", k, op_block[k]) for k in OPERATING_POINT_KEYS}
-    if operating_point["rotor_speed"] <= 0:
-        raise ParameterError("operating_point.rotor_speed: must be > 0 rpm")
-
-    gyro_block = _block(data, "gyroscopic", tuple(GYRO_KEYS))
-    gyroscopic = {}
-    for key, kind in GYRO_KEYS.items():
-        value = gyro_block[key]
-        if kind is float:
-            value = _number("gyroscopic", key, value)
-            if value <= 0:
-                raise ParameterError(f"gyroscopic.{key}: must be > 0, got {value}")
-        elif not isinstance(value, kind):
-            raise ParameterError(f"gyroscopic.{key}: expected {kind.__name__}, got {value!r}")
-        gyroscopic[key] = value
-    if gyroscopic["mode"] not in GYRO_MODES:
-        raise ParameterError(
-            f"gyroscopic.mode: {gyroscopic['mode']!r} is not one of {', '.join(GYRO_MODES)}")
-
-    act_block = _block(data, "actuators", ACTUATOR_KEYS)
-    actuators = {}
-    for key in ACTUATOR_KEYS:
-        value = _number("actuators", key, act_block[key])
-        if value <= 0:
-            raise ParameterError(f"actuators.{key}: must be > 0, got {value}")
-        actuators[key] = value
-
-    lag_block = _block(data, "wave_lag", DOFS)
-    wave_lag = {}
-    for dof in DOFS:
-        value = _number("wave_lag", dof, lag_block[dof])
-        if value < 0:
-            raise ParameterError(
-                f"wave_lag.{dof}: {value} s is a lead; only delays (>= 0 s) can be realized causally")
-        if value > 60:
-            raise ParameterError(f"wave_lag.{dof}: {value} s is outside the allowed range 0..60 s")
-        wave_lag[dof] = value
-
+    # Checked block by block in the file's order, so the first bad key is the one named.
+    coefficients = {dof: _numbers(data, dof, coefficient_names(dof)) for dof in DOFS}
+    operating_point = _operating_point(data)
+    gyroscopic = _gyroscopic(data)
+    actuators = _numbers(data, "actuators", ACTUATOR_KEYS, positive=True)
+    wave_lag = _wave_lag(data)
     for key in ("name", "provenance"):
         if key in data and not isinstance(data[key], str):
             raise ParameterError(f"{key}: expected text, got {data[key]!r}")
@@ -242,6 +202,54 @@ def params_from_dict(data, check_stability: bool = True) -> ModelParams:
     if check_stability:
         check_open_loop_stable(params)
     return params
+
+
+def _numbers(data: dict, block: str, keys, positive: bool = False) -> dict[str, float]:
+    values = _block(data, block, keys)
+    out = {}
+    for key in keys:
+        out[key] = _number(block, key, values[key])
+        if positive and out[key] <= 0:
+            raise ParameterError(f"{block}.{key}: must be > 0, got {out[key]}")
+    return out
+
+
+def _operating_point(data: dict) -> dict[str, float]:
+    operating_point = _numbers(data, "operating_point", OPERATING_POINT_KEYS)
+    if operating_point["rotor_speed"] <= 0:
+        raise ParameterError("operating_point.rotor_speed: must be > 0 rpm")
+    return operating_point
+
+
+def _gyroscopic(data: dict) -> dict:
+    gyro_block = _block(data, "gyroscopic", tuple(GYRO_KEYS))
+    gyroscopic = {}
+    for key, kind in GYRO_KEYS.items():
+        value = gyro_block[key]
+        if kind is float:
+            value = _number("gyroscopic", key, value)
+            if value <= 0:
+                raise ParameterError(f"gyroscopic.{key}: must be > 0, got {value}")
+        elif not isinstance(value, kind):
+            raise ParameterError(f"gyroscopic.{key}: expected {kind.__name__}, got {value!r}")
+        gyroscopic[key] = value
+    if gyroscopic["mode"] not in GYRO_MODES:
+        raise ParameterError(
+            f"gyroscopic.mode: {gyroscopic['mode']!r} is not one of {', '.join(GYRO_MODES)}")
+    return gyroscopic
+
+
+def _wave_lag(data: dict) -> dict[str, float]:
+    lag_block = _block(data, "wave_lag", DOFS)
+    wave_lag = {}
+    for dof in DOFS:
+        value = wave_lag[dof] = _number("wave_lag", dof, lag_block[dof])
+        if value < 0:
+            raise ParameterError(
+                f"wave_lag.{dof}: {value} s is a lead; only delays (>= 0 s) can be realized causally")
+        if value > 60:
+            raise ParameterError(f"wave_lag.{dof}: {value} s is outside the allowed range 0..60 s")
+    return wave_lag
 
 
 def check_open_loop_stable(params: ModelParams) -> None:

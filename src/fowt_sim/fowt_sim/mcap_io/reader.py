@@ -257,20 +257,7 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     commands are taken at the pose stamps (exact match or previous-value hold). A pose whose
     quaternion is zero or not finite is left out, with one warning.
     """
-    wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
-    series: dict[str, list] = {name: [] for name in wanted}
-    pose_log_ns = []
-    for m in read_messages(path, topics=wanted):
-        series[m.topic].append(m.msg)
-        if m.topic == T.PLATFORM_POSE.name:
-            pose_log_ns.append(m.log_time_ns)
-    missing = [t for t in require if not series.get(t)]
-    if missing:
-        present = sorted(topic_counts(path))
-        raise MissingTopicsError(
-            f"{path}: recording lacks {', '.join(missing)} (needed for the model's signals); "
-            f"it has: {', '.join(present) or 'no messages'}")
-
+    series, pose_log_ns = _messages_by_topic(path, require)
     poses = series[T.PLATFORM_POSE.name]
     t_pose = np.array([_stamp(m) for m in poses])
     t, first = np.unique(t_pose, return_index=True)
@@ -285,16 +272,46 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     roll, pitch, yaw = quaternion_to_euler(p[:, 3], p[:, 4], p[:, 5], p[:, 6])
     cols["roll"], cols["pitch"], cols["yaw"] = (U.rad_to_deg(roll), U.rad_to_deg(pitch),
                                                 U.rad_to_deg(yaw))
+    cols.update(_aligned_columns(series, t))
+    return Run(t, cols, {k: COLUMN_UNITS[k] for k in cols}, str(path))
+
+
+def _messages_by_topic(path, require) -> tuple[dict[str, list], list[int]]:
+    """Every message of the run's topics, per topic, and the pose messages' log times;
+    a required topic without messages is refused naming what the file has."""
+    wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
+    series: dict[str, list] = {name: [] for name in wanted}
+    pose_log_ns = []
+    for m in read_messages(path, topics=wanted):
+        series[m.topic].append(m.msg)
+        if m.topic == T.PLATFORM_POSE.name:
+            pose_log_ns.append(m.log_time_ns)
+    missing = [t for t in require if not series.get(t)]
+    if missing:
+        present = sorted(topic_counts(path))
+        raise MissingTopicsError(
+            f"{path}: recording lacks {', '.join(missing)} (needed for the model's signals); "
+            f"it has: {', '.join(present) or 'no messages'}")
+    return series, pose_log_ns
+
+
+def _aligned(msgs: list, extract, t: np.ndarray) -> np.ndarray | None:
+    """(len(t), k) values extract(msg) at the stamps t (hold), None without messages."""
+    if not msgs:
+        return None
+    st = np.array([_stamp(m) for m in msgs])
+    vals = np.array([extract(m) for m in msgs], dtype=float)
+    if vals.ndim == 1:
+        vals = vals[:, None]
+    return np.column_stack([_hold(st, vals[:, k], t) for k in range(vals.shape[1])])
+
+
+def _aligned_columns(series: dict[str, list], t: np.ndarray) -> dict[str, np.ndarray]:
+    """The columns of every topic but the pose, at the pose stamps t, in paper units."""
+    cols: dict[str, np.ndarray] = {}
 
     def aligned(topic, extract):
-        msgs = series.get(topic) or []
-        if not msgs:
-            return None
-        st = np.array([_stamp(m) for m in msgs])
-        vals = np.array([extract(m) for m in msgs], dtype=float)
-        if vals.ndim == 1:
-            vals = vals[:, None]
-        return np.column_stack([_hold(st, vals[:, k], t) for k in range(vals.shape[1])])
+        return _aligned(series.get(topic) or [], extract, t)
 
     tw = aligned(T.PLATFORM_TWIST.name, lambda m: (
         m.twist.linear.x, m.twist.linear.y, m.twist.linear.z,
@@ -326,4 +343,4 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     if cmd is not None:
         cols["blade_pitch_cmd"] = U.rad_to_deg(cmd[:, 0])
         cols["generator_torque_cmd"] = U.nm_to_knm(cmd[:, 1])
-    return Run(t, cols, {k: COLUMN_UNITS[k] for k in cols}, str(path))
+    return cols
