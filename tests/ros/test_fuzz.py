@@ -312,7 +312,7 @@ def test_rclpys_clock_subscription_is_guarded(probe):
     from rosgraph_msgs.msg import Clock
 
     from fowt_msgs_py import topics
-    from fowt_sim.nodes.node_runtime import Rejections
+    from fowt_sim.nodes.runtime.rejections import Rejections
 
     for own in (False, True):
         node = rclpy.create_node(f"guarded_{int(own)}", context=probe.context,
@@ -338,7 +338,7 @@ def test_guard_counts_and_outlives_any_exception(probe):
     import rclpy
 
     from fowt_msgs_py.convert import MalformedMessage
-    from fowt_sim.nodes.node_runtime import Rejections
+    from fowt_sim.nodes.runtime.rejections import Rejections
 
     node = rclpy.create_node("guarded", context=probe.context)
     try:

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-plant_node = pytest.importorskip("fowt_sim.nodes.plant_node")
+supervision = pytest.importorskip("fowt_sim.nodes.plant.supervision")
 
 
 def test_watchdog_falls_back_and_resumes():
-    sup = plant_node.CommandSupervisor((8.0, 43.09), timeout=0.5)
+    sup = supervision.CommandSupervisor((8.0, 43.09), timeout=0.5)
     assert sup.current(0.0) == ((8.0, 43.09), None) and sup.state == "waiting"
     assert sup.offer(0, (9.0, 44.0), now=0.0)
     assert sup.current(0.4) == ((9.0, 44.0), None) and sup.state == "ok"
@@ -23,7 +23,7 @@ def test_watchdog_falls_back_and_resumes():
 
 
 def test_older_stamps_do_not_replace_the_newest_and_take_is_exact():
-    sup = plant_node.CommandSupervisor((8.0, 43.09), timeout=1.0)
+    sup = supervision.CommandSupervisor((8.0, 43.09), timeout=1.0)
     sup.offer(50, (9.0, 1.0), now=0.0)
     sup.offer(40, (7.0, 1.0), now=0.1)
     assert sup.last == (9.0, 1.0)
@@ -32,7 +32,7 @@ def test_older_stamps_do_not_replace_the_newest_and_take_is_exact():
 
 
 def test_stamp_buffer():
-    buf = plant_node.StampBuffer()
+    buf = supervision.StampBuffer()
     for k in range(100):
         buf.put(k, k * 1.0)
     assert buf.get(42) == 42.0 and buf.newest == 99.0

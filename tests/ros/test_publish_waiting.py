@@ -1,4 +1,4 @@
-"""node_runtime.publish_waiting and Outbox: a sample is never dropped while a reliable reader
+"""runtime.outbox.publish_waiting and Outbox: a sample is never dropped while a reliable reader
 is matched (the writer waits), only when none is left; every loss is counted per topic."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import time
 import pytest
 from rclpy._rclpy_pybind11 import RCLError
 
-from fowt_sim.nodes.node_runtime import Outbox, publish_waiting
+from fowt_sim.nodes.runtime.outbox import Outbox, publish_waiting
 
 
 class FakeWriter:
@@ -125,7 +125,7 @@ def test_a_stalled_reader_loses_nothing(node_domain, nodes, tmp_path):
     from std_msgs.msg import Int32
 
     from fowt_msgs_py import topics
-    from fowt_sim.nodes.node_runtime import deep_qos
+    from fowt_sim.nodes.runtime.qos import deep_qos
 
     n = 6000          # the histories fill after ~5000 samples
     script = tmp_path / "reader.py"

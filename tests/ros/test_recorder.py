@@ -72,7 +72,7 @@ def same_msg(data: bytes, topic: str, i: int, dt: float) -> bool:
 # ----------------------------------------------------------------------------- helper process
 def publish_main(argv) -> int:
     """Publish `rate` Hz on every topic for `duration` s once the recorder subscribed, as the
-    plant's writers do faster than real time: KEEP_ALL history and node_runtime.Outbox, so a
+    plant's writers do faster than real time: KEEP_ALL history and runtime.outbox.Outbox, so a
     recorder that falls behind on a loaded machine slows the publisher instead of losing samples
     (a keep-last writer overwrites what the reader has not acknowledged yet)."""
     import rclpy
@@ -88,7 +88,8 @@ def publish_main(argv) -> int:
     a = p.parse_args(argv)
     rclpy.init()
     node = Node("test_publisher")
-    from fowt_sim.nodes.node_runtime import FAST_DEPTH, Outbox
+    from fowt_sim.nodes.runtime.outbox import Outbox
+    from fowt_sim.nodes.runtime.qos import FAST_DEPTH
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=FAST_DEPTH,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -363,7 +363,7 @@ def say(text: str, stream=None) -> None:
         print(f"[launch] {text}", file=stream or sys.stdout, flush=True)
 
 
-# What a node's closing line says about a guarantee it broke (plant_node, node_runtime.Outbox)
+# What a node's closing line says about a guarantee it broke (plant_node, runtime.outbox.Outbox)
 VERDICT = re.compile(r"not deterministic: \d+ steps on fallback|lost: [^;]*")
 # The plant's progress line (plant_node, `progress_period`): drawn as the bar, not echoed
 PROGRESS = re.compile(r"progress: ([\d.]+) s simulated of ([\d.]+) s, (real-time factor [\d.]+)")

@@ -20,7 +20,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from fowt_sim.nodes.node_runtime import run_nodes
+from fowt_sim.nodes.runtime.process import run_nodes
 
 PROG = "container"
 NODES = {

@@ -32,8 +32,11 @@ from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.schema import STATE_NAMES
-from fowt_sim.nodes import node_runtime
-from fowt_sim.nodes.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
+from fowt_sim.nodes.runtime import rejections as node_runtime  # node_runtime.Rejections below
+from fowt_sim.nodes.runtime.outbox import Outbox
+from fowt_sim.nodes.runtime.parameters import Spec, declare_all, refuse
+from fowt_sim.nodes.runtime.process import StopFlag, run
+from fowt_sim.nodes.runtime.qos import deep_qos
 
 NS = convert.NS
 WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time

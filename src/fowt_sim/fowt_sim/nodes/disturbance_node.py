@@ -28,8 +28,11 @@ from fowt_msgs_py import convert, topics
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario, ScenarioConfig, parse_steps
-from . import node_runtime
-from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
+from .runtime.outbox import Outbox
+from .runtime.parameters import MODES, Spec, declare_all, refuse
+from .runtime.process import StopFlag, run
+from .runtime.qos import deep_qos
+from .runtime.rejections import Rejections
 
 NS = convert.NS
 
@@ -91,7 +94,7 @@ class DisturbanceNode(Node):
         self.published = 0
         self.next_k = 0          # first sample not yet published
         self.clock_ns = -1       # last /clock seen
-        self.rejections = node_runtime.Rejections(self)
+        self.rejections = Rejections(self)
         if self.mode != "realtime":
             self.rejections.subscribe(Clock, topics.CLOCK, self._on_clock)
         self.rejections.guard_sim_clock()

@@ -1,5 +1,8 @@
 """The plant node: the core's `Plant` stepped on ROS 2 topics.
 
+The node translates messages and parameters; its parts are in `nodes/plant/`: the inputs'
+supervision (watchdog, presence), the pacing per mode, the diagnostics.
+
 Every step k publishes the outputs y_k stamped t_k (pose, twist and rotor joints, then,
 once the command for [t_k, t_k+1) is taken, `/clock` in fast/lockstep; with
 `publish_period` only every that many seconds and at every control tick), then takes
@@ -30,7 +33,7 @@ in lockstep only after the sender has been absent for `command_timeout` (the
 disturbance likewise: the last sample is held). A lockstep step on a fallback is not
 the deterministic trajectory: such steps are counted (`fallback steps`), named in the
 closing line, and the node exits 1 unless `allow_fallback`. Faster than real time the
-writers never drop a sample while a reader is matched (node_runtime.Outbox); what is
+writers never drop a sample while a reader is matched (runtime.outbox.Outbox); what is
 lost anyway is counted (`dropped <topic>`), and with `wait_for_recorder` set the node
 exits 1. The core's actuator range and rate limits apply and are counted. Everything
 is reported on /diagnostics.
@@ -40,7 +43,6 @@ from __future__ import annotations
 
 import math
 import sys
-import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -55,130 +57,19 @@ from visualization_msgs.msg import MarkerArray
 
 from fowt_msgs_py import convert, topics, units
 
-from ..core.actuators import BETA_RANGE, BETA_RATE, TAU_RANGE, TAU_RATE
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.plant import Plant
-from ..core.realtime import DeadlineScheduler, TimingStats, not_a_multiple
-from . import node_runtime
-from .node_runtime import MODES, Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
+from ..core.realtime import not_a_multiple
+from .plant import diagnostics, stepping
+from .plant.supervision import InputSupervisor
+from .runtime.outbox import Outbox
+from .runtime.parameters import MODES, Spec, declare_all, refuse
+from .runtime.process import StopFlag, run
+from .runtime.qos import deep_qos
+from .runtime.rejections import Rejections
 
-RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
-STARTUP_ABSENCE = 30.0     # s wall a lockstep sender may be absent before its first message (start-up)
 NS = convert.NS
-# ----------------------------------------------------------------------------- bookkeeping
-class CommandSupervisor:
-    """Validated commands by stamp, the last good one, the watchdog (no ROS here).
 
-    Ages are in the caller's clock: wall seconds in realtime, simulated otherwise.
-    """
-
-    def __init__(self, fallback: tuple[float, float], timeout: float):
-        self.fallback = fallback
-        self.timeout = timeout
-        self.by_stamp: dict[int, tuple[float, float]] = {}
-        self.last: tuple[float, float] | None = None
-        self.last_stamp = -1
-        self.last_time = -math.inf
-        self.received = self.rejected = self.fallbacks = 0
-        self.state = "waiting"          # waiting (none yet) | ok | fallback
-        self.last_reason = ""
-
-    def offer(self, stamp_ns: int, value: tuple[float, float] | None, now: float,
-              reason: str = "") -> bool:
-        self.received += 1
-        if value is None:
-            self.rejected += 1
-            self.last_reason = reason
-            return False
-        self.by_stamp[stamp_ns] = value
-        if len(self.by_stamp) > 256:
-            for key in sorted(self.by_stamp)[:-128]:
-                del self.by_stamp[key]
-        if stamp_ns >= self.last_stamp:
-            self.last, self.last_stamp, self.last_time = value, stamp_ns, now
-        return True
-
-    def current(self, now: float) -> tuple[tuple[float, float], str | None]:
-        """The command to hold now and, when the watchdog state changes, what to say."""
-        if self.last is not None and now - self.last_time <= self.timeout:
-            said = "commands resumed: closed loop" if self.state == "fallback" else None
-            self.state = "ok"
-            return self.last, said
-        said = None
-        if self.state == "ok":
-            self.state = "fallback"
-            self.fallbacks += 1
-            said = (f"no command for {self.timeout:g} s: falling back to the operating point "
-                    f"(blade pitch {self.fallback[0]:g} deg, torque {self.fallback[1]:g} kN*m)")
-        return self.fallback, said
-
-    def take(self, stamp_ns: int, now: float):
-        """The command stamped exactly stamp_ns (lockstep), marking it fresh, or None."""
-        value = self.by_stamp.pop(stamp_ns, None)
-        if value is not None:
-            self.last_time = max(self.last_time, now)
-        return value
-
-    def trip(self) -> str | None:
-        """Lockstep: the sender has been absent for `timeout`."""
-        if self.state != "fallback":
-            self.state = "fallback"
-            self.fallbacks += 1
-            return (f"no controller for {self.timeout:g} s (no live publisher of the command): "
-                    f"falling back to the operating point (blade pitch {self.fallback[0]:g} deg, "
-                    f"torque {self.fallback[1]:g} kN*m)")
-        return None
-
-
-class StampBuffer:
-    """Disturbance samples by stamp (ns), the newest kept for realtime."""
-
-    def __init__(self):
-        self.by_stamp: dict[int, object] = {}
-        self.newest = None
-        self.newest_stamp = -1
-
-    def put(self, stamp_ns: int, value) -> None:
-        self.by_stamp[stamp_ns] = value
-        if stamp_ns >= self.newest_stamp:
-            self.newest, self.newest_stamp = value, stamp_ns
-
-    def get(self, stamp_ns: int):
-        return self.by_stamp.get(stamp_ns)
-
-    def drop_before(self, stamp_ns: int) -> None:
-        if len(self.by_stamp) > 64:
-            for key in [k for k in self.by_stamp if k < stamp_ns]:
-                del self.by_stamp[key]
-
-
-class Presence:
-    """Whether the sender of a lockstep input is there, a matched publisher whose liveliness
-    is not lost, and for how long it has not been: the watchdog acts on absence, never on
-    slowness. Times are wall seconds: absence is a fact of the graph, not of the trajectory."""
-
-    def __init__(self):
-        self.alive: int | None = None     # live publishers, from the liveliness events
-        self.absent_since: float | None = None
-
-    def on_liveliness(self, info) -> None:
-        self.alive = info.alive_count
-
-    def heard(self) -> None:
-        """A message from the sender: it is there (an absence seen earlier has ended)."""
-        self.absent_since = None
-
-    def absence(self, matched: int, now: float) -> float:
-        """Seconds the sender has been absent (0 while it is present), as last observed."""
-        if matched > 0 and (self.alive is None or self.alive > 0):
-            self.absent_since = None
-            return 0.0
-        if self.absent_since is None:
-            self.absent_since = now
-        return now - self.absent_since
-
-
-# ----------------------------------------------------------------------------- the node
 PLANT_PARAMETERS = {
     "params_file": Spec(DEFAULT_PARAMS, "model parameter file: a path or a bundled name",
                         read_only=True),
@@ -234,78 +125,65 @@ class PlantNode(Node):
         self.executor_here = None
         self.dt_ns = int(round(self.dt * NS))
         self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
-        op = self.model_params.operating_point
         self.gearbox = float(self.model_params.gyroscopic["gearbox_ratio"])
-        self.commands = CommandSupervisor((op["blade_pitch"], op["generator_torque"]),
-                                          p["command_timeout"])
-        self.wave = StampBuffer()
-        self.wind = StampBuffer()
-        self.default_wave = (0.0, 0.0, op["wave_heading"])
-        self.default_wind = op["wind_speed"]
-        # One lock, two conditions: a disturbance sample must not wake a wait for a command.
-        self.lock = threading.RLock()
-        self.got_disturbance = threading.Condition(self.lock)
-        self.got_command = threading.Condition(self.lock)
-        self.sent_at: dict[int, float] = {}      # tick stamp -> perf_counter at publish
-        self.round_trip = TimingStats()          # ms, outputs published -> command for them
-        self.limited = {BETA_RANGE: 0, BETA_RATE: 0, TAU_RANGE: 0, TAU_RATE: 0}
-        self.limited_steps = 0
-        self.duration, self.rtf = p["duration"], p["real_time_factor"]
+        self._keep_parameters(p)
+        self.pacing = stepping.pacing_for(self.mode, self.dt, p["real_time_factor"], stop)
+        self.supervision = self._supervision(p["command_timeout"])
+        self.counters, self.round_trip = diagnostics.StepCounters(), diagnostics.RoundTrip()
+        self.diag_every = diagnostics.Every(p["diagnostics_period"])
+        self.progress_every = diagnostics.Every(p["progress_period"])
+        self.t0_ns, self.run_start, self.azimuth = 0, None, 0.0
+        self._last_outputs = (None, -1)          # (y, stamp) last published
+        self.add_on_set_parameters_callback(self._on_set)
+        self._create_publishers()
+        self.rejections = Rejections(self)
+        self.inputs = {t.name: self._input(t, msg_type, callback) for t, msg_type, callback in (
+            (topics.WAVE, Vector3Stamped, self._on_wave), (topics.WIND, Vector3Stamped, self._on_wind),
+            (topics.ACTUATOR_CMD, JointState, self._on_command))}
+        self.rejections.guard_sim_clock()
+        self.get_logger().info(
+            f"{self.mode} mode, dt {self.dt:g} s, control period {self.control_period:g} s, "
+            f"parameters {self.model_params.source or p['params_file']}")
+
+    def _keep_parameters(self, p: dict) -> None:
+        self.duration = p["duration"]
         self.control_period = p["control_period"]
         self.publish_period = p["publish_period"]
         self.disturbance_period = p["disturbance_period"]
         self.markers_every = int(round(p["markers_period"] / self.dt))
         self._derive_counts()
-        self.diag_period = p["diagnostics_period"]
-        self.progress_period = p["progress_period"]
         self.wait_subs = p["wait_for_subscribers"]
         self.wait_recorder = p["wait_for_recorder"]
         self.wait_topics = p["wait_for_topics"]
-        self.scheduler = DeadlineScheduler(self.dt)
-        self.t0_ns = 0
-        self.azimuth = 0.0
-        self.wall_start = None
-        self._held = self.commands.fallback
         self.allow_fallback = p["allow_fallback"]
-        self.fallback_steps = 0                  # steps on a fallback command or disturbance
-        self._command_fallback = self._disturbance_fallback = False
-        self._wave_pub_seen, self._wave_pub_checked = False, -math.inf
-        self.add_on_set_parameters_callback(self._on_set)
 
-        qos = topics.qos_profile
-        self.pub_pose = self.create_publisher(PoseStamped, topics.PLATFORM_POSE.name,
-                                              self._output_qos(topics.PLATFORM_POSE))
-        self.pub_twist = self.create_publisher(TwistStamped, topics.PLATFORM_TWIST.name,
-                                               self._output_qos(topics.PLATFORM_TWIST))
-        self.pub_joints = self.create_publisher(JointState, topics.ROTOR_JOINTS.name,
-                                                self._output_qos(topics.ROTOR_JOINTS))
-        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK.name, self._output_qos(topics.CLOCK))
-                          if self.mode != "realtime" else None)
-        self.pub_markers = (self.create_publisher(MarkerArray, topics.MARKERS.name,
-                                                  self._output_qos(topics.MARKERS))
-                            if self.markers_every else None)
+    def _supervision(self, timeout: float) -> InputSupervisor:
+        op = self.model_params.operating_point
+        return InputSupervisor(
+            self.mode, (op["blade_pitch"], op["generator_torque"]), timeout,
+            default_wave=(0.0, 0.0, op["wave_heading"]), default_wind=op["wind_speed"],
+            logger=self.get_logger(), stop=self.stop, republish=self._republish,
+            matched=lambda name: self.inputs[name].get_publisher_count(),
+            publishers=self.count_publishers, executor=lambda: self.executor_here)
+
+    def _create_publishers(self) -> None:
+        def publisher(msg_type, topic):
+            return self.create_publisher(msg_type, topic.name, deep_qos(topic, self.mode))
+        self.pub_pose = publisher(PoseStamped, topics.PLATFORM_POSE)
+        self.pub_twist = publisher(TwistStamped, topics.PLATFORM_TWIST)
+        self.pub_joints = publisher(JointState, topics.ROTOR_JOINTS)
+        self.pub_clock = publisher(Clock, topics.CLOCK) if self.mode != "realtime" else None
+        self.pub_markers = publisher(MarkerArray, topics.MARKERS) if self.markers_every else None
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
-                                              qos(topics.DIAGNOSTICS))
-        self.rejections = node_runtime.Rejections(self)
-        self.inputs = {t.name: self._input(t, msg_type, callback) for t, msg_type, callback in (
-            (topics.WAVE, Vector3Stamped, self._on_wave), (topics.WIND, Vector3Stamped, self._on_wind),
-            (topics.ACTUATOR_CMD, JointState, self._on_command))}
-        self.outbox = Outbox(self.get_logger(), stop)
+                                              topics.qos_profile(topics.DIAGNOSTICS))
+        self.outbox = Outbox(self.get_logger(), self.stop)
         self._send = self.outbox.publish if self.mode != "realtime" else (lambda pub, msg: pub.publish(msg))
-        self.rejections.guard_sim_clock()
         self._clock_msg = Clock()
         self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
-        self.get_logger().info(
-            f"{self.mode} mode, dt {self.dt:g} s, control period {self.control_period:g} s, "
-            f"parameters {self.model_params.source or p['params_file']}")
-
-    def _output_qos(self, topic):
-        return deep_qos(topic, self.mode)
 
     def _input(self, topic, msg_type, callback):
-        """(subscription, Presence) of an input. Lockstep requests the senders' liveliness lease
-        and follows their liveliness; the other modes accept any publisher (a replayer)."""
-        presence = Presence()
+        """The subscription of an input. Lockstep requests the senders' liveliness lease and
+        follows their liveliness; the other modes accept any publisher (a replayer)."""
         profile = topics.qos_profile(topic)
         events = None
         if self.mode == "lockstep":
@@ -314,19 +192,13 @@ class PlantNode(Node):
                     f"{name}: a publisher's QoS does not match (lockstep needs reliable and a "
                     f"liveliness lease <= {topic.lease:g} s, as fowt_msgs_py.topics gives): ignored",
                     throttle_duration_sec=10.0)
+            presence = self.supervision.presence[topic.name]
             events = SubscriptionEventCallbacks(liveliness=presence.on_liveliness,
                                                 incompatible_qos=incompatible)
         else:
             profile.liveliness_lease_duration = Duration()    # default: infinite, any publisher
-        sub = self.create_subscription(msg_type, topic.name, self.rejections.guard(topic.name, callback),
-                                       profile, event_callbacks=events)
-        return sub, presence
-
-    def _absence(self, *names: str) -> float:
-        """Lockstep: wall seconds the longest-absent sender of these inputs has been absent."""
-        now = time.monotonic()
-        return max(presence.absence(sub.get_publisher_count(), now)
-                   for sub, presence in (self.inputs[n] for n in names))
+        return self.create_subscription(msg_type, topic.name, self.rejections.guard(topic.name, callback),
+                                        profile, event_callbacks=events)
 
     # -- parameters
     @staticmethod
@@ -361,8 +233,7 @@ class PlantNode(Node):
         if result.successful:
             for prm in params:
                 if prm.name == "real_time_factor":
-                    self.rtf = prm.value
-                    self.wall_start = None           # re-anchor the pacing
+                    self.pacing.set_factor(prm.value)
                 elif prm.name == "duration":
                     self.duration = prm.value
                     self._derive_counts()
@@ -370,13 +241,13 @@ class PlantNode(Node):
                     self.control_period = prm.value
                     self._derive_counts()
                 elif prm.name == "command_timeout":
-                    self.commands.timeout = prm.value
+                    self.supervision.commands.timeout = prm.value
                 elif prm.name == "apply_limits":
                     self.plant.apply_limits = prm.value
                 elif prm.name == "diagnostics_period":
-                    self.diag_period = prm.value
+                    self.diag_every.period = prm.value
                 elif prm.name == "progress_period":
-                    self.progress_period = prm.value
+                    self.progress_every.period = prm.value
         return result
 
     # -- subscriptions (executor thread; a MalformedMessage is counted and logged by the guard)
@@ -389,17 +260,11 @@ class PlantNode(Node):
 
     def _on_wave(self, msg):
         value = convert.wave_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
-        with self.lock:
-            self.wave.put(convert.ns_from_stamp(msg.header.stamp), value)
-            self.inputs[topics.WAVE.name][1].heard()
-            self.got_disturbance.notify()
+        self.supervision.wave_arrived(convert.ns_from_stamp(msg.header.stamp), value)
 
     def _on_wind(self, msg):
         value = convert.wind_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
-        with self.lock:
-            self.wind.put(convert.ns_from_stamp(msg.header.stamp), value)
-            self.inputs[topics.WIND.name][1].heard()
-            self.got_disturbance.notify()
+        self.supervision.wind_arrived(convert.ns_from_stamp(msg.header.stamp), value)
 
     def _on_command(self, msg):
         stamp = convert.ns_from_stamp(msg.header.stamp)
@@ -407,152 +272,90 @@ class PlantNode(Node):
             value, reason = convert.command_from_msg(msg, self._window(convert.COMMAND_AHEAD_S)), ""
         except convert.MalformedMessage as exc:
             value, reason = None, str(exc)
-        with self.lock:
-            sent = self.sent_at.pop(stamp, None)
-            if sent is not None:
-                self.round_trip.add((time.perf_counter() - sent) * 1e3)
-            self.commands.offer(stamp, value, self._now_for_watchdog(stamp), reason)
-            self.inputs[topics.ACTUATOR_CMD.name][1].heard()
-            self.got_command.notify()
+        self.round_trip.answered(stamp)
+        self.supervision.command_arrived(stamp, value, reason)
         if value is None:
             raise convert.MalformedMessage(reason)
 
-    def _now_for_watchdog(self, stamp_ns: int) -> float:
-        # realtime: wall receipt time; otherwise the command's own simulated time.
-        if self.mode == "realtime":
-            return time.monotonic()
-        return (stamp_ns - self.t0_ns) / NS
-
     # -- the step loop (main thread)
     def run(self) -> int:
-        if self.mode != "realtime" and self.wait_subs:
-            deadline = time.monotonic() + 30.0
-            while (self.pub_pose.get_subscription_count() < self.wait_subs and not self.stop
-                   and time.monotonic() < deadline):
-                time.sleep(0.01)
-        if self.wait_recorder:
-            self._wait_for_recorder(self.wait_recorder)
-        if self.mode == "realtime":
-            # Stamps = deadlines in system time, starting on a multiple of the control period so
-            # that every node agrees on which stamps are control ticks.
-            grid = int(round((self.control_period or self.dt) * NS))
-            now_ns = time.time_ns()
-            self.t0_ns = (now_ns // grid + 2) * grid
-            self.scheduler.start(time.monotonic() + (self.t0_ns - now_ns) / NS)
-        self.run_start = time.monotonic()
-        next_diag = time.monotonic() + self.diag_period
-        next_progress = time.monotonic() + self.progress_period
-        self.wall_start = None
+        self._start()
         while not self.stop:
             k = self.plant.step_count
             if self.n_end is not None and k >= self.n_end:
                 break
-            if self.mode == "realtime":
-                self.scheduler.wait()
-            elif self.mode == "fast" and self.rtf > 0:
-                self._pace(k)
-            stamp_ns = self.t0_ns + k * self.dt_ns
-            tick = k % self.every == 0
-            y = self.plant.outputs().tolist()
-            # What the controller reads goes out first and its answer is awaited; /clock
-            # follows (nothing waits for it: the disturbance node runs ahead).
-            published = tick or k % self.publish_every == 0
-            if published:
-                stamp = convert.stamp_from_ns(stamp_ns)
-                self._publish_measured(y, stamp_ns, stamp, tick)
-            command = self._command(k, stamp_ns, tick, y)
-            if command is None:      # stopped while waiting
+            self.pacing.before(k)
+            if not self._step(k):       # stopped while waiting
                 break
-            if published:
-                self._publish_clock(stamp)
-            if self.markers_every and k % self.markers_every == 0:     # after the command: off the round trip
-                self._send(self.pub_markers, convert.markers_from_outputs(y, self.azimuth,
-                                                                          convert.stamp_from_ns(stamp_ns)))
-            self._advance_azimuth(y)
-            if k % self.disturbance_every == 0:
-                self._held_disturbance = self._disturbance(k, stamp_ns)
-            wave, wind = self._held_disturbance
-            flags = self.plant.step(wave[0], wave[2], wind, *command)
-            if self._command_fallback or self._disturbance_fallback:
-                self.fallback_steps += 1
-            if flags:
-                self.limited_steps += 1
-                for bit in self.limited:
-                    if flags & bit:
-                        self.limited[bit] += 1
-            if time.monotonic() >= next_diag:
+            if self.diag_every.due():
                 self._publish_diagnostics()
-                next_diag = time.monotonic() + self.diag_period
-            if self.progress_period and time.monotonic() >= next_progress:
+            if self.progress_every.due():
                 self.get_logger().info(f"progress: {self.plant.time:.3f} s simulated of {self.duration:g} s, "
                                        f"real-time factor {self._rtf():.2f}")
-                next_progress = time.monotonic() + self.progress_period
         return self._finish()
+
+    def _start(self) -> None:
+        """The readers asked for, then the stamp of step 0."""
+        if self.mode != "realtime" and self.wait_subs:
+            stepping.wait_for_subscribers(self.pub_pose, self.wait_subs, self.stop)
+        if self.wait_recorder:
+            stepping.wait_for_recorder(self, self.wait_recorder, self.wait_topics, self.stop)
+        self.t0_ns = self.supervision.t0_ns = self.pacing.start(self.control_period)
+        self.run_start = time.monotonic()
+        self.diag_every.restart()
+        self.progress_every.restart()
+
+    def _step(self, k: int) -> bool:
+        """Step k: outputs out, the command in, the disturbance, Plant.step; False if stopped
+        while waiting for the command."""
+        stamp_ns = self.t0_ns + k * self.dt_ns
+        tick = k % self.every == 0
+        y = self.plant.outputs().tolist()
+        # What the controller reads goes out first and its answer is awaited; /clock
+        # follows (nothing waits for it: the disturbance node runs ahead).
+        published = tick or k % self.publish_every == 0
+        if published:
+            stamp = convert.stamp_from_ns(stamp_ns)
+            self._publish_measured(y, stamp_ns, stamp, tick)
+        command = self.supervision.command(stamp_ns, tick)
+        if command is None:
+            return False
+        if published:
+            self._publish_clock(stamp)
+        if self.markers_every and k % self.markers_every == 0:     # after the command: off the round trip
+            self._send(self.pub_markers, convert.markers_from_outputs(y, self.azimuth,
+                                                                      convert.stamp_from_ns(stamp_ns)))
+        self._advance_azimuth(y)
+        if k % self.disturbance_every == 0:
+            self._held_disturbance = self.supervision.disturbance(stamp_ns)
+        wave, wind = self._held_disturbance
+        flags = self.plant.step(wave[0], wave[2], wind, *command)
+        self.counters.count(flags, self.supervision.on_fallback)
+        return True
 
     def _finish(self) -> int:
         """The last diagnostics, every reader served, the closing line; 1 if a guarantee asked
-        for is broken: lockstep steps on a fallback (unless allow_fallback), samples lost
-        while recording (wait_for_recorder)."""
+        for is broken (diagnostics.closing_line)."""
         self._publish_diagnostics()
         self.outbox.drain([pub for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_diag,
                                            self.pub_clock, self.pub_markers) if pub is not None])
         done = self.n_end is not None and self.plant.step_count >= self.n_end
-        line = (f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
-                f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})")
-        broken = False
-        if self.fallback_steps and self.mode == "lockstep":
-            line += f"; not deterministic: {self.fallback_steps} steps on fallback"
-            line += " (allowed)" if self.allow_fallback else ""
-            broken = not self.allow_fallback
-        elif self.fallback_steps:
-            line += f"; {self.fallback_steps} steps on fallback"
-        lost = self.outbox.report()
-        if lost:
-            line += f"; {lost}" + ("" if self.wait_recorder else " (no recording asked for)")
-            # Stopped by a signal, the whole graph stops with the plant: a reader leaving with
-            # samples pending is expected then (the recorder keeps what had arrived by its own
-            # signal), a dropped sample is not.
-            broken = broken or bool(self.wait_recorder and (done or self.outbox.dropped))
+        line, broken = diagnostics.closing_line(
+            f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
+            f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})",
+            lockstep=self.mode == "lockstep", fallback_steps=self.counters.fallback_steps,
+            allow_fallback=self.allow_fallback, lost=self.outbox.report(),
+            recording=bool(self.wait_recorder), done=done, dropped=bool(self.outbox.dropped))
         if broken:
             self.get_logger().error(line)
         else:
             self.get_logger().info(line)
         return 1 if broken else 0
 
-    def _wait_for_recorder(self, name: str, timeout_s: float = 30.0) -> None:
-        """Until `name` subscribes to every topic of `wait_for_topics` (default: each topic that
-        has a publisher now): a recording then holds the run from its first message (the
-        disturbance and the controller publish only after /clock starts)."""
-        listed = [t for t in self.wait_topics.split(",") if t]
-        wanted = listed or [t.name for t in topics.ALL_TOPICS if t.name != topics.DIAGNOSTICS.name]
-        deadline = time.monotonic() + timeout_s
-        while not self.stop:
-            missing = [n for n in wanted if (n in listed or self.count_publishers(n) > 0) and not any(
-                info.node_name == name for info in self.get_subscriptions_info_by_topic(n))]
-            if not missing:
-                time.sleep(0.2)      # graph info first, endpoint matching right behind it
-                return
-            if time.monotonic() > deadline:
-                self.get_logger().warning(f"recorder {name!r} not subscribed to {', '.join(missing)}")
-                return
-            time.sleep(0.02)
-
-    def _pace(self, k: int) -> None:
-        if self.wall_start is None:
-            self.wall_start = (time.monotonic(), k)
-        t_wall = self.wall_start[0] + (k - self.wall_start[1]) * self.dt / self.rtf
-        while not self.stop:
-            left = t_wall - time.monotonic()
-            if left <= 0:
-                return
-            time.sleep(min(left, 0.05))
-
+    # -- publishing
     def _publish_measured(self, y, stamp_ns: int, stamp, tick: bool) -> None:
         if tick:
-            with self.lock:
-                self.sent_at[stamp_ns] = time.perf_counter()
-                if len(self.sent_at) > 64:
-                    self.sent_at.pop(min(self.sent_at))
+            self.round_trip.sent(stamp_ns)
         self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
         self._send(self.pub_joints, self._joints(y, stamp))
@@ -575,9 +378,7 @@ class PlantNode(Node):
     def _republish(self, stamp_ns: int) -> None:
         """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
         stamp = convert.stamp_from_ns(stamp_ns)
-        if self.pub_clock is not None:
-            self._clock_msg.clock = stamp
-            self._send(self.pub_clock, self._clock_msg)
+        self._publish_clock(stamp)
         y, published = self._last_outputs
         if published != stamp_ns:         # a step between publish ticks: /clock only
             return
@@ -585,160 +386,27 @@ class PlantNode(Node):
         self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
         self._send(self.pub_joints, self._joints(y, stamp, out=JointState()))
 
-    def _disturbance(self, k: int, stamp_ns: int):
-        """(wave, wind) for [t_k, t_k+1): by exact stamp in lockstep (waiting as long as the
-        disturbance node is present), fast (briefly waiting while a disturbance node is
-        there), the newest sample in realtime."""
-        if self.mode == "fast" and time.monotonic() - self._wave_pub_checked > 1.0:
-            self._wave_pub_seen = self.count_publishers(topics.WAVE.name) > 0
-            self._wave_pub_checked = time.monotonic()
-        with self.lock:
-            def stamped():
-                pair = self.wave.get(stamp_ns), self.wind.get(stamp_ns)
-                return pair if pair[0] is not None and pair[1] is not None else None
-            if self.mode == "realtime":
-                pair = None
-            elif self.mode == "fast":
-                limit, start = (0.05 if self._wave_pub_seen else 0.0), time.monotonic()
-                pair = self._await(self.got_disturbance, stamped, stamp_ns,
-                                   lambda: time.monotonic() - start >= limit, "the disturbance")
-            else:
-                first = self.wave.newest is None or self.wind.newest is None
-                allowed = max(self.commands.timeout, STARTUP_ABSENCE) if first else self.commands.timeout
-                pair = self._await(self.got_disturbance, stamped, stamp_ns,
-                                   lambda: self._absence(topics.WAVE.name, topics.WIND.name) >= allowed,
-                                   "the disturbance")
-                self._disturbance_watchdog(pair is None and not self.stop)
-            wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)
-            if self.mode != "realtime":
-                self.wave.drop_before(stamp_ns)
-                self.wind.drop_before(stamp_ns)
-        return (wave if wave is not None else self.default_wave,
-                wind if wind is not None else self.default_wind)
-
-    def _disturbance_watchdog(self, absent: bool) -> None:
-        """Lockstep: say when the disturbance falls back (the last sample held) and resumes."""
-        if absent and not self._disturbance_fallback:
-            self.get_logger().warning(f"no disturbance node for {self.commands.timeout:g} s (no live "
-                                      "publisher of the wave and wind): holding the last sample")
-        elif not absent and self._disturbance_fallback:
-            self.get_logger().info("disturbance resumed")
-        self._disturbance_fallback = absent
-
-    def _command(self, k: int, stamp_ns: int, tick: bool, y):
-        """The command held over [t_k, t_k+1); None if stopped while waiting."""
-        sup = self.commands
-        if self.mode != "lockstep":
-            now = time.monotonic() if self.mode == "realtime" else (stamp_ns - self.t0_ns) / NS
-            with self.lock:
-                value, said = sup.current(now)
-            if said and sup.state == "fallback":
-                self.get_logger().warning(said)
-            elif said:      # (rclpy refuses one call site logging at two severities)
-                self.get_logger().info(said)
-            self._command_fallback = sup.state == "fallback"
-            return value
-        if not tick:
-            return self._held
-        with self.lock:
-            # The first command may take a process start and discovery: its sender may be
-            # absent longer before the watchdog falls back.
-            allowed = max(sup.timeout, STARTUP_ABSENCE) if sup.state == "waiting" else sup.timeout
-            value = self._await(self.got_command, lambda: sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS),
-                                stamp_ns, lambda: self._absence(topics.ACTUATOR_CMD.name) >= allowed,
-                                "the command")
-        if value is None and self.stop:
-            return None
-        if value is not None:
-            if sup.state == "fallback":
-                self.get_logger().info("commands resumed: closed loop")
-            sup.state = "ok"
-            self._held = value
-        else:
-            said = sup.trip()
-            if said:
-                self.get_logger().warning(said)
-            self._held = sup.fallback
-        self._command_fallback = value is None
-        return self._held
-
-    def _await(self, cond: threading.Condition, take, stamp_ns: int, gone, what: str):
-        """Wait (lock held) until take() gives a value; None once gone() (checked after a spin,
-        so the graph's news is in) or when stopped. Step stamp_ns is re-announced every
-        RESEND_PERIOD while waiting."""
-        start = time.monotonic()
-        resend, timeout = start + RESEND_PERIOD, 0.0
-        while not self.stop:
-            value = take()
-            if value is not None:
-                return value
-            if timeout and gone():
-                return None
-            now = time.monotonic()
-            if now >= resend:
-                self._republish(stamp_ns)
-                resend = now + RESEND_PERIOD
-                if now - start > 5.0:
-                    self.get_logger().warning(f"lockstep: waiting for {what} stamped {stamp_ns / NS:.3f} s",
-                                              throttle_duration_sec=5.0)
-            self._wait(cond, timeout)
-            timeout = 0.05
-        return None
-
-    def _wait(self, cond: threading.Condition, timeout: float) -> None:
-        """Wait (lock held) for a callback to change what cond guards, at most `timeout` s."""
-        if self.executor_here is None:
-            cond.wait(timeout=timeout)
-        else:
-            self.executor_here.spin_once(timeout_sec=timeout)   # callbacks run here (RLock)
-
     # -- diagnostics
     def _rtf(self) -> float:
-        wall = time.monotonic() - getattr(self, "run_start", time.monotonic())
+        wall = time.monotonic() - self.run_start if self.run_start is not None else 0.0
         return self.plant.time / wall if wall > 0 else 0.0
 
     def _publish_diagnostics(self) -> None:
-        sup = self.commands
+        sup = self.supervision
         values = {"mode": self.mode, "step_count": self.plant.step_count, "sim_time": self.plant.time,
-                  "real_time_factor": self._rtf()}
-        if self.mode == "realtime":
-            s = self.scheduler.summary()
-            values.update({"overruns": s["overruns"],
-                           "latency_p50_ms": s["latency_p50_ms"], "latency_p99_ms": s["latency_p99_ms"],
-                           "latency_max_ms": s["latency_max_ms"], "jitter_p50_ms": s["jitter_p50_ms"],
-                           "jitter_p99_ms": s["jitter_p99_ms"], "jitter_max_ms": s["jitter_max_ms"],
-                           "late_2ms_share": s["late_2ms_share"]})
-        else:
-            values["overruns"] = 0
-        with self.lock:
-            rt = self.round_trip.summary()
-            values.update({"round_trip_p50_ms": rt["p50"], "round_trip_p99_ms": rt["p99"],
-                           "round_trip_max_ms": rt["max"], "round_trips": self.round_trip.count,
-                           "commands_received": sup.received, "commands_rejected": sup.rejected,
-                           "last_rejection": sup.last_reason,
-                           "watchdog": sup.state, "fallbacks": sup.fallbacks,
-                           "fallback steps": self.fallback_steps})
+                  "real_time_factor": self._rtf(), **self.pacing.diagnostics(), **self.round_trip.values()}
+        with sup.lock:
+            values.update(diagnostics.command_values(sup.commands))
+            watchdog = sup.commands.state
+        values["fallback steps"] = self.counters.fallback_steps
         if self.mode != "realtime":      # (realtime writers keep the last samples: no waiting)
             values.update({f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
                            for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock,
                                        self.pub_markers) if pub is not None})
         values.update(self.rejections.values())
-        values.update({"limited_steps": self.limited_steps,
-                       "limited_blade_pitch_range": self.limited[BETA_RANGE],
-                       "limited_blade_pitch_rate": self.limited[BETA_RATE],
-                       "limited_generator_torque_range": self.limited[TAU_RANGE],
-                       "limited_generator_torque_rate": self.limited[TAU_RATE]})
-        finite = all(math.isfinite(v) for v in self.plant.outputs().tolist())
-        values["state_finite"] = finite
-        level, message = 0, "ok"
-        if sup.state == "fallback":
-            level, message = 1, "watchdog: no command, holding the operating point"
-        elif self._disturbance_fallback:
-            level, message = 1, "watchdog: no disturbance, holding the last sample"
-        elif values["overruns"]:
-            level, message = 1, f"{values['overruns']} overruns"
-        if not finite:
-            level, message = 2, "non-finite plant state"
+        values.update(self.counters.limit_values())
+        values["state_finite"] = all(math.isfinite(v) for v in self.plant.outputs().tolist())
+        level, message = diagnostics.status(values, watchdog == "fallback", sup.disturbance_fallback)
         stamp = convert.stamp_from_ns(self.t0_ns + self.plant.step_count * self.dt_ns)
         self.pub_diag.publish(convert.diagnostic_array("fowt plant", "plant", level, message, values, stamp))
 

@@ -33,7 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
-from fowt_sim.nodes.node_runtime import Rejections
+from fowt_sim.nodes.runtime.rejections import Rejections
 
 SUBSCRIPTION_DEPTH = 5000
 STOP_BUDGET = 1.5      # s after SIGINT/SIGTERM to write what had arrived: the file is closed < 2 s

@@ -1,0 +1,121 @@
+"""A FOWT node process: the stop flag, the executor, and `run_nodes`, the main() of a
+process holding one node or several.
+
+Several nodes in one process (`fowt_control.nodes.container`, ROS 2 composition the rclpy way)
+share one executor: a message between them takes Fast DDS's intra-process path (no
+transport, no thread hand-off when the receiving node spins in the sending thread).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from ...core.params import ParameterError
+
+
+class StopFlag:
+    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed). A second
+    signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting for readers."""
+
+    def __init__(self):
+        self.event = threading.Event()
+        self.signals = 0
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, *_):
+        self.signals += 1
+        self.event.set()
+
+    @property
+    def forced(self) -> bool:
+        return self.signals >= 2
+
+    def __bool__(self):
+        return self.event.is_set()
+
+
+def make_executor():
+    # EventsExecutor: measured here round trip p99 0.71 ms vs 1.15 ms for the default one.
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def spin_until_stopped(executor, stop: StopFlag) -> int:
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)   # always a timeout: spin() ignores signals
+    except ExternalShutdownException:
+        pass
+    return 0
+
+
+def spin_in_thread(executor, stop: StopFlag) -> threading.Thread:
+    thread = threading.Thread(target=spin_until_stopped, args=(executor, stop), name="executor",
+                              daemon=True)
+    thread.start()
+    return thread
+
+
+def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = None) -> int:
+    """The main() of a FOWT process: init, build every node (refusing bad configuration with
+    one line on stderr, exit 2, before any node runs), run until done or signalled, shut
+    down cleanly. `factories`: node name -> class taking (stop, **Node options);
+    `node_args`: node name -> that node's own `--ros-args ...` (beside the global `argv`).
+
+    At most one node drives (`drives`: its run() is its own loop, the plant or a realtime
+    disturbance); the others only answer messages. A driver that waits for its messages
+    step by step (`spins_itself`) spins the shared executor from its loop, so the other
+    nodes' callbacks run in its thread; otherwise an executor thread takes the messages.
+    The exit status is the highest of the driver's run() and every node's finish()."""
+    rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = StopFlag()
+    built = []
+    try:
+        try:
+            for name, factory in factories.items():
+                cli_args = (node_args or {}).get(name)
+                built.append(factory(stop, **({"cli_args": cli_args} if cli_args else {})))
+        except (ParameterError, ValueError) as exc:
+            print(f"{prog}: {exc}", file=sys.stderr, flush=True)
+            return 2
+        drivers = [node for node in built if getattr(node, "drives", False)]
+        if len(drivers) > 1:
+            print(f"{prog}: {' and '.join(n.get_name() for n in drivers)} each run their own loop; "
+                  "start all but one in a process of its own", file=sys.stderr, flush=True)
+            return 2
+        driver = drivers[0] if drivers else None
+        executor = make_executor()
+        for node in built:
+            executor.add_node(node)
+        own = driver is not None and getattr(driver, "spins_itself", False)
+        if own:
+            driver.executor_here = executor
+        spinner = spin_in_thread(executor, stop) if driver is not None and not own else None
+        try:
+            code = driver.run() if driver is not None else spin_until_stopped(executor, stop)
+            # A node's `finish` (drain its writers, its closing line) may fail the run.
+            return max([code] + [node.finish() for node in built if hasattr(node, "finish")])
+        finally:
+            # Also on an exception: stop the executor thread before the nodes are destroyed, or
+            # the process hangs instead of exiting non-zero.
+            stop.event.set()
+            if spinner is not None:
+                spinner.join(timeout=2.0)
+            executor.shutdown(timeout_sec=1.0)
+    finally:
+        for node in built:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def run(node_factory, name: str, argv=None) -> int:
+    """The main() of a process holding one FOWT node."""
+    return run_nodes({name: node_factory}, name, argv)
