@@ -528,35 +528,8 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0,
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.monotonic()
     try:
-        for child in children:
-            if interrupted["signal"]:
-                break
-            start(child, env)
-            if child.name == "recorder":
-                # its subscriptions should exist before the first message is published
-                deadline = time.monotonic() + RECORDER_READY_TIMEOUT
-                while (not child.first_line.wait(0.05) and child.proc.poll() is None
-                       and time.monotonic() < deadline and not interrupted["signal"]):
-                    pass
-                if child.proc.poll() is not None:
-                    child.failure = f"exited with status {child.proc.returncode} at start"
-                    break
-        plant = next(c for c in children if "plant" in c.name.split("+"))
-        while not interrupted["signal"] and not any(c.failure for c in children):
-            if plant.proc is not None and plant.proc.poll() is not None:
-                rc = plant.proc.returncode
-                if rc == 0:
-                    say("plant finished the duration")
-                else:
-                    plant.failure = f"exited with status {rc}" + _because(plant)
-                break
-            for c in children:
-                if c is not plant and c.proc is not None and c.proc.poll() is not None:
-                    c.failure = f"exited with status {c.proc.returncode} before the plant finished"
-            if timeout and time.monotonic() - t0 > timeout:
-                plant.failure = f"did not finish within --timeout {timeout:g} s"
-                break
-            time.sleep(0.05)
+        _start_all(children, env, interrupted)
+        _watch_plant(children, timeout, t0, interrupted)
         if interrupted["signal"]:
             say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
     finally:
@@ -576,6 +549,43 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0,
         return 128 + interrupted["signal"]
     say(f"done in {time.monotonic() - t0:.1f} s wall")
     return 0
+
+
+def _start_all(children: list[Child], env: dict, interrupted: dict) -> None:
+    """Start the children in order until a signal; a recorder first gets its subscriptions up."""
+    for child in children:
+        if interrupted["signal"]:
+            return
+        start(child, env)
+        if child.name == "recorder":
+            # its subscriptions should exist before the first message is published
+            deadline = time.monotonic() + RECORDER_READY_TIMEOUT
+            while (not child.first_line.wait(0.05) and child.proc.poll() is None
+                   and time.monotonic() < deadline and not interrupted["signal"]):
+                pass
+            if child.proc.poll() is not None:
+                child.failure = f"exited with status {child.proc.returncode} at start"
+                return
+
+
+def _watch_plant(children: list[Child], timeout: float, t0: float, interrupted: dict) -> None:
+    """Until the plant exits, a child fails, --timeout passes or a signal comes."""
+    plant = next(c for c in children if "plant" in c.name.split("+"))
+    while not interrupted["signal"] and not any(c.failure for c in children):
+        if plant.proc is not None and plant.proc.poll() is not None:
+            rc = plant.proc.returncode
+            if rc == 0:
+                say("plant finished the duration")
+            else:
+                plant.failure = f"exited with status {rc}" + _because(plant)
+            return
+        for c in children:
+            if c is not plant and c.proc is not None and c.proc.poll() is not None:
+                c.failure = f"exited with status {c.proc.returncode} before the plant finished"
+        if timeout and time.monotonic() - t0 > timeout:
+            plant.failure = f"did not finish within --timeout {timeout:g} s"
+            return
+        time.sleep(0.05)
 
 
 def launch_main(argv=None) -> int:

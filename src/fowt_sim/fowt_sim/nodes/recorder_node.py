@@ -240,6 +240,21 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
         stop.setdefault("at", time.monotonic())
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        node, cut = _record(writer, args, ros_args, stop, prog)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    counts = node.counts if node is not None else {}
+    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}"
+          + (f"; {node.rejections.summary()}" if node is not None else ""), flush=True)
+    return 1 if cut else 0
+
+
+def _record(writer: McapWriter, args, ros_args: list, stop: dict, prog: str):
+    """Record until `stop` has a time (a signal, or --duration), then what had arrived before
+    it within STOP_BUDGET; the file closed and ROS shut down however it ends. (node, cut):
+    cut when the budget did not suffice."""
     context = rclpy.Context()
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
@@ -273,12 +288,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
         executor.shutdown(timeout_sec=1.0)
         if context.ok():
             rclpy.shutdown(context=context)
-        for s, h in old.items():
-            signal.signal(s, h)
-    counts = node.counts if node is not None else {}
-    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}"
-          + (f"; {node.rejections.summary()}" if node is not None else ""), flush=True)
-    return 1 if cut else 0
+    return node, cut
 
 
 def repair_main(args, prog: str = "fowt record") -> int:
