@@ -41,9 +41,12 @@ from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.schema import STATE_NAMES
-from fowt_sim.nodes import node_runtime
-from fowt_sim.nodes.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
-from fowt_sim.nodes.plant_node import STARTUP_ABSENCE
+from fowt_sim.nodes.plant.supervision import STARTUP_ABSENCE
+from fowt_sim.nodes.runtime.outbox import Outbox
+from fowt_sim.nodes.runtime.parameters import Spec, declare_all, refuse
+from fowt_sim.nodes.runtime.process import StopFlag, run
+from fowt_sim.nodes.runtime.qos import deep_qos
+from fowt_sim.nodes.runtime.rejections import Rejections
 
 NS = convert.NS
 WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time
@@ -190,7 +193,7 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               qos(topics.DIAGNOSTICS))
         self.outbox = Outbox(self.get_logger(), stop)
-        self.rejections = node_runtime.Rejections(self)
+        self.rejections = Rejections(self)
         self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
         self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
         if self.needs_joints:
