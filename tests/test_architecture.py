@@ -5,6 +5,7 @@
 - Package dependencies point one way, fowt_msgs_py <- fowt_sim <- fowt_control, and every
   package.xml declares the project packages its Python code imports.
 - ARCHITECTURE.md names every subpackage there is, and nothing that is gone.
+- No function in src/ is longer than 60 lines.
 """
 
 from __future__ import annotations
@@ -87,3 +88,15 @@ def test_architecture_md_names_every_subpackage():
               for pkg in PACKAGES for p in (SRC / pkg / pkg).rglob("__init__.py")}
     assert actual - named == set(), f"ARCHITECTURE.md does not name {sorted(actual - named)}"
     assert named - actual == set(), f"ARCHITECTURE.md names missing {sorted(named - actual)}"
+
+
+def test_no_function_longer_than_a_screen():
+    """A body a reader holds in their head: at most 60 lines per function in src/."""
+    long = []
+    for path in sorted(SRC.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > 60:
+                    long.append(f"{path.relative_to(REPO)}:{node.lineno} {node.name} ({lines} lines)")
+    assert long == [], "\n".join(long)
