@@ -12,9 +12,8 @@ import sys
 
 from bench_core import median_time
 
-from fowt_control.commands.simulate import make_controller
 from fowt_control.discon import Discon, DisconError, Measurements
-from fowt_control.laws import hub_wind
+from fowt_control.laws import hub_wind, make_law
 from fowt_sim.core.params import load_params
 from fowt_sim.core.plant import Plant
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
@@ -65,7 +64,7 @@ def main() -> int:
         config = ScenarioConfig(sea_state=6, turbulence="B", wind=14.0, seed=1, duration=DURATION)
         inputs = Scenario(config, params).inputs(int(round(DURATION / dt)), dt)
         for name in ("rosco", "rosco+pd"):
-            law = make_controller(name, params, period, dt, wind=hub_wind(inputs.wind_speed, dt))
+            law = make_law(name, params, period, dt, wind=hub_wind(inputs.wind_speed, dt))
             step = median_time(functools.partial(per_step, params, inputs, law), repeat=3)
             batch = median_time(functools.partial(simulate, params, inputs, controller=law), repeat=3)
             law.close()

@@ -12,9 +12,8 @@ import pytest
 from support import needs_rosco_wheel
 
 from fowt_control.commands.simulate import main as simulate_main
-from fowt_control.commands.simulate import make_controller
 from fowt_control.discon import DEFAULT_INFILE, DisconError
-from fowt_control.laws import hub_wind
+from fowt_control.laws import hub_wind, make_law
 from fowt_sim.core.params import load_params
 from fowt_sim.core.plant import Plant
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
@@ -36,7 +35,7 @@ def turbulent_inputs(params, duration, seed=1):
 
 
 def run(params, inputs, name, **discon):
-    law = make_controller(name, params, None, DT, (discon.get("library"), discon.get("infile")),
+    law = make_law(name, params, None, DT, (discon.get("library"), discon.get("infile")),
                           hub_wind(inputs.wind_speed, DT))
     try:
         return simulate(params, inputs, controller=law)
@@ -78,7 +77,7 @@ def test_the_pitch_pd_on_rosco_damps_platform_pitch(params):
 def test_batch_run_equals_the_plant_step_by_step(params):
     inputs = turbulent_inputs(params, 60.0)
     batch = run(params, inputs, "rosco")
-    law = make_controller("rosco", params, None, DT, wind=hub_wind(inputs.wind_speed, DT))
+    law = make_law("rosco", params, None, DT, wind=hub_wind(inputs.wind_speed, DT))
     plant, rows = Plant(params, DT), [STATE_NAMES.index(n) for n in law.measured]
     law.reset()
     rotor = []
@@ -101,10 +100,10 @@ def test_two_instances_in_one_process_are_independent(params):
                  12.1 + 1.5 * scale * np.sin(0.02 * k[i])) for i in range(len(k))]
 
     a_in, b_in = signals(1.0), signals(-0.7)
-    alone = make_controller("rosco", params, None, DT)
+    alone = make_law("rosco", params, None, DT)
     a_alone = [alone.update(k * DT, y) for k, y in enumerate(a_in)]
     alone.close()
-    a, b = make_controller("rosco", params, None, DT), make_controller("rosco", params, None, DT)
+    a, b = make_law("rosco", params, None, DT), make_law("rosco", params, None, DT)
     a_mixed, b_mixed = [], []
     for k, (ya, yb) in enumerate(zip(a_in, b_in)):
         a_mixed.append(a.update(k * DT, ya))
@@ -117,7 +116,7 @@ def test_two_instances_in_one_process_are_independent(params):
 
 @needs_rosco_wheel
 def test_reset_starts_the_controller_again(params):
-    law = make_controller("rosco", params, None, DT)
+    law = make_law("rosco", params, None, DT)
     first = [law.update(k * DT, (0.0, 1.0, 12.1 + 0.01 * k)) for k in range(100)]
     law.reset()
     again = [law.update(k * DT, (0.0, 1.0, 12.1 + 0.01 * k)) for k in range(100)]
@@ -127,7 +126,7 @@ def test_reset_starts_the_controller_again(params):
 
 @needs_rosco_wheel
 def test_a_missing_measurement_is_refused_before_the_library_sees_it(params):
-    law = make_controller("rosco", params, None, DT)
+    law = make_law("rosco", params, None, DT)
     with pytest.raises(DisconError, match="rotor speed"):
         law.update(0.0, (0.0, 0.0, float("nan")))
     assert np.isfinite(law.update(0.0, (0.0, 0.0, 12.1))).all()

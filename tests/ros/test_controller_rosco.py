@@ -25,7 +25,7 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
     from geometry_msgs.msg import PoseStamped, TwistStamped
     from sensor_msgs.msg import JointState
 
-    from fowt_control.commands.simulate import make_controller
+    from fowt_control.laws import make_law
     from fowt_msgs_py import convert, topics
     from fowt_sim.core.params import load_params
 
@@ -37,7 +37,7 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
                           and pub_joints.get_subscription_count(), timeout=60)
     assert probe.wait_for(lambda: probe.node.count_publishers(topics.ACTUATOR_CMD.name) >= 1, timeout=30)
     time.sleep(0.5)
-    law = make_controller("rosco", load_params(), 0.05, 0.05)
+    law = make_law("rosco", load_params(), 0.05, 0.05)
     expected = {}
     for k in range(6):
         stamp_ns, rate, pitch, rotor = k * 50_000_000, 0.2 * math.sin(k), math.cos(k), 12.1 + 0.3 * k

@@ -20,7 +20,7 @@ DURATION = 20.0        # 2000 steps, 400 ticks: a divergence shows at the tick i
 def per_step(n: int) -> dict:
     """Plant.step + Rosco.update on the disturbance node's inputs; hub wind for the library
     the parameter file's (as the controller node gives it)."""
-    from fowt_control.commands.simulate import make_controller
+    from fowt_control.laws import make_law
     from fowt_msgs_py.units import RPM_TO_RAD_S
     from fowt_sim.core.params import load_params
     from fowt_sim.core.plant import Plant
@@ -29,7 +29,7 @@ def per_step(n: int) -> dict:
 
     params = load_params("nrel5mw_itibarge.yaml")
     inputs = Scenario(ScenarioConfig(seed=SEED, turbulence="B"), params).inputs(n, DT)
-    law = make_controller("rosco", params, PERIOD, DT)
+    law = make_law("rosco", params, PERIOD, DT)
     plant, rows, every = Plant(params, DT), [STATE_NAMES.index(m) for m in law.measured], round(PERIOD / DT)
     law.reset()
     out = {"pitch": [], "rotor": [], "commands": {}}

@@ -15,6 +15,7 @@ for batches of runs, on numpy arrays alike.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -23,6 +24,8 @@ import numpy as np
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.closed_loop import LinearLaw
+from fowt_sim.core.realtime import not_a_multiple
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
 
 from .discon import Discon, DisconError, Measurements
 
@@ -257,6 +260,49 @@ def nominal_settings(params) -> dict:
             "torque_range": act["generator_torque_range"], "torque_rate": act["generator_torque_rate"],
             "wind_nom": op["wind_speed"], "rotor_nom": op["rotor_speed"],
             "gearbox": params.gyroscopic["gearbox_ratio"]}
+
+
+LAWS = ("off", "nominal", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd", "chirp")
+
+
+def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, **fields):
+    """The law called `name` (one of LAWS) on a parameter file's operating point and actuator
+    limits, its fields (gains, ranges) replaced by `fields`: for rosco+pd those of its PD, for
+    chirp the scenario's `seed` and `duration`. "off" is None (the plant holds the nominal
+    actuators), "nominal" a law that commands them. For the rosco laws `discon` = (library,
+    input file), `wind(t)` the hub wind (m/s) and the period at least the step `dt` (which
+    only they need). ValueError with the reason if the arguments don't fit."""
+    n = nominal_settings(params)
+    pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
+                 tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
+    if name in ("rosco", "rosco+pd"):
+        # (the library is told its communication interval: it must be the one it gets)
+        reason = period and dt and not_a_multiple("--control-period", period, dt, "--dt")
+        if reason:
+            raise ValueError(reason)
+        with_pd = _replaced(pd, name, fields) if name == "rosco+pd" else _replaced(None, name, fields)
+        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind)
+    if name == "chirp":
+        config = ScenarioConfig(wave="none", excitation="chirp", **fields)
+        return Scheduled(Scenario(config, params).commands, period=period)
+    laws = {"off": None, "nominal": Nominal(n["beta_nom"], n["tau_nom"], period=period), "pd": pd,
+            "roll-pitch": RollLoop("blade_pitch", kp=TABLE3["roll_to_blade_pitch"], beta_nom=n["beta_nom"],
+                                   tau_nom=n["tau_nom"], margin=n["beta_range"], rate=n["beta_rate"],
+                                   period=period),
+            "roll-torque": RollLoop("generator_torque", kp=TABLE3["roll_to_generator_torque"],
+                                    beta_nom=n["beta_nom"], tau_nom=n["tau_nom"], margin=n["torque_range"],
+                                    rate=n["torque_rate"], period=period)}
+    if name not in laws:
+        raise ValueError(f"law: {name!r} is not one of {', '.join(LAWS)}")
+    return _replaced(laws[name], name, fields)
+
+
+def _replaced(law, name: str, fields: dict):
+    if not fields:
+        return law
+    if law is None:
+        raise ValueError(f"law {name}: has no {', '.join(fields)} to set")
+    return dataclasses.replace(law, **fields)
 
 
 def max_gain(actuator_margin: float, desired_range: float) -> float:

@@ -297,7 +297,7 @@ def controllers_command(argv):
     from fowt_sim.progress import Progress
 
     from ..analysis.controllers import CONTROLLERS, compare_controllers, markdown
-    from .simulate import make_controller
+    from ..laws import make_law
 
     params = load_params(args.params)
     hs, tp, gamma = resolve_sea(args)
@@ -306,8 +306,7 @@ def controllers_command(argv):
                             turbulence=args.turbulence, duration=args.duration)
 
     def law(name, wind):
-        return make_controller(name, params, args.dt, args.dt, (args.discon_library, args.discon_infile),
-                               wind)
+        return make_law(name, params, args.dt, args.dt, (args.discon_library, args.discon_infile), wind)
 
     total = len(args.seeds) * len(CONTROLLERS)
     with Progress("fowt analyze controllers", total, "runs", args.quiet) as progress:

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import time
 
-from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.params import load_params
-from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 
-from ..laws import Nominal, PitchPD, RollLoop, Rosco, hub_wind, nominal_settings
+from ..laws import hub_wind, make_law
 from .common import Parser, command, positive, print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -35,31 +33,6 @@ def build_parser() -> Parser:
     return p
 
 
-def make_controller(name: str, params, period, dt=None, discon=(None, None), wind=None):
-    """The law behind --controller, with the file's operating point and actuator limits;
-    for the rosco laws `discon` = (library, input file), `wind(t)` the hub wind (m/s) and the
-    period at least the step `dt` (which only they need)."""
-    n = nominal_settings(params)
-    pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
-                 tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
-    if name == "pd":
-        return pd
-    if name in ("rosco", "rosco+pd"):
-        # (the library is told its communication interval: it must be the one it gets)
-        reason = period and not_a_multiple("--control-period", period, dt, "--dt")
-        if reason:
-            raise ValueError(reason)
-        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon,
-                     pd=pd if name == "rosco+pd" else None, wind=wind)
-    if name == "roll-pitch":
-        return RollLoop("blade_pitch", kp=0.8, beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
-                        margin=n["beta_range"], rate=n["beta_rate"], period=period)
-    if name == "roll-torque":
-        return RollLoop("generator_torque", kp=1.5, beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
-                        margin=n["torque_range"], rate=n["torque_rate"], period=period)
-    return None if name == "off" else Nominal(n["beta_nom"], n["tau_nom"])
-
-
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
@@ -69,9 +42,8 @@ def main(argv):
         raise ValueError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
     scenario = Scenario(config_from_args(args, args.duration), params)
     inputs = scenario.inputs(n_steps, args.dt)
-    controller = make_controller(args.controller, params, args.control_period, args.dt,
-                                 (args.discon_library, args.discon_infile),
-                                 hub_wind(inputs.wind_speed, args.dt))
+    controller = make_law(args.controller, params, args.control_period, args.dt,
+                          (args.discon_library, args.discon_infile), hub_wind(inputs.wind_speed, args.dt))
     start = time.perf_counter()
     try:
         result = simulate(params, inputs, controller=controller, apply_limits=not args.no_limits)

@@ -26,11 +26,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from fowt_control.discon import DisconError
-from fowt_control.laws import PAPER_GAIN, Nominal, PitchPD, RollLoop, Rosco, Scheduled, nominal_settings
+from fowt_control.laws import PAPER_GAIN, make_law, nominal_settings
 from fowt_msgs_py import convert, topics
-from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
-from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.schema import STATE_NAMES
 from fowt_sim.nodes import node_runtime
 from fowt_sim.nodes.node_runtime import Outbox, Spec, StopFlag, declare_all, deep_qos, refuse, run
@@ -74,25 +72,22 @@ FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_r
 
 def build_law(p: dict):
     """The control law of the parameters (ValueError with the reason if they don't fit)."""
-    period = p["period"] or None
+    period, params = p["period"] or None, load_params(p["params_file"])
+    pd = {"kp": p["pitch_kp"], "kd": p["pitch_kd"], "pitch_ref": p["pitch_ref"]}
+    nominal = {"beta_nom": p["beta_nom"], "tau_nom": p["tau_nom"]}
     if p["law"] == "pd":
-        return PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], beta_nom=p["beta_nom"],
-                       beta_range=p["beta_range"], beta_rate=p["beta_rate"], tau_nom=p["tau_nom"],
-                       pitch_ref=p["pitch_ref"], period=period)
+        return make_law("pd", params, period, **pd, **nominal, beta_range=p["beta_range"],
+                        beta_rate=p["beta_rate"])
     if p["law"] == "roll":
-        return RollLoop(actuator=p["actuator"], kp=p["roll_kp"], kd=p["roll_kd"], beta_nom=p["beta_nom"],
-                        tau_nom=p["tau_nom"], margin=p["roll_margin"], rate=p["roll_rate"], period=period)
+        name = "roll-pitch" if p["actuator"] == "blade_pitch" else "roll-torque"
+        return make_law(name, params, period, kp=p["roll_kp"], kd=p["roll_kd"], margin=p["roll_margin"],
+                        rate=p["roll_rate"], **nominal)
     if p["law"] == "off":
-        return Nominal(beta_nom=p["beta_nom"], tau_nom=p["tau_nom"], period=period)
+        return make_law("nominal", params, period, **nominal)
     if p["law"].startswith("rosco"):
-        params = load_params(p["params_file"])
-        pd = PitchPD(kp=p["pitch_kp"], kd=p["pitch_kd"], pitch_ref=p["pitch_ref"], period=period)
-        return Rosco(period, ActuatorLimits.from_params(params), nominal_settings(params),
-                     p["discon_library"] or None, p["discon_infile"] or None,
-                     pd=pd if p["law"] == "rosco+pd" else None)
-    scenario = Scenario(ScenarioConfig(wave="none", excitation="chirp", seed=p["seed"],
-                                       duration=p["duration"]), load_params(p["params_file"]))
-    return Scheduled(scenario.commands, period=period)
+        return make_law(p["law"], params, period, discon=(p["discon_library"] or None,
+                        p["discon_infile"] or None), **(pd if p["law"] == "rosco+pd" else {}))
+    return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"])
 
 
 class ControllerNode(Node):

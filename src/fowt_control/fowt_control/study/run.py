@@ -1,6 +1,6 @@
 """One run of a study -> one row of statistics; a chunk of runs -> its rows.
 
-The run itself is `fowt simulate`'s: Scenario inputs, the law of make_controller with the
+The run itself is `fowt simulate`'s: Scenario inputs, the law of laws.make_law with the
 study's gains, fowt_sim.core.simulate (the exact LTI path where no limit acts, the step loop
 where one does). A run that raises, or whose outputs are not finite, is a row with its
 error text and no statistics: the study goes on.
@@ -8,7 +8,6 @@ error text and no statistics: the study goes on.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import json
 import math
@@ -21,7 +20,7 @@ from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate
 
-from ..commands.simulate import make_controller
+from ..laws import make_law
 
 ACTUATORS = ("blade_pitch", "generator_torque")
 ACTUATOR_STATS = ("travel", "max_rate", "limit_hits")
@@ -41,8 +40,7 @@ def _params(path: str):
 
 
 def _law(run: dict, params):
-    law = make_controller(run["law"], params, None)
-    return dataclasses.replace(law, **run["gains"]) if law is not None and run["gains"] else law
+    return make_law(run["law"], params, None, **run["gains"])
 
 
 def _actuator_stats(name, applied, low, high, rate, dt) -> dict:

@@ -19,7 +19,8 @@ import yaml
 
 from fowt_sim.core.params import ParameterError, load_params, params_path
 
-from ..commands.simulate import DOF_COLUMNS, make_controller
+from ..commands.simulate import DOF_COLUMNS
+from ..laws import make_law
 
 LAWS = ("off", "pd", "roll-pitch", "roll-torque")
 STATISTICS = ("mean", "std", "min", "max")
@@ -99,7 +100,7 @@ def _controller(item, key, params):
     if law not in LAWS:
         raise StudyError(f"{key}.law: {law!r} is not one of {', '.join(LAWS)}")
     gains = {k: v for k, v in item.items() if k not in ("name", "law")}
-    base = make_controller(law, params, None)
+    base = make_law(law, params, None)
     numeric = ("float", "float | None")
     allowed = [] if base is None else sorted(f.name for f in dataclasses.fields(base) if f.type in numeric)
     for gain, value in gains.items():
