@@ -15,28 +15,32 @@ import numpy as np
 from fowt_sim.core.model import N_INPUTS, N_STATES, LinearModel, build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams
 
-from .laws import PitchPD, RollLoop
+from .laws import PitchPD
 
 # Wave frequencies that carry the energy of sea states 3-9 (rad/s).
 OMEGA = np.linspace(0.005, 6.0, 12000)
 
 
-def feedback_matrix(law) -> np.ndarray:
-    """F with u_dev = F y_dev for the unsaturated linear part of a law (inputs x outputs)."""
+COMMANDS = ("blade_pitch", "generator_torque")   # the rows of a law's LinearLaw.K
+
+
+def feedback_matrix(K, measured) -> np.ndarray:
+    """F (model inputs x outputs) with u_dev = F y_dev for the commands u = K y (rows
+    COMMANDS) on the `measured` outputs: the one place gains become the model's feedback."""
     F = np.zeros((N_INPUTS, N_STATES))
-    if isinstance(law, PitchPD):
-        F[input_index("blade_pitch"), output_index("pitch")] = -law.kp
-        F[input_index("blade_pitch"), output_index("pitch_rate")] = -law.kd
-    elif isinstance(law, RollLoop):
-        F[input_index(law.actuator), output_index("roll")] = -law.kp
-        F[input_index(law.actuator), output_index("roll_rate")] = -law.kd
-    elif law is not None:
-        raise TypeError(f"{type(law).__name__}: not a linear law")
+    F[np.ix_([input_index(c) for c in COMMANDS], [output_index(n) for n in measured])] = K
     return F
 
 
+def law_feedback(law) -> np.ndarray:
+    """F of the unsaturated linear part of a law (its `linear()`)."""
+    if not hasattr(law, "linear"):
+        raise TypeError(f"{type(law).__name__}: not a linear law")
+    return feedback_matrix(law.linear().K, law.measured)
+
+
 def closed_loop(model: LinearModel, law) -> LinearModel:
-    return model if law is None else model.with_feedback(feedback_matrix(law))
+    return model if law is None else model.with_feedback(law_feedback(law))
 
 
 def dof_mode(model: LinearModel, dof: str) -> dict:

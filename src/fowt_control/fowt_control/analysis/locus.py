@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from fowt_sim.core.model import N_INPUTS, N_STATES, build_model, input_index, output_index
+from fowt_sim.core.model import N_STATES, build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams
 
-from ..frequency import dof_mode
+from ..frequency import COMMANDS, dof_mode, feedback_matrix
 from ..laws import max_gain
 
 ACTUATORS = {"blade-pitch": "blade_pitch", "generator-torque": "generator_torque"}
@@ -68,10 +68,9 @@ def loop_output(dof: str, law: str, weights=PD_WEIGHTS) -> dict[str, float]:
 
 def feedback_for(actuator: str, output: dict[str, float], gain: float) -> np.ndarray:
     """F (inputs x outputs) of u = -gain * sum(w * y)."""
-    F = np.zeros((N_INPUTS, N_STATES))
-    for name, w in output.items():
-        F[input_index(actuator), output_index(name)] = -gain * w
-    return F
+    K = np.zeros((len(COMMANDS), len(output)))
+    K[COMMANDS.index(actuator)] = [-gain * w for w in output.values()]
+    return feedback_matrix(K, tuple(output))
 
 
 def siso(model, actuator: str, output: dict[str, float]):
