@@ -415,8 +415,25 @@ def test_zero_quaternion_rows_are_left_out_with_one_warning(tmp_path, caplog):
     assert len(run) == 98
     assert 0.1 not in run.time and 0.2 not in np.round(run.time, 9)
     np.testing.assert_allclose(run["pitch"][:10], np.degrees(0.001 * np.arange(10)), atol=1e-9)
-    one_warning(caplog, "/fowt/platform/pose: 2 pose(s) with a zero or non-finite quaternion",
-                f"log time {(1_700_000_000_000_000_000 + 10 * 10_000_000) / 1e9:.6f} s")
+    one_warning(caplog, f"{path}: /fowt/platform/pose: 2 pose(s) left out, quaternion not a rotation "
+                "(first: message 10, log time "
+                f"{(1_700_000_000_000_000_000 + 10 * 10_000_000) / 1e9:.6f} s, zero quaternion "
+                "(squared norm 0, need 1 +- 0.01))")
+
+
+def test_non_unit_quaternion_rows_are_left_out_and_near_unit_ones_normalised(tmp_path, caplog):
+    """The nodes' rule (convert.orientation_from_msg): within 1 +- 0.01 squared norm a
+    quaternion is normalised, beyond it the pose is refused (here: left out, named)."""
+    path = tmp_path / "run.mcap"
+    half = math.sqrt(0.5)                   # roll 90 deg, then scaled
+    write_fowt(path, n=50, bad_pose_at={5: (0.0, 0.0, 0.0, 2.0), 7: (half * 1.004, 0, 0, half * 1.004),
+                                        30: (0.0, 0.0, 0.0, 0.5)}).close()
+    run = R.read_run(path)
+    assert len(run) == 48
+    assert not np.isin(np.round(run.time, 9), [0.05, 0.3]).any()
+    np.testing.assert_allclose(run["roll"][run.time.round(9) == 0.07], [90.0], atol=1e-9)
+    one_warning(caplog, "/fowt/platform/pose: 2 pose(s) left out",
+                "first: message 5,", "not a unit quaternion (squared norm 4, need 1 +- 0.01)")
 
 
 # ----------------------------------------------------------------------------- repair

@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import markers, topics
+from .rotation import euler_from_quaternion, not_unit, quaternion_from_euler
 from .units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 
 NS = 1_000_000_000
@@ -68,10 +69,6 @@ class MalformedMessage(ValueError):
     node counts it (`rejected <topic>` on /diagnostics), logs it and keeps its last good value."""
 
 
-# |x^2 + y^2 + z^2 + w^2 - 1| up to this: normalised and used; beyond: refused. tf2's rule
-# (BufferCore::setTransform, QUATERNION_NORMALIZATION_TOLERANCE = 10e-3), so what a FOWT node
-# refuses, tf2 refuses too; a float32 rig is ~1e-7 off, far inside it.
-QUATERNION_TOLERANCE = 0.01
 # How far ahead of the receiver's time a stamp may be. A command answers a step the plant has
 # published (1 s: clock offsets between machines in realtime). A wave or wind sample: the
 # disturbance node publishes up to its `lead` (at most 10 s) ahead of /clock, + 1 s. The
@@ -158,43 +155,15 @@ def _joint_index(msg, names: tuple[str, ...], required: tuple[str, ...]) -> dict
 
 
 # ----------------------------------------------------------------------------- orientation
-def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll), angles in rad."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    w = cr * cp * cy + sr * sp * sy
-    x = sr * cp * cy - cr * sp * sy
-    y = cr * sp * cy + sr * cp * sy
-    z = cr * cp * sy - sr * sp * cy
-    if w < 0.0:
-        x, y, z, w = -x, -y, -z, -w
-    return x, y, z, w
-
-
 def orientation_from_msg(q, field: str = "pose.orientation") -> tuple[float, float, float]:
-    """(roll, pitch, yaw) rad of a geometry_msgs/Quaternion within QUATERNION_TOLERANCE of unit."""
+    """(roll, pitch, yaw) rad of a geometry_msgs/Quaternion (finite, unit within
+    rotation.QUATERNION_TOLERANCE)."""
     x, y, z, w = values = q.x, q.y, q.z, q.w
     _finite(values, lambda i: f"{field}.{'xyzw'[i]}")
-    norm2 = x * x + y * y + z * z + w * w
-    if not abs(norm2 - 1.0) <= QUATERNION_TOLERANCE:
-        what = "zero quaternion" if norm2 == 0.0 else "not a unit quaternion"
-        raise MalformedMessage(f"{field}: {what} (squared norm {norm2:.6g}, "
-                               f"need 1 +- {QUATERNION_TOLERANCE:g})")
+    why = not_unit(x, y, z, w)
+    if why:
+        raise MalformedMessage(f"{field}: {why}")
     return euler_from_quaternion(x, y, z, w)
-
-
-def euler_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) in rad of a quaternion (normalized here), ZYX; pitch in [-pi/2, pi/2]."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if not (norm > 0.0 and math.isfinite(norm)):
-        raise ValueError(f"orientation: not a rotation (norm {norm})")
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    s = 2.0 * (w * y - z * x)
-    pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 # ----------------------------------------------------------------------------- plant outputs

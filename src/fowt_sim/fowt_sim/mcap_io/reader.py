@@ -24,6 +24,7 @@ from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
+from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
 
@@ -205,26 +206,24 @@ def _lead_one(values: np.ndarray) -> np.ndarray:
     return np.concatenate([values[1:], values[-1:]]) if len(values) else values
 
 
-def quaternion_to_euler(x, y, z, w):
-    """(roll, pitch, yaw) [rad] of R = Rz(yaw) Ry(pitch) Rx(roll); works on arrays."""
-    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def _rotations(q: np.ndarray, log_ns: list[int], path) -> np.ndarray:
-    """Rows whose quaternion is a rotation (finite, norm > 0: convert.euler_from_quaternion's
-    rule). A pose that is not one is left out of the run (its row would carry made-up
-    angles), with one warning naming the topic, how many and the first one's log time."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        norm = np.sqrt(np.sum(q * q, axis=1))
-    ok = np.isfinite(norm) & (norm > 0.0)
-    if not ok.all():
-        bad = np.flatnonzero(~ok)
-        log.warning(f"{path}: {T.PLATFORM_POSE.name}: {bad.size} pose(s) with a zero or "
-                    f"non-finite quaternion left out (first at log time {log_ns[bad[0]] / 1e9:.6f} s)")
-    return ok
+def _angles(q: np.ndarray, index: list[int], log_ns: list[int], path) -> np.ndarray:
+    """(roll, pitch, yaw) rad per pose row by rotation.euler_from_quaternion; NaN where the
+    quaternion is not a unit one (rotation.not_unit: the nodes' rule). Such a pose is left out
+    of the run (its row would carry made-up angles), with one warning naming the file, the
+    topic, how many, and the first one's message index on the topic, log time and reason."""
+    angles = np.full((len(q), 3), np.nan)
+    bad = []
+    for i, row in enumerate(q.tolist()):
+        why = not_unit(*row)
+        if why:
+            bad.append((i, why))
+        else:
+            angles[i] = euler_from_quaternion(*row)
+    if bad:
+        i, why = bad[0]
+        log.warning(f"{path}: {T.PLATFORM_POSE.name}: {len(bad)} pose(s) left out, quaternion not a "
+                    f"rotation (first: message {index[i]}, log time {log_ns[i] / 1e9:.6f} s, {why})")
+    return angles
 
 
 def _joint(msg, name: str, attr: str, default_index: int) -> float:
@@ -255,7 +254,8 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     wave_heading [deg]; wind_speed [m/s]; and where recorded the DoF rates (m/s, deg/s) and
     the commanded blade_pitch_cmd [deg] / generator_torque_cmd [kN*m]. Disturbances and
     commands are taken at the pose stamps (exact match or previous-value hold). A pose whose
-    quaternion is zero or not finite is left out, with one warning.
+    quaternion is not a unit one (zero, not finite, squared norm off 1 by more than
+    rotation.QUATERNION_TOLERANCE) is left out, with one warning.
     """
     wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
     series: dict[str, list] = {name: [] for name in wanted}
@@ -279,12 +279,11 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     p = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z,
                    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
                    m.pose.orientation.w] for m in poses], dtype=float).reshape(-1, 7)
-    ok = _rotations(p[:, 3:], [pose_log_ns[i] for i in first], path)
-    t, p = t[ok], p[ok]
+    angles = _angles(p[:, 3:], list(first), [pose_log_ns[i] for i in first], path)
+    ok = ~np.isnan(angles[:, 0])
+    t, p, angles = t[ok], p[ok], U.rad_to_deg(angles[ok])
     cols["surge"], cols["sway"], cols["heave"] = p[:, 0], p[:, 1], p[:, 2]
-    roll, pitch, yaw = quaternion_to_euler(p[:, 3], p[:, 4], p[:, 5], p[:, 6])
-    cols["roll"], cols["pitch"], cols["yaw"] = (U.rad_to_deg(roll), U.rad_to_deg(pitch),
-                                                U.rad_to_deg(yaw))
+    cols["roll"], cols["pitch"], cols["yaw"] = angles[:, 0], angles[:, 1], angles[:, 2]
 
     def aligned(topic, extract):
         msgs = series.get(topic) or []
