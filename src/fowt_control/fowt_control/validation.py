@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,7 +21,7 @@ from scipy.signal import welch
 from fowt_control.commands.common import HEADING, Parser, command
 from fowt_sim.core.effective_wave import effective_waves
 from fowt_sim.core.model import build_model
-from fowt_sim.core.params import ModelParams, ParameterError, load_params
+from fowt_sim.core.params import ModelParams, load_params
 from fowt_sim.core.plant import output_offsets
 from fowt_sim.core.schema import DOF_UNITS, DOFS, STATE_NAMES
 from fowt_sim.core.simulate import RunInputs, simulate
@@ -214,12 +213,8 @@ def _parser() -> argparse.ArgumentParser:
 @command("fowt validate")
 def validate_main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
-        plots = res.plot(args.plots) if args.plots else []
-    except (DataError, ParameterError, ValueError, OSError) as exc:
-        print(f"fowt validate: error: {exc}", file=sys.stderr)
-        return 2
+    res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
+    plots = res.plot(args.plots) if args.plots else []
     if args.summary:
         Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
     if args.json:

@@ -38,6 +38,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fowt_control.commands.common import CommandError, Parser, fail
 from fowt_sim import child_process
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
@@ -66,17 +67,8 @@ MODULES = {
 }
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):       # one clear line, exit status 2 (argparse prints usage too)
-        raise UsageError(message)
-
-
-class UsageError(Exception):
-    """A flag value or file that makes the run impossible; nothing has been started."""
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
+    p = Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
                 "as separate processes and stop them cleanly.")
     p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
     p.add_argument("--duration", type=float, required=True, metavar="S",
@@ -167,7 +159,7 @@ def ros_args(params: dict) -> list[str]:
 def _positive(args, name: str, flag: str, upper: float) -> None:
     value = getattr(args, name)
     if not (math.isfinite(value) and 0.0 < value <= upper):
-        raise UsageError(f"{flag}: {value} must be > 0 and <= {upper:g}")
+        raise CommandError(f"{flag}: {value} must be > 0 and <= {upper:g}")
 
 
 def _domain_id(args) -> int:
@@ -178,23 +170,23 @@ def _domain_id(args) -> int:
         try:
             did = int(os.environ["ROS_DOMAIN_ID"])
         except ValueError:
-            raise UsageError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not an integer") from None
+            raise CommandError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not an integer") from None
     else:
         return DEFAULT_DOMAIN_ID
     # Fast DDS maps domain ids to UDP ports; above 232 they overflow the port range
     if not 0 <= did <= 232:
-        raise UsageError(f"{source}: {did} outside 0..232 (the ROS 2 domain id range)")
+        raise CommandError(f"{source}: {did} outside 0..232 (the ROS 2 domain id range)")
     return did
 
 
 def validate(args) -> tuple[str, int]:
-    """Check every value; return (absolute parameter file, domain id). Raises UsageError."""
+    """Check every value; return (absolute parameter file, domain id). Raises CommandError."""
     _positive(args, "duration", "--duration", 1e6)
     _positive(args, "dt", "--dt", 1.0)
     _positive(args, "control_period", "--control-period", 10.0)
     _positive(args, "command_timeout", "--command-timeout", 3600.0)
     if args.dt < 1e-4:
-        raise UsageError(f"--dt: {args.dt} s is below the plant's 1e-4 s")
+        raise CommandError(f"--dt: {args.dt} s is below the plant's 1e-4 s")
     grids = [("--control-period", args.control_period, args.dt, "--dt")]
     if args.exchange_period:
         _positive(args, "exchange_period", "--exchange-period", 10.0)
@@ -203,42 +195,43 @@ def validate(args) -> tuple[str, int]:
     for grid in grids:
         reason = not_a_multiple(*grid)
         if reason:
-            raise UsageError(reason)
+            raise CommandError(reason)
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
-        raise UsageError(f"--real-time-factor: {args.real_time_factor} must be >= 0 (0: as fast as possible)")
+        raise CommandError(f"--real-time-factor: {args.real_time_factor} must be >= 0 "
+                           "(0: as fast as possible)")
     if args.real_time_factor > 0 and args.mode != "fast":
-        raise UsageError("--real-time-factor applies to --mode fast only")
+        raise CommandError("--real-time-factor applies to --mode fast only")
     if not (math.isfinite(args.timeout) and args.timeout >= 0):
-        raise UsageError(f"--timeout: {args.timeout} must be >= 0")
+        raise CommandError(f"--timeout: {args.timeout} must be >= 0")
     if args.excitation == "chirp":
         if args.controller not in (None, "chirp"):
-            raise UsageError(f"--excitation chirp drives the actuators open loop: it needs "
+            raise CommandError(f"--excitation chirp drives the actuators open loop: it needs "
                              f"--controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
     if args.compose and args.controller == "none":
-        raise UsageError("--compose puts the controller in the plant's process: it needs a "
+        raise CommandError("--compose puts the controller in the plant's process: it needs a "
                          "controller, not --controller none")
     for flag in ("wave_file", "wind_file"):
         if getattr(args, flag):
             path = Path(getattr(args, flag))
             if not path.is_file():
-                raise UsageError(f"--{flag.replace('_', '-')}: {path} is not a file")
+                raise CommandError(f"--{flag.replace('_', '-')}: {path} is not a file")
             setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
     try:
         params = load_params(args.params)
     except ParameterError as exc:
-        raise UsageError(str(exc)) from None
+        raise CommandError(str(exc)) from None
     try:
         Scenario(config_from_args(args, args.duration), params)
     except (ValueError, OSError) as exc:
-        raise UsageError(str(exc)) from None
+        raise CommandError(str(exc)) from None
     if args.record:
         out = Path(args.record)
         if not out.parent.resolve().is_dir():
-            raise UsageError(f"--record: directory {out.parent} does not exist")
+            raise CommandError(f"--record: directory {out.parent} does not exist")
         if out.exists() and not args.overwrite:
-            raise UsageError(f"--record: {out} exists (add --overwrite to replace it)")
+            raise CommandError(f"--record: {out} exists (add --overwrite to replace it)")
     return str(params_path(args.params).resolve()), _domain_id(args)
 
 
@@ -584,9 +577,8 @@ def launch_main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         params_file, domain_id = validate(args)
-    except UsageError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    except CommandError as exc:     # a flag value or file that makes the run impossible
+        return fail(PROG, exc)
     except SystemExit as exc:       # --help
         return int(exc.code or 0)
     env = child_env(domain_id, args.discovery_range)

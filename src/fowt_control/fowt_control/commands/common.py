@@ -1,4 +1,5 @@
-"""What every fowt subcommand shares: a parser that fails in one line, error handling."""
+"""What every fowt subcommand (and `fowt launch`) shares: a parser that fails in one line,
+user errors as one line on stderr with exit status 2."""
 
 from __future__ import annotations
 
@@ -16,8 +17,15 @@ class CommandError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    def error(self, message):
+    def error(self, message):       # one clear line, exit status 2 (argparse prints usage too)
         raise CommandError(message)
+
+
+def fail(prog: str, exc: BaseException) -> int:
+    """Report a user error as one line on stderr; the exit status 2."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    print(f"{prog}: error: {text}", file=sys.stderr)
+    return 2
 
 
 def positive(name: str, low: float = 0.0, high: float = math.inf, low_open: bool = True):
@@ -50,9 +58,7 @@ def command(prog: str):
             try:
                 return func(sys.argv[1:] if argv is None else list(argv)) or 0
             except (CommandError, ParameterError, ValueError, OSError, KeyError) as exc:
-                text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                print(f"{prog}: error: {text}", file=sys.stderr)
-                return 2
+                return fail(prog, exc)
             except KeyboardInterrupt:
                 print(f"{prog}: interrupted", file=sys.stderr)
                 return 130

@@ -8,13 +8,11 @@ import sys
 from pathlib import Path
 
 from fowt_control.commands.common import HEADING, Parser, command, positive
-from fowt_sim.core.params import ParameterError
 from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
 
-from .arx import IdentificationError
 from .core import identify
-from .data import DataError, parse_window
+from .data import parse_window
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -57,20 +55,16 @@ def identify_main(argv=None) -> int:
     dofs = tuple(d for d in args.dofs.split(",") if d)
     # one step per equation, then the coupled validation; OE reports its stages within a step
     progress = Progress("fowt identify", len(dofs) + 1, "steps", args.quiet)
-    try:
-        with progress:
-            res = identify(
-                args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
-                method=args.method, prior=args.prior, dt_id=args.dt_id, dofs=dofs,
-                extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
-                fit_lag=not args.no_lag, heading=args.heading,
-                allow_prior=tuple(d for d in args.allow_prior.split(",") if d),
-                progress=progress.update)
-        res.save(args.out)
-        plots = res.plot(args.plots) if args.plots else []
-    except (DataError, IdentificationError, ParameterError, OSError) as exc:
-        print(f"fowt identify: error: {exc}", file=sys.stderr)
-        return 2
+    with progress:
+        res = identify(
+            args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
+            method=args.method, prior=args.prior, dt_id=args.dt_id, dofs=dofs,
+            extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
+            fit_lag=not args.no_lag, heading=args.heading,
+            allow_prior=tuple(d for d in args.allow_prior.split(",") if d),
+            progress=progress.update)
+    res.save(args.out)
+    plots = res.plot(args.plots) if args.plots else []
     for note in res.notes:
         print(f"fowt identify: note: {note}", file=sys.stderr)
     for dof, eqs in res.equations["arx"].items():
