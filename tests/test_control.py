@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
+from fowt_control.analysis.pitch import pitch_loop
+from fowt_control.frequency import closed_loop, dof_mode
 from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, max_gain
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import load_params

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fowt_control.frequency import pitch_loop
+from fowt_control.analysis.pitch import pitch_loop
 from fowt_control.laws import PitchPD
 from fowt_sim.core.disturbances import IrregularWaves
 from fowt_sim.core.params import load_params

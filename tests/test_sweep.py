@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from fowt_control.analysis import parse_grid, sweep
+from fowt_control.analysis.pitch import pitch_loop
 from fowt_control.commands.analyze import main as analyze
-from fowt_control.frequency import closed_loop, dof_mode, pitch_loop
+from fowt_control.frequency import closed_loop, dof_mode
 from fowt_control.laws import PAPER_GAIN, PitchPD
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import load_params

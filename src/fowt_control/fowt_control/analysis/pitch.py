@@ -1,7 +1,7 @@
-"""Fig. 12 extended: the pitch loop of Eq. (36) on a sea state.
+"""Section 6.2 and Fig. 12: the pitch loop of Eq. (36) on a sea state, in one place.
 
-Built on `fowt_control.frequency.pitch_loop` (same frequency grid, same full-model
-responses, so its numbers are reproduced exactly) and adds what Fig. 12 shows and the
+`pitch_loop` gives the poles, the pitch std ratio and the paper's energy ratio (on the
+helpers of `fowt_control.frequency`); `pitch_loop_analysis` adds what Fig. 12 shows and the
 sweep ranks: the propagated energy density spectra S|H| (open, closed), their integrals
 (the paper's index) and where they peak, the gain peaks, and the blade-pitch activity
 the loop asks for (spectral std of beta - beta_nom, and the Gaussian estimate of the
@@ -18,8 +18,63 @@ from scipy.special import erfc
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import ModelParams
 
-from ..frequency import OMEGA, PitchLoopResult, closed_loop, pitch_loop, spectral_std
+from ..frequency import OMEGA, closed_loop, dof_mode, energy_index, sea_spectrum, spectral_std
 from ..laws import PitchPD
+
+
+@dataclass
+class PitchLoopResult:
+    """Open vs closed pitch loop on a sea state; frequencies rad/s, spectra m^2 s/rad."""
+
+    open_loop: dict
+    closed_loop: dict
+    std_ratio: float
+    energy_ratio: float
+    energy_open: float
+    energy_closed: float
+    std_open: float          # deg
+    std_closed: float        # deg
+    sea_state: dict
+    omega: np.ndarray = field(repr=False)
+    wave_psd: np.ndarray = field(repr=False)
+    gain_open: np.ndarray = field(repr=False)     # |H| deg/m
+    gain_closed: np.ndarray = field(repr=False)
+
+    def to_dict(self) -> dict:
+        return {
+            "open_loop": self.open_loop, "closed_loop": self.closed_loop,
+            "std_ratio": self.std_ratio, "energy_ratio": self.energy_ratio,
+            "energy_open": self.energy_open, "energy_closed": self.energy_closed,
+            "pitch_std_open_deg": self.std_open, "pitch_std_closed_deg": self.std_closed,
+            "sea_state": self.sea_state,
+        }
+
+
+def pitch_loop(params: ModelParams, hs: float = 5.0, tp: float = 10.0, gamma: float = 3.3,
+               heading_deg: float | None = None, law: PitchPD | None = None,
+               omega: np.ndarray = OMEGA) -> PitchLoopResult:
+    """Section 6.2 in the frequency domain: poles, pitch std ratio and energy ratio."""
+    law = law or PitchPD()
+    model = build_model(params)
+    closed = closed_loop(model, law)
+    S = sea_spectrum(hs, tp, gamma, omega)
+    H_open = model.frequency_response(omega, "pitch", "wave", heading_deg)
+    H_closed = closed.frequency_response(omega, "pitch", "wave", heading_deg)
+    e_open, e_closed = energy_index(S, H_open, omega), energy_index(S, H_closed, omega)
+    s_open, s_closed = spectral_std(S, H_open, omega), spectral_std(S, H_closed, omega)
+
+    def mode(m):
+        d = dof_mode(m, "pitch")
+        return {"damping_ratio": d["damping_ratio"], "natural_frequency_rad_s": d["natural_frequency"]}
+
+    heading = params.operating_point["wave_heading"] if heading_deg is None else heading_deg
+    return PitchLoopResult(
+        open_loop=mode(model), closed_loop=mode(closed), std_ratio=s_closed / s_open,
+        energy_ratio=e_closed / e_open, energy_open=e_open, energy_closed=e_closed,
+        std_open=s_open, std_closed=s_closed,
+        sea_state={"hs_m": hs, "tp_s": tp, "gamma": gamma, "heading_deg": heading,
+                   "kp": law.kp, "kd": law.kd},
+        omega=omega, wave_psd=S, gain_open=np.abs(H_open), gain_closed=np.abs(H_closed))
 
 
 def gaussian_exceedance(std: float, limit: float) -> float:
@@ -83,9 +138,10 @@ def pitch_loop_analysis(params: ModelParams, hs: float = 5.0, tp: float = 10.0, 
     law = law or PitchPD()
     base = pitch_loop(params, hs, tp, gamma, heading_deg, law, omega)
     closed = closed_loop(build_model(params), law)
-    # beta - beta_nom = -(kp pitch + kd pitch_rate), both closed-loop responses to the wave.
-    H_beta = -(law.kp * closed.frequency_response(omega, "pitch", "wave", heading_deg)
-               + law.kd * closed.frequency_response(omega, "pitch_rate", "wave", heading_deg))
+    # beta - beta_nom = the law's gains on the closed-loop responses of what it measures.
+    gains = law.linear().K[0]
+    H_beta = sum(k * closed.frequency_response(omega, name, "wave", heading_deg)
+                 for k, name in zip(gains, law.measured))
     return PitchLoopAnalysis(
         base=base, beta_std=spectral_std(base.wave_psd, H_beta, omega),
         beta_range=params.actuators["blade_pitch_range"], omega=omega,
