@@ -23,7 +23,7 @@ import numpy as np
 
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 from fowt_sim.core.actuators import ActuatorLimits
-from fowt_sim.core.closed_loop import LinearLaw
+from fowt_sim.core.linear_loop import LinearLaw
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 

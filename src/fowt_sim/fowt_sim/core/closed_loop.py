@@ -15,8 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actuators import max_step
-
 
 @dataclass
 class ReducedLoop:
@@ -120,29 +118,3 @@ def _scalar_loop(r: int, p: int):
     exec(compile("\n".join(lines), f"<closed loop r={r} p={p}>", "exec"), namespace)  # noqa: S102
     _LOOPS[(r, p)] = namespace["loop"]
     return _LOOPS[(r, p)]
-
-
-@dataclass
-class LinearLaw:
-    """u = u0 + K (y - y_ref) with the law's own range and rate limits (absolute units).
-
-    A control law offers this through `linear()` so the simulator can solve the closed
-    loop as one LTI system and use the step loop only where a limit acts.
-    """
-
-    K: np.ndarray                 # (2, p): blade pitch, generator torque <- measured outputs
-    u0: tuple                     # (deg, kN*m)
-    y_ref: np.ndarray             # (p,)
-    beta_range: tuple = (-np.inf, np.inf)
-    tau_range: tuple = (-np.inf, np.inf)
-    beta_rate: float = np.inf     # per s
-    tau_rate: float = np.inf
-
-    def within(self, beta, tau, dt) -> np.ndarray:
-        """Per run: would none of the law's own limits act? (no rate limit on its first call;
-        a (1, N) row broadcasts against the other command's runs)"""
-        eps = 1e-12
-        return ((beta.min(-1) >= self.beta_range[0]) & (beta.max(-1) <= self.beta_range[1])
-                & (tau.min(-1) >= self.tau_range[0]) & (tau.max(-1) <= self.tau_range[1])
-                & (max_step(beta) <= self.beta_rate * dt + eps)
-                & (max_step(tau) <= self.tau_rate * dt + eps))

@@ -1,4 +1,5 @@
-"""A linear control law and the model solved as one LTI closed loop, for a batch of runs.
+"""A linear control law (`LinearLaw`) and the model solved as one LTI closed loop, for a
+batch of runs.
 
 The loop's state is s = [z; u_prev; d_prev; 1]: the observable part z of the measured and
 requested outputs, the commands held over the last step, the last disturbance (the
@@ -19,10 +20,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .actuators import max_step
 from .lifted import Lifted, store, support
 
 RECURSION_RUNS = 128     # runs whose block starts are stepped together (Python loop cost)
 OUTPUT_RUNS = 8          # runs whose outputs and limit checks are formed together (cache)
+
+
+@dataclass
+class LinearLaw:
+    """u = u0 + K (y - y_ref) with the law's own range and rate limits (absolute units).
+
+    A control law offers this through `linear()` so the simulator can solve the closed
+    loop as one LTI system and use the step loop only where a limit acts.
+    """
+
+    K: np.ndarray                 # (2, p): blade pitch, generator torque <- measured outputs
+    u0: tuple                     # (deg, kN*m)
+    y_ref: np.ndarray             # (p,)
+    beta_range: tuple = (-np.inf, np.inf)
+    tau_range: tuple = (-np.inf, np.inf)
+    beta_rate: float = np.inf     # per s
+    tau_rate: float = np.inf
+
+    def within(self, beta, tau, dt) -> np.ndarray:
+        """Per run: would none of the law's own limits act? (no rate limit on its first call;
+        a (1, N) row broadcasts against the other command's runs)"""
+        eps = 1e-12
+        return ((beta.min(-1) >= self.beta_range[0]) & (beta.max(-1) <= self.beta_range[1])
+                & (tau.min(-1) >= self.tau_range[0]) & (tau.max(-1) <= self.tau_range[1])
+                & (max_step(beta) <= self.beta_rate * dt + eps)
+                & (max_step(tau) <= self.tau_rate * dt + eps))
 
 
 @dataclass
