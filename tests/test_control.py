@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from fowt_control.analysis.locus import feedback_for
 from fowt_control.analysis.pitch import pitch_loop
-from fowt_control.frequency import closed_loop, dof_mode
-from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, max_gain
-from fowt_sim.core.model import build_model
+from fowt_control.frequency import closed_loop, dof_mode, law_feedback
+from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, make_law, max_gain
+from fowt_sim.core.model import build_model, input_index, output_index
 from fowt_sim.core.params import load_params
 
 
@@ -102,3 +103,30 @@ def test_energy_index_uses_the_gain_not_its_square(result):
                                                             result.omega))
     assert math.isclose(result.std_open, np.sqrt(np.trapezoid(result.wave_psd * result.gain_open**2,
                                                               result.omega)))
+
+
+def test_law_factory_sets_fields_and_refuses_in_one_line(params):
+    pd = make_law("pd", params, 0.05, kp=2.0)
+    assert (pd.kp, pd.kd, pd.period) == (2.0, PAPER_GAIN, 0.05)
+    assert pd.beta_nom == params.operating_point["blade_pitch"]
+    assert make_law("roll-torque", params, None).kp == 1.5          # Table 3
+    assert make_law("off", params, None) is None
+    with pytest.raises(ValueError, match=r"^law: 'pid' is not one of off, nominal, pd, "):
+        make_law("pid", params, None)
+    with pytest.raises(ValueError, match=r"^law off: has no kp to set$"):
+        make_law("off", params, None, kp=1.0)
+
+
+def test_one_feedback_builder_for_laws_and_loci():
+    """The PD's feedback (from its linear()) is the root locus's pd loop at gain 1.6,
+    weights 0.7/0.7, entry by entry."""
+    F = law_feedback(PitchPD(kp=1.12, kd=1.12))
+    bp = input_index("blade_pitch")
+    assert F[bp, output_index("pitch")] == -1.12 and F[bp, output_index("pitch_rate")] == -1.12
+    assert np.count_nonzero(F) == 2
+    np.testing.assert_allclose(feedback_for("blade_pitch", {"pitch_rate": 0.7, "pitch": 0.7}, 1.6), F,
+                               rtol=1e-15, atol=0)
+    roll = law_feedback(RollLoop("generator_torque", kp=1.5, kd=0.2))
+    tq = input_index("generator_torque")
+    assert (roll[tq, output_index("roll")], roll[tq, output_index("roll_rate")]) == (-1.5, -0.2)
+    assert np.count_nonzero(roll) == 2
