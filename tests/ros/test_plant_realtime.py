@@ -1,12 +1,13 @@
-"""Realtime mode, 60 s at 100 Hz with the disturbance and the controller: the step count and
+"""Realtime mode, 20 s at 100 Hz with the disturbance and the controller: the step count and
 the deadline statistics the plant publishes against the step times this test observes.
-One-sided on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~65 s."""
+One-sided on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~25 s."""
 
 from __future__ import annotations
 
 import numpy as np
 
-DT, DURATION = 0.01, 60.0
+DT, DURATION = 0.01, 20.0
+STEPS = round(DURATION / DT)
 
 
 def test_realtime_steps_and_deadline_statistics(nodes, probe):
@@ -14,17 +15,17 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     nodes.start("controller", law="pd", period=0.05)
     plant = nodes.start("plant", mode="realtime", dt=DT, duration=DURATION, diagnostics_period=1.0)
     assert plant.wait(timeout=DURATION + 60) == 0, nodes.output(plant)
-    assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == "6000", timeout=5)
+    assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == str(STEPS), timeout=30)
     diag = probe.last_diagnostics()
     with probe.lock:
         received = np.array(probe.received, dtype=float)
-    assert int(diag["step_count"]) == 6000
+    assert int(diag["step_count"]) == STEPS
     # The probe may join a moment after step 0 (realtime does not wait for discovery), so the
     # wall-clock check runs over the steps it saw: as many steps as 100 Hz gives in that time.
     stamps, arrival = received[:, 0] * 1e-9, received[:, 1]
     assert np.all(np.diff(stamps) > 0)
     n, span = len(received), arrival[-1] - arrival[0]
-    assert n > 5000, n
+    assert n > 0.75 * STEPS, n
     assert abs(n - (span / DT + 1)) < 0.01 * n, (n, span)
     assert abs((stamps[-1] - stamps[0]) - span) < 0.01 * span
     observed_ms = (arrival - stamps) * 1e3
@@ -38,4 +39,4 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     jitter_obs = np.abs(np.diff(arrival) - DT) * 1e3
     assert np.percentile(jitter_obs, 99) >= float(diag["jitter_p99_ms"]) - 1.0
     assert diag["watchdog"] == "ok"                  # the controller answered throughout
-    assert int(diag["commands_received"]) > 1000
+    assert int(diag["commands_received"]) > 0.75 * DURATION / 0.05

@@ -365,9 +365,7 @@ def test_bad_arguments_print_one_line(tmp_path, capsys):
     for argv in (["--max-bag-size", "10", "-o", str(tmp_path / "a.mcap")],
                  ["-o", str(tmp_path / "b.mcap"), "--regex", "("],
                  ["--topics", "/x"]):
-        with pytest.raises(SystemExit) as exc:
-            record_main(argv)
-        assert exc.value.code == 2
+        assert record_main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "error" in err[0], err
     (tmp_path / "c.mcap").write_bytes(b"")

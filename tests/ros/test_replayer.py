@@ -204,9 +204,7 @@ def test_loop_until_sigterm_and_bad_arguments(ros_env, procs, tmp_path, capsys):
 
     for argv in ([str(tmp_path / "r.mcap"), "--rate", "0"],
                  [str(tmp_path / "r.mcap"), "--remap", "/a=/b"]):
-        with pytest.raises(SystemExit) as exc:
-            replay_main(argv)
-        assert exc.value.code == 2
+        assert replay_main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "error" in err[0]
     assert replay_main([str(tmp_path / "missing.mcap")]) == 2

@@ -29,10 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_sim.commandline import Parser, command
 from fowt_sim.core.params import default_params_path, load_params, paper_coefficients
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
-from .commands.common import Parser, command, print_json
+from .commands.common import print_json
 from .laws import TABLE3
 
 TEMPLATE = "report.html.j2"

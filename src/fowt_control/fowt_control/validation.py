@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import welch
 
-from fowt_control.commands.common import HEADING, Parser, command
+from fowt_control.commands.common import HEADING
+from fowt_sim.commandline import Parser, command
 from fowt_sim.core.effective_wave import effective_waves
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import ModelParams, load_params

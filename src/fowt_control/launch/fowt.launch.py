@@ -81,7 +81,7 @@ def _flags(context) -> list[str]:
 
 def _graph(context, *args, **kwargs):
     from fowt_control.bringup import launcher
-    from fowt_control.commands.common import CommandError
+    from fowt_sim.commandline import CommandError
 
     try:
         # --quiet: no progress lines from the plant (launch draws no progress bar)

@@ -38,8 +38,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fowt_control.commands.common import CommandError, Parser, fail
 from fowt_sim import child_process
+from fowt_sim.commandline import CommandError, Parser, fail
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args

@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fowt_sim.commandline import CommandError, Parser, command, positive
 from fowt_sim.core.params import load_params
 
 from ..laws import PAPER_GAIN, PitchPD
-from .common import HEADING, CommandError, Parser, command, positive, print_json
+from .common import HEADING, print_json
 
 ANALYSES = {}
 

@@ -1,71 +1,15 @@
-"""What every fowt subcommand (and `fowt launch`) shares: a parser that fails in one line,
-user errors as one line on stderr with exit status 2."""
+"""What the fowt subcommands share beyond the command-line convention of
+fowt_sim.commandline: --heading, JSON output."""
 
 from __future__ import annotations
 
-import argparse
-import functools
 import json
-import math
 import sys
 
-from fowt_sim.core.params import ParameterError
-
-
-class CommandError(Exception):
-    """A user error: printed as one line, exit code 2."""
-
-
-class Parser(argparse.ArgumentParser):
-    def error(self, message):       # one clear line, exit status 2 (argparse prints usage too)
-        raise CommandError(message)
-
-
-def fail(prog: str, exc: BaseException) -> int:
-    """Report a user error as one line on stderr; the exit status 2."""
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    print(f"{prog}: error: {text}", file=sys.stderr)
-    return 2
-
-
-def positive(name: str, low: float = 0.0, high: float = math.inf, low_open: bool = True):
-    """argparse type: a finite float in (low, high], or [low, high] when not low_open."""
-
-    def parse(text):
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not (math.isfinite(value) and (low < value if low_open else low <= value) and value <= high):
-            raise argparse.ArgumentTypeError(
-                f"{value} outside the allowed range {'(' if low_open else '['}{low}, {high}]")
-        return value
-
-    parse.__name__ = name
-    return parse
-
+from fowt_sim.commandline import positive
 
 # --heading wherever a command takes one: a finite angle, in deg.
 HEADING = positive("heading", -360.0, 360.0, low_open=False)
-
-
-def command(prog: str):
-    """Decorator: run main(argv), turning user errors into one line on stderr and exit 2."""
-
-    def wrap(func):
-        @functools.wraps(func)
-        def run(argv=None):
-            try:
-                return func(sys.argv[1:] if argv is None else list(argv)) or 0
-            except (CommandError, ParameterError, ValueError, OSError, KeyError) as exc:
-                return fail(prog, exc)
-            except KeyboardInterrupt:
-                print(f"{prog}: interrupted", file=sys.stderr)
-                return 130
-
-        return run
-
-    return wrap
 
 
 def print_json(data) -> None:

@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import Parser, command, positive
+from fowt_sim.commandline import Parser, command, positive
 
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
 

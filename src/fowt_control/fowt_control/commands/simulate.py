@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import time
 
+from fowt_sim.commandline import Parser, command, positive
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 from fowt_sim.progress import Progress
 
 from ..laws import hub_wind, make_law
-from .common import Parser, command, positive, print_json
+from .common import print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 

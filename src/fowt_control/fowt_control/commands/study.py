@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import Parser, command
+from fowt_sim.commandline import Parser, command
 
 
 def build_parser() -> Parser:

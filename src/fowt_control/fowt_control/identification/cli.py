@@ -7,7 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from fowt_control.commands.common import HEADING, Parser, command, positive
+from fowt_control.commands.common import HEADING
+from fowt_sim.commandline import Parser, command, positive
 from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
 

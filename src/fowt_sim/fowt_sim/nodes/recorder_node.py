@@ -30,6 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from fowt_sim.commandline import CommandError, Parser, fail
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
@@ -166,14 +167,8 @@ class Recorder(Node):
             f"recording {name} [{type_name}] ({'reliable' if reliable else 'best effort'})")
 
 
-class _ArgumentParser(argparse.ArgumentParser):
-    def error(self, message):       # one clear line, exit status 2
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
-        sys.exit(2)
-
-
 def build_parser(prog: str = "fowt record") -> argparse.ArgumentParser:
-    p = _ArgumentParser(prog=prog, description="Record ROS 2 topics to a rosbag2-compatible MCAP.")
+    p = Parser(prog=prog, description="Record ROS 2 topics to a rosbag2-compatible MCAP.")
     p.add_argument("-o", "--output", default=None,
                    help="output FILE.mcap (a directory of split files with --max-bag-*); "
                         "with --repair: where the repaired file goes (default: in place)")
@@ -222,7 +217,10 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     """The `fowt record` command. Returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
-    args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+    try:
+        args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+    except CommandError as exc:
+        return fail(prog, exc)
     if args.repair:
         return repair_main(args, prog)
     try:
@@ -230,8 +228,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
                             max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
                             compression=args.compression)
     except (OSError, ValueError) as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(prog, exc)
     stop: dict = {}
 
     def on_signal(signum, frame):       # the first signal counts; a second changes nothing
@@ -296,8 +293,7 @@ def repair_main(args, prog: str = "fowt record") -> int:
     try:
         report = repair(args.repair, args.output, overwrite=args.overwrite)
     except (OSError, ValueError) as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(prog, exc)
     if report.complete:
         print(f"{report.path}: complete ({report.messages:,} messages), nothing to repair")
     else:

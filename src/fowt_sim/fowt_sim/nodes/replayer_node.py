@@ -22,6 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from fowt_sim.commandline import CommandError, Parser, fail
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.schema import get_message_class
@@ -165,14 +166,8 @@ class Replayer(Node):
         return ok
 
 
-class _ArgumentParser(argparse.ArgumentParser):
-    def error(self, message):
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
-        sys.exit(2)
-
-
 def build_parser(prog: str = "fowt replay") -> argparse.ArgumentParser:
-    p = _ArgumentParser(prog=prog, description="Replay a rosbag2 MCAP recording.")
+    p = Parser(prog=prog, description="Replay a rosbag2 MCAP recording.")
     p.add_argument("file", help="recording: FILE.mcap or a split directory")
     p.add_argument("--rate", type=float, default=1.0, help="playback rate factor (default 1)")
     p.add_argument("--clock", type=float, nargs="?", const=40.0, default=0.0, metavar="HZ",
@@ -212,15 +207,17 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
     """The `fowt replay` command. Returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
-    args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+    try:
+        args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+    except CommandError as exc:
+        return fail(prog, exc)
     from pathlib import Path
 
     try:                    # refused before any ROS set-up
         for f in bag_files(args.file):
             refuse_non_mcap(f)
     except (OSError, ValueError) as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(prog, exc)
     holder: dict = {}
 
     def on_signal(signum, frame):
