@@ -24,6 +24,13 @@ class Parser(argparse.ArgumentParser):
         raise CommandError(message)
 
 
+def split_ros_args(argv) -> tuple[list[str], list[str]]:
+    """(the command's own arguments, `--ros-args ...` onward, which rclpy.init takes)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    return argv[:cut], argv[cut:]
+
+
 def fail(prog: str, exc: BaseException) -> int:
     """Report a user error as one line on stderr; the exit status 2."""
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

@@ -30,7 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.commandline import CommandError, Parser, fail
+from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
@@ -215,10 +215,9 @@ def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
 
 def record_main(argv=None, prog: str = "fowt record") -> int:
     """The `fowt record` command. Returns the exit status."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
+    own, ros_args = split_ros_args(argv)
     try:
-        args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+        args = parse_args(own, prog)
     except CommandError as exc:
         return fail(prog, exc)
     if args.repair:

@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.commandline import CommandError, Parser, fail
+from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.schema import get_message_class
@@ -205,10 +205,9 @@ def parse_args(argv, prog: str = "fowt replay"):
 
 def replay_main(argv=None, prog: str = "fowt replay") -> int:
     """The `fowt replay` command. Returns the exit status."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
+    own, ros_args = split_ros_args(argv)
     try:
-        args = parse_args(argv[:len(argv) - len(ros_args)], prog)
+        args = parse_args(own, prog)
     except CommandError as exc:
         return fail(prog, exc)
     from pathlib import Path
