@@ -2,7 +2,8 @@
 
 `fowt launch` killed with SIGKILL, and a stand-in for pytest (it starts a node the way the
 fixtures do, support.spawn) killed with SIGKILL or SIGTERM: the nodes they started must be
-gone, checked by pid in /proc (a zombie counts as gone: it runs nothing).
+gone, checked by pid in /proc (a zombie counts as gone: it runs nothing). And a node whose
+shutdown hangs after its parent died still exits, after its grace (runtime.process).
 """
 
 from __future__ import annotations
@@ -116,3 +117,44 @@ def test_a_killed_test_process_leaves_no_node(tmp_path, domain_id):
             if parent.poll() is None:
                 parent.kill()
             parent.stdout.close()
+
+
+# A node process stuck in its shutdown (its main thread blocked on a lock nobody releases),
+# started the way fowt launch starts nodes; the stand-in parent prints its pid and waits.
+STUCK_NODE = """
+import threading, time
+from fowt_sim.nodes.runtime import process
+process.ORPHAN_GRACE_S = 1.0
+stop = process.StopFlag()
+print("ready", flush=True)
+while not stop:
+    time.sleep(0.05)
+lock = threading.Lock()
+lock.acquire()
+lock.acquire()                       # a shutdown that never ends
+"""
+STUCK_PARENT = f"""
+import sys, time
+from fowt_sim import child_process
+proc = child_process.popen([sys.executable, "-c", {STUCK_NODE!r}], stdout=sys.stdout)
+print(proc.pid, flush=True)
+time.sleep(600)
+"""
+
+
+def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace():
+    parent = subprocess.Popen([PYTHON, "-c", STUCK_PARENT], stdout=subprocess.PIPE, text=True,
+                              start_new_session=True)
+    try:
+        node = int(parent.stdout.readline())
+        assert parent.stdout.readline().strip() == "ready"
+        parent.kill()
+        assert parent.wait(timeout=30) == -signal.SIGKILL
+        left = _wait_gone([node], 60)
+        for pid in left:
+            os.killpg(pid, signal.SIGKILL)
+        assert not left, "an orphan stuck in its shutdown is still running"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+        parent.stdout.close()

@@ -8,14 +8,19 @@ transport, no thread hand-off when the receiving node spins in the sending threa
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import sys
 import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from ...core.params import ParameterError
+
+ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files before it exits
 
 
 class StopFlag:
@@ -27,6 +32,23 @@ class StopFlag:
         self.signals = 0
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
+        threading.Thread(target=self._watch_parent, args=(os.getppid(),), name="orphan-watch",
+                         daemon=True).start()
+
+    def _watch_parent(self, parent: int) -> None:
+        """A node whose parent died (`fowt launch` killed with SIGKILL) gets the death signal
+        (fowt_sim.child_process) but never the second signal or the SIGKILL a live parent
+        escalates to: its waits end at once (forced), and if its shutdown still hangs (seen
+        once under load: every thread of a plant stopped at start-up on a futex) it exits."""
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        self.signals = max(self.signals, 2)
+        self.event.set()
+        time.sleep(ORPHAN_GRACE_S)
+        with contextlib.suppress(OSError):      # (stderr may be the dead parent's pipe)
+            print(f"parent {parent} gone and the node still running after {ORPHAN_GRACE_S:.0f} s: "
+                  "exiting", file=sys.stderr, flush=True)
+        os._exit(128 + signal.SIGTERM)
 
     def _on_signal(self, *_):
         self.signals += 1
