@@ -65,11 +65,15 @@ def test_rosco_lockstep_equals_the_per_step_path(nodes, probe):
         commands = {stamp: convert.command_from_msg(msg) for stamp, msg in probe.commands}
     reference = per_step(n)
     assert np.ptp([beta for beta, _ in reference["commands"].values()]) > 1.0   # ROSCO acts
-    assert sorted(commands) == sorted(reference["commands"])                       # every tick
-    np.testing.assert_allclose([commands[s] for s in sorted(commands)],
-                               [reference["commands"][s] for s in sorted(commands)], rtol=0, atol=1e-9)
+    # Every step's state is the per-step path's (so was every command the plant applied); the
+    # commands the probe heard are compared too. The plant waits for readers of its own outputs
+    # only, so the probe's command subscription may match a few ticks after the first.
     np.testing.assert_allclose(pitch, reference["pitch"], rtol=0, atol=1e-9)
     np.testing.assert_allclose([rotor[k * int(DT * 1e9)] for k in range(n)], reference["rotor"],
                                rtol=0, atol=1e-9)
-    constant = per_step(n, turbulent_hub_wind=False)["commands"]     # what the test tells apart
-    assert max(abs(commands[s][0] - constant[s][0]) for s in commands) > 1e-3
+    assert commands and set(commands) <= set(reference["commands"])
+    np.testing.assert_allclose([commands[s] for s in sorted(commands)],
+                               [reference["commands"][s] for s in sorted(commands)], rtol=0, atol=1e-9)
+    constant = per_step(n, turbulent_hub_wind=False)                 # what the test tells apart
+    assert np.max(np.abs(np.asarray(pitch) - constant["pitch"])) > 1e-3
+    assert max(abs(commands[s][0] - constant["commands"][s][0]) for s in commands) > 1e-3
