@@ -487,7 +487,11 @@ def test_sigint_stops_every_child(tmp_path, domain_id):
 
 def test_a_failing_node_is_named_and_the_rest_stopped(tmp_path, domain_id):
     run = Run(tmp_path, domain_id, "--mode", "realtime", "--duration", "120")
-    assert run.wait_for(r"\[controller\] ", 40), run.stdout() + run.stderr()
+    # Every node up (its stop handler installed) before the kill: a node the launcher stops
+    # while it is still importing dies of a KeyboardInterrupt traceback (the likely cause of
+    # one failure under load: a plant traceback and "failed: disturbance, controller").
+    for node in ("controller", "disturbance", "plant"):
+        assert run.wait_for(rf"\[{node}\] .*(law |realtime mode)", 60), run.stdout() + run.stderr()
     pid = run.children()["controller"]
     segments = launcher.owned_shm_segments([pid])
     os.kill(pid, signal.SIGKILL)
