@@ -8,7 +8,6 @@ transport, no thread hand-off when the receiving node spins in the sending threa
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import sys
@@ -30,29 +29,33 @@ class StopFlag:
     def __init__(self):
         self.event = threading.Event()
         self.signals = 0
+        self._parent, self._alarm_armed = os.getppid(), False
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
-        threading.Thread(target=self._watch_parent, args=(os.getppid(),), name="orphan-watch",
-                         daemon=True).start()
-
-    def _watch_parent(self, parent: int) -> None:
-        """A node whose parent died (`fowt launch` killed with SIGKILL) gets the death signal
-        (fowt_sim.child_process) but never the second signal or the SIGKILL a live parent
-        escalates to: its waits end at once (forced), and if its shutdown still hangs (seen
-        once under load: every thread of a plant stopped at start-up on a futex) it exits."""
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        self.signals = max(self.signals, 2)
-        self.event.set()
-        time.sleep(ORPHAN_GRACE_S)
-        with contextlib.suppress(OSError):      # (stderr may be the dead parent's pipe)
-            print(f"parent {parent} gone and the node still running after {ORPHAN_GRACE_S:.0f} s: "
-                  "exiting", file=sys.stderr, flush=True)
-        os._exit(128 + signal.SIGTERM)
+        threading.Thread(target=self._watch_parent, name="orphan-watch", daemon=True).start()
 
     def _on_signal(self, *_):
         self.signals += 1
+        if os.getppid() != self._parent:
+            self._orphaned()
         self.event.set()
+
+    def _watch_parent(self) -> None:
+        while os.getppid() == self._parent:
+            time.sleep(0.5)
+        self._orphaned()
+        self.event.set()
+
+    def _orphaned(self) -> None:
+        """A node whose parent died (`fowt launch` killed with SIGKILL) gets the death signal
+        (fowt_sim.child_process) but never the second signal or the SIGKILL a live parent
+        escalates to: its waits end at once (forced), and SIGALRM, whose default action the
+        kernel carries out without Python, ends it should its shutdown hang (seen under load:
+        every thread of a plant on a futex, likely the interpreter's lock held in a C call)."""
+        self.signals = max(self.signals, 2)
+        if not self._alarm_armed:
+            self._alarm_armed = True
+            signal.alarm(max(1, round(ORPHAN_GRACE_S)))
 
     @property
     def forced(self) -> bool:
