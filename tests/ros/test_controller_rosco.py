@@ -82,7 +82,7 @@ def test_hub_wind_waits_for_the_sample_holding_at_a_tick():
     wind.put(100 * ms, 15.0)
     assert wind.at(50 * ms, matched=1, now=0.3) == 13.0      # held from 0 s
     assert wind.at(100 * ms, matched=1, now=0.3) == 15.0
-    wind.alive = 0                                           # its liveliness lost
+    wind.presence.alive = 0                                         # its liveliness lost
     assert wind.at(150 * ms, matched=1, now=0.4) == 14.0 and wind.constant_ticks == 1
     never = HubWind(constant=14.0, startup_wait=2.0)
     assert never.at(0, matched=0, now=5.0) is None

@@ -39,7 +39,7 @@ from fowt_control.laws import PAPER_GAIN, Rosco, make_law, nominal_settings
 from fowt_msgs_py import convert, topics
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
-from fowt_sim.nodes.plant.supervision import STARTUP_ABSENCE
+from fowt_sim.nodes.plant.supervision import STARTUP_ABSENCE, Presence
 from fowt_sim.nodes.runtime.outbox import Outbox
 from fowt_sim.nodes.runtime.parameters import Spec, declare_all, refuse
 from fowt_sim.nodes.runtime.process import StopFlag, run
@@ -123,7 +123,7 @@ class HubWind:
     def __init__(self, constant: float, startup_wait: float):
         self.constant, self.startup_wait = constant, startup_wait
         self.samples: dict[int, float] = {}
-        self.alive: int | None = None           # live publishers, from the liveliness events
+        self.presence = Presence()              # the publishers' liveliness, as the plant tracks it
         self.heard = False
         self.first_wait: float | None = None
         self.constant_ticks = 0
@@ -152,7 +152,7 @@ class HubWind:
 
     def _present(self, matched: int, now: float) -> bool:
         if self.heard:
-            return matched > 0 and self.alive != 0
+            return matched > 0 and self.presence.alive != 0
         if matched > 0:
             return True
         if self.first_wait is None:
@@ -195,10 +195,8 @@ class ControllerNode(Node):
             self.rejections.subscribe(JointState, topics.ROTOR_JOINTS, self._on_joints)
         self.wind = HubWind(self.wind_nom, self.values["wind_startup_wait"])
         if self.needs_wind:
-            def liveliness(info):
-                self.wind.alive = info.alive_count
-            self.sub_wind = self.rejections.subscribe(Vector3Stamped, topics.WIND, self._on_wind,
-                                                      SubscriptionEventCallbacks(liveliness=liveliness))
+            events = SubscriptionEventCallbacks(liveliness=self.wind.presence.on_liveliness)
+            self.sub_wind = self.rejections.subscribe(Vector3Stamped, topics.WIND, self._on_wind, events)
             # A tick waiting for a wind publisher that may be gone is looked at again (wall time:
             # on simulated time a waiting plant's clock stands still).
             self.create_timer(0.2, self._retry_ticks, clock=WallClock(clock_type=ClockType.STEADY_TIME))
