@@ -18,16 +18,15 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
     assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == str(STEPS), timeout=30)
     diag = probe.last_diagnostics()
     with probe.lock:
-        received = np.array(probe.received, dtype=float)
+        stamps_ns = np.array([stamp for stamp, _ in probe.received], dtype=np.int64)
+        arrival = np.array([at for _, at in probe.received])
     assert int(diag["step_count"]) == STEPS
-    # The probe may join a moment after step 0 (realtime does not wait for discovery), so the
-    # wall-clock check runs over the steps it saw: as many steps as 100 Hz gives in that time.
-    stamps, arrival = received[:, 0] * 1e-9, received[:, 1]
-    assert np.all(np.diff(stamps) > 0)
-    n, span = len(received), arrival[-1] - arrival[0]
-    assert n > 0.75 * STEPS, n
-    assert abs(n - (span / DT + 1)) < 0.01 * n, (n, span)
-    assert abs((stamps[-1] - stamps[0]) - span) < 0.01 * span
+    # The probe may join a moment after step 0 (realtime does not wait for discovery); from then
+    # on it keeps every sample, and each is stamped with its own deadline t0 + k*dt. Whether the
+    # steps kept pace with the wall clock is bench_ros.py's question, not this test's.
+    assert len(stamps_ns) > 0.75 * STEPS, len(stamps_ns)
+    assert np.all(np.diff(stamps_ns) == round(DT * 1e9)), np.unique(np.diff(stamps_ns))
+    stamps = stamps_ns * 1e-9
     observed_ms = (arrival - stamps) * 1e3
     observed_p50, observed_p99 = np.percentile(observed_ms, [50, 99])
     latency_p50, latency_p99 = float(diag["latency_p50_ms"]), float(diag["latency_p99_ms"])
