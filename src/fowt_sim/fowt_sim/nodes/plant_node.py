@@ -1,7 +1,10 @@
 """The plant node: the core's `Plant` stepped on ROS 2 topics.
 
-The node translates messages and parameters; its parts are in `nodes/plant/`: the inputs'
-supervision (watchdog, presence), the pacing per mode, the diagnostics.
+The node wires parameters, publishers, subscriptions and the step loop; its parts are in
+`nodes/plant/`: `inputs` (the subscriptions, what a message may carry), `supervision` (the
+inputs by stamp, the senders' presence, the watchdog), `stepping` (the step grid, the pacing
+per mode), `outputs` (the messages of step k), `diagnostics` (the counts, /diagnostics, the
+closing line and exit status).
 
 Every step k publishes the outputs y_k stamped t_k (pose, twist and rotor joints, then,
 once the command for [t_k, t_k+1) is taken, `/clock` in fast/lockstep; with
@@ -41,31 +44,22 @@ is reported on /diagnostics.
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.duration import Duration
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from visualization_msgs.msg import MarkerArray
 
-from fowt_msgs_py import convert, topics, units
+from fowt_msgs_py import convert, topics
 
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.plant import Plant
-from ..core.realtime import not_a_multiple
 from .plant import diagnostics, stepping
+from .plant.inputs import Inputs
+from .plant.outputs import Outputs
 from .plant.supervision import InputSupervisor
-from .runtime.outbox import Outbox
 from .runtime.parameters import MODES, Spec, declare_all, refuse
 from .runtime.process import StopFlag, run
-from .runtime.qos import deep_qos
 from .runtime.rejections import Rejections
 
 NS = convert.NS
@@ -116,130 +110,58 @@ class PlantNode(Node):
         super().__init__("plant", **node_options)
         self.stop = stop
         p = declare_all(self, PLANT_PARAMETERS)
-        reason = self._cross_check(p, p)
+        reason = stepping.grid_error(p, p)
         if reason:
             raise ValueError(reason)
         self.model_params = load_params(p["params_file"])     # ParameterError: one line, exit 2
         self.mode, self.dt = p["mode"], p["dt"]
+        self.dt_ns = int(round(self.dt * NS))
         self.spins_itself = self.mode == "lockstep"   # it blocks on every exchange anyway
         self.executor_here = None
-        self.dt_ns = int(round(self.dt * NS))
         self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
-        self.gearbox = float(self.model_params.gyroscopic["gearbox_ratio"])
-        self._keep_parameters(p)
+        self.grid = stepping.StepGrid(self.dt, p["duration"], p["control_period"], p["publish_period"],
+                                      p["disturbance_period"], p["markers_period"])
         self.pacing = stepping.pacing_for(self.mode, self.dt, p["real_time_factor"], stop)
+        self.wait_subs, self.wait_recorder = p["wait_for_subscribers"], p["wait_for_recorder"]
+        self.wait_topics, self.allow_fallback = p["wait_for_topics"], p["allow_fallback"]
+        self.t0_ns = 0                    # the stamp of step 0, set when the step loop starts
+        gearbox = float(self.model_params.gyroscopic["gearbox_ratio"])
+        self.outputs = Outputs(self, self.mode, self.plant, gearbox, bool(self.grid.markers_every), stop)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
+                                              topics.qos_profile(topics.DIAGNOSTICS))
         self.supervision = self._supervision(p["command_timeout"])
-        self.counters, self.round_trip = diagnostics.StepCounters(), diagnostics.RoundTrip()
+        self.report = diagnostics.Report(self.mode, self.plant, self.pacing, self.supervision)
         self.diag_every = diagnostics.Every(p["diagnostics_period"])
         self.progress_every = diagnostics.Every(p["progress_period"])
-        self.t0_ns, self.run_start, self.azimuth = 0, None, 0.0
-        self._last_outputs = (None, -1)          # (y, stamp) last published
-        self.add_on_set_parameters_callback(self._on_set)
-        self._create_publishers()
         self.rejections = Rejections(self)
-        self.inputs = {t.name: self._input(t, msg_type, callback) for t, msg_type, callback in (
-            (topics.WAVE, Vector3Stamped, self._on_wave), (topics.WIND, Vector3Stamped, self._on_wind),
-            (topics.ACTUATOR_CMD, JointState, self._on_command))}
+        self.inputs = Inputs(self, self.mode, self.supervision, self.rejections, self.report.round_trip,
+                             lambda: self._stamp_ns(self.plant.step_count))
         self.rejections.guard_sim_clock()
+        self.add_on_set_parameters_callback(self._on_set)
         self.get_logger().info(
-            f"{self.mode} mode, dt {self.dt:g} s, control period {self.control_period:g} s, "
+            f"{self.mode} mode, dt {self.dt:g} s, control period {self.grid.control_period:g} s, "
             f"parameters {self.model_params.source or p['params_file']}")
-
-    def _keep_parameters(self, p: dict) -> None:
-        self.duration = p["duration"]
-        self.control_period = p["control_period"]
-        self.publish_period = p["publish_period"]
-        self.disturbance_period = p["disturbance_period"]
-        self.markers_every = int(round(p["markers_period"] / self.dt))
-        self._derive_counts()
-        self.wait_subs = p["wait_for_subscribers"]
-        self.wait_recorder = p["wait_for_recorder"]
-        self.wait_topics = p["wait_for_topics"]
-        self.allow_fallback = p["allow_fallback"]
 
     def _supervision(self, timeout: float) -> InputSupervisor:
         op = self.model_params.operating_point
         return InputSupervisor(
             self.mode, (op["blade_pitch"], op["generator_torque"]), timeout,
             default_wave=(0.0, 0.0, op["wave_heading"]), default_wind=op["wind_speed"],
-            logger=self.get_logger(), stop=self.stop, republish=self._republish,
-            matched=lambda name: self.inputs[name].get_publisher_count(),
+            logger=self.get_logger(), stop=self.stop, republish=self.outputs.republish,
+            matched=lambda name: self.inputs.matched(name),
             publishers=self.count_publishers, executor=lambda: self.executor_here)
 
-    def _create_publishers(self) -> None:
-        def publisher(msg_type, topic):
-            return self.create_publisher(msg_type, topic.name, deep_qos(topic, self.mode))
-        self.pub_pose = publisher(PoseStamped, topics.PLATFORM_POSE)
-        self.pub_twist = publisher(TwistStamped, topics.PLATFORM_TWIST)
-        self.pub_joints = publisher(JointState, topics.ROTOR_JOINTS)
-        self.pub_clock = publisher(Clock, topics.CLOCK) if self.mode != "realtime" else None
-        self.pub_markers = publisher(MarkerArray, topics.MARKERS) if self.markers_every else None
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
-                                              topics.qos_profile(topics.DIAGNOSTICS))
-        self.outbox = Outbox(self.get_logger(), self.stop)
-        self._send = self.outbox.publish if self.mode != "realtime" else (lambda pub, msg: pub.publish(msg))
-        self._clock_msg = Clock()
-        self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
-
-    def _input(self, topic, msg_type, callback):
-        """The subscription of an input. Lockstep requests the senders' liveliness lease and
-        follows their liveliness; the other modes accept any publisher (a replayer)."""
-        profile = topics.qos_profile(topic)
-        events = None
-        if self.mode == "lockstep":
-            def incompatible(info, name=topic.name):
-                self.get_logger().error(
-                    f"{name}: a publisher's QoS does not match (lockstep needs reliable and a "
-                    f"liveliness lease <= {topic.lease:g} s, as fowt_msgs_py.topics gives): ignored",
-                    throttle_duration_sec=10.0)
-            presence = self.supervision.presence[topic.name]
-            events = SubscriptionEventCallbacks(liveliness=presence.on_liveliness,
-                                                incompatible_qos=incompatible)
-        else:
-            profile.liveliness_lease_duration = Duration()    # default: infinite, any publisher
-        return self.create_subscription(msg_type, topic.name, self.rejections.guard(topic.name, callback),
-                                        profile, event_callbacks=events)
-
-    # -- parameters
-    @staticmethod
-    def _cross_check(new: dict, current: dict) -> str | None:
-        """Periods against the step grid: `new` values, the others from `current` (which holds
-        the read-only dt and publish_period)."""
-        dt, publish = current["dt"], current["publish_period"]
-        period = new.get("control_period")
-        for name, value, base, base_name in (("publish_period", new.get("publish_period"), dt, "dt"),
-                                             ("disturbance_period", new.get("disturbance_period"), dt, "dt"),
-                                             ("markers_period", new.get("markers_period"), dt, "dt"),
-                                             ("control_period", period, dt, "dt"),
-                                             ("control_period", period, publish, "publish_period")):
-            reason = value and base and not_a_multiple(name, value, base, base_name)
-            if reason:
-                return reason
-        if publish and period == 0 and publish != dt:
-            return f"control_period: 0 (every step) needs publish_period 0 or dt, not {publish} s"
-        return None
-
-    def _derive_counts(self) -> None:
-        """Step counts of the duration and control period (not recomputed every step)."""
-        self.n_end = int(round(self.duration / self.dt)) if self.duration > 0 else None
-        self.every = max(1, int(round(self.control_period / self.dt))) if self.control_period else 1
-        self.publish_every = max(1, int(round(self.publish_period / self.dt))) if self.publish_period else 1
-        self.disturbance_every = (max(1, int(round(self.disturbance_period / self.dt)))
-                                  if self.disturbance_period else 1)
-
     def _on_set(self, params) -> SetParametersResult:
-        fixed = {"dt": self.dt, "publish_period": self.publish_period}
-        result = refuse(PLANT_PARAMETERS, params, lambda new: self._cross_check(new, fixed))
+        fixed = {"dt": self.dt, "publish_period": self.grid.publish_period}
+        result = refuse(PLANT_PARAMETERS, params, lambda new: stepping.grid_error(new, fixed))
         if result.successful:
             for prm in params:
                 if prm.name == "real_time_factor":
                     self.pacing.set_factor(prm.value)
                 elif prm.name == "duration":
-                    self.duration = prm.value
-                    self._derive_counts()
+                    self.grid.set_duration(prm.value)
                 elif prm.name == "control_period":
-                    self.control_period = prm.value
-                    self._derive_counts()
+                    self.grid.set_control_period(prm.value)
                 elif prm.name == "command_timeout":
                     self.supervision.commands.timeout = prm.value
                 elif prm.name == "apply_limits":
@@ -250,39 +172,12 @@ class PlantNode(Node):
                     self.progress_every.period = prm.value
         return result
 
-    # -- subscriptions (executor thread; a MalformedMessage is counted and logged by the guard)
-    def _window(self, ahead_s: float) -> convert.StampWindow:
-        """The stamps a message may carry: around the system time in realtime, else from 0 to
-        the step the plant is at."""
-        if self.mode == "realtime":
-            return convert.StampWindow.around(time.time_ns(), ahead_s, convert.REALTIME_BEHIND_S)
-        return convert.StampWindow.around(self.t0_ns + self.plant.step_count * self.dt_ns, ahead_s)
-
-    def _on_wave(self, msg):
-        value = convert.wave_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
-        self.supervision.wave_arrived(convert.ns_from_stamp(msg.header.stamp), value)
-
-    def _on_wind(self, msg):
-        value = convert.wind_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
-        self.supervision.wind_arrived(convert.ns_from_stamp(msg.header.stamp), value)
-
-    def _on_command(self, msg):
-        stamp = convert.ns_from_stamp(msg.header.stamp)
-        try:
-            value, reason = convert.command_from_msg(msg, self._window(convert.COMMAND_AHEAD_S)), ""
-        except convert.MalformedMessage as exc:
-            value, reason = None, str(exc)
-        self.round_trip.answered(stamp)
-        self.supervision.command_arrived(stamp, value, reason)
-        if value is None:
-            raise convert.MalformedMessage(reason)
-
     # -- the step loop (main thread)
     def run(self) -> int:
         self._start()
         while not self.stop:
             k = self.plant.step_count
-            if self.n_end is not None and k >= self.n_end:
+            if self.grid.done(k):
                 break
             self.pacing.before(k)
             if not self._step(k):       # stopped while waiting
@@ -290,124 +185,71 @@ class PlantNode(Node):
             if self.diag_every.due():
                 self._publish_diagnostics()
             if self.progress_every.due():
-                self.get_logger().info(f"progress: {self.plant.time:.3f} s simulated of {self.duration:g} s, "
-                                       f"real-time factor {self._rtf():.2f}")
+                self.get_logger().info(f"progress: {self.plant.time:.3f} s simulated of "
+                                       f"{self.grid.duration:g} s, real-time factor {self.report.rtf():.2f}")
         return self._finish()
 
     def _start(self) -> None:
         """The readers asked for, then the stamp of step 0."""
         if self.mode != "realtime" and self.wait_subs:
-            stepping.wait_for_subscribers(self.pub_pose, self.wait_subs, self.stop)
+            stepping.wait_for_subscribers(self.outputs.pose, self.wait_subs, self.stop)
         if self.wait_recorder:
             stepping.wait_for_recorder(self, self.wait_recorder, self.wait_topics, self.stop)
-        self.t0_ns = self.supervision.t0_ns = self.pacing.start(self.control_period)
-        self.run_start = time.monotonic()
+        self.t0_ns = self.supervision.t0_ns = self.pacing.start(self.grid.control_period)
+        self.report.start()
         self.diag_every.restart()
         self.progress_every.restart()
+
+    def _stamp_ns(self, k: int) -> int:
+        return self.t0_ns + k * self.dt_ns
 
     def _step(self, k: int) -> bool:
         """Step k: outputs out, the command in, the disturbance, Plant.step; False if stopped
         while waiting for the command."""
-        stamp_ns = self.t0_ns + k * self.dt_ns
-        tick = k % self.every == 0
+        stamp_ns, tick, published = self._stamp_ns(k), self.grid.tick(k), self.grid.publishes(k)
         y = self.plant.outputs().tolist()
         # What the controller reads goes out first and its answer is awaited; /clock
         # follows (nothing waits for it: the disturbance node runs ahead).
-        published = tick or k % self.publish_every == 0
         if published:
             stamp = convert.stamp_from_ns(stamp_ns)
-            self._publish_measured(y, stamp_ns, stamp, tick)
+            if tick:
+                self.report.round_trip.sent(stamp_ns)
+            self.outputs.measured(y, stamp_ns, stamp)
         command = self.supervision.command(stamp_ns, tick)
         if command is None:
             return False
         if published:
-            self._publish_clock(stamp)
-        if self.markers_every and k % self.markers_every == 0:     # after the command: off the round trip
-            self._send(self.pub_markers, convert.markers_from_outputs(y, self.azimuth,
-                                                                      convert.stamp_from_ns(stamp_ns)))
-        self._advance_azimuth(y)
-        if k % self.disturbance_every == 0:
+            self.outputs.publish_clock(stamp)
+        if self.grid.markers(k):        # after the command: off the round trip
+            self.outputs.publish_markers(y, stamp_ns)
+        self.outputs.advance_azimuth(y, self.dt)
+        if self.grid.new_disturbance(k):
             self._held_disturbance = self.supervision.disturbance(stamp_ns)
         wave, wind = self._held_disturbance
         flags = self.plant.step(wave[0], wave[2], wind, *command)
-        self.counters.count(flags, self.supervision.on_fallback)
+        self.report.counters.count(flags, self.supervision.on_fallback)
         return True
 
     def _finish(self) -> int:
         """The last diagnostics, every reader served, the closing line; 1 if a guarantee asked
         for is broken (diagnostics.closing_line)."""
         self._publish_diagnostics()
-        self.outbox.drain([pub for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_diag,
-                                           self.pub_clock, self.pub_markers) if pub is not None])
-        done = self.n_end is not None and self.plant.step_count >= self.n_end
-        line, broken = diagnostics.closing_line(
-            f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
-            f"({self.plant.time:g} s simulated, real-time factor {self._rtf():.1f})",
-            lockstep=self.mode == "lockstep", fallback_steps=self.counters.fallback_steps,
-            allow_fallback=self.allow_fallback, lost=self.outbox.report(),
-            recording=bool(self.wait_recorder), done=done, dropped=bool(self.outbox.dropped))
+        self.outputs.drain(self.pub_diag)
+        outbox = self.outputs.outbox
+        line, broken = self.report.closing(self.grid.done(self.plant.step_count), outbox.report(),
+                                           bool(outbox.dropped), self.allow_fallback,
+                                           recording=bool(self.wait_recorder))
         if broken:
             self.get_logger().error(line)
         else:
             self.get_logger().info(line)
         return 1 if broken else 0
 
-    # -- publishing
-    def _publish_measured(self, y, stamp_ns: int, stamp, tick: bool) -> None:
-        if tick:
-            self.round_trip.sent(stamp_ns)
-        self._send(self.pub_pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
-        self._send(self.pub_twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
-        self._send(self.pub_joints, self._joints(y, stamp))
-        self._last_outputs = (y, stamp_ns)
-
-    def _joints(self, y, stamp, out=None):
-        """Rotor speed and the actuators applied up to t_k (a law such as ROSCO reads them)."""
-        return convert.joints_from_outputs(y, self.plant.beta, self.plant.beta_rate, self.plant.tau,
-                                           self.azimuth, self.gearbox, stamp, out=out or self._joints_msg)
-
-    def _publish_clock(self, stamp) -> None:
-        if self.pub_clock is not None:
-            self._clock_msg.clock = stamp
-            self._send(self.pub_clock, self._clock_msg)
-
-    def _advance_azimuth(self, y) -> None:
-        self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * self.dt,
-                                 2.0 * math.pi)
-
-    def _republish(self, stamp_ns: int) -> None:
-        """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
-        stamp = convert.stamp_from_ns(stamp_ns)
-        self._publish_clock(stamp)
-        y, published = self._last_outputs
-        if published != stamp_ns:         # a step between publish ticks: /clock only
-            return
-        self._send(self.pub_pose, convert.pose_from_outputs(y, stamp))
-        self._send(self.pub_twist, convert.twist_from_outputs(y, stamp))
-        self._send(self.pub_joints, self._joints(y, stamp, out=JointState()))
-
-    # -- diagnostics
-    def _rtf(self) -> float:
-        wall = time.monotonic() - self.run_start if self.run_start is not None else 0.0
-        return self.plant.time / wall if wall > 0 else 0.0
-
     def _publish_diagnostics(self) -> None:
-        sup = self.supervision
-        values = {"mode": self.mode, "step_count": self.plant.step_count, "sim_time": self.plant.time,
-                  "real_time_factor": self._rtf(), **self.pacing.diagnostics(), **self.round_trip.values()}
-        with sup.lock:
-            values.update(diagnostics.command_values(sup.commands))
-            watchdog = sup.commands.state
-        values["fallback steps"] = self.counters.fallback_steps
-        if self.mode != "realtime":      # (realtime writers keep the last samples: no waiting)
-            values.update({f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
-                           for pub in (self.pub_pose, self.pub_twist, self.pub_joints, self.pub_clock,
-                                       self.pub_markers) if pub is not None})
-        values.update(self.rejections.values())
-        values.update(self.counters.limit_values())
-        values["state_finite"] = all(math.isfinite(v) for v in self.plant.outputs().tolist())
-        level, message = diagnostics.status(values, watchdog == "fallback", sup.disturbance_fallback)
-        stamp = convert.stamp_from_ns(self.t0_ns + self.plant.step_count * self.dt_ns)
+        # (realtime writers keep the last samples: no waiting, nothing dropped)
+        dropped = self.outputs.dropped() if self.mode != "realtime" else {}
+        values, level, message = self.report.values(dropped, self.rejections.values())
+        stamp = convert.stamp_from_ns(self._stamp_ns(self.plant.step_count))
         self.pub_diag.publish(convert.diagnostic_array("fowt plant", "plant", level, message, values, stamp))
 
 

@@ -1,8 +1,10 @@
 """What the plant counts and reports: steps on a fallback or at an actuator limit, the
-command round trip, the /diagnostics status and the closing line (no ROS here)."""
+command round trip, the /diagnostics values and status, the closing line and its exit status
+(no ROS here)."""
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -119,3 +121,49 @@ def closing_line(summary: str, lockstep: bool, fallback_steps: int, allow_fallba
         # signal), a dropped sample is not.
         broken = broken or bool(recording and (done or dropped))
     return line, broken
+
+
+class Report:
+    """The run as /diagnostics values and a closing line, from `plant` (core.plant.Plant),
+    `pacing` (stepping.Pacing), `supervision` (supervision.InputSupervisor) and what is counted
+    here: the steps, the command round trip, the wall time since `start()`."""
+
+    def __init__(self, mode: str, plant, pacing, supervision):
+        self.mode, self.plant, self.pacing, self.supervision = mode, plant, pacing, supervision
+        self.counters, self.round_trip = StepCounters(), RoundTrip()
+        self.run_start: float | None = None
+
+    def start(self) -> None:
+        self.run_start = time.monotonic()
+
+    def rtf(self) -> float:
+        """Simulated seconds per wall second since start()."""
+        wall = time.monotonic() - self.run_start if self.run_start is not None else 0.0
+        return self.plant.time / wall if wall > 0 else 0.0
+
+    def values(self, dropped: dict, rejected: dict) -> tuple[dict, int, str]:
+        """The /diagnostics values, level and message; `dropped` and `rejected` are the entries
+        of the writers (runtime.outbox) and of the subscriptions (runtime.rejections)."""
+        sup, plant = self.supervision, self.plant
+        values = {"mode": self.mode, "step_count": plant.step_count, "sim_time": plant.time,
+                  "real_time_factor": self.rtf(), **self.pacing.diagnostics(), **self.round_trip.values()}
+        with sup.lock:
+            values.update(command_values(sup.commands))
+            watchdog = sup.commands.state
+        values["fallback steps"] = self.counters.fallback_steps
+        values.update(dropped)
+        values.update(rejected)
+        values.update(self.counters.limit_values())
+        values["state_finite"] = all(math.isfinite(v) for v in plant.outputs().tolist())
+        level, message = status(values, watchdog == "fallback", sup.disturbance_fallback)
+        return values, level, message
+
+    def closing(self, done: bool, lost: str, dropped: bool, allow_fallback: bool,
+                recording: bool) -> tuple[str, bool]:
+        """The closing line and whether a guarantee asked for is broken (closing_line): `done`
+        the duration was reached, `lost` the outbox's report, `dropped` whether it dropped."""
+        return closing_line(
+            f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
+            f"({self.plant.time:g} s simulated, real-time factor {self.rtf():.1f})",
+            lockstep=self.mode == "lockstep", fallback_steps=self.counters.fallback_steps,
+            allow_fallback=allow_fallback, lost=lost, recording=recording, done=done, dropped=dropped)

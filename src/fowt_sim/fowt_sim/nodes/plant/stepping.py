@@ -1,10 +1,12 @@
-"""When step k runs, per mode, and what the step loop waits for before step 0.
+"""When step k runs, per mode, what it does on the step grid, and what the step loop waits
+for before step 0.
 
 - realtime: absolute wall-clock deadlines (core.realtime.DeadlineScheduler); stamps are the
   deadlines in system time, step 0 on a multiple of the control period.
 - fast: as fast as possible, or paced at `real_time_factor`; stamps from 0.
 - lockstep: no pacing at all: the inputs' waits (supervision) set the pace; stamps from 0.
-Nothing here decides anything in lockstep from the wall clock.
+Nothing here decides anything in lockstep from the wall clock. The periods are checked
+against the grid of dt (`grid_error`) and counted in steps once (`StepGrid`), not every step.
 """
 
 from __future__ import annotations
@@ -13,10 +15,72 @@ import time
 
 from fowt_msgs_py import convert, topics
 
-from ...core.realtime import DeadlineScheduler
+from ...core.realtime import DeadlineScheduler, not_a_multiple
 
 NS = convert.NS
 START_WAIT = 30.0      # s wall: the longest the plant waits for its readers before step 0
+
+
+def _steps(period: float, dt: float) -> int:
+    return max(1, int(round(period / dt))) if period else 1
+
+
+class StepGrid:
+    """Which step k does what: a control tick (the command stamped t_k), outputs published, a
+    new disturbance sample, markers, the end of the run. `duration` and `control_period`
+    change at run time (the parameters); the others are fixed at start."""
+
+    def __init__(self, dt: float, duration: float, control_period: float, publish_period: float,
+                 disturbance_period: float, markers_period: float):
+        self.dt, self.publish_period = dt, publish_period
+        self.publish_every = _steps(publish_period, dt)
+        self.disturbance_every = _steps(disturbance_period, dt)
+        self.markers_every = int(round(markers_period / dt))       # 0: no markers
+        self.set_duration(duration)
+        self.set_control_period(control_period)
+
+    def set_duration(self, duration: float) -> None:
+        self.duration = duration
+        self.n_end = int(round(duration / self.dt)) if duration > 0 else None
+
+    def set_control_period(self, control_period: float) -> None:
+        self.control_period = control_period
+        self.every = _steps(control_period, self.dt)
+
+    def done(self, k: int) -> bool:
+        return self.n_end is not None and k >= self.n_end
+
+    def tick(self, k: int) -> bool:
+        return k % self.every == 0
+
+    def publishes(self, k: int) -> bool:
+        """Control ticks are always published."""
+        return self.tick(k) or k % self.publish_every == 0
+
+    def new_disturbance(self, k: int) -> bool:
+        """A sample starts at k (each is held until the next)."""
+        return k % self.disturbance_every == 0
+
+    def markers(self, k: int) -> bool:
+        return bool(self.markers_every) and k % self.markers_every == 0
+
+
+def grid_error(new: dict, current: dict) -> str | None:
+    """The periods against the step grid: `new` values, the others from `current` (which holds
+    the read-only dt and publish_period); None if they fit."""
+    dt, publish = current["dt"], current["publish_period"]
+    period = new.get("control_period")
+    for name, value, base, base_name in (("publish_period", new.get("publish_period"), dt, "dt"),
+                                         ("disturbance_period", new.get("disturbance_period"), dt, "dt"),
+                                         ("markers_period", new.get("markers_period"), dt, "dt"),
+                                         ("control_period", period, dt, "dt"),
+                                         ("control_period", period, publish, "publish_period")):
+        reason = value and base and not_a_multiple(name, value, base, base_name)
+        if reason:
+            return reason
+    if publish and period == 0 and publish != dt:
+        return f"control_period: 0 (every step) needs publish_period 0 or dt, not {publish} s"
+    return None
 
 
 class Pacing:

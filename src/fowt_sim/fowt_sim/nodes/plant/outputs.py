@@ -1,0 +1,87 @@
+"""What the plant publishes of step k: the outputs y_k (pose, twist, rotor joints), /clock
+(fast and lockstep), the turbine markers, and the rotor azimuth the joints and markers carry.
+
+Faster than real time every writer goes through a `runtime.outbox.Outbox` (no sample lost
+while a reader is matched; what is lost is counted as `dropped <topic>`); realtime publishes
+directly and keeps the last samples. The messages of a step are reused, not rebuilt: the
+step loop publishes thousands a second.
+"""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from fowt_msgs_py import convert, topics, units
+
+from ..runtime.outbox import Outbox
+from ..runtime.qos import deep_qos
+
+
+class Outputs:
+    """The plant's writers. `plant` (a core.plant.Plant) gives the actuators applied up to t_k."""
+
+    def __init__(self, node, mode: str, plant, gearbox: float, markers: bool, stop):
+        def publisher(msg_type, topic):
+            return node.create_publisher(msg_type, topic.name, deep_qos(topic, mode))
+        self.pose = publisher(PoseStamped, topics.PLATFORM_POSE)
+        self.twist = publisher(TwistStamped, topics.PLATFORM_TWIST)
+        self.joints = publisher(JointState, topics.ROTOR_JOINTS)
+        self.clock = publisher(Clock, topics.CLOCK) if mode != "realtime" else None
+        self.markers = publisher(MarkerArray, topics.MARKERS) if markers else None
+        self.outbox = Outbox(node.get_logger(), stop)
+        self._send = self.outbox.publish if mode != "realtime" else (lambda pub, msg: pub.publish(msg))
+        self.plant, self.gearbox, self.azimuth = plant, gearbox, 0.0
+        self._clock_msg = Clock()
+        self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
+        self._last = (None, -1)          # (y, stamp_ns) last published
+
+    def measured(self, y, stamp_ns: int, stamp) -> None:
+        """y_k, what the controller reads."""
+        self._send(self.pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
+        self._send(self.twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
+        self._send(self.joints, self._joints(y, stamp, self._joints_msg))
+        self._last = (y, stamp_ns)
+
+    def _joints(self, y, stamp, out):
+        """Rotor speed and the actuators applied up to t_k (a law such as ROSCO reads them)."""
+        return convert.joints_from_outputs(y, self.plant.beta, self.plant.beta_rate, self.plant.tau,
+                                           self.azimuth, self.gearbox, stamp, out=out)
+
+    def publish_clock(self, stamp) -> None:
+        if self.clock is not None:
+            self._clock_msg.clock = stamp
+            self._send(self.clock, self._clock_msg)
+
+    def publish_markers(self, y, stamp_ns: int) -> None:
+        stamp = convert.stamp_from_ns(stamp_ns)
+        self._send(self.markers, convert.markers_from_outputs(y, self.azimuth, stamp))
+
+    def advance_azimuth(self, y, dt: float) -> None:
+        """The rotor turns at the speed of y_k over the step."""
+        self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * dt, 2.0 * math.pi)
+
+    def republish(self, stamp_ns: int) -> None:
+        """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
+        stamp = convert.stamp_from_ns(stamp_ns)
+        self.publish_clock(stamp)
+        y, published = self._last
+        if published != stamp_ns:         # a step between publish ticks: /clock only
+            return
+        self._send(self.pose, convert.pose_from_outputs(y, stamp))
+        self._send(self.twist, convert.twist_from_outputs(y, stamp))
+        self._send(self.joints, self._joints(y, stamp, JointState()))
+
+    def dropped(self) -> dict:
+        """The /diagnostics entries `dropped <topic>` of every writer."""
+        return {f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
+                for pub in (self.pose, self.twist, self.joints, self.clock, self.markers) if pub is not None}
+
+    def drain(self, diagnostics) -> None:
+        """Every reader served before exit, the `diagnostics` writer's too."""
+        self.outbox.drain([pub for pub in (self.pose, self.twist, self.joints, diagnostics,
+                                           self.clock, self.markers) if pub is not None])
