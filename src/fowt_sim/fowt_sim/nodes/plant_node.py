@@ -246,7 +246,7 @@ class PlantNode(Node):
         return 1 if broken else 0
 
     def _publish_diagnostics(self) -> None:
-        # (realtime writers keep the last samples: no waiting, nothing dropped)
+        # (realtime writers keep the last samples: no waiting)
         dropped = self.outputs.dropped() if self.mode != "realtime" else {}
         values, level, message = self.report.values(dropped, self.rejections.values())
         stamp = convert.stamp_from_ns(self._stamp_ns(self.plant.step_count))

@@ -70,8 +70,8 @@ class Inputs:
         self.supervision.wind_arrived(convert.ns_from_stamp(msg.header.stamp), value)
 
     def _on_command(self, msg):
-        """A refused command counts too: its stamp answers the round trip, and the watchdog
-        files its reason."""
+        """A refused command still answers the round trip of its stamp, and the supervisor
+        counts it (`commands_rejected`, `last_rejection`) before the guard does."""
         stamp = convert.ns_from_stamp(msg.header.stamp)
         try:
             value, reason = convert.command_from_msg(msg, self._window(convert.COMMAND_AHEAD_S)), ""

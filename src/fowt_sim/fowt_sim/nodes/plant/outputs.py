@@ -3,8 +3,8 @@
 
 Faster than real time every writer goes through a `runtime.outbox.Outbox` (no sample lost
 while a reader is matched; what is lost is counted as `dropped <topic>`); realtime publishes
-directly and keeps the last samples. The messages of a step are reused, not rebuilt: the
-step loop publishes thousands a second.
+directly and keeps the last samples. The step loop fills the same pose, twist, joints and
+clock messages every step instead of building new ones.
 """
 
 from __future__ import annotations
