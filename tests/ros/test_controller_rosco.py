@@ -68,27 +68,6 @@ def test_rosco_answers_each_tick_once_its_rotor_speed_is_there(nodes, probe):
     assert nodes.output(proc).count("constant hub wind 14 m/s") == 1, nodes.output(proc)
 
 
-def test_hub_wind_waits_for_the_sample_holding_at_a_tick():
-    """HubWind on simulated stamps: samples every 0.1 s for ticks every 0.05 s; a tick waits
-    while a publisher is matched, takes the constant once it is gone or never came."""
-    from fowt_control.nodes.controller_node import HubWind
-
-    ms = 1_000_000
-    wind = HubWind(constant=14.0, startup_wait=2.0)
-    assert wind.at(0, matched=0, now=0.0) is None            # start-up: a publisher may come
-    wind.put(0, 13.0)
-    assert wind.at(0, matched=1, now=0.1) == 13.0
-    assert wind.at(50 * ms, matched=1, now=0.2) is None      # a sample stamped 0.05 s may still come
-    wind.put(100 * ms, 15.0)
-    assert wind.at(50 * ms, matched=1, now=0.3) == 13.0      # held from 0 s
-    assert wind.at(100 * ms, matched=1, now=0.3) == 15.0
-    wind.presence.alive = 0                                         # its liveliness lost
-    assert wind.at(150 * ms, matched=1, now=0.4) == 14.0 and wind.constant_ticks == 1
-    never = HubWind(constant=14.0, startup_wait=2.0)
-    assert never.at(0, matched=0, now=5.0) is None
-    assert never.at(0, matched=0, now=7.0) == 14.0 and never.source == "constant"
-
-
 def test_malformed_winds_are_rejected_and_the_topic_still_feeds_the_library(nodes, probe):
     """20 malformed /fowt/wind samples (NaN, inf, another frame, a bad stamp) are counted as
     `rejected /fowt/wind` and kept from the library; the good ones after them feed its ticks

@@ -1,2 +1,3 @@
-"""The ROS 2 shell of fowt_control: the controller node and the container that runs several
-nodes in one process. The laws they run are in fowt_control.laws (no rclpy there)."""
+"""The ROS 2 shell of fowt_control: the controller node (its hub wind in `hub_wind`, no ROS)
+and the container that runs several nodes in one process. The laws they run are in
+fowt_control.laws (no rclpy there)."""

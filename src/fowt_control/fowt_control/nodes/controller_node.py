@@ -14,7 +14,7 @@ fails at a tick (non-finite command, aviFAIL < 0) gets no command sent for that 
 (counted: `discon failures`).
 
 The rosco laws read the hub wind of /fowt/wind, as `fowt simulate` gives the library the
-run's series: a tick also waits for the wind sample of its stamp (HubWind). Without a
+run's series: a tick also waits for the wind sample of its stamp (hub_wind.HubWind). Without a
 disturbance node the library gets the parameter file's constant hub wind, said in the log
 when the source changes and counted (`constant wind ticks`). Time passed to the law is
 the stamp in seconds; for wall-clock stamps (realtime plant) it is counted from the
@@ -36,18 +36,18 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.discon import DisconError
 from fowt_control.laws import PAPER_GAIN, Rosco, make_law, nominal_settings
+from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
 from fowt_msgs_py import convert, topics
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
-from fowt_sim.nodes.plant.supervision import STARTUP_ABSENCE, Presence
 from fowt_sim.nodes.runtime.outbox import Outbox
 from fowt_sim.nodes.runtime.parameters import Spec, declare_all, refuse
+from fowt_sim.nodes.runtime.presence import STARTUP_ABSENCE
 from fowt_sim.nodes.runtime.process import StopFlag, run
 from fowt_sim.nodes.runtime.qos import deep_qos
 from fowt_sim.nodes.runtime.rejections import Rejections
 
 NS = convert.NS
-WALL_STAMP = 10**8 * NS        # stamps beyond ~3 years are system time, not simulated time
 
 CONTROLLER_PARAMETERS = {
     "law": Spec("pd", "pd | roll | off | chirp | rosco | rosco+pd",
@@ -106,58 +106,6 @@ def build_law(p: dict, wind=None):
         return make_law(p["law"], params, period, discon=(p["discon_library"] or None,
                         p["discon_infile"] or None), wind=wind, **(pd if p["law"] == "rosco+pd" else {}))
     return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"])
-
-
-class HubWind:
-    """The hub wind a rosco law reads at a tick, from the /fowt/wind samples by stamp (no ROS).
-
-    On simulated time (stamps below WALL_STAMP) a tick takes the sample holding at its stamp
-    (the newest stamped at or before it) once one stamped at or after it has come: the
-    disturbance node sends in stamp order, a coarser disturbance period included. Until then
-    the tick waits, as long as a publisher is there: matched and, once it has sent, alive by
-    its liveliness lease. Before the first sample a tick waits `startup_wait` wall seconds for
-    a publisher to be matched (start-up discovery; absence, never slowness, ends a wait). On
-    system time (a realtime plant and disturbance stamp by their own deadlines) the newest
-    sample. Without a sample or a publisher: `constant`, counted."""
-
-    def __init__(self, constant: float, startup_wait: float):
-        self.constant, self.startup_wait = constant, startup_wait
-        self.samples: dict[int, float] = {}
-        self.presence = Presence()              # the publishers' liveliness, as the plant tracks it
-        self.heard = False
-        self.first_wait: float | None = None
-        self.constant_ticks = 0
-        self.source: str | None = None          # of the last tick: "topic" or "constant"
-
-    def put(self, stamp_ns: int, value: float) -> None:
-        if stamp_ns >= WALL_STAMP:
-            self.samples.clear()                # only the newest is used
-        self.samples[stamp_ns] = value
-        self.heard = True
-
-    def at(self, stamp_ns: int, matched: int, now: float) -> float | None:
-        """The wind of tick `stamp_ns` (`matched` publishers, `now` wall s); None: wait."""
-        samples, realtime = self.samples, stamp_ns >= WALL_STAMP
-        if samples and (realtime or max(samples) >= stamp_ns):
-            held = max((s for s in samples if s <= stamp_ns), default=min(samples))
-            for old in [s for s in samples if s < held]:
-                del samples[old]
-            self.source = "topic"
-            return samples[held]
-        if not realtime and self._present(matched, now):
-            return None
-        self.constant_ticks += 1
-        self.source = "constant"
-        return self.constant
-
-    def _present(self, matched: int, now: float) -> bool:
-        if self.heard:
-            return matched > 0 and self.presence.alive != 0
-        if matched > 0:
-            return True
-        if self.first_wait is None:
-            self.first_wait = now
-        return now - self.first_wait < self.startup_wait
 
 
 class ControllerNode(Node):

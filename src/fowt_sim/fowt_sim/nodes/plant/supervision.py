@@ -12,9 +12,9 @@ import threading
 import time
 
 from fowt_msgs_py import convert, topics
+from fowt_sim.nodes.runtime.presence import Presence
 
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
-STARTUP_ABSENCE = 30.0     # s wall a lockstep sender may be absent before its first message (start-up)
 NS = convert.NS
 
 
@@ -104,32 +104,6 @@ class StampBuffer:
                 del self.by_stamp[key]
 
 
-class Presence:
-    """Whether the sender of a lockstep input is there, a matched publisher whose liveliness
-    is not lost, and for how long it has not been: the watchdog acts on absence, never on
-    slowness. Times are wall seconds: absence is a fact of the graph, not of the trajectory."""
-
-    def __init__(self):
-        self.alive: int | None = None     # live publishers, from the liveliness events
-        self.absent_since: float | None = None
-
-    def on_liveliness(self, info) -> None:
-        self.alive = info.alive_count
-
-    def heard(self) -> None:
-        """A message from the sender: it is there (an absence seen earlier has ended)."""
-        self.absent_since = None
-
-    def absence(self, matched: int, now: float) -> float:
-        """Seconds the sender has been absent (0 while it is present), as last observed."""
-        if matched > 0 and (self.alive is None or self.alive > 0):
-            self.absent_since = None
-            return 0.0
-        if self.absent_since is None:
-            self.absent_since = now
-        return now - self.absent_since
-
-
 class InputSupervisor:
     """The inputs of step k: the command held over [t_k, t_k+1) and the disturbance for it.
 
@@ -189,10 +163,11 @@ class InputSupervisor:
             return time.monotonic()
         return (stamp_ns - self.t0_ns) / NS
 
-    def absence(self, *names: str) -> float:
-        """Lockstep: wall seconds the longest-absent sender of these inputs has been absent."""
-        now = time.monotonic()
-        return max(self.presence[n].absence(self._matched(n), now) for n in names)
+    def present(self, *names: str) -> bool:
+        """Lockstep: whether a wait for these inputs goes on (`Presence.present`: each sender
+        there, absent for less than the watchdog's timeout, or still starting)."""
+        now, grace = time.monotonic(), self.commands.timeout
+        return all([self.presence[n].present(self._matched(n), now, grace) for n in names])
 
     # -- taken by the step loop (main thread)
     def command(self, stamp_ns: int, tick: bool):
@@ -203,11 +178,8 @@ class InputSupervisor:
             return self.held
         sup = self.commands
         with self.lock:
-            # The first command may take a process start and discovery: its sender may be
-            # absent longer before the watchdog falls back.
-            allowed = max(sup.timeout, STARTUP_ABSENCE) if sup.state == "waiting" else sup.timeout
             value = self._await(self.got_command, lambda: sup.take(stamp_ns, (stamp_ns - self.t0_ns) / NS),
-                                stamp_ns, lambda: self.absence(topics.ACTUATOR_CMD.name) >= allowed,
+                                stamp_ns, lambda: not self.present(topics.ACTUATOR_CMD.name),
                                 "the command")
         if value is None and self.stop:
             return None
@@ -255,11 +227,8 @@ class InputSupervisor:
                 pair = self._await(self.got_disturbance, stamped, stamp_ns,
                                    lambda: time.monotonic() - start >= limit, "the disturbance")
             else:
-                first = self.wave.newest is None or self.wind.newest is None
-                timeout = self.commands.timeout
-                allowed = max(timeout, STARTUP_ABSENCE) if first else timeout
                 pair = self._await(self.got_disturbance, stamped, stamp_ns,
-                                   lambda: self.absence(topics.WAVE.name, topics.WIND.name) >= allowed,
+                                   lambda: not self.present(topics.WAVE.name, topics.WIND.name),
                                    "the disturbance")
                 self._disturbance_watchdog(pair is None and not self.stop)
             wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)

@@ -1,0 +1,91 @@
+"""Whether a sender is there (nodes.runtime.presence) and the controller's hub wind built on it
+(fowt_control.nodes.hub_wind), without ROS: times are given, not read from a clock."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
+from fowt_sim.nodes.runtime.presence import Presence
+
+MS = 1_000_000
+
+
+def liveliness(presence: Presence, alive: int) -> None:
+    presence.on_liveliness(SimpleNamespace(alive_count=alive))
+
+
+def test_a_wait_goes_on_while_matched_and_alive_and_ends_after_the_grace():
+    presence = Presence()
+    presence.heard()
+    assert presence.present(matched=1, now=0.0, grace=0.5)            # no liveliness news yet: alive
+    liveliness(presence, 0)                                           # its lease lost, still matched
+    assert presence.present(matched=1, now=1.0, grace=0.5)            # absent 0 s
+    assert presence.present(matched=1, now=1.4, grace=0.5)
+    assert not presence.present(matched=1, now=1.5, grace=0.5)        # absent 0.5 s
+    liveliness(presence, 1)
+    assert presence.present(matched=1, now=2.0, grace=0.5)            # back: the absence is over
+    assert presence.present(matched=0, now=3.0, grace=0.5)            # unmatched from 3.0 s
+    assert not presence.present(matched=0, now=3.6, grace=0.5)
+
+
+def test_before_its_first_message_a_sender_may_be_absent_for_the_startup_wait():
+    presence = Presence()
+    assert presence.present(matched=0, now=10.0, grace=0.5, startup_wait=30.0)
+    assert presence.present(matched=0, now=39.9, grace=0.5, startup_wait=30.0)
+    assert not presence.present(matched=0, now=40.0, grace=0.5, startup_wait=30.0)
+    presence.heard()                                                  # it came: the grace only
+    assert presence.present(matched=0, now=40.1, grace=0.5, startup_wait=30.0)
+    assert not presence.present(matched=0, now=40.6, grace=0.5, startup_wait=30.0)
+
+
+def test_without_grace_a_sender_that_has_sent_is_there_only_while_matched_and_alive():
+    presence = Presence()
+    presence.heard()
+    assert not presence.present(matched=0, now=0.0)
+    assert presence.present(matched=2, now=0.1)
+    liveliness(presence, 0)
+    assert not presence.present(matched=2, now=0.2)
+
+
+def test_hub_wind_waits_for_the_sample_holding_at_a_tick():
+    """Simulated stamps: samples every 0.1 s for ticks every 0.05 s; a tick waits while a
+    publisher is matched, takes the constant once it is gone or never came."""
+    wind = HubWind(constant=14.0, startup_wait=2.0)
+    assert wind.at(0, matched=0, now=0.0) is None            # start-up: a publisher may come
+    wind.put(0, 13.0)
+    assert wind.at(0, matched=1, now=0.1) == 13.0
+    assert wind.at(50 * MS, matched=1, now=0.2) is None      # a sample stamped 0.05 s may still come
+    wind.put(100 * MS, 15.0)
+    assert wind.at(50 * MS, matched=1, now=0.3) == 13.0      # held from 0 s
+    assert wind.at(100 * MS, matched=1, now=0.3) == 15.0 and wind.source == "topic"
+    liveliness(wind.presence, 0)                             # its liveliness lost
+    assert wind.at(150 * MS, matched=1, now=0.4) == 14.0 and wind.constant_ticks == 1
+    assert wind.source == "constant"
+
+
+def test_hub_wind_waits_the_startup_wait_then_counts_each_constant_tick():
+    wind = HubWind(constant=14.0, startup_wait=2.0)
+    assert wind.at(0, matched=0, now=5.0) is None
+    assert wind.at(0, matched=0, now=6.9) is None
+    assert wind.at(0, matched=0, now=7.0) == 14.0 and wind.source == "constant"
+    assert wind.at(50 * MS, matched=0, now=7.2) == 14.0 and wind.constant_ticks == 2
+    wind.put(100 * MS, 15.0)                                 # a disturbance node came after all
+    assert wind.at(100 * MS, matched=1, now=8.0) == 15.0 and wind.constant_ticks == 2
+
+
+def test_hub_wind_waits_as_long_as_a_publisher_is_matched_before_its_first_sample():
+    wind = HubWind(constant=14.0, startup_wait=2.0)
+    assert wind.at(0, matched=1, now=0.0) is None
+    assert wind.at(0, matched=1, now=100.0) is None          # slow, not absent
+    wind.put(0, 13.0)
+    assert wind.at(0, matched=1, now=100.1) == 13.0 and wind.constant_ticks == 0
+
+
+def test_hub_wind_on_system_time_takes_the_newest_sample_and_never_waits():
+    wind = HubWind(constant=14.0, startup_wait=2.0)
+    assert wind.at(WALL_STAMP, matched=1, now=0.0) == 14.0 and wind.constant_ticks == 1
+    wind.put(WALL_STAMP + 10 * MS, 12.0)
+    wind.put(WALL_STAMP + 20 * MS, 12.5)
+    assert wind.at(WALL_STAMP + 15 * MS, matched=0, now=0.1) == 12.5
+    assert wind.source == "topic" and wind.constant_ticks == 1
