@@ -1,4 +1,4 @@
-"""The plant node's ROS-free bookkeeping: command supervisor (watchdog) and stamp buffer."""
+"""The plant node's ROS-free bookkeeping: the command supervisor (watchdog)."""
 
 from __future__ import annotations
 
@@ -29,12 +29,3 @@ def test_older_stamps_do_not_replace_the_newest_and_take_is_exact():
     assert sup.last == (9.0, 1.0)
     assert sup.take(40, now=0.2) == (7.0, 1.0) and sup.take(40, now=0.2) is None
     assert sup.trip() and sup.trip() is None and sup.fallbacks == 1
-
-
-def test_stamp_buffer():
-    buf = supervision.StampBuffer()
-    for k in range(100):
-        buf.put(k, k * 1.0)
-    assert buf.get(42) == 42.0 and buf.newest == 99.0
-    buf.drop_before(90)
-    assert buf.get(42) is None and buf.get(95) == 95.0

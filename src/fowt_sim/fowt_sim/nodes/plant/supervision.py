@@ -13,6 +13,7 @@ import time
 
 from fowt_msgs_py import convert, topics
 from fowt_sim.nodes.runtime.presence import Presence
+from fowt_sim.nodes.runtime.samples import StampBuffer
 
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 NS = convert.NS
@@ -80,28 +81,6 @@ class CommandSupervisor:
                     f"falling back to the operating point (blade pitch {self.fallback[0]:g} deg, "
                     f"torque {self.fallback[1]:g} kN*m)")
         return None
-
-
-class StampBuffer:
-    """Disturbance samples by stamp (ns), the newest kept for realtime."""
-
-    def __init__(self):
-        self.by_stamp: dict[int, object] = {}
-        self.newest = None
-        self.newest_stamp = -1
-
-    def put(self, stamp_ns: int, value) -> None:
-        self.by_stamp[stamp_ns] = value
-        if stamp_ns >= self.newest_stamp:
-            self.newest, self.newest_stamp = value, stamp_ns
-
-    def get(self, stamp_ns: int):
-        return self.by_stamp.get(stamp_ns)
-
-    def drop_before(self, stamp_ns: int) -> None:
-        if len(self.by_stamp) > 64:
-            for key in [k for k in self.by_stamp if k < stamp_ns]:
-                del self.by_stamp[key]
 
 
 class InputSupervisor:
@@ -232,9 +211,8 @@ class InputSupervisor:
                                    "the disturbance")
                 self._disturbance_watchdog(pair is None and not self.stop)
             wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)
-            if self.mode != "realtime":
-                self.wave.drop_before(stamp_ns)
-                self.wind.drop_before(stamp_ns)
+            self.wave.drop_before(stamp_ns)     # (realtime too: it reads only the newest)
+            self.wind.drop_before(stamp_ns)
         return (wave if wave is not None else self.default_wave,
                 wind if wind is not None else self.default_wind)
 

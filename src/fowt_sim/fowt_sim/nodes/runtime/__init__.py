@@ -1,5 +1,5 @@
 """What every FOWT node shares, one idea a module: `qos` (writers faster than real time),
 `outbox` (publishing without losing a sample), `parameters` (declared with descriptors,
-refused with a reason), `rejections` (bad messages counted, never fatal), `presence` (whether
-an input's sender is there), `process` (the stop flag, the executor, the main() of a process
-of one node or several)."""
+refused with a reason), `rejections` (bad messages counted, never fatal), `samples` (an input's
+samples by stamp), `presence` (whether its sender is there), `process` (the stop flag, the
+executor, the main() of a process of one node or several)."""

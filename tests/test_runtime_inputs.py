@@ -1,12 +1,15 @@
-"""Whether a sender is there (nodes.runtime.presence) and the controller's hub wind built on it
-(fowt_control.nodes.hub_wind), without ROS: times are given, not read from a clock."""
+"""An input's samples by stamp (nodes.runtime.samples), whether its sender is there
+(nodes.runtime.presence), and what the plant's supervision and the controller's hub wind
+(fowt_control.nodes.hub_wind) make of them, without ROS: times are given, not read from a clock."""
 
 from __future__ import annotations
 
 from types import SimpleNamespace
 
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
+from fowt_sim.nodes.plant.supervision import InputSupervisor
 from fowt_sim.nodes.runtime.presence import Presence
+from fowt_sim.nodes.runtime.samples import StampBuffer
 
 MS = 1_000_000
 
@@ -89,3 +92,34 @@ def test_hub_wind_on_system_time_takes_the_newest_sample_and_never_waits():
     wind.put(WALL_STAMP + 20 * MS, 12.5)
     assert wind.at(WALL_STAMP + 15 * MS, matched=0, now=0.1) == 12.5
     assert wind.source == "topic" and wind.constant_ticks == 1
+
+
+def test_stamp_buffer_gives_a_stamp_s_sample_and_the_newest():
+    buf = StampBuffer()
+    for k in range(100):
+        buf.put(k, k * 1.0)
+    assert buf.get(42) == 42.0 and buf.newest == 99.0
+    buf.drop_before(90)
+    assert buf.get(42) is None and buf.get(95) == 95.0
+
+
+def test_stamp_buffer_holds_a_sample_until_the_next_has_come():
+    buf = StampBuffer()
+    assert buf.holding(0) is None
+    buf.put(100, 1.0)
+    assert buf.holding(50) == 1.0                 # none at or before 50: the oldest
+    buf.put(200, 2.0)
+    assert buf.holding(150) == 1.0 and buf.holding(200) == 2.0
+    assert buf.holding(250) is None               # one stamped 250 or later may still come
+
+
+def test_a_realtime_plant_keeps_only_the_samples_it_may_still_read():
+    """Realtime takes the newest sample: the older ones are dropped, not kept for hours."""
+    sup = InputSupervisor("realtime", (8.0, 43.09), 0.5, (0.0, 0.0, 0.0), 14.0, logger=None,
+                          stop=False, republish=None, matched=None, publishers=None, executor=None)
+    for k in range(1000):
+        sup.wave_arrived(k, (0.1 * k, 0.0, 0.0))
+        sup.wind_arrived(k, 14.0 + 0.001 * k)
+        if k % 5 == 4:
+            assert sup.disturbance(k) == ((0.1 * k, 0.0, 0.0), 14.0 + 0.001 * k)
+    assert len(sup.wave.by_stamp) <= 65 and len(sup.wind.by_stamp) <= 65
