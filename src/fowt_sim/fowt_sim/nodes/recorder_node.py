@@ -34,6 +34,7 @@ from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
+from fowt_sim.nodes.runtime import early_stop
 from fowt_sim.nodes.runtime.rejections import Rejections
 
 SUBSCRIPTION_DEPTH = 5000
@@ -235,7 +236,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
         stop.setdefault("wall_ns", time.time_ns())
         stop.setdefault("at", time.monotonic())
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = early_stop.hand_over(on_signal)      # also a stop that came during the imports
     try:
         node, cut = _record(writer, args, ros_args, stop, prog)
     finally:

@@ -27,6 +27,7 @@ from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.schema import get_message_class
 from fowt_sim.mcap_io.writer import qos_from_yaml
+from fowt_sim.nodes.runtime import early_stop
 
 SPIN_NS = 1_000_000          # busy-wait the last millisecond before a deadline
 
@@ -224,7 +225,7 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
         if "node" in holder:
             holder["node"].stop_requested = True
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = early_stop.hand_over(on_signal)      # also a stop that came during the imports
     context = rclpy.Context()
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None

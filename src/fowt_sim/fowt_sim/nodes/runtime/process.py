@@ -18,20 +18,21 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from ...core.params import ParameterError
+from . import early_stop
 
 ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files before it exits
 
 
 class StopFlag:
     """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed). A second
-    signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting for readers."""
+    signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting for readers.
+    Signals that came while the process was importing (early_stop) count as if they came now."""
 
     def __init__(self):
         self.event = threading.Event()
         self.signals = 0
-        self._parent, self._alarm_armed = os.getppid(), False
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
+        self._parent, self._alarm_armed = early_stop.parent(), False
+        early_stop.hand_over(self._on_signal)
         threading.Thread(target=self._watch_parent, name="orphan-watch", daemon=True).start()
 
     def _on_signal(self, *_):

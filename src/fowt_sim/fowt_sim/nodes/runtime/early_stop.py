@@ -1,0 +1,60 @@
+"""A stop asked for while a node process is still importing (rclpy, numpy, scipy: seconds on a
+loaded machine) is kept, not fatal.
+
+Until `process.StopFlag` (or the recorder's and replayer's own handlers) exists, SIGINT would
+end the node with a KeyboardInterrupt traceback and SIGTERM without any cleanup. The node
+packages' `__init__` call `install_if_node_main()` before anything heavy is imported: in a
+node process it installs a handler that only records the signal, which the stop handler
+adopts (`hand_over`) when main() creates it, so the node starts, sees the stop at once and
+shuts down as on any stop. Any other process importing the nodes (pytest, `fowt record`)
+keeps its own handlers. Only the standard library here.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from pathlib import Path
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+# the node console scripts (setup.py of fowt_sim and fowt_control; `ros2 run`, the launch file)
+NODE_SCRIPTS = frozenset({"plant", "disturbance", "recorder", "replayer", "controller", "container"})
+
+_pending: list[int] = []
+_parent: int | None = None        # the parent when the handler was installed: the process's start
+
+
+def _main_is_a_node() -> bool:
+    # While Python locates the module of `python -m <module>`, argv[0] is "-m" and only that
+    # module's packages are imported: the caller, a node package, holds it.
+    return sys.argv[:1] == ["-m"] or Path(sys.argv[0] if sys.argv else "").name in NODE_SCRIPTS
+
+
+def _record(signum, _frame) -> None:
+    _pending.append(signum)
+
+
+def install_if_node_main() -> None:
+    """Record SIGINT/SIGTERM from here on, if this process runs a node (idempotent)."""
+    global _parent
+    if _parent is None and _main_is_a_node():
+        _parent = os.getppid()
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, _record)
+
+
+def hand_over(handler) -> dict:
+    """Install `handler(signum, frame)` for SIGINT and SIGTERM, then call it for each stop
+    signal received before it, in order (installed first, so that none falls between).
+    Returns the handlers it replaced."""
+    replaced = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    while _pending:
+        handler(_pending.pop(0), None)
+    return replaced
+
+
+def parent() -> int:
+    """The process's parent at its start: one that died during the imports is not mistaken
+    for the parent (the orphan guard compares with it)."""
+    return os.getppid() if _parent is None else _parent
