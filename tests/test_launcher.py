@@ -13,6 +13,7 @@ import os
 import re
 import signal
 import sys
+import threading
 import time
 import types
 from pathlib import Path
@@ -242,6 +243,7 @@ def test_allow_fallback_reaches_the_plant_only(capsys, monkeypatch, no_spawn):
 
 BROKEN_PLANT = """
 import sys
+import threading
 print("[INFO] [1.0] [plant]: lockstep mode", flush=True)
 print("[ERROR] [2.0] [plant]: done after 500 steps (5 s simulated, real-time factor 3.0); "
       "not deterministic: 12 steps on fallback; lost: 3 dropped on /fowt/wave", file=sys.stderr)
@@ -483,6 +485,92 @@ def test_sigint_stops_every_child(tmp_path, domain_id):
     _assert_all_gone(run, {"recorder", "disturbance", "controller", "plant"})
     data = (tmp_path / "rt.mcap").read_bytes()
     assert data.endswith(MCAP_MAGIC)
+
+
+class _Seen:
+    """A stream for one child's output pumps: keeps the text, notes when `pattern` is written."""
+
+    def __init__(self, pattern: str):
+        self.pattern, self.event, self.parts = re.compile(pattern), threading.Event(), []
+
+    def write(self, text: str) -> None:
+        self.parts.append(text)
+        if self.pattern.search(text):
+            self.event.set()
+
+    def flush(self) -> None:
+        pass
+
+    def text(self) -> str:
+        return "".join(self.parts)
+
+
+# `python -X importtime` writes a line as each module is imported: this one comes when a node
+# package has installed its early stop handler, before the node module imports rclpy and numpy
+NODE_PACKAGE_IMPORTED = r"\|\s+fowt_(sim|control)\.nodes\n"
+
+
+def test_a_node_stopped_while_importing_stops_cleanly(tmp_path, domain_id, monkeypatch):
+    """The launcher stops the whole graph while every node is still importing: each starts,
+    sees the stop, ends as on any stop (exit 0, no traceback), and none is called failed."""
+    for key, value in _env(domain_id).items():
+        monkeypatch.setenv(key, value)
+    args = launcher.build_parser().parse_args(
+        ["--mode", "lockstep", "--duration", "5", "--record", str(tmp_path / "r.mcap"), "--quiet"])
+    children = launcher.build_children(args, launcher.validate(args)[0])
+    seen = {}
+    try:
+        for child in children:
+            child.argv[1:1] = ["-X", "importtime"]
+            seen[child.name] = _Seen(NODE_PACKAGE_IMPORTED)
+            with monkeypatch.context() as streams:       # the pumps write where sys.std* point now
+                streams.setattr(sys, "stdout", seen[child.name])
+                streams.setattr(sys, "stderr", seen[child.name])
+                launcher.start(child, dict(os.environ))
+        for child in children:
+            assert seen[child.name].event.wait(120), seen[child.name].text()[-3000:]
+        launcher.stop(children, sigint_grace=60, sigterm_grace=30, recorder_grace=60)
+    finally:
+        for child in children:
+            if child.proc is not None and child.proc.poll() is None:
+                os.killpg(child.proc.pid, signal.SIGKILL)
+    for child in children:
+        text = seen[child.name].text()
+        assert child.proc.returncode == 0 and "Traceback" not in text, text[-3000:]
+        assert not child.failure and not child.killed, (child.name, child.failure)
+    assert {c.name for c in children} == {"recorder", "disturbance", "controller", "plant"}
+
+
+def test_sigterm_while_importing_is_a_clean_stop(domain_id, monkeypatch):
+    for key, value in _env(domain_id).items():
+        monkeypatch.setenv(key, value)
+    child = launcher.Child("controller", [PYTHON, "-X", "importtime", "-m", launcher.MODULES["controller"]])
+    seen = _Seen(NODE_PACKAGE_IMPORTED)
+    with monkeypatch.context() as streams:
+        streams.setattr(sys, "stdout", seen)
+        streams.setattr(sys, "stderr", seen)
+        launcher.start(child, dict(os.environ))
+    try:
+        assert seen.event.wait(120), seen.text()[-3000:]
+        os.killpg(child.proc.pid, signal.SIGTERM)
+        assert child.proc.wait(timeout=90) == 0, seen.text()[-3000:]
+    finally:
+        if child.proc.poll() is None:
+            os.killpg(child.proc.pid, signal.SIGKILL)
+    for t in child.threads:
+        t.join(timeout=10)
+    assert "Traceback" not in seen.text() and "[controller]: law pd" in seen.text(), seen.text()[-3000:]
+
+
+def test_the_early_stop_handler_knows_every_node_script():
+    """A console script runs a node when early_stop.NODE_SCRIPTS names it (ros2 run, the launch file)."""
+    from fowt_sim.nodes.runtime import early_stop
+
+    scripts = set()
+    for package in ("fowt_sim", "fowt_control"):
+        setup = (REPO / "src" / package / "setup.py").read_text()
+        scripts |= set(re.findall(r'"(\w+) = fowt_\w+\.nodes\.\w+:main"', setup))
+    assert "plant" in scripts and scripts == early_stop.NODE_SCRIPTS
 
 
 def test_a_failing_node_is_named_and_the_rest_stopped(tmp_path, domain_id):

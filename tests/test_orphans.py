@@ -133,17 +133,38 @@ lock = threading.Lock()
 lock.acquire()
 lock.acquire()                       # a shutdown that never ends
 """
-STUCK_PARENT = f"""
+STUCK_PARENT = """
 import sys, time
 from fowt_sim import child_process
-proc = child_process.popen([sys.executable, "-c", {STUCK_NODE!r}], stdout=sys.stdout)
+proc = child_process.popen([sys.executable, "-c", sys.argv[1]], stdout=sys.stdout)
 print(proc.pid, flush=True)
 time.sleep(600)
 """
 
 
-def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace():
-    parent = subprocess.Popen([PYTHON, "-c", STUCK_PARENT], stdout=subprocess.PIPE, text=True,
+# A node whose parent dies while it is still importing (the death signal is kept by the early
+# stop handler) and whose shutdown then hangs: its stop flag must still know it is an orphan
+# (its parent is the one it started with, not the one that adopted it).
+IMPORTING_NODE = """
+import os, threading, time
+from fowt_sim.nodes.runtime import early_stop
+early_stop.install()                 # what a node package does before the heavy imports
+parent = os.getppid()
+print("ready", flush=True)
+while os.getppid() == parent:        # still importing when the parent dies
+    time.sleep(0.05)
+from fowt_sim.nodes.runtime import process
+process.ORPHAN_GRACE_S = 1.0
+stop = process.StopFlag()
+lock = threading.Lock()
+lock.acquire()
+lock.acquire()                       # a shutdown that never ends
+"""
+
+
+@pytest.mark.parametrize("script", [STUCK_NODE, IMPORTING_NODE], ids=["running", "importing"])
+def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace(script):
+    parent = subprocess.Popen([PYTHON, "-c", STUCK_PARENT, script], stdout=subprocess.PIPE, text=True,
                               start_new_session=True)
     try:
         node = int(parent.stdout.readline())
@@ -158,3 +179,4 @@ def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace():
         if parent.poll() is None:
             parent.kill()
         parent.stdout.close()
+

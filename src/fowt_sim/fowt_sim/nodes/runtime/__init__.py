@@ -1,4 +1,5 @@
 """What every FOWT node shares, one idea a module: `qos` (writers faster than real time),
 `outbox` (publishing without losing a sample), `parameters` (declared with descriptors,
 refused with a reason), `rejections` (bad messages counted, never fatal), `process` (the stop
-flag, the executor, the main() of a process of one node or several)."""
+flag, the executor, the main() of a process of one node or several), `early_stop` (a stop
+signal that comes while a node process still imports, kept for the stop flag)."""

@@ -36,9 +36,15 @@ def _record(signum, _frame) -> None:
 
 
 def install_if_node_main() -> None:
-    """Record SIGINT/SIGTERM from here on, if this process runs a node (idempotent)."""
+    """Record SIGINT/SIGTERM from here on, if this process runs a node."""
+    if _main_is_a_node():
+        install()
+
+
+def install() -> None:
+    """Record SIGINT/SIGTERM from here on (idempotent)."""
     global _parent
-    if _parent is None and _main_is_a_node():
+    if _parent is None:
         _parent = os.getppid()
         for sig in STOP_SIGNALS:
             signal.signal(sig, _record)
