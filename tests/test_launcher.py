@@ -12,6 +12,7 @@ import ast
 import os
 import re
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -634,3 +635,13 @@ def test_controller_none_leaves_the_commands_to_a_rig(capsys, monkeypatch, no_sp
     _, actions = _launch_graph(monkeypatch, mode="realtime", duration="5", controller="none")
     assert {a.kwargs["executable"] for a in actions if type(a).__name__ == "Node"} == {
         "disturbance", "plant"}
+
+
+def test_a_node_script_path_that_runs_no_node_gets_its_stop_back():
+    """`recorder --repair` runs no node: a SIGTERM recorded during the imports ends it at release()."""
+    code = ("import os, signal\nfrom fowt_sim.nodes.runtime import early_stop\nearly_stop.install()\n"
+            "os.kill(os.getpid(), signal.SIGTERM)\nprint('recorded', flush=True)\n"
+            "early_stop.release()\nprint('not reached')\n")
+    proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == -signal.SIGTERM, proc
+    assert proc.stdout.split() == ["recorded"], proc

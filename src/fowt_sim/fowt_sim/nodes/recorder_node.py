@@ -222,6 +222,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     except CommandError as exc:
         return fail(prog, exc)
     if args.repair:
+        early_stop.release()                    # no node: Ctrl-C ends a long repair
         return repair_main(args, prog)
     try:
         writer = McapWriter(args.output, max_bag_size=args.max_bag_size,

@@ -60,6 +60,18 @@ def hand_over(handler) -> dict:
     return replaced
 
 
+def release() -> None:
+    """Python's own handling again (Ctrl-C raises KeyboardInterrupt, SIGTERM ends the process),
+    a stop recorded meanwhile delivered now: for a node script's path that runs no node
+    (`recorder --repair`). A no-op where nothing was installed."""
+    if _parent is None:
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    while _pending:
+        os.kill(os.getpid(), _pending.pop(0))
+
+
 def parent() -> int:
     """The process's parent at its start: one that died during the imports is not mistaken
     for the parent (the orphan guard compares with it)."""
