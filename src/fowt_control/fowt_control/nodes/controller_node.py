@@ -41,7 +41,7 @@ from fowt_msgs_py import convert, topics
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
 from fowt_sim.nodes.runtime.outbox import Outbox
-from fowt_sim.nodes.runtime.parameters import Spec, declare_all, refuse
+from fowt_sim.nodes.runtime.parameters import Spec, declare_all, help_text, refuse
 from fowt_sim.nodes.runtime.presence import STARTUP_ABSENCE
 from fowt_sim.nodes.runtime.process import StopFlag, run
 from fowt_sim.nodes.runtime.qos import deep_qos
@@ -308,7 +308,8 @@ class ControllerNode(Node):
 
 
 def main(argv=None) -> int:
-    return run(ControllerNode, "controller", argv)
+    usage = help_text("fowt_control", "controller", CONTROLLER_PARAMETERS)
+    return run(ControllerNode, "controller", argv, usage)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario, ScenarioConfig, parse_steps
 from .runtime.outbox import Outbox
-from .runtime.parameters import MODES, Spec, declare_all, refuse
+from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
 from .runtime.qos import deep_qos
 from .runtime.rejections import Rejections
@@ -164,7 +164,8 @@ class DisturbanceNode(Node):
 
 
 def main(argv=None) -> int:
-    return run(DisturbanceNode, "disturbance", argv)
+    usage = help_text("fowt_sim", "disturbance", DISTURBANCE_PARAMETERS)
+    return run(DisturbanceNode, "disturbance", argv, usage)
 
 
 if __name__ == "__main__":

@@ -58,7 +58,7 @@ from .plant import diagnostics, stepping
 from .plant.inputs import Inputs
 from .plant.outputs import Outputs
 from .plant.supervision import InputSupervisor
-from .runtime.parameters import MODES, Spec, declare_all, refuse
+from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
 from .runtime.rejections import Rejections
 
@@ -254,7 +254,7 @@ class PlantNode(Node):
 
 
 def main(argv=None) -> int:
-    return run(PlantNode, "plant", argv)
+    return run(PlantNode, "plant", argv, help_text("fowt_sim", "plant", PLANT_PARAMETERS))
 
 
 if __name__ == "__main__":

@@ -70,3 +70,20 @@ def refuse(specs: dict[str, Spec], params, extra=None) -> SetParametersResult:
         if reason:
             return SetParametersResult(successful=False, reason=reason)
     return SetParametersResult(successful=True)
+
+
+def help_text(package: str, executable: str, specs: dict) -> str:
+    """`ros2 run PACKAGE EXECUTABLE --help`: how parameters are given, and each one's default,
+    allowed values and meaning (the descriptors `ros2 param describe` shows, before a run)."""
+    lines = [f"usage: ros2 run {package} {executable} [--ros-args (-p NAME:=VALUE | "
+             "--params-file FILE.yaml) ...]", "",
+             f"Parameters of node '{executable}' (read-only ones only at start; the others also "
+             "with `ros2 param set` while it runs):"]
+    for name, spec in specs.items():
+        allowed = (f"one of {', '.join(spec.choices)}" if spec.choices else
+                   f"{spec.low:g} to {spec.high:g}" if spec.low is not None else "")
+        notes = "; ".join(x for x in (allowed, "read-only" if spec.read_only else "") if x)
+        lines.append(f"  {name} (default {spec.default!r}{'; ' + notes if notes else ''})")
+        lines.append(f"      {spec.description}")
+    return "\n".join(lines)
+

@@ -17,6 +17,7 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from ...commandline import split_ros_args
 from ...core.params import ParameterError
 from . import early_stop
 
@@ -142,6 +143,16 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
             rclpy.shutdown()
 
 
-def run(node_factory, name: str, argv=None) -> int:
-    """The main() of a process holding one FOWT node."""
+def run(node_factory, name: str, argv=None, usage: str = "") -> int:
+    """The main() of a process holding one FOWT node: `--help` prints `usage`; any other
+    argument before `--ros-args` is refused (a `--mode lockstep` would otherwise be ignored
+    and the node run with its defaults)."""
+    own, _ = split_ros_args(argv)
+    if own[:1] in (["-h"], ["--help"]):
+        print(usage)
+        return 0
+    if own:
+        print(f"{name}: error: unrecognized argument {own[0]!r}: parameters go after --ros-args "
+              "as -p NAME:=VALUE; --help lists them", file=sys.stderr, flush=True)
+        return 2
     return run_nodes({name: node_factory}, name, argv)
