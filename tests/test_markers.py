@@ -44,13 +44,28 @@ def test_the_rotor_turns_with_the_azimuth_about_the_shaft():
         assert abs(axis[0]) == pytest.approx(1.0)
 
 
+def _script_fields(layout: dict) -> dict[str, set[str]]:
+    """Output topic -> the fields of its `Output` type, of each user script, whose inputs are
+    recorded topics."""
+    fields = {}
+    for node in layout["userNodes"].values():
+        source = node["sourceCode"]
+        for topic in json.loads(re.search(r"export const inputs = (\[.*?\]);", source).group(1)):
+            assert topic in topics.BY_NAME, (node["name"], topic)
+        output = re.search(r'export const output = "(/studio_script/\w+)";', source).group(1)
+        declared = re.search(r"type Output = \{(.*?)\};", source).group(1)
+        fields[output] = set(re.findall(r"(\w+): number", declared))
+    return fields
+
+
 def test_the_layout_plots_recorded_topics():
     layout = json.loads(LAYOUT.read_text())
     paths = [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
     assert len(paths) == 8, paths
+    scripts = _script_fields(layout)
     for path in paths:
-        topic = re.match(r"(/[\w/]+)", path).group(1)
-        assert topic in topics.BY_NAME, path
+        topic, field = re.match(r"(/[\w/]+)\.?(\w*)", path).groups()
+        assert topic in topics.BY_NAME or field in scripts.get(topic, ()), path
     panels = {key.split("!")[0] for key in layout["configById"]}
     assert panels == {"Plot", "3D"}
     assert any(topics.MARKERS.name in json.dumps(cfg) for key, cfg in layout["configById"].items()
