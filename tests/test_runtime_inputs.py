@@ -4,9 +4,14 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from types import SimpleNamespace
 
+import pytest
+
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
+from fowt_msgs_py import topics
 from fowt_sim.nodes.plant.supervision import InputSupervisor
 from fowt_sim.nodes.runtime.presence import Presence
 from fowt_sim.nodes.runtime.samples import StampBuffer
@@ -122,4 +127,29 @@ def test_a_realtime_plant_keeps_only_the_samples_it_may_still_read():
         sup.wind_arrived(k, 14.0 + 0.001 * k)
         if k % 5 == 4:
             assert sup.disturbance(k) == ((0.1 * k, 0.0, 0.0), 14.0 + 0.001 * k)
-    assert len(sup.wave.by_stamp) <= 65 and len(sup.wind.by_stamp) <= 65
+    assert len(sup.wave.by_stamp) <= StampBuffer.KEEP + 1 and len(sup.wind.by_stamp) <= StampBuffer.KEEP + 1
+
+
+@pytest.mark.parametrize("stamp_ns, value", [(0, None), (7 * MS, (8.0, 43.09))],
+                         ids=["rejected", "another stamp"])
+def test_a_command_heard_ends_the_startup_wait_so_the_senders_absence_ends_the_wait(stamp_ns, value):
+    """Heard is there: once gone, the lockstep wait ends after the watchdog's timeout (0.5 s),
+    not after the 30 s start-up wait."""
+    sup = InputSupervisor("lockstep", (8.0, 43.09), 0.5, (0.0, 0.0, 0.0), 14.0, logger=None,
+                          stop=False, republish=None, matched=None, publishers=None, executor=None)
+    sup.command_arrived(stamp_ns, value, "" if value else "blade pitch: nan, need finite")
+    presence = sup.presence[topics.ACTUATOR_CMD.name]
+    assert presence.present(matched=1, now=100.0, grace=0.5)
+    assert presence.present(matched=0, now=101.0, grace=0.5)          # gone from 101 s
+    assert presence.present(matched=0, now=101.4, grace=0.5)
+    assert not presence.present(matched=0, now=101.5, grace=0.5)      # 0.5 s later, not 30 s
+    assert not sup.presence[topics.WIND.name].has_sent                # the disturbance: its own wait
+
+
+def test_the_input_bookkeeping_loads_no_ros_messages():
+    code = ("import sys, fowt_control.nodes.hub_wind, fowt_sim.nodes.plant.supervision\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'rclpy', 'builtin_interfaces',"
+            " 'geometry_msgs', 'std_msgs'}))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"

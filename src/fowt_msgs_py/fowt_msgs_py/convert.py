@@ -29,9 +29,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from . import markers, topics
 from .rotation import euler_from_quaternion, not_unit, quaternion_from_euler
-from .units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
-
-NS = 1_000_000_000
+from .units import DEG_TO_RAD, KNM_TO_NM, NS, RPM_TO_RAD_S
 
 # STATE_NAMES indices (kept literal so this module needs nothing from fowt_sim).
 SURGE_RATE, SURGE, SWAY_RATE, SWAY, HEAVE_RATE, HEAVE = range(6)

@@ -6,6 +6,7 @@ import math
 DEG_TO_RAD = math.pi / 180.0
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 KNM_TO_NM = 1000.0
+NS = 1_000_000_000          # nanoseconds per second: stamps are integer ns
 
 
 def rad_to_deg(value):

@@ -3,11 +3,11 @@ the controller node files the samples and asks at each tick)."""
 
 from __future__ import annotations
 
-from fowt_msgs_py import convert
+from fowt_msgs_py.units import NS
 from fowt_sim.nodes.runtime.presence import Presence
 from fowt_sim.nodes.runtime.samples import StampBuffer
 
-WALL_STAMP = 10**8 * convert.NS    # stamps beyond ~3 years are system time, not simulated time
+WALL_STAMP = 10**8 * NS    # stamps beyond ~3 years are system time, not simulated time
 
 
 class HubWind:
@@ -28,7 +28,7 @@ class HubWind:
     def put(self, stamp_ns: int, value: float) -> None:
         self.samples.put(stamp_ns, value)
         if stamp_ns >= WALL_STAMP:
-            self.samples.drop_before(stamp_ns)      # system time: only the newest is used
+            self.samples.keep_newest()             # system time: at() reads the newest
         self.presence.heard()
 
     def at(self, stamp_ns: int, matched: int, now: float) -> float | None:

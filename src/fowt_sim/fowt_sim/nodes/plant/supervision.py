@@ -11,12 +11,13 @@ import math
 import threading
 import time
 
-from fowt_msgs_py import convert, topics
-from fowt_sim.nodes.runtime.presence import Presence
-from fowt_sim.nodes.runtime.samples import StampBuffer
+from fowt_msgs_py import topics
+from fowt_msgs_py.units import NS
+
+from ..runtime.presence import Presence
+from ..runtime.samples import StampBuffer
 
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
-NS = convert.NS
 
 
 class CommandSupervisor:
@@ -87,8 +88,10 @@ class InputSupervisor:
     """The inputs of step k: the command held over [t_k, t_k+1) and the disturbance for it.
 
     Lockstep waits for the ones stamped t_k as long as their sender is present (republishing
-    step k every RESEND_PERIOD while it waits) and falls back only on absence; realtime and
-    fast take the newest (fast waits briefly for the stamped disturbance). `matched(topic)`
+    step k every RESEND_PERIOD while it waits) and falls back only on absence (the start-up
+    wait ends at a sender's first message, a refused command or one of another stamp too; for
+    the wave and the wind each at its own: `Presence.heard`); realtime and fast take the
+    newest (fast waits briefly for the stamped disturbance). `matched(topic)`
     counts the matched publishers of an input, `publishers(topic)` those in the graph;
     `spin_once()` is the shared executor when the step loop spins it itself, else None (the
     callbacks run in an executor thread and notify the conditions)."""
@@ -126,6 +129,8 @@ class InputSupervisor:
     def _disturbance_arrived(self, buffer: StampBuffer, topic: str, stamp_ns: int, value) -> None:
         with self.lock:
             buffer.put(stamp_ns, value)
+            if self.mode == "realtime":
+                buffer.keep_newest()        # realtime reads the newest sample only
             self.presence[topic].heard()
             self.got_disturbance.notify()
 
@@ -211,7 +216,7 @@ class InputSupervisor:
                                    "the disturbance")
                 self._disturbance_watchdog(pair is None and not self.stop)
             wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)
-            self.wave.drop_before(stamp_ns)     # (realtime too: it reads only the newest)
+            self.wave.drop_before(stamp_ns)
             self.wind.drop_before(stamp_ns)
         return (wave if wave is not None else self.default_wave,
                 wind if wind is not None else self.default_wind)

@@ -20,7 +20,9 @@ class Presence:
         self.alive = info.alive_count
 
     def heard(self) -> None:
-        """A message from the sender: it is there (an absence seen earlier has ended)."""
+        """A message from the sender: it is there (an absence seen earlier has ended). Any
+        message ends the start-up wait, one refused or stamped for another step too: a sender
+        that has sent is there, and from then on its absence, never its slowness, ends a wait."""
         self.absent_since = None
         self.has_sent = True
 

@@ -7,6 +7,10 @@ from __future__ import annotations
 class StampBuffer:
     """Samples by stamp (ns): the one of a stamp, the one holding at a stamp, the newest."""
 
+    # Samples kept before `drop_before` drops any: a few late ones stay for a reader that is
+    # behind, without pruning on every sample.
+    KEEP = 64
+
     def __init__(self):
         self.by_stamp: dict[int, object] = {}
         self.newest = None
@@ -30,6 +34,11 @@ class StampBuffer:
         return self.by_stamp[held]
 
     def drop_before(self, stamp_ns: int) -> None:
-        if len(self.by_stamp) > 64:
+        """Forget the samples stamped before stamp_ns, once more than KEEP are kept."""
+        if len(self.by_stamp) > self.KEEP:
             for key in [k for k in self.by_stamp if k < stamp_ns]:
                 del self.by_stamp[key]
+
+    def keep_newest(self) -> None:
+        """For a reader of the newest sample only (on system time): the older ones may go."""
+        self.drop_before(self.newest_stamp)
