@@ -244,7 +244,6 @@ def test_allow_fallback_reaches_the_plant_only(capsys, monkeypatch, no_spawn):
 
 BROKEN_PLANT = """
 import sys
-import threading
 print("[INFO] [1.0] [plant]: lockstep mode", flush=True)
 print("[ERROR] [2.0] [plant]: done after 500 steps (5 s simulated, real-time factor 3.0); "
       "not deterministic: 12 steps on fallback; lost: 3 dropped on /fowt/wave", file=sys.stderr)
@@ -512,8 +511,9 @@ NODE_PACKAGE_IMPORTED = r"\|\s+fowt_(sim|control)\.nodes\n"
 
 
 def test_a_node_stopped_while_importing_stops_cleanly(tmp_path, domain_id, monkeypatch):
-    """The launcher stops the whole graph while every node is still importing: each starts,
-    sees the stop, ends as on any stop (exit 0, no traceback), and none is called failed."""
+    """The launcher stops the whole graph as soon as each node's package is imported (its early
+    stop handler installed, the node module's imports maybe not yet done): each ends as on any
+    stop (exit 0, no traceback), and none is called failed."""
     for key, value in _env(domain_id).items():
         monkeypatch.setenv(key, value)
     args = launcher.build_parser().parse_args(
@@ -542,25 +542,21 @@ def test_a_node_stopped_while_importing_stops_cleanly(tmp_path, domain_id, monke
     assert {c.name for c in children} == {"recorder", "disturbance", "controller", "plant"}
 
 
-def test_sigterm_while_importing_is_a_clean_stop(domain_id, monkeypatch):
-    for key, value in _env(domain_id).items():
-        monkeypatch.setenv(key, value)
-    child = launcher.Child("controller", [PYTHON, "-X", "importtime", "-m", launcher.MODULES["controller"]])
-    seen = _Seen(NODE_PACKAGE_IMPORTED)
-    with monkeypatch.context() as streams:
-        streams.setattr(sys, "stdout", seen)
-        streams.setattr(sys, "stderr", seen)
-        launcher.start(child, dict(os.environ))
-    try:
-        assert seen.event.wait(120), seen.text()[-3000:]
-        os.killpg(child.proc.pid, signal.SIGTERM)
-        assert child.proc.wait(timeout=90) == 0, seen.text()[-3000:]
-    finally:
-        if child.proc.poll() is None:
-            os.killpg(child.proc.pid, signal.SIGKILL)
-    for t in child.threads:
-        t.join(timeout=10)
-    assert "Traceback" not in seen.text() and "[controller]: law pd" in seen.text(), seen.text()[-3000:]
+# The controller's script: its package imported, a SIGTERM, then the node module imported and run.
+SIGTERM_WHILE_IMPORTING = (
+    "import sys; sys.argv[0] = 'controller'; import fowt_control.nodes, os, signal; "
+    "os.kill(os.getpid(), signal.SIGTERM); import runpy; "
+    "runpy.run_module('fowt_control.nodes.controller_node', run_name='__main__')")
+
+
+def test_sigterm_while_importing_is_a_clean_stop(domain_id):
+    """A SIGTERM before the node module (rclpy, numpy) is imported: the node starts, sees the
+    stop and ends as on any stop."""
+    proc = subprocess.run([PYTHON, "-c", SIGTERM_WHILE_IMPORTING], env=_env(domain_id),
+                          capture_output=True, text=True, timeout=120)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-3000:]
+    assert "Traceback" not in out and "[controller]: law pd" in out, out[-3000:]
 
 
 def test_the_early_stop_handler_knows_every_node_script():
@@ -576,9 +572,8 @@ def test_the_early_stop_handler_knows_every_node_script():
 
 def test_a_failing_node_is_named_and_the_rest_stopped(tmp_path, domain_id):
     run = Run(tmp_path, domain_id, "--mode", "realtime", "--duration", "120")
-    # Every node up (its stop handler installed) before the kill: a node the launcher stops
-    # while it is still importing dies of a KeyboardInterrupt traceback (the likely cause of
-    # one failure under load: a plant traceback and "failed: disturbance, controller").
+    # Every node up before the kill: the failure is one of a running graph (the controller's
+    # shared-memory segments exist to be removed, the others are stopped running, not starting).
     for node in ("controller", "disturbance", "plant"):
         assert run.wait_for(rf"\[{node}\] .*(law |realtime mode)", 60), run.stdout() + run.stderr()
     pid = run.children()["controller"]
@@ -637,11 +632,26 @@ def test_controller_none_leaves_the_commands_to_a_rig(capsys, monkeypatch, no_sp
         "disturbance", "plant"}
 
 
-def test_a_node_script_path_that_runs_no_node_gets_its_stop_back():
-    """`recorder --repair` runs no node: a SIGTERM recorded during the imports ends it at release()."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_node_script_path_that_runs_no_node_gets_its_stop_back(sig):
+    """`recorder --repair` runs no node: a stop recorded during the imports ends it at
+    release(), by that signal, without a traceback."""
     code = ("import os, signal\nfrom fowt_sim.nodes.runtime import early_stop\nearly_stop.install()\n"
-            "os.kill(os.getpid(), signal.SIGTERM)\nprint('recorded', flush=True)\n"
+            f"os.kill(os.getpid(), {int(sig)})\nprint('recorded', flush=True)\n"
             "early_stop.release()\nprint('not reached')\n")
     proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == -sig, proc
+    assert proc.stdout.split() == ["recorded"] and "Traceback" not in proc.stderr, proc
+
+
+def test_the_handlers_a_node_restores_after_its_stop_handler_are_python_s_own():
+    """What hand_over returns (the recorder and replayer restore it) is what was there before
+    install(): a later SIGTERM ends the process instead of being recorded for no one."""
+    code = ("import os, signal\nfrom fowt_sim.nodes.runtime import early_stop\nearly_stop.install()\n"
+            "old = early_stop.hand_over(lambda *_: print('stop', flush=True))\n"
+            "[signal.signal(s, h) for s, h in old.items()]\n"
+            "print(old[signal.SIGINT] is signal.default_int_handler, flush=True)\n"
+            "os.kill(os.getpid(), signal.SIGTERM)\nprint('not reached')\n")
+    proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == -signal.SIGTERM, proc
-    assert proc.stdout.split() == ["recorded"], proc
+    assert proc.stdout.split() == ["True"], proc

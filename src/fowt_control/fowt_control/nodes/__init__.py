@@ -2,7 +2,6 @@
 and the container that runs several nodes in one process. The laws they run are in
 fowt_control.laws (no rclpy there)."""
 
-from fowt_sim.nodes.runtime import early_stop
-
-# first, before a node module imports rclpy and numpy: a stop during the imports is kept
-early_stop.install_if_node_main()
+# First, before a node module imports rclpy and numpy: importing fowt_sim.nodes installs, in a
+# node process, the handler that keeps a stop during the imports (runtime.early_stop).
+import fowt_sim.nodes  # noqa: F401

@@ -23,6 +23,7 @@ NODE_SCRIPTS = frozenset({"plant", "disturbance", "recorder", "replayer", "contr
 
 _pending: list[int] = []
 _parent: int | None = None        # the parent when the handler was installed: the process's start
+_saved: dict = {}                 # the handlers install() replaced (Python's own, in a node)
 
 
 def _main_is_a_node() -> bool:
@@ -42,34 +43,35 @@ def install_if_node_main() -> None:
 
 
 def install() -> None:
-    """Record SIGINT/SIGTERM from here on (idempotent)."""
+    """Record SIGINT/SIGTERM from here on (idempotent), saving the handlers it replaces."""
     global _parent
     if _parent is None:
         _parent = os.getppid()
-        for sig in STOP_SIGNALS:
-            signal.signal(sig, _record)
+        _saved.update({sig: signal.signal(sig, _record) for sig in STOP_SIGNALS})
 
 
 def hand_over(handler) -> dict:
     """Install `handler(signum, frame)` for SIGINT and SIGTERM, then call it for each stop
     signal received before it, in order (installed first, so that none falls between).
-    Returns the handlers it replaced."""
+    Returns the handlers to restore afterwards: those it replaced, the recording one
+    replaced by what was there before install() (so that a later stop is not swallowed)."""
     replaced = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
     while _pending:
         handler(_pending.pop(0), None)
-    return replaced
+    return {sig: _saved[sig] if old is _record else old for sig, old in replaced.items()}
 
 
 def release() -> None:
-    """Python's own handling again (Ctrl-C raises KeyboardInterrupt, SIGTERM ends the process),
-    a stop recorded meanwhile delivered now: for a node script's path that runs no node
-    (`recorder --repair`). A no-op where nothing was installed."""
+    """The handlers install() replaced again, for a node script's path that runs no node
+    (`recorder --repair`): a stop recorded meanwhile ends the process now, by that signal
+    and without a traceback. A no-op where nothing was installed."""
     if _parent is None:
         return
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    while _pending:
-        os.kill(os.getpid(), _pending.pop(0))
+    for sig, old in _saved.items():
+        signal.signal(sig, old)
+    if _pending:
+        signal.signal(_pending[0], signal.SIG_DFL)
+        os.kill(os.getpid(), _pending[0])
 
 
 def parent() -> int:
