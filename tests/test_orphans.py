@@ -179,4 +179,3 @@ def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace(script):
         if parent.poll() is None:
             parent.kill()
         parent.stdout.close()
-

@@ -1,6 +1,12 @@
-"""The plant's verdicts, apart from ROS: the closing line's guarantees and the status level."""
+"""The plant's verdicts, apart from ROS: the closing line's guarantees, the status level and
+the /diagnostics keys the ROS tests and the README name."""
 
 from __future__ import annotations
+
+import threading
+from types import SimpleNamespace
+
+import numpy as np
 
 from fowt_sim.core.actuators import BETA_RATE, TAU_RANGE
 from fowt_sim.nodes.plant import diagnostics
@@ -41,3 +47,44 @@ def test_status_level_and_counters():
     assert counters.limit_values() == {"limited_steps": 1, "limited_blade_pitch_range": 0,
                                        "limited_blade_pitch_rate": 1, "limited_generator_torque_range": 1,
                                        "limited_generator_torque_rate": 0}
+
+
+def _report(state: str = "ok", disturbance_fallback: bool = False, outputs=(0.0,) * 14):
+    plant = SimpleNamespace(step_count=10, time=0.5, outputs=lambda: np.array(outputs))
+    pacing = SimpleNamespace(diagnostics=lambda: {"overruns": 0})       # lockstep's pacing
+    commands = SimpleNamespace(received=4, rejected=1, last_reason="position[0] (blade_pitch): nan",
+                               state=state, fallbacks=int(state == "fallback"))
+    supervision = SimpleNamespace(lock=threading.Lock(), commands=commands,
+                                  disturbance_fallback=disturbance_fallback)
+    return diagnostics.Report("lockstep", plant, pacing, supervision)
+
+
+def test_the_lockstep_diagnostics_keys_in_order():
+    report = _report()
+    report.counters.count(0, on_fallback=True)
+    dropped = {"dropped /fowt/platform/pose": 0, "dropped /clock": 2}
+    rejected = {"rejected /fowt/wave": 0, "rejected /fowt/cmd/actuators": 1, "callback errors": 0}
+    values, level, message = report.values(dropped, rejected)
+    assert list(values) == [
+        "mode", "step_count", "sim_time", "real_time_factor", "overruns",
+        "round_trip_p50_ms", "round_trip_p99_ms", "round_trip_max_ms", "round_trips",
+        "commands_received", "commands_rejected", "last_rejection", "watchdog", "fallbacks",
+        "fallback steps", "dropped /fowt/platform/pose", "dropped /clock",
+        "rejected /fowt/wave", "rejected /fowt/cmd/actuators", "callback errors",
+        "limited_steps", "limited_blade_pitch_range", "limited_blade_pitch_rate",
+        "limited_generator_torque_range", "limited_generator_torque_rate", "state_finite"]
+    assert (values["mode"], values["step_count"], values["sim_time"]) == ("lockstep", 10, 0.5)
+    assert (values["commands_received"], values["commands_rejected"], values["watchdog"]) == (4, 1, "ok")
+    assert values["fallback steps"] == 1 and values["dropped /clock"] == 2
+    assert values["rejected /fowt/cmd/actuators"] == 1
+    assert values["state_finite"] is True and (level, message) == (0, "ok")
+
+
+def test_the_diagnostics_level_says_which_fallback():
+    no_command = _report(state="fallback").values({}, {})
+    assert no_command[1:] == (1, "watchdog: no command, holding the operating point")
+    assert no_command[0]["watchdog"] == "fallback"
+    no_disturbance = _report(disturbance_fallback=True).values({}, {})
+    assert no_disturbance[1:] == (1, "watchdog: no disturbance, holding the last sample")
+    diverged = _report(state="fallback", outputs=(0.0, float("nan"))).values({}, {})
+    assert diverged[0]["state_finite"] is False and diverged[1:] == (2, "non-finite plant state")

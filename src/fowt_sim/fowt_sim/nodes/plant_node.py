@@ -135,7 +135,7 @@ class PlantNode(Node):
         self.progress_every = diagnostics.Every(p["progress_period"])
         self.rejections = Rejections(self)
         self.inputs = Inputs(self, self.mode, self.supervision, self.rejections, self.report.round_trip,
-                             lambda: self._stamp_ns(self.plant.step_count))
+                             self._current_stamp_ns)
         self.rejections.guard_sim_clock()
         self.add_on_set_parameters_callback(self._on_set)
         self.get_logger().info(
@@ -203,6 +203,10 @@ class PlantNode(Node):
     def _stamp_ns(self, k: int) -> int:
         return self.t0_ns + k * self.dt_ns
 
+    def _current_stamp_ns(self) -> int:
+        """The stamp of the step the plant is at."""
+        return self._stamp_ns(self.plant.step_count)
+
     def _step(self, k: int) -> bool:
         """Step k: outputs out, the command in, the disturbance, Plant.step; False if stopped
         while waiting for the command."""
@@ -249,7 +253,7 @@ class PlantNode(Node):
         # (realtime writers keep the last samples: no waiting)
         dropped = self.outputs.dropped() if self.mode != "realtime" else {}
         values, level, message = self.report.values(dropped, self.rejections.values())
-        stamp = convert.stamp_from_ns(self._stamp_ns(self.plant.step_count))
+        stamp = convert.stamp_from_ns(self._current_stamp_ns())
         self.pub_diag.publish(convert.diagnostic_array("fowt plant", "plant", level, message, values, stamp))
 
 
