@@ -2,12 +2,13 @@
 loaded machine) is kept, not fatal.
 
 Until `process.StopFlag` (or the recorder's and replayer's own handlers) exists, SIGINT would
-end the node with a KeyboardInterrupt traceback and SIGTERM without any cleanup. The node
-packages' `__init__` call `install_if_node_main()` before anything heavy is imported: in a
-node process it installs a handler that only records the signal, which the stop handler
-adopts (`hand_over`) when main() creates it, so the node starts, sees the stop at once and
-shuts down as on any stop. Any other process importing the nodes (pytest, `fowt record`)
-keeps its own handlers. Only the standard library here.
+end the node with a KeyboardInterrupt traceback and SIGTERM without any cleanup. The
+`__init__` of fowt_sim.nodes (which fowt_control.nodes imports first) calls
+`install_if_node_main()` before anything heavy is imported: in a node process it installs
+a handler that only records the signal, which the stop handler adopts (`hand_over`) when
+main() creates it, so the node starts, sees the stop at once and shuts down as on any stop.
+Any other process importing the nodes (pytest, `fowt record`) keeps its own handlers. Only
+the standard library here.
 """
 
 from __future__ import annotations
