@@ -53,9 +53,13 @@ def _script_fields(layout: dict) -> dict[str, set[str]]:
         for topic in json.loads(re.search(r"export const inputs = (\[.*?\]);", source).group(1)):
             assert topic in topics.BY_NAME, (node["name"], topic)
         output = re.search(r'export const output = "(/studio_script/\w+)";', source).group(1)
-        declared = re.search(r"type Output = \{(.*?)\};", source).group(1)
+        declared = re.search(r"type Output = \{(.*?)\};", source, re.S).group(1)
         fields[output] = set(re.findall(r"(\w+): number", declared))
     return fields
+
+
+def _topic_field(path: str) -> tuple[str, str]:
+    return re.match(r"(/[\w/]+)\.?(\w*)", path).groups()
 
 
 def test_the_layout_plots_recorded_topics():
@@ -64,8 +68,16 @@ def test_the_layout_plots_recorded_topics():
     assert len(paths) == 8, paths
     scripts = _script_fields(layout)
     for path in paths:
-        topic, field = re.match(r"(/[\w/]+)\.?(\w*)", path).groups()
+        topic, field = _topic_field(path)
         assert topic in topics.BY_NAME or field in scripts.get(topic, ()), path
+    # x = simulated time `t` of the y value's own script topic: Foxglove pairs x and y by
+    # message, so x from another topic would not line up
+    for key, cfg in layout["configById"].items():
+        if key.startswith("Plot"):
+            assert cfg["xAxisVal"] == "custom", key
+            x_topic, x_field = _topic_field(cfg["xAxisPath"]["value"])
+            assert x_field == "t" and "t" in scripts.get(x_topic, ()), key
+            assert {_topic_field(p["value"])[0] for p in cfg["paths"]} == {x_topic}, key
     panels = {key.split("!")[0] for key in layout["configById"]}
     assert panels == {"Plot", "3D"}
     assert any(topics.MARKERS.name in json.dumps(cfg) for key, cfg in layout["configById"].items()
