@@ -655,3 +655,29 @@ def test_the_handlers_a_node_restores_after_its_stop_handler_are_python_s_own():
     proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == -signal.SIGTERM, proc
     assert proc.stdout.split() == ["True"], proc
+
+
+STARTING_NODE = """
+import signal, sys, time
+from fowt_sim.nodes.runtime import early_stop
+early_stop.install()                        # as a node package does before its heavy imports
+open(sys.argv[1], "w").close()
+time.sleep(3.0)                             # still importing: nothing printed yet
+print("up", flush=True)
+sys.exit(0 if early_stop._pending else 3)   # started, saw the stop: a clean exit
+"""
+
+
+def test_a_node_still_starting_gets_the_time_to_come_up_and_stop(tmp_path):
+    """A stop while a node imports is kept, not escalated to SIGKILL after the usual graces."""
+    script = tmp_path / "starting.py"
+    script.write_text(STARTING_NODE)
+    installed = tmp_path / "installed"
+    child = launcher.Child("disturbance", [PYTHON, str(script), str(installed)])
+    launcher.start(child, dict(os.environ))
+    t0 = time.monotonic()
+    while not installed.exists():
+        assert child.proc.poll() is None and time.monotonic() - t0 < 60, "stand-in did not start"
+        time.sleep(0.05)
+    launcher.stop([child], sigint_grace=0.2, sigterm_grace=0.2)
+    assert child.proc.returncode == 0 and not child.killed and not child.failure, child

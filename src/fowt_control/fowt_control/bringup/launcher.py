@@ -50,6 +50,9 @@ DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
 DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
 SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
+# s a node that has not printed its first line gets: it keeps a stop that comes while it
+# imports (nodes/runtime/early_stop) and ends once it is up, which takes seconds under load
+STARTING_GRACE = 30.0
 # the recorder closes its file within 2 s of SIGINT (recorder_node.STOP_BUDGET), then ends
 # its ROS side, which takes seconds on a loaded machine: killing it then would call a
 # complete recording a failure
@@ -482,6 +485,8 @@ def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM
     last = [c for c in children if c.name == "recorder"]
     for group, grace in ((nodes, sigint_grace), (last, recorder_grace)):
         alive = [c for c in group if _alive(c)]
+        if not all(c.first_line.is_set() for c in alive):
+            grace = max(grace, STARTING_GRACE)
         for c in alive:
             c.stopping = c.stopping or c.proc.poll() is None
             _signal(c, signal.SIGINT)
