@@ -93,3 +93,24 @@ def test_analyze_pitch_loop_json():
     assert data["open_loop"]["damping_ratio"] == pytest.approx(0.10, abs=0.01)
     assert data["std_ratio"] == pytest.approx(0.43, abs=0.03)
     assert data["energy_ratio"] == pytest.approx(0.50, abs=0.05)
+
+
+INTERRUPTED_WHILE_IMPORTING = """
+import os, signal, sys
+from fowt_control import cli
+signal.signal(signal.SIGINT, signal.default_int_handler)    # Python's own, whatever was inherited
+real = cli.importlib.import_module
+
+def import_module(name):        # Ctrl-C while the command's modules are still being imported
+    os.kill(os.getpid(), signal.SIGINT)
+    return real(name)
+
+cli.importlib.import_module = import_module
+sys.exit(cli.main(["launch", "--mode", "lockstep", "--duration", "1"]))
+"""
+
+
+def test_ctrl_c_before_a_command_is_up_is_one_line_and_130():
+    proc = subprocess.run([sys.executable, "-c", INTERRUPTED_WHILE_IMPORTING], capture_output=True,
+                          text=True, timeout=120)
+    assert (proc.returncode, proc.stderr) == (130, "fowt launch: interrupted\n"), proc

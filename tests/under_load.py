@@ -41,7 +41,7 @@ class Graph:
 
     def start(self) -> None:
         self.runs += 1
-        self.proc = popen([sys.executable, "-m", "fowt_control.bringup.launcher", "--mode", "lockstep",
+        self.proc = popen([sys.executable, "-m", "fowt_control.cli", "launch", "--mode", "lockstep",
                            "--duration", f"{self.cycle:g}", "--domain-id", str(self.domain_id),
                            "--record", str(self.work / "graph.mcap"), "--overwrite"],
                           stdout=self.log, stderr=subprocess.STDOUT, cwd=self.work)

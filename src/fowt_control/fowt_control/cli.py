@@ -43,10 +43,15 @@ def main(argv=None) -> int:
     module, func, _ = COMMANDS[name]
     try:
         entry = getattr(importlib.import_module(module), func)
+        return int(entry(rest) or 0)
     except (ImportError, AttributeError) as exc:
         print(f"fowt {name}: error: not available ({exc})", file=sys.stderr)
         return 2
-    return int(entry(rest) or 0)
+    except KeyboardInterrupt:
+        # Ctrl-C where the command has no handler of its own (its imports take seconds under
+        # load; `fowt launch` before it starts a node): one line and the shell's 128 + SIGINT
+        print(f"fowt {name}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
