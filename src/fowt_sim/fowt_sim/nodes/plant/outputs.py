@@ -42,15 +42,17 @@ class Outputs:
 
     def measured(self, y, stamp_ns: int, stamp) -> None:
         """y_k, what the controller reads."""
-        self._send(self.pose, convert.pose_from_outputs(y, stamp, out=self._pose_msg))
-        self._send(self.twist, convert.twist_from_outputs(y, stamp, out=self._twist_msg))
-        self._send(self.joints, self._joints(y, stamp, self._joints_msg))
+        self._send_outputs(y, stamp, self._pose_msg, self._twist_msg, self._joints_msg)
         self._last = (y, stamp_ns)
 
-    def _joints(self, y, stamp, out):
-        """Rotor speed and the actuators applied up to t_k (a law such as ROSCO reads them)."""
-        return convert.joints_from_outputs(y, self.plant.beta, self.plant.beta_rate, self.plant.tau,
-                                           self.azimuth, self.gearbox, stamp, out=out)
+    def _send_outputs(self, y, stamp, pose, twist, joints) -> None:
+        """y_k as pose, twist and rotor joints, filled into the given messages (None: new ones);
+        the joints also carry the actuators applied up to t_k (a law such as ROSCO reads them)."""
+        plant = self.plant
+        self._send(self.pose, convert.pose_from_outputs(y, stamp, out=pose))
+        self._send(self.twist, convert.twist_from_outputs(y, stamp, out=twist))
+        self._send(self.joints, convert.joints_from_outputs(y, plant.beta, plant.beta_rate, plant.tau,
+                                                            self.azimuth, self.gearbox, stamp, out=joints))
 
     def publish_clock(self, stamp) -> None:
         if self.clock is not None:
@@ -72,9 +74,7 @@ class Outputs:
         y, published = self._last
         if published != stamp_ns:         # a step between publish ticks: /clock only
             return
-        self._send(self.pose, convert.pose_from_outputs(y, stamp))
-        self._send(self.twist, convert.twist_from_outputs(y, stamp))
-        self._send(self.joints, self._joints(y, stamp, JointState()))
+        self._send_outputs(y, stamp, None, None, None)     # new messages, as convert builds them
 
     def dropped(self) -> dict:
         """The /diagnostics entries `dropped <topic>` of every writer."""

@@ -216,8 +216,9 @@ class InputSupervisor:
                                    "the disturbance")
                 self._disturbance_watchdog(pair is None and not self.stop)
             wave, wind = pair if pair is not None else (self.wave.newest, self.wind.newest)
-            self.wave.drop_before(stamp_ns)
-            self.wind.drop_before(stamp_ns)
+            if self.mode != "realtime":     # realtime prunes as samples arrive (keep_newest)
+                self.wave.drop_before(stamp_ns)
+                self.wind.drop_before(stamp_ns)
         return (wave if wave is not None else self.default_wave,
                 wind if wind is not None else self.default_wind)
 

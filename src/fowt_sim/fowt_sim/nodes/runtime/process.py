@@ -17,7 +17,7 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-from ...commandline import split_ros_args
+from ...commandline import CommandError, fail, split_ros_args
 from ...core.params import ParameterError
 from . import early_stop
 
@@ -152,7 +152,6 @@ def run(node_factory, name: str, argv=None, usage: str = "") -> int:
         print(usage)
         return 0
     if own:
-        print(f"{name}: error: unrecognized argument {own[0]!r}: parameters go after --ros-args "
-              "as -p NAME:=VALUE; --help lists them", file=sys.stderr, flush=True)
-        return 2
+        return fail(name, CommandError(f"unrecognized argument {own[0]!r}: parameters go after "
+                                       "--ros-args as -p NAME:=VALUE; --help lists them"))
     return run_nodes({name: node_factory}, name, argv)
