@@ -13,7 +13,7 @@ export ROS_DOMAIN_ID ?= 42
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
 
-.PHONY: run test test-under-load lint bench clean venv
+.PHONY: run test test-under-load lint bench clean venv openfast
 
 venv: $(STAMP)
 
@@ -26,6 +26,11 @@ $(STAMP): requirements.txt requirements-dev.txt src/fowt_msgs_py/setup.py src/fo
 	$(PY) -m pip install -q --no-deps 'rosco==2.10.6; python_version >= "3.11" and platform_machine == "x86_64" and sys_platform == "linux"'
 	$(PY) -m pip install -q --no-deps -e src/fowt_msgs_py -e src/fowt_sim -e src/fowt_control
 	touch $@
+
+# OpenFAST v5.0.0's libopenfastlib.so for `--plant openfast`: built once per machine (tens of
+# minutes on 2 cores) into ${XDG_CACHE_HOME:-~/.cache}/fowt/openfast/, every clone reuses it.
+openfast:
+	tools/build_openfast.sh
 
 run: $(STAMP)
 	$(VENV)/bin/fowt experiment --out $(OUT)

@@ -159,3 +159,16 @@ class Terminal(io.StringIO):
 
     def isatty(self):
         return True
+
+
+def openfast_library():
+    """The OpenFAST library `make openfast` builds (fowt_sim.core.openfast.library.find_library),
+    or skip saying so; in CI (`CI` set) a missing library fails: .ci/run builds it."""
+    from fowt_sim.core.openfast.library import LibraryMissing, find_library
+
+    try:
+        return find_library()
+    except LibraryMissing as exc:
+        if os.environ.get("CI"):
+            pytest.fail(f"{exc} (.ci/run runs `make openfast` before the tests)")
+        pytest.skip(str(exc))

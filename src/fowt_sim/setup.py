@@ -8,7 +8,8 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["params/*.yaml"]},
+    # the OpenFAST deck of --plant openfast (decks/itibarge/<case or shared files>/...)
+    package_data={package_name: ["params/*.yaml", "decks/*/*.md", "decks/*/*/*", "decks/*/*/*/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

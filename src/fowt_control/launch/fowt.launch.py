@@ -35,7 +35,13 @@ ARGUMENTS = (
     ("duration", "600.0", "simulated time [s]; the launch ends when the plant has done it"),
     ("controller", "pd", "control law: pd | roll | off | chirp | none (no controller node)"),
     ("control_period", "0.05", "controller period [s]"),
-    ("dt", "0.01", "plant step [s]"),
+    ("dt", "", "plant step [s] ('' : 0.01, with plant:=openfast the deck's DT)"),
+    ("plant", "linear", "linear (the paper's model) | openfast (OpenFAST itself; make openfast)"),
+    ("deck", "", "plant:=openfast: the OpenFAST deck, a folder with one .fst or a .fst ('' : the "
+     "bundled ITI barge deck)"),
+    ("openfast_sea", "series", "plant:=openfast: series | jonswap | deck"),
+    ("openfast_wind", "scenario", "plant:=openfast: scenario | deck"),
+    ("openfast_run_dir", "", "plant:=openfast: folder for the run's deck and OpenFAST's output"),
     ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
@@ -111,8 +117,9 @@ def _graph(context, *args, **kwargs):
                           parameters=typed("recorder"), output="screen",
                           sigterm_timeout=str(launcher.RECORDER_SIGINT_GRACE),
                           sigkill_timeout=str(launcher.SIGTERM_GRACE)))
-    nodes.append(Node(package="fowt_sim", executable="disturbance",
-                      parameters=typed("disturbance"), output="screen"))
+    if parsed.plant != "openfast":      # OpenFAST's plant sends its own sea and wind
+        nodes.append(Node(package="fowt_sim", executable="disturbance",
+                          parameters=typed("disturbance"), output="screen"))
     if parsed.compose:
         # one process, each node with its own --ros-args section (launch_ros `parameters`
         # would apply to every node of the process)

@@ -40,6 +40,8 @@ from pathlib import Path
 
 from fowt_sim import child_process
 from fowt_sim.commandline import CommandError, Parser, fail
+from fowt_sim.core.openfast.deck import DeckError
+from fowt_sim.core.openfast.plant import add_plant_arguments, resolve_plant_arguments
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
@@ -82,7 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")
     p.add_argument("--control-period", type=float, default=0.05, metavar="S",
                    help="controller period [s] (default 0.05)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="S", help="plant step [s] (default 0.01)")
+    p.add_argument("--dt", type=float, default=None, metavar="S",
+                   help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
+                        "must divide it)")
+    add_plant_arguments(p)
     p.add_argument("--exchange-period", type=float, default=0.0, metavar="S",
                    help="period of the messages between the nodes: plant outputs, /clock, wave and "
                         "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
@@ -182,8 +187,19 @@ def _domain_id(args) -> int:
     return did
 
 
+def _openfast(args) -> None:
+    """--plant openfast: the deck, its step; the run folder beside --record by default."""
+    if args.plant == "openfast" and args.openfast_run_dir is None and args.record:
+        args.openfast_run_dir = str(Path(args.record).with_suffix(".openfast"))
+    try:
+        resolve_plant_arguments(args)
+    except DeckError as exc:
+        raise CommandError(str(exc)) from None
+
+
 def validate(args) -> tuple[str, int]:
     """Check every value; return (absolute parameter file, domain id). Raises CommandError."""
+    _openfast(args)
     _positive(args, "duration", "--duration", 1e6)
     _positive(args, "dt", "--dt", 1.0)
     _positive(args, "control_period", "--control-period", 10.0)
@@ -270,25 +286,39 @@ def recorded_topics(args):
     return graph
 
 
+def _scenario_parameters(args) -> dict:
+    """The scenario as the disturbance node (or an OpenFAST plant) takes it."""
+    sea_state = config_from_args(args, args.duration).sea_state
+    return {
+        # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
+        "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,
+        "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
+        "wind": float(args.wind), "wind_steps": args.wind_steps or None,
+        "turbulence": args.turbulence, "seed": args.seed,
+        "wave_file": args.wave_file, "wind_file": args.wind_file}
+
+
+def _openfast_parameters(args) -> dict:
+    if args.plant != "openfast":
+        return {}
+    return {"backend": "openfast", "openfast_deck": args.deck, "openfast_run_dir": args.openfast_run_dir,
+            "openfast_sea": args.openfast_sea, "openfast_wind": args.openfast_wind,
+            **_scenario_parameters(args)}
+
+
 def node_parameters(args, params_file: str) -> dict[str, dict]:
     """ROS parameters of each node (None: leave the node's default); shared with the launch file."""
     sim_time = args.mode != "realtime"      # fast/lockstep: the plant's /clock is the time
-    sea_state = config_from_args(args, args.duration).sea_state
     return {
         # not on sim time: its topic-discovery timer would wait for a /clock that the plant
         # only starts once the recorder has subscribed (wait_for_subscribers); its log_time
         # is the receive time anyway
         "recorder": {},
         "disturbance": {
-            # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
-            "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,
-            "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
-            "wind": float(args.wind), "wind_steps": args.wind_steps or None,
-            "turbulence": args.turbulence, "seed": args.seed,
+            **_scenario_parameters(args),
             # the span the random components repeat over: the run's, as in fowt simulate, so
             # the same seed gives the same waves and wind
             "duration": max(float(args.duration), 1.0),
-            "wave_file": args.wave_file, "wind_file": args.wind_file,
             "params_file": params_file, "dt": args.exchange_period or args.dt, "mode": args.mode,
             "use_sim_time": sim_time},
         "controller": {
@@ -308,7 +338,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "wait_for_recorder": "fowt_recorder" if args.record else None,
             # the disturbance and controller may still be starting: name their topics too
             "wait_for_topics": ",".join(t.name for t in recorded_topics(args)) if args.record else None,
-            "progress_period": None if args.quiet else PROGRESS_PERIOD},
+            "progress_period": None if args.quiet else PROGRESS_PERIOD,
+            **_openfast_parameters(args)},
     }
 
 
@@ -326,6 +357,8 @@ def build_children(args, params_file: str) -> list[Child]:
     names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
     if args.controller == "none":
         names.remove("controller")
+    if args.plant == "openfast":        # OpenFAST has its own sea and wind, the plant sends them
+        names.remove("disturbance")
     if args.compose:
         names[-2:] = ["plant+controller"]
     children = []
@@ -601,7 +634,7 @@ def launch_main(argv=None) -> int:
     if args.print_commands:
         print(format_commands(children, env))
         return 0
-    say(f"mode {args.mode}, {args.duration:g} s, controller {args.controller}, "
+    say(f"mode {args.mode}, {args.duration:g} s, plant {args.plant}, controller {args.controller}, "
         f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}"
         + (f", recording to {args.record}" if args.record else ""))
     return supervise(children, env, args.timeout, Progress(PROG, args.duration, "s simulated", args.quiet))

@@ -5,6 +5,12 @@
    simulated time in lockstep, recorded to a rosbag2 MCAP.
 2. Identify Eqs. (26)-(32) from the recording (ARX, train 0-600 s, validate 600-1200 s).
 3. Validate the identified parameter file against the recording and write the report.
+
+With `--plant openfast` the plant is OpenFAST itself (the reference model the paper
+identified its Eqs. (33)-(35) from) behind the same topics: the same excitation and sea,
+identified by ARX and OE after OpenFAST's start-up transient (surge settles over the first
+TRANSIENT seconds), the bundled parameter file (the paper's coefficients) validated against
+the run as well, and OpenFAST's own .out beside the recording.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from pathlib import Path
 from fowt_sim.commandline import Parser, command, positive
 
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
+TRANSIENT = 200.0      # s: OpenFAST's start-up (surge overshoots to ~36 m; reference README)
 
 
 def build_parser() -> Parser:
@@ -25,7 +32,13 @@ def build_parser() -> Parser:
     p.add_argument("--dt", type=positive("dt", 0, 0.1), default=0.05,
                    help="plant step and control period [s] (default 0.05, the reference run's output step)")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--method", choices=("arx", "oe", "both"), default="arx")
+    p.add_argument("--method", choices=("arx", "oe", "both"), default=None,
+                   help="identification (default arx; with --plant openfast both)")
+    p.add_argument("--plant", choices=("linear", "openfast"), default="linear",
+                   help="linear: the paper's model (default); openfast: OpenFAST itself "
+                        "(`make openfast` first; tens of minutes of wall time for 1200 s)")
+    p.add_argument("--deck", default=None, metavar="DIR",
+                   help="--plant openfast: the deck (default: the bundled ITI barge deck)")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the run and the identification on stderr (a bar on a "
@@ -44,56 +57,59 @@ def _failed(step: str, code: int) -> int:
     return code
 
 
-@command("fowt experiment")
-def main(argv):
+def _steps(args, out: Path) -> list:
+    """(timing key, what, title, command, argv) of each step in order."""
     from fowt_control.bringup.launcher import launch_main
 
     from ..identification.cli import identify_main
     from ..report import report_main
     from ..validation import validate_main
 
-    args = build_parser().parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    bag = out / "run.mcap"
-    half = args.duration / 2
-    timings = {}
-
-    start = _step(f"1/4 excite and record {args.duration:.0f} s through ROS 2 (lockstep) -> {bag}")
+    bag, quiet = out / "run.mcap", (["--quiet"] if args.quiet else [])
+    openfast = args.plant == "openfast"
+    method = args.method or ("both" if openfast else "arx")
+    first = TRANSIENT if openfast and args.duration >= 2 * TRANSIENT else 0.0
+    half = first + (args.duration - first) / 2
     launch = ["--mode", "lockstep", "--duration", str(args.duration), "--controller", "chirp",
               "--dt", str(args.dt), "--control-period", str(args.dt),
               "--sea-state", "6", "--heading", "30", "--wind", "14", "--wind-steps", WIND_STEPS,
-              "--seed", str(args.seed), "--record", str(bag), "--overwrite"]
-    if args.domain_id is not None:
-        launch += ["--domain-id", str(args.domain_id)]
-    quiet = ["--quiet"] if args.quiet else []
-    launch += quiet
-    code = launch_main(launch)
-    if code != 0:
-        return _failed("the ROS graph", code)
-    timings["record_s"] = time.perf_counter() - start
+              "--seed", str(args.seed), "--record", str(bag), "--overwrite", *quiet]
+    launch += ["--domain-id", str(args.domain_id)] if args.domain_id is not None else []
+    if openfast:
+        launch += ["--plant", "openfast", "--openfast-run-dir", str(out / "openfast")]
+        launch += ["--deck", args.deck] if args.deck else []
+    steps = [
+        ("record", "the ROS graph", f"excite and record {args.duration:.0f} s of the {args.plant} plant through "
+         f"ROS 2 (lockstep) -> {bag}", launch_main, launch),
+        ("identify", "identification", f"identify Eqs. (26)-(32) by {method.upper()} (train {first:g}-{half:g} s, "
+         f"validate {half:g}-{args.duration:g} s)", identify_main,
+         [str(bag), "--train", f"{first:g}:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
+          "--method", method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
+          "--plots", str(out / "plots"), "--summary", str(out / "identification.json"), *quiet]),
+        ("validate", "validation", "re-simulate the identified model against the recording", validate_main,
+         [str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
+          "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])]
+    if openfast:      # the paper's own coefficients against the model they were identified from
+        steps.append(("validate bundled", "validation of the bundled file", "re-simulate the bundled parameter file (the "
+                      "paper's Eqs. (33)-(35)) against the OpenFAST run", validate_main,
+                      [str(bag), "--from", f"{half:g}", "--summary", str(out / "validation_bundled.json")]))
+    return steps + [("report", "the report", "report", report_main, [str(out)])]
 
-    start = _step("2/4 identify Eqs. (26)-(32) by ARX (train first half, validate second half)")
-    code = identify_main([str(bag), "--train", f"0:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
-                          "--method", args.method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
-                          "--plots", str(out / "plots"), "--summary", str(out / "identification.json"),
-                          *quiet])
-    if code != 0:
-        return _failed("identification", code)
-    timings["identify_s"] = time.perf_counter() - start
 
-    start = _step("3/4 re-simulate the identified model against the recording")
-    code = validate_main([str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
-                          "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])
-    if code != 0:
-        return _failed("validation", code)
-    timings["validate_s"] = time.perf_counter() - start
-
-    start = _step("4/4 report")
-    code = report_main([str(out)])
-    if code != 0:
-        return _failed("the report", code)
-    timings["report_s"] = time.perf_counter() - start
-    print("\nwall time: " + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in timings.items()))
-    print(f"outputs in {out}/: run.mcap, identified.yaml, plots/, report.html")
+@command("fowt experiment")
+def main(argv):
+    args = build_parser().parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    timings = {}
+    steps = _steps(args, out)
+    for i, (key, what, title, run, step_argv) in enumerate(steps, 1):
+        start = _step(f"{i}/{len(steps)} {title}")
+        code = run(step_argv)
+        if code != 0:
+            return _failed(what, code)
+        timings[key] = time.perf_counter() - start
+    print("\nwall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in timings.items()))
+    print(f"outputs in {out}/: run.mcap, identified.yaml, plots/, report.html"
+          + (", openfast/ (OpenFAST's own files)" if args.plant == "openfast" else ""))
     return 0

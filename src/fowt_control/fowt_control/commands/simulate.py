@@ -5,9 +5,10 @@ from __future__ import annotations
 import time
 
 from fowt_sim.commandline import Parser, command, positive
+from fowt_sim.core.openfast import plant as openfast
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
-from fowt_sim.core.simulate import CSV_COLUMNS, simulate
+from fowt_sim.core.simulate import CSV_COLUMNS, run_plant, simulate
 from fowt_sim.progress import Progress
 
 from ..laws import hub_wind, make_law
@@ -20,7 +21,8 @@ def build_parser() -> Parser:
     p = Parser(prog="fowt simulate", description="Simulate the FOWT model headless (no ROS).")
     p.add_argument("--params", help="parameter file (default: the bundled NREL 5-MW ITI barge)")
     p.add_argument("--duration", type=positive("duration", 0, 1e6), default=600.0, help="[s]")
-    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.01, help="step [s] (default 0.01)")
+    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=None,
+                   help="step [s] (default 0.01; with --plant openfast the deck's DT)")
     p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd"),
                    default="off", help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 "
                    "roll loops; rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
@@ -33,6 +35,7 @@ def build_parser() -> Parser:
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     add_scenario_arguments(p)
+    openfast.add_plant_arguments(p)
     return p
 
 
@@ -53,9 +56,19 @@ class Reporting:
         return self._law.update(t, y)
 
 
+def _run(args, params, scenario, inputs, law):
+    """The linear model's batch simulator, or OpenFAST stepped through the same per-step API."""
+    if args.plant == "linear":
+        return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
+    config = openfast.config_from_args(args, scenario, args.duration)
+    with openfast.OpenFastPlant(params, config, args.dt, args.duration, not args.no_limits) as plant:
+        return run_plant(plant, inputs, law)
+
+
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
+    openfast.resolve_plant_arguments(args)
     params = load_params(args.params)
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:
@@ -68,7 +81,7 @@ def main(argv):
     with Progress("fowt simulate", args.duration, "s simulated", args.quiet) as progress:
         try:
             law = None if controller is None else Reporting(controller, progress, args.duration / 200)
-            result = simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
+            result = _run(args, params, scenario, inputs, law)
         finally:
             getattr(controller, "close", lambda: None)()
         progress.update(args.duration)
@@ -78,7 +91,7 @@ def main(argv):
     if args.json:
         summary = result.summary(DOF_COLUMNS + CSV_COLUMNS[8:])
         print_json({
-            "params": params.source, "duration_s": args.duration, "dt_s": args.dt,
+            "params": params.source, "plant": args.plant, "duration_s": args.duration, "dt_s": args.dt,
             "controller": args.controller, "seed": args.seed, "sea_state": scenario.sea()
             if scenario.config.wave != "none" else None,
             "wall_time_s": wall, "real_time_factor": args.duration / wall if wall > 0 else None,

@@ -76,6 +76,27 @@ class ActuatorLimits:
         return beta, tau
 
 
+class HeldActuators:
+    """What a plant applies over a step: the command within the limits (`limits`, when
+    `apply_limits`), held from t_k to t_k+1, and the flags of the limits that acted. Shared
+    by the linear plant and the OpenFAST plant, so both limit a command the same way."""
+
+    limits: ActuatorLimits
+    apply_limits: bool
+
+    def reset_actuators(self, beta: float, tau: float) -> None:
+        self.beta, self.tau, self.beta_rate, self.last_flags = beta, tau, 0.0, 0
+
+    def hold(self, blade_pitch: float, generator_torque: float, dt: float) -> tuple[float, float]:
+        """The (blade pitch deg, torque kN*m) applied over the next step."""
+        if self.apply_limits:
+            blade_pitch, generator_torque, self.last_flags = self.limits.apply(
+                blade_pitch, generator_torque, self.beta, self.tau, dt)
+        self.beta_rate = (blade_pitch - self.beta) / dt     # deg/s over this step
+        self.beta, self.tau = blade_pitch, generator_torque
+        return blade_pitch, generator_torque
+
+
 def max_step(series, first=None):
     """Largest |change| between neighbours along the last axis (from `first` into the first
     sample, when given). Signed extremes of one difference array: no abs() temporary."""

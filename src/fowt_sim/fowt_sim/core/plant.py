@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .actuators import ActuatorLimits
+from .actuators import ActuatorLimits, HeldActuators
 from .effective_wave import WaveDelayLine, projection_matrix
 from .model import N_INPUTS, N_STATES, build_model, input_index
 from .params import ModelParams
@@ -30,7 +30,7 @@ def output_offsets(params: ModelParams) -> np.ndarray:
     return offsets
 
 
-class Plant:
+class Plant(HeldActuators):
     """Step the coupled model in absolute paper units (m, deg, rpm, m/s, deg, kN*m)."""
 
     def __init__(self, params: ModelParams, dt: float = 0.01, apply_limits: bool = True):
@@ -73,10 +73,7 @@ class Plant:
         if x0 is not None:
             self._xv[:N_STATES] = x0
         self.step_count = 0
-        self.beta = self.op["blade_pitch"]
-        self.tau = self.op["generator_torque"]
-        self.beta_rate = 0.0
-        self.last_flags = 0
+        self.reset_actuators(self.op["blade_pitch"], self.op["generator_torque"])
 
     @property
     def x(self) -> np.ndarray:
@@ -100,11 +97,7 @@ class Plant:
     def step(self, wave_elevation: float, wave_heading: float, wind_speed: float,
              blade_pitch: float, generator_torque: float) -> int:
         """Advance one dt with the inputs held; returns the actuator-limit flag word."""
-        if self.apply_limits:
-            blade_pitch, generator_torque, self.last_flags = self.limits.apply(
-                blade_pitch, generator_torque, self.beta, self.tau, self.dt)
-        self.beta_rate = (blade_pitch - self.beta) / self.dt     # deg/s over this step
-        self.beta, self.tau = blade_pitch, generator_torque
+        blade_pitch, generator_torque = self.hold(blade_pitch, generator_torque, self.dt)
         if self._gyro:
             accel = self._gyro_accel()
         # (a heading that went through radians differs in the last bits: not a change)

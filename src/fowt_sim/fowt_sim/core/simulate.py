@@ -387,10 +387,19 @@ def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResul
         raise ValueError("gyroscopic.mode rotor_speed_scaled: batches of runs are not supported")
     plant = Plant(params, inputs.dt, apply_limits)
     plant.reset(x0)
+    return run_plant(plant, inputs, controller)
+
+
+def run_plant(plant, inputs: RunInputs, controller: Controller | None = None) -> SimResult:
+    """Any plant with the per-step API (core.plant.Plant, core.openfast.plant.OpenFastPlant)
+    stepped over `inputs`: the law at its ticks, else the open-loop commands. A plant with a
+    sea and wind of its own (`own_disturbance`) is given none; the result holds the ones it had."""
     N = inputs.n_steps
     Y = np.empty((N, N_STATES))
     beta, tau = np.empty(N), np.empty(N)
     heading = np.broadcast_to(inputs.wave_heading, (N,))
+    own = getattr(plant, "own_disturbance", False)
+    seen = np.empty((N, 4)) if own else None
     if controller is not None:
         controller.reset()
         rows = [STATE_NAMES.index(n) for n in controller.measured]
@@ -398,13 +407,18 @@ def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResul
     cmd = None
     for k in range(N):
         Y[k] = plant.outputs()
+        if own:
+            seen[k] = plant.disturbance()
         if controller is None:
             cmd = (inputs.blade_pitch[k], inputs.generator_torque[k])
         elif k % every == 0:
             cmd = controller.update(k * inputs.dt, [Y[k, i] for i in rows])
         plant.step(inputs.wave_elevation[k], heading[k], inputs.wind_speed[k], *cmd)
         beta[k], tau[k] = plant.beta, plant.tau
+    if own:
+        inputs = RunInputs(inputs.dt, seen[:, 0], seen[:, 3], inputs.blade_pitch, inputs.generator_torque,
+                           float(seen[0, 2]) if N else 0.0, seen[:, 1])
     return SimResult(inputs.time, Y, beta, tau, inputs)
 
 
-__all__ = ["RunInputs", "SimResult", "simulate", "lsim_lifted", "Controller", "DOFS"]
+__all__ = ["RunInputs", "SimResult", "simulate", "run_plant", "lsim_lifted", "Controller", "DOFS"]

@@ -27,12 +27,13 @@ from fowt_msgs_py import convert, topics
 
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
-from ..core.scenario import Scenario, ScenarioConfig, parse_steps
+from ..core.scenario import Scenario
 from .runtime.outbox import Outbox
 from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
 from .runtime.qos import deep_qos
 from .runtime.rejections import Rejections
+from .runtime.scenario_parameters import SCENARIO_PARAMETERS, scenario_config
 
 NS = convert.NS
 
@@ -40,37 +41,11 @@ DISTURBANCE_PARAMETERS = {
     "params_file": Spec(DEFAULT_PARAMS, "model parameter file (operating point)", read_only=True),
     "dt": Spec(0.01, "sample period [s] (the plant's dt)", 1e-4, 1.0, read_only=True),
     "mode": Spec("realtime", "realtime | fast | lockstep", choices=MODES, read_only=True),
-    "sea_state": Spec(6, "Douglas sea state 0-9; -1 = use hs and tp", -1, 9, read_only=True),
-    "hs": Spec(0.0, "significant wave height [m] (0 = from the sea state)", 0.0, 30.0, read_only=True),
-    "tp": Spec(0.0, "peak period [s] (0 = from the sea state)", 0.0, 30.0, read_only=True),
-    "gamma": Spec(0.0, "JONSWAP peak shape (0 = from the sea state, else 3.3)", 0.0, 10.0,
-                  read_only=True),
-    "heading": Spec(30.0, "wave heading [deg]", -360.0, 360.0, read_only=True),
-    "waves": Spec("irregular", "irregular | regular | none", choices=("irregular", "regular", "none"),
-                  read_only=True),
-    "wind": Spec(14.0, "mean hub wind [m/s]", 0.0, 40.0, read_only=True),
-    "wind_steps": Spec("", "wind steps 't:delta,...' [s:m/s]", read_only=True),
-    "turbulence": Spec("", "Kaimal turbulence IEC class: '' (none), A, B or C",
-                       choices=("", "A", "B", "C"), read_only=True),
-    "seed": Spec(0, "random seed", 0, 2**31 - 1, read_only=True),
+    **SCENARIO_PARAMETERS,
     "duration": Spec(1200.0, "span the random components repeat over [s] (>= the run)",
                      1.0, 1e6, read_only=True),
-    "wave_file": Spec("", "CSV with time, wave_elevation[, wave_elevation_rate] (replaces waves)",
-                      read_only=True),
-    "wind_file": Spec("", "CSV with time, wind_speed (replaces wind)", read_only=True),
     "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s]", 0.0, 10.0),
 }
-
-
-def scenario_config(p: dict) -> ScenarioConfig:
-    """ScenarioConfig from the node's parameters (0 / '' = not given)."""
-    return ScenarioConfig(
-        sea_state=None if p["sea_state"] < 0 else p["sea_state"],
-        hs=p["hs"] or None, tp=p["tp"] or None, gamma=p["gamma"] or None,
-        heading=p["heading"], wave=p["waves"], wind=p["wind"],
-        wind_steps=parse_steps(p["wind_steps"]), turbulence=p["turbulence"] or None,
-        seed=p["seed"], duration=p["duration"],
-        wave_file=p["wave_file"] or None, wind_file=p["wind_file"] or None)
 
 
 class DisturbanceNode(Node):
@@ -79,7 +54,7 @@ class DisturbanceNode(Node):
         self.stop = stop
         p = declare_all(self, DISTURBANCE_PARAMETERS)
         # Scenario refuses a bad configuration (ValueError naming the option) before any publisher.
-        self.scenario = Scenario(scenario_config(p), load_params(p["params_file"]))
+        self.scenario = Scenario(scenario_config(p, p["duration"]), load_params(p["params_file"]))
         self.mode, self.dt = p["mode"], p["dt"]
         self.drives = self.mode == "realtime"    # its own loop; on sim time it only answers /clock
         self.dt_ns = int(round(self.dt * NS))

@@ -52,9 +52,9 @@ from rclpy.node import Node
 
 from fowt_msgs_py import convert, topics
 
+from ..core.openfast import OpenFastError
 from ..core.params import DEFAULT_PARAMS, load_params
-from ..core.plant import Plant
-from .plant import diagnostics, stepping
+from .plant import backend, diagnostics, stepping
 from .plant.inputs import Inputs
 from .plant.outputs import Outputs
 from .plant.supervision import InputSupervisor
@@ -65,8 +65,11 @@ from .runtime.rejections import Rejections
 NS = convert.NS
 
 PLANT_PARAMETERS = {
-    "params_file": Spec(DEFAULT_PARAMS, "model parameter file: a path or a bundled name",
-                        read_only=True),
+    "backend": Spec("linear", "linear (the paper's model) | openfast (OpenFAST itself, its library in a "
+                    "child process: `make openfast`; the sea and wind are OpenFAST's, published on "
+                    "/fowt/wave and /fowt/wind by the plant)", choices=backend.BACKENDS, read_only=True),
+    "params_file": Spec(DEFAULT_PARAMS, "model parameter file: a path or a bundled name (with openfast: "
+                        "the operating point and actuator limits)", read_only=True),
     "dt": Spec(0.01, "plant step [s]", 1e-4, 1.0, read_only=True),
     "mode": Spec("realtime", "realtime | fast | lockstep", choices=MODES, read_only=True),
     "real_time_factor": Spec(0.0, "fast mode: simulated s per wall s (0 = as fast as possible)",
@@ -118,7 +121,9 @@ class PlantNode(Node):
         self.dt_ns = int(round(self.dt * NS))
         self.spins_itself = self.mode == "lockstep"   # it blocks on every exchange anyway
         self.executor_here = None
-        self.plant = Plant(self.model_params, self.dt, p["apply_limits"])
+        self.plant = backend.build_plant(self, p, self.model_params)
+        self.own_disturbance = getattr(self.plant, "own_disturbance", False)
+        self.failure = ""                 # why the plant cannot step on (OpenFAST ended), if so
         self.grid = stepping.StepGrid(self.dt, p["duration"], p["control_period"], p["publish_period"],
                                       p["disturbance_period"], p["markers_period"])
         self.pacing = stepping.pacing_for(self.mode, self.dt, p["real_time_factor"], stop)
@@ -126,7 +131,8 @@ class PlantNode(Node):
         self.wait_topics, self.allow_fallback = p["wait_for_topics"], p["allow_fallback"]
         self.t0_ns = 0                    # the stamp of step 0, set when the step loop starts
         gearbox = float(self.model_params.gyroscopic["gearbox_ratio"])
-        self.outputs = Outputs(self, self.mode, self.plant, gearbox, bool(self.grid.markers_every), stop)
+        self.outputs = Outputs(self, self.mode, self.plant, gearbox, bool(self.grid.markers_every), stop,
+                               disturbance=self.own_disturbance)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
                                               topics.qos_profile(topics.DIAGNOSTICS))
         self.supervision = self._supervision(p["command_timeout"])
@@ -135,7 +141,7 @@ class PlantNode(Node):
         self.progress_every = diagnostics.Every(p["progress_period"])
         self.rejections = Rejections(self)
         self.inputs = Inputs(self, self.mode, self.supervision, self.rejections, self.report.round_trip,
-                             self._current_stamp_ns)
+                             self._current_stamp_ns, disturbance=not self.own_disturbance)
         self.rejections.guard_sim_clock()
         self.add_on_set_parameters_callback(self._on_set)
         self.get_logger().info(
@@ -212,13 +218,16 @@ class PlantNode(Node):
         while waiting for the command."""
         stamp_ns, tick, published = self._stamp_ns(k), self.grid.tick(k), self.grid.publishes(k)
         y = self.plant.outputs().tolist()
-        # What the controller reads goes out first and its answer is awaited; /clock
+        # What the controller reads goes out first and its answer is awaited (a plant with a
+        # sea of its own also sends the wave and the wind: ROSCO reads the hub wind); /clock
         # follows (nothing waits for it: the disturbance node runs ahead).
+        stamp = convert.stamp_from_ns(stamp_ns)
         if published:
-            stamp = convert.stamp_from_ns(stamp_ns)
             if tick:
                 self.report.round_trip.sent(stamp_ns)
             self.outputs.measured(y, stamp_ns, stamp)
+        if self.own_disturbance and self.grid.new_disturbance(k):
+            self._held_disturbance = self.outputs.publish_disturbance(self.plant.disturbance(), stamp)
         command = self.supervision.command(stamp_ns, tick)
         if command is None:
             return False
@@ -227,10 +236,15 @@ class PlantNode(Node):
         if self.grid.markers(k):        # after the command: off the round trip
             self.outputs.publish_markers(y, stamp_ns)
         self.outputs.advance_azimuth(y, self.dt)
-        if self.grid.new_disturbance(k):
+        if not self.own_disturbance and self.grid.new_disturbance(k):
             self._held_disturbance = self.supervision.disturbance(stamp_ns)
         wave, wind = self._held_disturbance
-        flags = self.plant.step(wave[0], wave[2], wind, *command)
+        try:
+            flags = self.plant.step(wave[0], wave[2], wind, *command)
+        except OpenFastError as exc:     # its process ended: the run cannot go on
+            self.failure = str(exc)
+            self.get_logger().error(self.failure)
+            return False
         self.report.counters.count(flags, self.supervision.on_fallback)
         return True
 
@@ -242,7 +256,7 @@ class PlantNode(Node):
         outbox = self.outputs.outbox
         line, broken = self.report.closing(self.grid.done(self.plant.step_count), outbox.report(),
                                            bool(outbox.dropped), self.allow_fallback,
-                                           recording=bool(self.wait_recorder))
+                                           recording=bool(self.wait_recorder), failure=self.failure)
         if broken:
             self.get_logger().error(line)
         else:
@@ -252,13 +266,20 @@ class PlantNode(Node):
     def _publish_diagnostics(self) -> None:
         # (realtime writers keep the last samples: no waiting)
         dropped = self.outputs.dropped() if self.mode != "realtime" else {}
-        values, level, message = self.report.values(dropped, self.rejections.values())
+        values, level, message = self.report.values(dropped, self.rejections.values(), self.failure)
         stamp = convert.stamp_from_ns(self._current_stamp_ns())
         self.pub_diag.publish(convert.diagnostic_array("fowt plant", "plant", level, message, values, stamp))
 
 
+    def destroy_node(self) -> None:
+        getattr(self.plant, "close", lambda: None)()     # OpenFAST completes its output files
+        super().destroy_node()
+
+
 def main(argv=None) -> int:
-    return run(PlantNode, "plant", argv, help_text("fowt_sim", "plant", PLANT_PARAMETERS))
+    usage = help_text("fowt_sim", "plant", PLANT_PARAMETERS) + "\n\nWith backend:=openfast also:\n" + \
+        help_text("fowt_sim", "plant", backend.OPENFAST_PARAMETERS).split("\n", 3)[3]
+    return run(PlantNode, "plant", argv, usage)
 
 
 if __name__ == "__main__":

@@ -90,8 +90,11 @@ def command_values(commands) -> dict:
             "fallbacks": commands.fallbacks}
 
 
-def status(values: dict, command_fallback: bool, disturbance_fallback: bool) -> tuple[int, str]:
+def status(values: dict, command_fallback: bool, disturbance_fallback: bool,
+           failure: str = "") -> tuple[int, str]:
     """The /diagnostics level (0 ok, 1 warn, 2 error) and message."""
+    if failure:
+        return 2, failure
     if not values["state_finite"]:
         return 2, "non-finite plant state"
     if command_fallback:
@@ -104,10 +107,14 @@ def status(values: dict, command_fallback: bool, disturbance_fallback: bool) -> 
 
 
 def closing_line(summary: str, lockstep: bool, fallback_steps: int, allow_fallback: bool,
-                 lost: str, recording: bool, done: bool, dropped: bool) -> tuple[str, bool]:
+                 lost: str, recording: bool, done: bool, dropped: bool,
+                 failure: str = "") -> tuple[str, bool]:
     """The closing line after `summary` ('done after ...') and whether a guarantee asked for
-    is broken: lockstep steps on a fallback (unless allowed), samples lost while recording."""
-    line, broken = summary, False
+    is broken: the plant failed (its OpenFAST process ended), lockstep steps on a fallback
+    (unless allowed), samples lost while recording."""
+    line, broken = summary, bool(failure)
+    if failure:
+        line += f"; failed: {failure}"
     if fallback_steps and lockstep:
         line += f"; not deterministic: {fallback_steps} steps on fallback"
         line += " (allowed)" if allow_fallback else ""
@@ -141,9 +148,10 @@ class Report:
         wall = time.monotonic() - self.run_start if self.run_start is not None else 0.0
         return self.plant.time / wall if wall > 0 else 0.0
 
-    def values(self, dropped: dict, rejected: dict) -> tuple[dict, int, str]:
+    def values(self, dropped: dict, rejected: dict, failure: str = "") -> tuple[dict, int, str]:
         """The /diagnostics values, level and message; `dropped` and `rejected` are the entries
-        of the writers (runtime.outbox) and of the subscriptions (runtime.rejections)."""
+        of the writers (runtime.outbox) and of the subscriptions (runtime.rejections), `failure`
+        why the plant stopped stepping (OpenFAST ended), if it did."""
         sup, plant = self.supervision, self.plant
         values = {"mode": self.mode, "step_count": plant.step_count, "sim_time": plant.time,
                   "real_time_factor": self.rtf(), **self.pacing.diagnostics(), **self.round_trip.values()}
@@ -154,16 +162,18 @@ class Report:
         values.update(dropped)
         values.update(rejected)
         values.update(self.counters.limit_values())
+        values.update(getattr(plant, "diagnostics", dict)())     # OpenFAST's own step time
         values["state_finite"] = all(math.isfinite(v) for v in plant.outputs().tolist())
-        level, message = status(values, watchdog == "fallback", sup.disturbance_fallback)
+        level, message = status(values, watchdog == "fallback", sup.disturbance_fallback, failure)
         return values, level, message
 
     def closing(self, done: bool, lost: str, dropped: bool, allow_fallback: bool,
-                recording: bool) -> tuple[str, bool]:
+                recording: bool, failure: str = "") -> tuple[str, bool]:
         """The closing line and whether a guarantee asked for is broken (closing_line): `done`
         the duration was reached, `lost` the outbox's report, `dropped` whether it dropped."""
         return closing_line(
             f"{'done' if done else 'stopped'} after {self.plant.step_count} steps "
             f"({self.plant.time:g} s simulated, real-time factor {self.rtf():.1f})",
             lockstep=self.mode == "lockstep", fallback_steps=self.counters.fallback_steps,
-            allow_fallback=allow_fallback, lost=lost, recording=recording, done=done, dropped=dropped)
+            allow_fallback=allow_fallback, lost=lost, recording=recording, done=done, dropped=dropped,
+            failure=failure)

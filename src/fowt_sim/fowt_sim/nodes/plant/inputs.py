@@ -20,16 +20,19 @@ from fowt_msgs_py import convert, topics
 
 class Inputs:
     """`step_stamp_ns()` is the stamp of the step the plant is at; `round_trip` (a
-    diagnostics.RoundTrip) times the commands' answers."""
+    diagnostics.RoundTrip) times the commands' answers; `disturbance` False: no wave and
+    wind subscriptions (a plant with a sea of its own publishes them)."""
 
-    def __init__(self, node, mode: str, supervision, rejections, round_trip, step_stamp_ns):
+    def __init__(self, node, mode: str, supervision, rejections, round_trip, step_stamp_ns,
+                 disturbance: bool = True):
         self.node, self.mode, self.supervision, self.round_trip = node, mode, supervision, round_trip
         self._step_stamp_ns = step_stamp_ns
+        wanted = [(topics.ACTUATOR_CMD, JointState, self._on_command)]
+        if disturbance:
+            wanted += [(topics.WAVE, Vector3Stamped, self._on_wave),
+                       (topics.WIND, Vector3Stamped, self._on_wind)]
         self.subscriptions = {t.name: self._subscribe(rejections, t, msg_type, callback)
-                              for t, msg_type, callback in (
-                                  (topics.WAVE, Vector3Stamped, self._on_wave),
-                                  (topics.WIND, Vector3Stamped, self._on_wind),
-                                  (topics.ACTUATOR_CMD, JointState, self._on_command))}
+                              for t, msg_type, callback in wanted}
 
     def matched(self, topic: str) -> int:
         """The publishers matched with the subscription of an input."""

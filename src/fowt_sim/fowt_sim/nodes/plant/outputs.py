@@ -1,5 +1,6 @@
 """What the plant publishes of step k: the outputs y_k (pose, twist, rotor joints), /clock
-(fast and lockstep), the turbine markers, and the rotor azimuth the joints and markers carry.
+(fast and lockstep), the turbine markers, the rotor azimuth the joints and markers carry, and
+the wave and wind of a plant with a sea of its own (OpenFAST's, read at its start).
 
 Faster than real time every writer goes through a `runtime.outbox.Outbox` (no sample lost
 while a reader is matched; what is lost is counted as `dropped <topic>`); realtime publishes
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
@@ -25,7 +26,8 @@ from ..runtime.qos import deep_qos
 class Outputs:
     """The plant's writers. `plant` (a core.plant.Plant) gives the actuators applied up to t_k."""
 
-    def __init__(self, node, mode: str, plant, gearbox: float, markers: bool, stop):
+    def __init__(self, node, mode: str, plant, gearbox: float, markers: bool, stop,
+                 disturbance: bool = False):
         def publisher(msg_type, topic):
             return node.create_publisher(msg_type, topic.name, deep_qos(topic, mode))
         self.pose = publisher(PoseStamped, topics.PLATFORM_POSE)
@@ -33,6 +35,8 @@ class Outputs:
         self.joints = publisher(JointState, topics.ROTOR_JOINTS)
         self.clock = publisher(Clock, topics.CLOCK) if mode != "realtime" else None
         self.markers = publisher(MarkerArray, topics.MARKERS) if markers else None
+        self.wave = publisher(Vector3Stamped, topics.WAVE) if disturbance else None
+        self.wind = publisher(Vector3Stamped, topics.WIND) if disturbance else None
         self.outbox = Outbox(node.get_logger(), stop)
         self._send = self.outbox.publish if mode != "realtime" else (lambda pub, msg: pub.publish(msg))
         self.plant, self.gearbox, self.azimuth = plant, gearbox, 0.0
@@ -59,6 +63,14 @@ class Outputs:
             self._clock_msg.clock = stamp
             self._send(self.clock, self._clock_msg)
 
+    def publish_disturbance(self, sample, stamp):
+        """The plant's own (elevation m, rate m/s, heading deg, wind m/s) of t_k, as the
+        disturbance node would send them; returns them held for the step: ((wave), wind)."""
+        elevation, rate, heading, wind = sample
+        self._send(self.wave, convert.wave_msg(elevation, rate, heading, stamp))
+        self._send(self.wind, convert.wind_msg(wind, stamp))
+        return (elevation, rate, heading), wind
+
     def publish_markers(self, y, stamp_ns: int) -> None:
         stamp = convert.stamp_from_ns(stamp_ns)
         self._send(self.markers, convert.markers_from_outputs(y, self.azimuth, stamp))
@@ -79,9 +91,11 @@ class Outputs:
     def dropped(self) -> dict:
         """The /diagnostics entries `dropped <topic>` of every writer."""
         return {f"dropped {pub.topic_name}": self.outbox.dropped.get(pub.topic_name, 0)
-                for pub in (self.pose, self.twist, self.joints, self.clock, self.markers) if pub is not None}
+                for pub in self._writers() if pub is not None}
+
+    def _writers(self):
+        return self.pose, self.twist, self.joints, self.clock, self.markers, self.wave, self.wind
 
     def drain(self, diagnostics) -> None:
         """Every reader served before exit, the `diagnostics` writer's too."""
-        self.outbox.drain([pub for pub in (self.pose, self.twist, self.joints, diagnostics,
-                                           self.clock, self.markers) if pub is not None])
+        self.outbox.drain([pub for pub in (*self._writers(), diagnostics) if pub is not None])

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io_tables import TableError, check_table
+from ..io_tables import TableError, check_table
 
 # model signal -> (OpenFAST channel, unit the model expects, accepted OpenFAST spellings)
 CHANNEL_MAP = {
