@@ -79,10 +79,10 @@ def _steps(args, out: Path) -> list:
         launch += ["--plant", "openfast", "--openfast-run-dir", str(out / "openfast")]
         launch += ["--deck", args.deck] if args.deck else []
     steps = [
-        ("record", "the ROS graph", f"excite and record {args.duration:.0f} s of the {args.plant} plant through "
-         f"ROS 2 (lockstep) -> {bag}", launch_main, launch),
-        ("identify", "identification", f"identify Eqs. (26)-(32) by {method.upper()} (train {first:g}-{half:g} s, "
-         f"validate {half:g}-{args.duration:g} s)", identify_main,
+        ("record", "the ROS graph", f"excite and record {args.duration:.0f} s of the {args.plant} "
+         f"plant through ROS 2 (lockstep) -> {bag}", launch_main, launch),
+        ("identify", "identification", f"identify Eqs. (26)-(32) by {method.upper()} (train "
+         f"{first:g}-{half:g} s, validate {half:g}-{args.duration:g} s)", identify_main,
          [str(bag), "--train", f"{first:g}:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
           "--method", method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
           "--plots", str(out / "plots"), "--summary", str(out / "identification.json"), *quiet]),
@@ -90,8 +90,8 @@ def _steps(args, out: Path) -> list:
          [str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
           "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])]
     if openfast:      # the paper's own coefficients against the model they were identified from
-        steps.append(("validate bundled", "validation of the bundled file", "re-simulate the bundled parameter file (the "
-                      "paper's Eqs. (33)-(35)) against the OpenFAST run", validate_main,
+        steps.append(("validate bundled", "validation of the bundled file", "re-simulate the bundled "
+                      "parameter file (the paper's Eqs. (33)-(35)) against the OpenFAST run", validate_main,
                       [str(bag), "--from", f"{half:g}", "--summary", str(out / "validation_bundled.json")]))
     return steps + [("report", "the report", "report", report_main, [str(out)])]
 
