@@ -1,0 +1,89 @@
+"""OpenFAST behind the same topics (the plant node's backend:=openfast) in lockstep with the
+paper's PD in another process: every step equals OpenFAST driven by the same law without ROS
+(fowt_sim.core.simulate.run_plant on an OpenFastPlant), two runs give the same bits, and a
+`fowt launch --plant openfast --record` run holds the sea OpenFAST had and leaves its .out.
+Needs the library `make openfast` builds (skipped with the reason where it is missing)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import support
+
+DT, PERIOD, DURATION, SEED = 0.05, 0.05, 8.0, 5
+N = int(round(DURATION / DT))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def library():
+    return support.openfast_library()
+
+
+def without_ros(run_dir):
+    """The same plant and law, stepped by the core (no messages)."""
+    from fowt_control.laws import PitchPD
+    from fowt_sim.core.openfast.deck import DEFAULT_DECK
+    from fowt_sim.core.openfast.plant import OpenFastConfig, OpenFastPlant, sea_and_wind
+    from fowt_sim.core.params import load_params
+    from fowt_sim.core.scenario import Scenario, ScenarioConfig
+    from fowt_sim.core.simulate import run_plant
+
+    params = load_params(None)
+    scenario = Scenario(ScenarioConfig(seed=SEED, duration=DURATION), params)
+    sea, wind = sea_and_wind(scenario, DURATION)
+    with OpenFastPlant(params, OpenFastConfig(str(DEFAULT_DECK), str(run_dir), None, sea, wind),
+                       DT, DURATION) as plant:
+        return run_plant(plant, scenario.inputs(N, DT), PitchPD(period=PERIOD))
+
+
+def through_nodes(nodes, probe, run_dir) -> np.ndarray:
+    with probe.lock:
+        probe.pitch.clear()
+        probe.received.clear()
+    controller = nodes.start("controller", law="pd", period=PERIOD)
+    plant = nodes.start("plant", backend="openfast", mode="lockstep", dt=DT, duration=DURATION,
+                        control_period=PERIOD, wait_for_subscribers=2, seed=SEED,
+                        openfast_run_dir=str(run_dir))
+    assert plant.wait(timeout=300) == 0, nodes.output(plant)
+    probe.wait_for(lambda: probe.pose_count() >= N, timeout=10)
+    assert nodes.stop(controller) == 0, nodes.output(controller)
+    with probe.lock:
+        assert sorted(probe.pitch) == [k * int(DT * 1e9) for k in range(N)]
+        return np.array([probe.pitch[s] for s in sorted(probe.pitch)])
+
+
+def test_openfast_through_ros_is_openfast_without_ros(nodes, probe, tmp_path):
+    reference = without_ros(tmp_path / "direct")
+    assert np.std(reference["pitch"]) > 0.05                # a moving platform, not a flat line
+    first = through_nodes(nodes, probe, tmp_path / "ros1")
+    diag = probe.last_diagnostics()
+    assert diag["fallback steps"] == "0" and int(diag["round_trips"]) == N, diag
+    assert float(diag["openfast_step_p50_ms"]) > 0 and int(diag["openfast_glue_steps"]) == 4 * N
+    # the controller reads the pose and twist in rad: a few ulp from the deg OpenFAST gives
+    np.testing.assert_allclose(first, reference["pitch"], rtol=0, atol=1e-9)
+    second = through_nodes(nodes, probe, tmp_path / "ros2")
+    assert np.array_equal(first, second)
+
+
+def test_fowt_launch_records_openfasts_sea_and_leaves_its_out(tmp_path, node_domain):
+    from fowt_sim.core.openfast import read_out
+    from fowt_sim.mcap_io.reader import read_run
+
+    bag = tmp_path / "run.mcap"
+    done = subprocess.run(
+        [sys.executable, "-m", "fowt_control.cli", "launch", "--plant", "openfast", "--mode", "lockstep",
+         "--duration", str(DURATION), "--dt", str(DT), "--controller", "pd", "--seed", str(SEED),
+         "--record", str(bag), "--domain-id", str(node_domain[0]), "--quiet"],
+        env=node_domain[1], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "disturbance" not in done.stdout.split("started plant")[0]     # OpenFAST has its own sea
+    run = read_run(bag)
+    reference = without_ros(tmp_path / "direct")
+    np.testing.assert_allclose(run.columns["pitch"][:N], reference["pitch"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(run.columns["wave_elevation"][:N], reference["wave_elevation"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(run.columns["wind_speed"][:N], reference["wind_speed"], rtol=0, atol=1e-12)
+    out = read_out(tmp_path / "run.openfast" / "chirp" / "ITIBarge_dll.out")      # beside the recording
+    np.testing.assert_allclose(out["PtfmPitch"][:N], reference["pitch"], rtol=1e-7, atol=1e-9)
