@@ -283,7 +283,7 @@ def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None,
         with_pd = _replaced(pd, name, fields) if name == "rosco+pd" else _replaced(None, name, fields)
         return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind)
     if name == "chirp":
-        config = ScenarioConfig(wave="none", excitation="chirp", **fields)
+        config = ScenarioConfig(**{"wave": "none", "excitation": "chirp", **fields})
         return Scheduled(Scenario(config, params).commands, period=period)
     laws = {"off": None, "nominal": Nominal(n["beta_nom"], n["tau_nom"], period=period), "pd": pd,
             "roll-pitch": RollLoop("blade_pitch", kp=TABLE3["roll_to_blade_pitch"], beta_nom=n["beta_nom"],

@@ -61,6 +61,8 @@ ARGUMENTS = (
     ("wind_steps", "", "wind steps T:DV,... [s:m/s], e.g. 300:1,700:-1"),
     ("turbulence", "", "Kaimal turbulence, IEC class A | B | C ('' : none)"),
     ("seed", "0", "random seed of waves, wind and excitation"),
+    ("excitation", "", "none | chirp (Fig. 4) | reference (the OpenFAST reference run's chirps); "
+     "needs controller:=chirp"),
     ("wave_file", "", "CSV with time, wave_elevation [m] (replaces the wave generator)"),
     ("wind_file", "", "CSV with time, wind_speed [m/s] (replaces the wind generator)"),
     ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),

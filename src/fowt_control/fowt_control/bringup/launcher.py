@@ -222,10 +222,10 @@ def validate(args) -> tuple[str, int]:
         raise CommandError("--real-time-factor applies to --mode fast only")
     if not (math.isfinite(args.timeout) and args.timeout >= 0):
         raise CommandError(f"--timeout: {args.timeout} must be >= 0")
-    if args.excitation == "chirp":
+    if args.excitation != "none":
         if args.controller not in (None, "chirp"):
-            raise CommandError(f"--excitation chirp drives the actuators open loop: it needs "
-                             f"--controller chirp, not {args.controller}")
+            raise CommandError(f"--excitation {args.excitation} drives the actuators open loop: it "
+                               f"needs --controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
     if args.compose and args.controller == "none":
@@ -323,6 +323,7 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
+            "excitation": args.excitation if args.excitation != "none" else None,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
             "params_file": params_file, "use_sim_time": sim_time},
         "plant": {

@@ -69,6 +69,8 @@ CONTROLLER_PARAMETERS = {
     "roll_margin": Spec(8.0, "roll: actuator range around nominal (deg or kN*m)", 0.0, 1000.0),
     "roll_rate": Spec(8.0, "roll: actuator rate limit per s", 0.0, 10000.0),
     "seed": Spec(0, "chirp: random seed (the scenario's seed)", 0, 2**31 - 1),
+    "excitation": Spec("chirp", "chirp: the Fig. 4 segments (seeded) | reference: the chirps of the "
+                       "OpenFAST reference run", choices=("chirp", "reference")),
     "duration": Spec(1200.0, "chirp: span of the excitation [s] (the scenario's duration)", 1.0, 1e6),
     "discon_library": Spec("", "rosco: Bladed-style controller library (empty: the rosco wheel's "
                            "libdiscon.so)", read_only=True),
@@ -105,7 +107,8 @@ def build_law(p: dict, wind=None):
     if p["law"].startswith("rosco"):
         return make_law(p["law"], params, period, discon=(p["discon_library"] or None,
                         p["discon_infile"] or None), wind=wind, **(pd if p["law"] == "rosco+pd" else {}))
-    return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"])
+    return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"],
+                    excitation=p["excitation"])
 
 
 class ControllerNode(Node):

@@ -17,6 +17,9 @@ import numpy as np
 from .params import ModelParams
 
 
+EXCITATIONS = ("none", "chirp", "reference")
+
+
 @dataclass
 class ScenarioConfig:
     """Units: hs m, tp s, heading deg, wind m/s, wind_steps ((t s, delta m/s), ...)."""
@@ -30,7 +33,7 @@ class ScenarioConfig:
     wind: float = 14.0
     wind_steps: tuple = ()
     turbulence: str | None = None      # None | A | B | C
-    excitation: str = "none"           # none | chirp
+    excitation: str = "none"           # none | chirp (Fig. 4) | reference (the OpenFAST run's)
     seed: int = 0
     duration: float = 1200.0           # s, the span the random components repeat over (>= run)
     wave_file: str | None = None       # CSV (time, wave_elevation[, wave_elevation_rate]) or MCAP
@@ -41,8 +44,8 @@ class ScenarioConfig:
     def validate(self) -> None:
         if self.wave not in ("irregular", "regular", "none"):
             raise ValueError(f"wave: {self.wave!r} is not irregular, regular or none")
-        if self.excitation not in ("none", "chirp"):
-            raise ValueError(f"excitation: {self.excitation!r} is not none or chirp")
+        if self.excitation not in EXCITATIONS:
+            raise ValueError(f"excitation: {self.excitation!r} is not one of {', '.join(EXCITATIONS)}")
         if self.turbulence not in (None, "A", "B", "C"):
             raise ValueError(f"turbulence: {self.turbulence!r} is not A, B or C (IEC class)")
         for name, low, high in (("hs", 0.0, 30.0), ("tp", 1.0, 30.0), ("gamma", 1.0, 10.0),
@@ -97,6 +100,12 @@ class Scenario:
             self._beta = dist.blade_pitch_chirp(nominal=self.beta0, seed=config.seed + 2, **chirp)
             chirp["amplitudes"] = (2.0,) * 8
             self._tau = dist.generator_torque_chirp(nominal=self.tau0, seed=config.seed + 3, **chirp)
+        elif config.excitation == "reference":
+            # the OpenFAST reference run's commands as they were (the factories' defaults): one
+            # 1200 s sweep, pitch 8 +/- 1 deg from 60 s, torque 43.09355 +/- 2 kN*m from 23 s
+            # (its ServoDyn's 43093.55 N*m, not the parameter file's rounded 43.09)
+            self._beta = dist.blade_pitch_chirp()
+            self._tau = dist.generator_torque_chirp()
         else:
             self._beta = self._tau = None
 
@@ -229,8 +238,10 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--wind-steps", default="", metavar="T:DV,...",
                    help="wind steps, e.g. 300:1,700:-1.5 [s:m/s]")
     g.add_argument("--turbulence", choices=("A", "B", "C"), help="Kaimal turbulence, IEC class")
-    g.add_argument("--excitation", choices=("none", "chirp"), default="none",
-                   help="chirp: Fig. 4 excitation on blade pitch and generator torque")
+    g.add_argument("--excitation", choices=EXCITATIONS, default="none",
+                   help="chirp: Fig. 4 excitation on blade pitch and generator torque; reference: the "
+                        "chirps of the OpenFAST reference run (8 +/- 1 deg from 60 s, 43.09 +/- 2 kN*m "
+                        "from 23 s, 0.01 -> 0.25 Hz over 1200 s)")
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--wave-file", help="CSV with time, wave_elevation [m] (replaces the generator)")
     g.add_argument("--wind-file", help="CSV with time, wind_speed [m/s]")
