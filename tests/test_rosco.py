@@ -3,6 +3,7 @@
 The rosco wheel exists for Linux x86_64 and Python >= 3.11 (the Makefile installs it there);
 elsewhere these tests skip and the law refuses in one line (test_refusal_where_no_wheel)."""
 
+import json
 import shutil
 import subprocess
 import sys
@@ -187,3 +188,25 @@ def test_analyze_controllers_table(capsys):
     assert table["pd"]["pitch_std"]["mean"] < 0.7 * table["off"]["pitch_std"]["mean"]
     assert table["rosco"]["rotor_speed_std"]["mean"] < 0.7 * table["off"]["rotor_speed_std"]["mean"]
     assert all(len(table[n]["power_mean"]["runs"]) == 2 for n in table)
+
+
+@needs_rosco_wheel
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build a fake library")
+def test_a_librarys_console_output_is_said_once_per_kind(tmp_path, capsys):
+    """A library that writes the same warning (with a changing number) at every call: the
+    terminal gets it once and how often it came, stdout stays the command's own."""
+    source = tmp_path / "chatty.c"
+    source.write_text(
+        "#include <stdio.h>\n#include <string.h>\n#include <unistd.h>\n"
+        "void DISCON(float *s, int *fail, const char *i, const char *o, char *m) {\n"
+        "  char line[80]; int n = snprintf(line, sizeof line, \"WSE: estimate %.3f m/s is off\\n\", s[1]);\n"
+        "  write(1, line, n); s[44] = 0.13962634f; s[46] = 43090.0f; *fail = 0; }\n")
+    library = tmp_path / "libchatty.so"
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(library), str(source)], check=True)
+    code, out, err = cli(capsys, "--discon-library", str(library), "--duration", "10",
+                         "--control-period", "0.05", "--json")
+    assert code == 0 and json.loads(out)["controller"] == "rosco"
+    said = [line for line in err.splitlines() if line.startswith("libchatty.so:")]
+    # 200 calls after the first (which initialises the controller; its output is dropped)
+    assert said == ["libchatty.so: WSE: estimate 0.050 m/s is off",
+                    "libchatty.so: said 199 times in all: 'WSE: estimate 0.050 m/s is off' ..."], err

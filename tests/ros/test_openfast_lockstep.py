@@ -83,7 +83,7 @@ def test_fowt_launch_records_openfasts_sea_and_leaves_its_out(tmp_path, node_dom
     run = read_run(bag)
     reference = without_ros(tmp_path / "direct")
     np.testing.assert_allclose(run.columns["pitch"][:N], reference["pitch"], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(run.columns["wave_elevation"][:N], reference["wave_elevation"], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(run.columns["wind_speed"][:N], reference["wind_speed"], rtol=0, atol=1e-12)
+    for column in ("wave_elevation", "wind_speed"):       # the plant sends OpenFAST's own
+        np.testing.assert_allclose(run.columns[column][:N], reference[column], rtol=0, atol=1e-12)
     out = read_out(tmp_path / "run.openfast" / "chirp" / "ITIBarge_dll.out")      # beside the recording
     np.testing.assert_allclose(out["PtfmPitch"][:N], reference["pitch"], rtol=1e-7, atol=1e-9)

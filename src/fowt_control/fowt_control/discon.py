@@ -20,10 +20,12 @@ import importlib.util
 import math
 import os
 import platform
+import re
 import shutil
 import sys
 import tempfile
 import weakref
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -134,14 +136,56 @@ class _Console:
         os.close(self.saved)
 
 
+class ConsoleLog:
+    """What a library prints during its calls, one block a call: each kind of block (its
+    numbers blanked) goes to `say` the first time, later ones are counted, and `close()`
+    says how often each kind came (ROSCO's wind-speed estimator repeats one 6-line warning
+    every few seconds of a run far from its operating point)."""
+
+    NUMBER = re.compile(r"[-+]?\d[\d.]*(?:[eE][-+]?\d+)?")
+
+    def __init__(self, path: str, say):
+        self.fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
+        self.say, self.counts, self.first = say, Counter(), {}
+
+    def collect(self) -> None:
+        """The block written since the last collect()."""
+        size = os.lseek(self.fd, 0, os.SEEK_END)
+        if not size:
+            return
+        os.lseek(self.fd, 0, os.SEEK_SET)
+        block = os.read(self.fd, size).decode(errors="replace").strip()
+        os.ftruncate(self.fd, 0)
+        os.lseek(self.fd, 0, os.SEEK_SET)
+        if not block:
+            return
+        kind = self.NUMBER.sub("#", block)
+        if not self.counts[kind]:
+            self.first[kind] = block
+            self.say(block)
+        self.counts[kind] += 1
+
+    def close(self) -> None:
+        for kind, count in self.counts.items():
+            if count > 1:
+                line = self.first[kind].splitlines()[0]
+                self.say(f"said {count} times in all: {line!r} ...")
+        os.close(self.fd)
+
+
+def _to_stderr(library: str):
+    return lambda text: print(f"{library}: {text}", file=sys.stderr, flush=True)
+
+
 class Discon:
     """One controller of a Bladed-style library, called once per control period `dt`.
 
     The first call initializes it (status 0; ROSCO reads `infile` then, and its banner and
     warnings are discarded, its errors come back as DisconError with the library's message);
-    the library's console output during the run goes to stderr."""
+    what the library prints during the run goes to `say` (default: stderr), once per kind
+    with a count at `close()` (ConsoleLog), never to the process's stdout."""
 
-    def __init__(self, library: str | Path | None, infile: str | Path | None, dt: float):
+    def __init__(self, library: str | Path | None, infile: str | Path | None, dt: float, say=None):
         self.library = Path(library) if library else default_library()
         self.infile = Path(infile) if infile else DEFAULT_INFILE
         if not self.infile.is_file():
@@ -172,6 +216,7 @@ class Discon:
         self._status = 0
         self._devnull = os.open(os.devnull, os.O_WRONLY)
         self._finalizer_fd = weakref.finalize(self, os.close, self._devnull)
+        self.console = ConsoleLog(os.path.join(self._dir, "console"), say or _to_stderr(self.library.name))
 
     def step(self, m: Measurements) -> tuple[float, float]:
         """(collective blade pitch rad, generator torque N*m) for the measurements at m.time."""
@@ -187,7 +232,9 @@ class Discon:
         s[PLATFORM_PITCH - 1], s[PLATFORM_PITCH_RATE - 1] = m.platform_pitch, m.platform_pitch_rate
         s[PLATFORM_PITCH_ACCELERATION - 1] = m.platform_pitch_acceleration
         s[NACELLE_NODDING_ACCELERATION - 1] = m.platform_pitch_acceleration
-        self._call(self._devnull if self._status == 0 else 2)
+        self._call(self._devnull if self._status == 0 else self.console.fd)
+        if self._status:
+            self.console.collect()
         self._status = 1
         pitch, torque = s[PITCH_COMMAND - 1], s[TORQUE_COMMAND - 1]
         if not (math.isfinite(pitch) and math.isfinite(torque)):
@@ -218,5 +265,6 @@ class Discon:
         if self._handle is not None:
             _ctypes.dlclose(self._handle._handle)
             self._handle = self._entry = self._flush = None
+            self.console.close()
         self._finalizer()
         self._finalizer_fd()

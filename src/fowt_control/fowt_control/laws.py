@@ -193,10 +193,10 @@ class Rosco:
     measured = ("pitch_rate", "pitch", "rotor")
 
     def __init__(self, period: float, limits: ActuatorLimits | None, settings: dict, library=None,
-                 infile=None, pd: PitchPD | None = None, wind=None):
+                 infile=None, pd: PitchPD | None = None, wind=None, say=None):
         if not period or period <= 0:
             raise ValueError("law rosco: needs a control period > 0 s")
-        self.period, self.limits, self.pd, self.wind = period, limits, pd, wind
+        self.period, self.limits, self.pd, self.wind, self.say = period, limits, pd, wind, say
         self.library, self.infile = library, infile
         n = settings
         self._initial = (n["beta_nom"], n["tau_nom"])
@@ -234,7 +234,7 @@ class Rosco:
                          self._wind_nom if self.wind is None else float(self.wind(t)), pitch * DEG_TO_RAD,
                          rate * DEG_TO_RAD, accel * DEG_TO_RAD)
         if self._discon is None:
-            self._discon = Discon(self.library, self.infile, self.period)
+            self._discon = Discon(self.library, self.infile, self.period, self.say)
         pitch_cmd, torque_cmd = self._discon.step(m)
         beta, tau = pitch_cmd / DEG_TO_RAD, torque_cmd / KNM_TO_NM
         if self.pd is not None:
@@ -265,13 +265,14 @@ def nominal_settings(params) -> dict:
 LAWS = ("off", "nominal", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd", "chirp")
 
 
-def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, **fields):
+def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, say=None, **fields):
     """The law called `name` (one of LAWS) on a parameter file's operating point and actuator
     limits, its fields (gains, ranges) replaced by `fields`: for rosco+pd those of its PD, for
     chirp the scenario's `seed` and `duration`. "off" is None (the plant holds the nominal
     actuators), "nominal" a law that commands them. For the rosco laws `discon` = (library,
     input file), `wind(t)` the hub wind (m/s) and the period at least the step `dt` (which
-    only they need). ValueError with the reason if the arguments don't fit."""
+    only they need), `say(text)` where the library's console output goes (default stderr, once
+    per kind). ValueError with the reason if the arguments don't fit."""
     n = nominal_settings(params)
     pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
                  tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
@@ -281,7 +282,8 @@ def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None,
         if reason:
             raise ValueError(reason)
         with_pd = _replaced(pd, name, fields) if name == "rosco+pd" else _replaced(None, name, fields)
-        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind)
+        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind,
+                     say=say)
     if name == "chirp":
         config = ScenarioConfig(**{"wave": "none", "excitation": "chirp", **fields})
         return Scheduled(Scenario(config, params).commands, period=period)

@@ -89,9 +89,10 @@ FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_r
              "beta_range": "beta_range", "beta_rate": "beta_rate"}
 
 
-def build_law(p: dict, wind=None):
+def build_law(p: dict, wind=None, say=None):
     """The control law of the parameters (ValueError with the reason if they don't fit); `wind(t)`:
-    the hub wind a rosco law reads (m/s; None: the parameter file's)."""
+    the hub wind a rosco law reads (m/s; None: the parameter file's), `say(text)` where its
+    library's console output goes (the node's log)."""
     period, params = p["period"] or None, load_params(p["params_file"])
     pd = {"kp": p["pitch_kp"], "kd": p["pitch_kd"], "pitch_ref": p["pitch_ref"]}
     nominal = {"beta_nom": p["beta_nom"], "tau_nom": p["tau_nom"]}
@@ -106,7 +107,8 @@ def build_law(p: dict, wind=None):
         return make_law("nominal", params, period, **nominal)
     if p["law"].startswith("rosco"):
         return make_law(p["law"], params, period, discon=(p["discon_library"] or None,
-                        p["discon_infile"] or None), wind=wind, **(pd if p["law"] == "rosco+pd" else {}))
+                        p["discon_infile"] or None), wind=wind, say=say,
+                        **(pd if p["law"] == "rosco+pd" else {}))
     return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"],
                     excitation=p["excitation"])
 
@@ -166,7 +168,7 @@ class ControllerNode(Node):
         self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
 
     def _configure(self, values: dict) -> None:
-        law = build_law(values, self._law_wind)
+        law = build_law(values, self._law_wind, self._library_said)
         getattr(getattr(self, "law", None), "close", lambda: None)()
         self.law = law
         self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
@@ -174,11 +176,15 @@ class ControllerNode(Node):
         self.needs_wind = isinstance(self.law, Rosco)
         self.period_ns = int(round(values["period"] * NS))
 
+    def _library_said(self, text: str) -> None:
+        """A DISCON library's console output: into this node's log, once per kind (ConsoleLog)."""
+        self.get_logger().warning(f"controller library: {text}")
+
     def _on_set(self, params):
         def rebuild(new: dict) -> str | None:
             values = dict(self.values, **new)
             try:
-                law = build_law(values, self._law_wind)
+                law = build_law(values, self._law_wind, self._library_said)
             except ValueError as exc:
                 return str(exc)
             if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:

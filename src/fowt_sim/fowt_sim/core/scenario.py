@@ -16,7 +16,6 @@ import numpy as np
 
 from .params import ModelParams
 
-
 EXCITATIONS = ("none", "chirp", "reference")
 
 
