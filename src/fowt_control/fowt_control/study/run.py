@@ -2,8 +2,10 @@
 
 The run itself is `fowt simulate`'s: Scenario inputs, the law of laws.make_law with the
 study's gains, fowt_sim.core.simulate (the exact LTI path where no limit acts, the step loop
-where one does). A run that raises, or whose outputs are not finite, is a row with its
-error text and no statistics: the study goes on.
+where one does); with the plant `openfast`, OpenFAST in a child process of its own stepped by
+the same law (core.simulate.run_plant), its deck prepared in a temporary folder. A run that
+raises, or whose outputs are not finite, is a row with its error text and no statistics:
+the study goes on.
 """
 
 from __future__ import annotations
@@ -11,22 +13,24 @@ from __future__ import annotations
 import functools
 import json
 import math
+import tempfile
 import time
 
 import numpy as np
 
 from fowt_sim.core.actuators import ActuatorLimits
+from fowt_sim.core.openfast import plant as openfast
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
-from fowt_sim.core.simulate import simulate
+from fowt_sim.core.simulate import run_plant, simulate
 
 from ..laws import make_law
 
 ACTUATORS = ("blade_pitch", "generator_torque")
 ACTUATOR_STATS = ("travel", "max_rate", "limit_hits")
 # The run's inputs as they appear in a row (gains as JSON text: one column for every law).
-INPUT_COLUMNS = ("run_id", "model", "sea_state", "hs", "tp", "gamma", "heading", "wind", "turbulence",
-                 "controller", "law", "gains", "seed")
+INPUT_COLUMNS = ("run_id", "plant", "model", "sea_state", "hs", "tp", "gamma", "heading", "wind",
+                 "turbulence", "controller", "law", "gains", "seed")
 
 
 def stat_columns(study: dict) -> list[str]:
@@ -59,9 +63,13 @@ def _statistics(study: dict, run: dict) -> dict:
     config = ScenarioConfig(sea_state=run["sea_state"], hs=run["hs"], tp=run["tp"], gamma=run["gamma"],
                             heading=run["heading"], wind=run["wind"], turbulence=run["turbulence"],
                             seed=run["seed"], duration=study["duration"])
-    inputs = Scenario(config, params).inputs(n_steps, study["dt"])
-    result = simulate(params, inputs, controller=_law(run, params), apply_limits=study["limits"],
-                      outputs=study["channels"])
+    scenario = Scenario(config, params)
+    inputs = scenario.inputs(n_steps, study["dt"])
+    if run["plant"] == "openfast":
+        result = _openfast(study, scenario, inputs, _law(run, params), params)
+    else:
+        result = simulate(params, inputs, controller=_law(run, params), apply_limits=study["limits"],
+                          outputs=study["channels"])
     keep = result.time >= study["transient"]
     row = {}
     for channel in study["channels"]:
@@ -76,9 +84,23 @@ def _statistics(study: dict, run: dict) -> dict:
     row.update(_actuator_stats("generator_torque", result.generator_torque[keep], lim.tau_min,
                                lim.tau_max, lim.tau_rate, study["dt"]))
     info = result.limit_steps      # which path ran: the exact LTI one, or the step loop
-    row["step_loop"] = bool(info.get("limited_runs", 0)) if info.get("linear_fast_path") \
-        else "linear_fast_path" in info
+    if run["plant"] == "openfast":
+        row["step_loop"] = True
+    elif info.get("linear_fast_path"):
+        row["step_loop"] = bool(info.get("limited_runs", 0))
+    else:
+        row["step_loop"] = "linear_fast_path" in info
     return row
+
+
+def _openfast(study: dict, scenario, inputs, law, params):
+    """OpenFAST stepped by the law; its deck and output files in a folder removed after."""
+    settings = study["openfast"]
+    with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
+        sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
+        config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
+        with openfast.OpenFastPlant(params, config, study["dt"], study["duration"], study["limits"]) as plant:
+            return run_plant(plant, inputs, law)
 
 
 def run_row(study: dict, run: dict) -> dict:
@@ -102,7 +124,10 @@ def run_chunk(study: dict, runs: list[dict]) -> list[dict]:
 
 def runs_per_task(study: dict, target_steps: float = 600_000) -> int:
     """Runs batched into one task: about target_steps plant steps (a few s in the step loop
-    at ~5 us a step), so the per-task overhead of a pool or a scheduler stays small."""
+    at ~5 us a step), so the per-task overhead of a pool or a scheduler stays small; one run a
+    task where OpenFAST runs (minutes each)."""
     if study.get("runs_per_task"):
         return study["runs_per_task"]
+    if "openfast" in study.get("plants", ()):
+        return 1
     return max(1, int(target_steps // math.ceil(study["duration"] / study["dt"])))

@@ -1,9 +1,11 @@
 """The study file: schema, validation (one line naming the key), grid expansion.
 
 A study is a YAML mapping; every axis is a list and the runs are their product
-(model x sea state x heading x wind x controller x seed, seeds innermost so the runs of
-one condition are neighbours). The validated study is a plain dict (JSON types only):
-it is what a worker receives, and its fingerprint ties an output folder to it.
+(plant x model x sea state x heading x wind x controller x seed, seeds innermost so the runs
+of one condition are neighbours; `plants: [linear, openfast]` runs the grid on the paper's
+model and on OpenFAST itself, `openfast: {deck, sea}` says how). The validated study is a
+plain dict (JSON types only): it is what a worker receives, and its fingerprint ties an
+output folder to it.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ LAWS = ("off", "pd", "roll-pitch", "roll-torque")
 STATISTICS = ("mean", "std", "min", "max")
 MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
 KEYS = ("name", "duration", "dt", "transient", "sea_states", "headings", "wind", "seeds",
-        "controllers", "models", "channels", "statistics", "limits", "runs_per_task")
+        "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task")
+PLANTS = ("linear", "openfast")
 
 
 class StudyError(ValueError):
@@ -155,6 +158,25 @@ def _run_settings(data) -> dict:
             "runs_per_task": None if per_task is None else _integer(per_task, "runs_per_task", 1, 100_000)}
 
 
+def _openfast(data, plants, dt) -> dict | None:
+    """The OpenFAST settings (deck, sea) when a run uses it; dt a multiple of the deck's."""
+    from fowt_sim.core.openfast.deck import DEFAULT_DECK, DeckError, check_step, deck_dt, find_fst
+    from fowt_sim.core.openfast.plant import SEAS
+
+    item = _mapping(data.get("openfast") or {}, "openfast", ("deck", "sea"))
+    if "openfast" not in plants:
+        return None
+    sea = item.get("sea", "series")
+    if sea not in SEAS:
+        raise StudyError(f"openfast.sea: {sea!r} is not one of {', '.join(SEAS)}")
+    try:
+        fst = find_fst(item.get("deck") or DEFAULT_DECK)[0]
+        check_step("dt", dt, deck_dt(fst), fst)
+    except DeckError as exc:
+        raise StudyError(f"openfast.deck: {exc}") from None
+    return {"deck": str(fst), "sea": sea}
+
+
 def validate(data, folder: Path) -> dict:
     """The normalized study (a JSON-able dict) or StudyError naming the key."""
     if not isinstance(data, dict):
@@ -171,8 +193,10 @@ def validate(data, folder: Path) -> dict:
     labels = [c["controller"] for c in controllers]
     if len(set(labels)) != len(labels):
         raise StudyError(f"controllers: names must be unique, got {labels}")
+    settings = _run_settings(data)
+    plants = _subset(data, "plants", PLANTS, ["linear"])
     return {
-        "name": name, **_run_settings(data),
+        "name": name, **settings, "plants": plants, "openfast": _openfast(data, plants, settings["dt"]),
         "models": [m for m, _ in models],
         "sea_states": _each(data, "sea_states", [6], _sea_state),
         "headings": _each(data, "headings", [30.0], lambda h, key: _number(h, key, -360.0, 360.0)),
@@ -207,9 +231,10 @@ def fingerprint(study: dict) -> str:
 
 def expand(study: dict) -> list[dict]:
     """Every run of the grid with its run_id (its place in the product)."""
-    axes = (study["models"], study["sea_states"], study["headings"], study["wind"],
+    axes = (study["plants"], study["models"], study["sea_states"], study["headings"], study["wind"],
             study["controllers"], study["seeds"])
     runs = []
-    for run_id, (model, sea, heading, wind, ctrl, seed) in enumerate(itertools.product(*axes)):
-        runs.append({"run_id": run_id, **model, **sea, "heading": heading, **wind, **ctrl, "seed": seed})
+    for run_id, (plant, model, sea, heading, wind, ctrl, seed) in enumerate(itertools.product(*axes)):
+        runs.append({"run_id": run_id, "plant": plant, **model, **sea, "heading": heading, **wind, **ctrl,
+                     "seed": seed})
     return runs

@@ -20,7 +20,8 @@ import pyarrow.parquet as pq
 from .run import INPUT_COLUMNS, stat_columns
 from .spec import fingerprint
 
-_TYPES = {"run_id": pa.int64(), "model": pa.string(), "sea_state": pa.int64(), "hs": pa.float64(),
+_TYPES = {"run_id": pa.int64(), "plant": pa.string(), "model": pa.string(), "sea_state": pa.int64(),
+          "hs": pa.float64(),
           "tp": pa.float64(), "gamma": pa.float64(), "heading": pa.float64(), "wind": pa.float64(),
           "turbulence": pa.string(), "controller": pa.string(), "law": pa.string(),
           "gains": pa.string(), "seed": pa.int64()}

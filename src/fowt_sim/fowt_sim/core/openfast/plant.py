@@ -24,6 +24,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -154,10 +155,16 @@ class OpenFastProcess:
 
     def __init__(self, library: Path, fst: Path, gen_eff: float, log: Path):
         self.log = log
+        argv = [sys.executable, "-m", "fowt_sim.core.openfast.child", str(library), str(fst), repr(gen_eff)]
         with open(log, "wb") as stream:
-            self.proc = popen([sys.executable, "-m", "fowt_sim.core.openfast.child", str(library), str(fst),
-                               repr(gen_eff)], death_signal=signal.SIGKILL, stdin=subprocess.PIPE,
-                              stdout=subprocess.PIPE, stderr=stream, cwd=fst.parent)
+            pipes = dict(stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stream, cwd=fst.parent)
+            if threading.current_thread() is threading.main_thread():
+                self.proc = popen(argv, death_signal=signal.SIGKILL, **pipes)
+            else:
+                # A pool's worker thread (Dask): the kernel's death signal would follow that
+                # thread, not the process. The child ends anyway when this process does: it
+                # reads its next frame from the pipe, and an end of file ends it.
+                self.proc = subprocess.Popen(argv, start_new_session=True, **pipes)
         self.warnings: list[str] = []
         header = self._expect(protocol.READY, "starting")
         text, _, row = header.partition(b"}")
