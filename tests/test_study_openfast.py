@@ -31,7 +31,8 @@ def _study(tmp_path, **changes):
 
 
 def _rows(out):
-    return [{k: v for k, v in r.items() if k != "wall_s"} for r in pq.read_table(out / "runs.parquet").to_pylist()]
+    rows = pq.read_table(out / "runs.parquet").to_pylist()
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
 def test_openfast_rows_are_openfasts_everywhere(tmp_path):
