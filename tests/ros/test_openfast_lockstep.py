@@ -87,3 +87,53 @@ def test_fowt_launch_records_openfasts_sea_and_leaves_its_out(tmp_path, node_dom
         np.testing.assert_allclose(run.columns[column][:N], reference[column], rtol=0, atol=1e-12)
     out = read_out(tmp_path / "run.openfast" / "chirp" / "ITIBarge_dll.out")      # beside the recording
     np.testing.assert_allclose(out["PtfmPitch"][:N], reference["pitch"], rtol=1e-7, atol=1e-9)
+
+
+def _openfast_child(run_dir) -> int | None:
+    """The pid of the OpenFAST child whose deck is in run_dir."""
+    from pathlib import Path
+
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            argv = cmdline.read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"fowt_sim.core.openfast.child" in argv and any(str(run_dir).encode() in a for a in argv):
+            return int(cmdline.parent.name)
+    return None
+
+
+def test_openfast_ending_mid_run_fails_the_launch_and_keeps_the_recording(tmp_path, node_domain):
+    """As a fatal OpenFAST error that calls EXIT would: the OpenFAST process ends mid-run. The
+    plant says why on /diagnostics and in its closing line, fowt launch exits 1, the recording
+    closes readable."""
+    import os
+    import signal
+    import time
+
+    from fowt_sim.mcap_io.reader import read_run
+
+    bag, run_dir = tmp_path / "run.mcap", tmp_path / "of"
+    launch = support.spawn(
+        [sys.executable, "-m", "fowt_control.cli", "launch", "--plant", "openfast", "--mode", "lockstep",
+         "--duration", "600", "--dt", str(DT), "--controller", "pd", "--record", str(bag),
+         "--openfast-run-dir", str(run_dir), "--domain-id", str(node_domain[0]), "--quiet"],
+        env=node_domain[1], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        out = run_dir / "chirp" / "ITIBarge_dll.out"
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and not (out.exists() and out.stat().st_size > 20_000):
+            time.sleep(0.2)          # OpenFAST is stepping: its .out grows
+        child = _openfast_child(run_dir)
+        assert child is not None, "no OpenFAST child found"
+        os.kill(child, signal.SIGKILL)
+        output, _ = launch.communicate(timeout=120)
+    finally:
+        if launch.poll() is None:
+            launch.kill()
+            launch.wait()
+    assert launch.returncode == 1, output[-3000:]
+    assert "failed: OpenFAST ended while stepping (exit status -9)" in output, output[-3000:]
+    assert "FAILED plant: exited with status 1" in output
+    run = read_run(bag)                     # closed readable, with what came before
+    assert len(run.time) > 10

@@ -17,7 +17,8 @@ receives everything and closes its file. The run ends when the plant has simulat
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
 (a run without its controller is not the run asked for); every node then
 gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named, with
-the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments,
+the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments
+(also a configuration a node refused at start, such as a deck OpenFAST does not accept),
 130/143 interrupted. This module imports no rclpy: it runs anywhere
 the core does, and the nodes bring ROS in themselves.
 """
@@ -41,6 +42,7 @@ from pathlib import Path
 from fowt_sim import child_process
 from fowt_sim.commandline import CommandError, Parser, fail
 from fowt_sim.core.openfast.deck import DeckError
+from fowt_sim.core.openfast.library import LibraryMissing
 from fowt_sim.core.openfast.plant import add_plant_arguments, resolve_plant_arguments
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
@@ -193,7 +195,7 @@ def _openfast(args) -> None:
         args.openfast_run_dir = str(Path(args.record).with_suffix(".openfast"))
     try:
         resolve_plant_arguments(args)
-    except DeckError as exc:
+    except (DeckError, LibraryMissing) as exc:
         raise CommandError(str(exc)) from None
 
 
@@ -576,7 +578,9 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0,
         say(f"FAILED {c.name}: {c.failure}", sys.stderr)
     if failed:
         say(f"failed: {', '.join(c.name for c in failed)}", sys.stderr)
-        return 1
+        # status 2 from every failed node: each refused its configuration at start (e.g. an
+        # OpenFAST deck that OpenFAST does not accept, its message above): bad input, as ours
+        return 2 if all(c.proc is not None and c.proc.returncode == 2 for c in failed) else 1
     if interrupted["signal"]:
         return 128 + interrupted["signal"]
     say(f"done in {time.monotonic() - t0:.1f} s wall")

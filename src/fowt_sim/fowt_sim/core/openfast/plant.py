@@ -104,10 +104,12 @@ def default_run_dir() -> Path:
 def resolve_plant_arguments(args, linear_dt: float = 0.01) -> None:
     """Fill in what --plant openfast leaves open: the deck (its .fst, absolute), `dt` (the
     deck's DT unless given, and then a multiple of it) and the run folder (absolute). A bad
-    deck or step raises DeckError naming the flag."""
+    deck or step raises DeckError naming the flag, a missing library LibraryMissing (which
+    names `make openfast`): before anything starts."""
     if args.plant != "openfast":
         args.dt = linear_dt if args.dt is None else args.dt
         return
+    find_library()
     try:
         args.deck = str(find_fst(args.deck or DEFAULT_DECK)[0])
         step = deck_dt(args.deck)
