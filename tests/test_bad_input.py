@@ -157,13 +157,14 @@ def test_simulate_refuses_a_broken_wind_file(tmp_path, capsys):
 ])
 def test_non_finite_heading_is_refused(columns, tmp_path, capsys, argv):
     run = write(tmp_path / "run.csv", columns)
-    refused(capsys, [run if a == "RUN" else a for a in argv], "heading", "(nan|inf)", "allowed range")
+    refused(capsys, [run if a == "RUN" else a for a in argv], "heading: ", "(nan|inf)",
+            r"need a finite number in \[-360, 360\] deg")
 
 
 def test_recorded_nan_heading_is_refused(columns, tmp_path, capsys):
     run = write(tmp_path / "run.csv", dict(columns, wave_heading=np.full(N, np.nan)))
     refused(capsys, ["validate", run, "--params", "nrel5mw_itibarge.yaml"],
-            "wave heading nan deg", "allowed a finite angle")
+            r"wave heading \(--heading or the run's wave_heading\): nan, need a finite number in")
 
 
 def test_identification_that_identifies_nothing_is_an_error(columns, tmp_path, capsys):
@@ -187,7 +188,7 @@ def test_unknown_names_are_refused(columns, tmp_path, capsys):
             "--extra-terms: 'Th_nope' is no term of pitch, roll", r"allowed: D_phi, K_phi, .*Fd_phi")
     refused(capsys, ["identify", run, *out, "--allow-prior", "pich"],
             "--allow-prior: unknown DoF 'pich'", "allowed: surge, sway")
-    refused(capsys, ["identify", run, *out, "--dt-id", "nan"], "--dt-id", "nan", "allowed range")
+    refused(capsys, ["identify", run, *out, "--dt-id", "nan"], "--dt-id: nan, need a finite number > 0 s")
 
 
 def test_experiment_errors_go_to_stderr(monkeypatch, tmp_path, capsys):

@@ -54,9 +54,9 @@ def test_same_seed_same_summary():
 
 
 @pytest.mark.parametrize("args, words", [
-    (["simulate", "--duration", "-5"], ["duration", "allowed range"]),
+    (["simulate", "--duration", "-5"], ["--duration: -5", "need a finite number in (0, 1000000] s"]),
     (["simulate", "--dt", "0"], ["dt"]),
-    (["simulate", "--dt", "abc"], ["dt", "not a number"]),
+    (["simulate", "--dt", "abc"], ["--dt: 'abc', need a finite number"]),
     (["simulate", "--sea-state", "12"], ["sea", "12"]),
     (["simulate", "--controller", "magic"], ["controller", "magic"]),
     (["simulate", "--heading", "1000"], ["heading"]),

@@ -121,7 +121,7 @@ def test_sea_state_presets_are_consistent():
 
 @pytest.mark.parametrize("bad", [-1, 10, 6.0, "6", None, True])
 def test_sea_state_bad_number(bad):
-    with pytest.raises(ValueError, match=r"sea_state.*0\.\.9"):
+    with pytest.raises(ValueError, match=r"sea_state: .*, need an integer in \[0, 9\]"):
         sea_state(bad)
 
 
@@ -397,31 +397,31 @@ def test_csv_missing_file_and_bad_arrays(tmp_path):
 # -- argument validation ---------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "build, match",
-    [(lambda: IrregularWaves(-1.0, 10.0), r"hs must be .*>= 0"),
-     (lambda: IrregularWaves(5.0, 0.0), r"tp must be .*> 0"),
-     (lambda: IrregularWaves(5.0, 10.0, gamma=9.0), r"gamma must be .*\[1, 7\]"),
+    [(lambda: IrregularWaves(-1.0, 10.0), r"hs: -1, need a finite number >= 0"),
+     (lambda: IrregularWaves(5.0, 0.0), r"tp: 0, need a finite number > 0"),
+     (lambda: IrregularWaves(5.0, 10.0, gamma=9.0), r"gamma: 9, need a finite number in \[1, 7\]"),
      (lambda: IrregularWaves(5.0, 10.0, gamma="peaky"), r"gamma must be"),
-     (lambda: IrregularWaves(5.0, 10.0, seed=-3), r"seed must be a non-negative integer"),
-     (lambda: IrregularWaves(5.0, 10.0, seed=1.5), r"seed must be"),
-     (lambda: IrregularWaves(5.0, 10.0, duration=0.1), r"duration must be .*\[1, "),
-     (lambda: IrregularWaves(5.0, 10.0, omega_max=float("nan")), r"omega_max must be a finite"),
-     (lambda: IrregularWaves(5.0, 10.0).sample(0.0, 10), r"dt must be .*> 0"),
-     (lambda: IrregularWaves(5.0, 10.0).sample(0.1, -1), r"n must be a non-negative integer"),
+     (lambda: IrregularWaves(5.0, 10.0, seed=-3), r"seed: -3, need an integer >= 0"),
+     (lambda: IrregularWaves(5.0, 10.0, seed=1.5), r"seed: 1.5, need an integer >= 0"),
+     (lambda: IrregularWaves(5.0, 10.0, duration=0.1), r"duration: 0.1, need a finite number in \[1, "),
+     (lambda: IrregularWaves(5.0, 10.0, omega_max=float("nan")), r"omega_max: nan, need a finite number"),
+     (lambda: IrregularWaves(5.0, 10.0).sample(0.0, 10), r"dt: 0, need a finite number > 0"),
+     (lambda: IrregularWaves(5.0, 10.0).sample(0.1, -1), r"n: -1, need an integer >= 0"),
      (lambda: IrregularWaves(5.0, 10.0).sample_many([], 0.1, 10), r"seeds must hold"),
-     (lambda: RegularWaves(1.0, -8.0), r"period must be .*> 0"),
+     (lambda: RegularWaves(1.0, -8.0), r"period: -8, need a finite number > 0"),
      (lambda: jonswap_spectrum([-1.0], 5, 10), r"omega must be"),
-     (lambda: HubWind(mean=-1.0), r"mean must be .*\[0, 100\]"),
+     (lambda: HubWind(mean=-1.0), r"mean: -1, need a finite number in \[0, 100\]"),
      (lambda: HubWind(turbulence="D"), r"turbulence must be None, \"A\", \"B\", \"C\""),
-     (lambda: HubWind(turbulence=1.5), r"turbulence must be .*\(0, 1\)"),
+     (lambda: HubWind(turbulence=1.5), r"turbulence: 1.5, need a finite number in \(0, 1\)"),
      (lambda: HubWind(steps=((10.0,),)), r"steps\[0\] must be a \(time s, delta m/s\) pair"),
-     (lambda: HubWind(steps=((-1.0, 1.0),)), r"steps\[0\] time must be .*>= 0"),
-     (lambda: HubWind(ramp_time=-1.0), r"ramp_time must be"),
+     (lambda: HubWind(steps=((-1.0, 1.0),)), r"steps\[0\] time: -1, need a finite number >= 0"),
+     (lambda: HubWind(ramp_time=-1.0), r"ramp_time: -1, need a finite number >= 0"),
      (lambda: ChirpSegments(8.0, amplitudes=()), r"amplitudes must hold"),
-     (lambda: ChirpSegments(8.0, amplitudes=(1.0, -1.0)), r"amplitudes\[1\] must be .*>= 0"),
-     (lambda: ChirpSegments(8.0, f_start=0.0), r"f_start must be .*\(0, "),
+     (lambda: ChirpSegments(8.0, amplitudes=(1.0, -1.0)), r"amplitudes\[1\]: -1, need a finite number >= 0"),
+     (lambda: ChirpSegments(8.0, f_start=0.0), r"f_start: 0, need a finite number in \(0, "),
      (lambda: ChirpSegments(8.0, f_start=0.1, f_end=0.1), r"f_end must differ"),
      (lambda: ChirpSegments(8.0, sweep="quadratic"), r"sweep must be one of"),
-     (lambda: ChirpSegments(8.0, segment_duration=30.0, ramp_time=20.0), r"ramp_time must be .*\[0, 15\]"),
+     (lambda: ChirpSegments(8.0, segment_duration=30.0, ramp_time=20.0), r"ramp_time: 20, need a finite number in \[0, 15\]"),
      (lambda: CsvSeries.from_arrays([0, 1], [1, 2], outside="wrap"), r"outside must be one of")],
 )
 def test_bad_arguments_name_the_argument_and_range(build, match):

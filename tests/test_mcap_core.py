@@ -19,6 +19,7 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.reader import read_ros2_messages
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.mcap_io import reader as R
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.schema import SEPARATOR, find_msg_file, message_definition, msg_dependencies
@@ -247,9 +248,9 @@ def test_writer_refuses_bad_use(tmp_path):
         w.write("/nope", b"\x00\x01\x00\x00", 1)
     w.close()
     w.close()                                              # idempotent
-    with pytest.raises(FileExistsError):
+    with pytest.raises(InputError, match="a.mcap exists"):
         McapWriter(path)
-    with pytest.raises(ValueError):
+    with pytest.raises(InputError, match="at least 1024 bytes"):
         McapWriter(tmp_path / "b.mcap", max_bag_size=10)
 
 
@@ -292,7 +293,7 @@ def test_read_run_names_missing_topics(tmp_path):
         R.read_run(path)
     msg = str(exc.value)
     assert "/fowt/rotor/joint_states" in msg and "/fowt/wind" in msg and "/fowt/wave," not in msg
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(R.McapFileError, match="nothing.mcap: no such recording"):
         R.read_run(tmp_path / "nothing.mcap")
 
 
@@ -499,7 +500,7 @@ def test_repair_leaves_complete_and_refused_files_alone(tmp_path, monkeypatch):
     def fail(*args, **kwargs):
         raise OSError("disk full")
     monkeypatch.setattr(repair_mod.McapWriter, "write", fail)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(InputError, match=r"killed.mcap: cannot write \(disk full\)"):
         repair(killed)
     assert killed.read_bytes() == original
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.mcap", "killed.mcap", "live.mcap",

@@ -83,7 +83,7 @@ def test_round_trip_through_save(tmp_path):
     (lambda d: d["heave"].update(K_z=math.inf), ["heave.K_z", "finite"]),
     (lambda d: d["pitch"].update(K_phi=0.3), ["pitch", "unstable"]),
     (lambda d: d["rotor"].update(L_w=1.0), ["rotor", "unstable"]),
-    (lambda d: d["wave_lag"].update(pitch=-0.5), ["wave_lag.pitch", "lead"]),
+    (lambda d: d["wave_lag"].update(pitch=-0.5), ["wave_lag.pitch: -0.5, need a finite number in [0, 60] s"]),
     (lambda d: d["gyroscopic"].update(mode="sideways"), ["gyroscopic.mode", "linear"]),
     (lambda d: d["gyroscopic"].update(generator_counter_rotating="yes"),
      ["gyroscopic.generator_counter_rotating", "bool"]),

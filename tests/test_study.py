@@ -151,16 +151,16 @@ def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
 
 @pytest.mark.parametrize("change, message", [
     ({"sea_state": 3}, "sea_state: unknown key"),
-    ({"sea_states": [3, 12]}, "sea_states[1]: 12 is not an integer in [0, 9]"),
+    ({"sea_states": [3, 12]}, "sea_states[1]: 12, need an integer in [0, 9]"),
     ({"sea_states": [{"hs": 2.0}]}, "sea_states[0].tp: missing"),
-    ({"wind": [{"mean": 55}]}, "wind[0].mean: 55 is not a number in [0.0, 40.0]"),
+    ({"wind": [{"mean": 55}]}, "wind[0].mean: 55, need a finite number in [0, 40] m/s"),
     ({"wind": [{"mean": 14, "turbulence": "D"}]}, "wind[0].turbulence: 'D' is not A, B or C"),
     ({"controllers": [{"name": "x", "law": "pd", "kq": 1.0}]}, "controllers[0].kq: not a gain of pd"),
     ({"controllers": [{"name": "x", "law": "lqr"}]}, "controllers[0].law: 'lqr' is not one of"),
-    ({"seeds": 0}, "seeds: 0 is not an integer in [1, 1000000]"),
+    ({"seeds": 0}, "seeds: 0, need an integer in [1, 1000000]"),
     ({"models": ["nowhere.yaml"]}, "models[0]: "),
     ({"channels": ["pitch", "tilt"]}, "channels[1]: 'tilt' is not one of"),
-    ({"dt": 0}, "dt: 0 is not a number in (0.0, 1.0]"),
+    ({"dt": 0}, "dt: 0, need a finite number in (0, 1] s"),
     ({"transient": 60.0}, "transient: 60.0 s leaves nothing"),
 ])
 def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, change, message):

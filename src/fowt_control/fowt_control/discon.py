@@ -27,6 +27,8 @@ import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
+from fowt_msgs_py.checks import InputError
+
 SWAP_SIZE = 3000            # as ServoDyn's extended array: room for records 1001-1018
 MESSAGE_SIZE = 1024
 # Records ServoDyn sends (1-based).
@@ -56,7 +58,7 @@ DATA = Path(__file__).parent / "rosco"
 DEFAULT_INFILE = DATA / "DISCON.IN"
 
 
-class DisconError(ValueError):
+class DisconError(InputError):
     """The library cannot run (not found, not loadable, refused its input, bad command)."""
 
 

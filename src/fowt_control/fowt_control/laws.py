@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.linear_loop import LinearLaw
@@ -108,7 +109,7 @@ class RollLoop:
 
     def __post_init__(self):
         if self.actuator not in ("blade_pitch", "generator_torque"):
-            raise ValueError(f"actuator: {self.actuator!r} is not blade_pitch or generator_torque")
+            raise InputError(f"actuator: {self.actuator!r} is not blade_pitch or generator_torque")
         nominal = self.beta_nom if self.actuator == "blade_pitch" else self.tau_nom
         self._nominal = nominal
         self._sat = Saturation(nominal - self.margin, nominal + self.margin, self.rate)
@@ -195,7 +196,7 @@ class Rosco:
     def __init__(self, period: float, limits: ActuatorLimits | None, settings: dict, library=None,
                  infile=None, pd: PitchPD | None = None, wind=None):
         if not period or period <= 0:
-            raise ValueError("law rosco: needs a control period > 0 s")
+            raise InputError("law rosco: needs a control period > 0 s")
         self.period, self.limits, self.pd, self.wind = period, limits, pd, wind
         self.library, self.infile = library, infile
         n = settings
@@ -279,7 +280,7 @@ def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None,
         # (the library is told its communication interval: it must be the one it gets)
         reason = period and dt and not_a_multiple("--control-period", period, dt, "--dt")
         if reason:
-            raise ValueError(reason)
+            raise InputError(reason)
         with_pd = _replaced(pd, name, fields) if name == "rosco+pd" else _replaced(None, name, fields)
         return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind)
     if name == "chirp":
@@ -293,7 +294,7 @@ def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None,
                                     beta_nom=n["beta_nom"], tau_nom=n["tau_nom"], margin=n["torque_range"],
                                     rate=n["torque_rate"], period=period)}
     if name not in laws:
-        raise ValueError(f"law: {name!r} is not one of {', '.join(LAWS)}")
+        raise InputError(f"law: {name!r} is not one of {', '.join(LAWS)}")
     return _replaced(laws[name], name, fields)
 
 
@@ -301,14 +302,14 @@ def _replaced(law, name: str, fields: dict):
     if not fields:
         return law
     if law is None:
-        raise ValueError(f"law {name}: has no {', '.join(fields)} to set")
+        raise InputError(f"law {name}: has no {', '.join(fields)} to set")
     return dataclasses.replace(law, **fields)
 
 
 def max_gain(actuator_margin: float, desired_range: float) -> float:
     """Table 3: the largest gain that keeps the actuator within its margin over the range."""
     if desired_range <= 0 or actuator_margin <= 0:
-        raise ValueError("actuator_margin and desired_range: must be > 0")
+        raise InputError("actuator_margin and desired_range: must be > 0")
     return actuator_margin / desired_range
 
 

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.commandline import Parser, command
 from fowt_sim.core.params import default_params_path, load_params, paper_coefficients
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
@@ -487,7 +488,7 @@ def controllers_section(page: Page, run_dir: Path) -> dict | None:
         return None
     try:
         data = controllers.load(path)
-    except ValueError as exc:
+    except InputError as exc:
         page.add({"kind": "text", "text": f"{exc}; write it again with fowt analyze controllers "
                   f"--out {run_dir}."})
         return None
@@ -517,11 +518,12 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     started = time.perf_counter()
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
-        raise ValueError(f"{run_dir}: not a directory")
+        raise InputError(f"{run_dir}: not a directory")
     out = Path(out) if out else run_dir / "report.html"
     files_dir = out.parent / f"{out.stem}_files"
     shutil.rmtree(files_dir, ignore_errors=True)       # a rebuilt page keeps no stale figure
-    files_dir.mkdir(parents=True)
+    with user_file(files_dir, "create the directory"):
+        files_dir.mkdir(parents=True)
     files = load_run_files(run_dir)
     params = load_params(params_file) if params_file else (files.ident or load_params())
     ranges = {"roll": roll_range or DESIRED_RANGE["roll"], "pitch": pitch_range or DESIRED_RANGE["pitch"]}

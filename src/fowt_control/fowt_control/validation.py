@@ -19,6 +19,7 @@ import numpy as np
 from scipy.signal import welch
 
 from fowt_control.commands.common import HEADING
+from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import Parser, command
 from fowt_sim.core.effective_wave import effective_waves
 from fowt_sim.core.model import build_model
@@ -217,7 +218,8 @@ def validate_main(argv=None) -> int:
     res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
     plots = res.plot(args.plots) if args.plots else []
     if args.summary:
-        Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
+        with user_file(args.summary):
+            Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
     if args.json:
         out = res.to_dict()
         out["plots"] = plots

@@ -81,13 +81,13 @@ def _flags(context) -> list[str]:
 
 def _graph(context, *args, **kwargs):
     from fowt_control.bringup import launcher
-    from fowt_sim.commandline import CommandError
+    from fowt_msgs_py.checks import InputError
 
     try:
         # --quiet: no progress lines from the plant (launch draws no progress bar)
         parsed = launcher.build_parser().parse_args(_flags(context) + ["--quiet"])
         params_file, _ = launcher.validate(parsed)
-    except CommandError as exc:
+    except InputError as exc:
         raise RuntimeError(f"fowt.launch.py: {exc}") from None
     params = launcher.node_parameters(parsed, params_file)
 

@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import markers, topics
+from .checks import InputError, check_number
 from .rotation import euler_from_quaternion, not_unit, quaternion_from_euler
 from .units import DEG_TO_RAD, KNM_TO_NM, NS, RPM_TO_RAD_S
 
@@ -62,7 +63,7 @@ def seconds_from_stamp(stamp) -> float:
 
 
 # ----------------------------------------------------------------------------- validation
-class MalformedMessage(ValueError):
+class MalformedMessage(InputError):
     """A received message a node refuses; the text names the field and what is allowed. The
     node counts it (`rejected <topic>` on /diagnostics), logs it and keeps its last good value."""
 
@@ -96,10 +97,10 @@ def check_stamp(stamp, window: StampWindow | None = None, field: str = "header.s
     """The stamp in ns; MalformedMessage if it is not a ROS time (nanosec >= 1e9, negative)
     or lies outside `window`."""
     sec, nanosec = stamp.sec, stamp.nanosec
-    if not 0 <= nanosec < NS:
-        raise MalformedMessage(f"{field}.nanosec: {nanosec}, need 0 to {NS - 1}")
-    if sec < 0:
-        raise MalformedMessage(f"{field}.sec: {sec}, need >= 0 (ROS time starts at 0)")
+    if not (0 <= nanosec < NS and sec >= 0):           # (checked on every message: cheap first)
+        check_number(f"{field}.nanosec", nanosec, 0, NS, high_open=True, integer=True,
+                     error=MalformedMessage)
+        check_number(f"{field}.sec", sec, 0, integer=True, error=MalformedMessage)
     ns = sec * NS + nanosec
     if window is not None and not window.earliest_ns <= ns <= window.latest_ns:
         raise MalformedMessage(f"{field}: {ns / NS:.3f} s, need {window.earliest_ns / NS:.3f} to "
@@ -120,8 +121,7 @@ def _finite(values, field_of) -> None:
     checks sit on the round trip, and a non-finite sum is rare.)"""
     if not math.isfinite(sum(values)):
         for i, value in enumerate(values):
-            if not math.isfinite(value):
-                raise MalformedMessage(f"{field_of(i)}: {value}, need a finite number")
+            check_number(field_of(i), value, error=MalformedMessage)
 
 
 def _vector(field: str, v) -> tuple[float, float, float]:

@@ -1,5 +1,6 @@
 """The command-line convention every `fowt` command and node entry point keeps: a parser that
-fails in one line, user errors as one line on stderr with exit status 2.
+fails in one line, user errors (`InputError`) as one line on stderr with exit status 2, Ctrl-C
+as one line and exit status 130; any other exception is a bug and stays a traceback.
 
 In fowt_sim (ROS-free, below everything that has a command line) so that `fowt record` and
 `fowt replay` here and the fowt_control commands share one convention.
@@ -12,16 +13,14 @@ import functools
 import math
 import sys
 
-from .core.params import ParameterError
+from fowt_msgs_py.checks import InputError, verdict
 
-
-class CommandError(Exception):
-    """A user error: printed as one line, exit code 2."""
+INTERRUPTED = 130           # the shell's 128 + SIGINT
 
 
 class Parser(argparse.ArgumentParser):
     def error(self, message):       # one clear line, exit status 2 (argparse prints usage too)
-        raise CommandError(message)
+        raise InputError(message.removeprefix("argument "))
 
 
 def split_ros_args(argv) -> tuple[list[str], list[str]]:
@@ -31,43 +30,52 @@ def split_ros_args(argv) -> tuple[list[str], list[str]]:
     return argv[:cut], argv[cut:]
 
 
-def fail(prog: str, exc: BaseException) -> int:
-    """Report a user error as one line on stderr; the exit status 2."""
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    print(f"{prog}: error: {text}", file=sys.stderr)
-    return 2
+def fail(prog: str, error, status: int = 2) -> int:
+    """Report an error (an exception or a text) as one line on stderr; return `status`."""
+    text = str(error).strip()
+    text = text.splitlines()[0] if text else type(error).__name__
+    print(f"{prog}: error: {text}", file=sys.stderr, flush=True)
+    return status
 
 
-def positive(name: str, low: float = 0.0, high: float = math.inf, low_open: bool = True):
-    """argparse type: a finite float in (low, high], or [low, high] when not low_open."""
+def number(low: float = -math.inf, high: float = math.inf, *, low_open: bool = False,
+           high_open: bool = False, integer: bool = False, unit: str = ""):
+    """argparse type: a finite number (an integer when `integer`) in the range, refused in the
+    one message form of fowt_msgs_py.checks ('--dt: 0, need a finite number in (0, 1]')."""
 
     def parse(text):
         try:
-            value = float(text)
+            value = int(text) if integer else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not (math.isfinite(value) and (low < value if low_open else low <= value) and value <= high):
-            raise argparse.ArgumentTypeError(
-                f"{value} outside the allowed range {'(' if low_open else '['}{low}, {high}]")
+            value = text
+        why = verdict(value, low, high, low_open=low_open, high_open=high_open, integer=integer,
+                      unit=unit)
+        if why:
+            raise argparse.ArgumentTypeError(why)
         return value
 
-    parse.__name__ = name
+    parse.__name__ = "integer" if integer else "number"
     return parse
 
 
+def guarded(prog: str, func, *args) -> int:
+    """func(*args)'s exit status; an InputError is one line and 2, Ctrl-C one line and 130."""
+    try:
+        return int(func(*args) or 0)
+    except InputError as exc:
+        return fail(prog, exc)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
+        return INTERRUPTED
+
+
 def command(prog: str):
-    """Decorator: run main(argv), turning user errors into one line on stderr and exit 2."""
+    """Decorator: run main(argv) guarded (one line and exit 2 for a user error)."""
 
     def wrap(func):
         @functools.wraps(func)
         def run(argv=None):
-            try:
-                return func(sys.argv[1:] if argv is None else list(argv)) or 0
-            except (CommandError, ParameterError, ValueError, OSError, KeyError) as exc:
-                return fail(prog, exc)
-            except KeyboardInterrupt:
-                print(f"{prog}: interrupted", file=sys.stderr)
-                return 130
+            return guarded(prog, func, sys.argv[1:] if argv is None else list(argv))
 
         return run
 

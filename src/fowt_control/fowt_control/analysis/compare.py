@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.io_tables import check_table, read_table
 
 RUN_COLUMNS = ("pitch", "blade_pitch")
@@ -28,12 +29,12 @@ def load_run(path) -> dict[str, np.ndarray]:
         try:
             from fowt_sim.mcap_io.reader import read_run
         except ImportError as exc:
-            raise ValueError(f"{path}: MCAP input needs fowt_sim.mcap_io ({exc})") from None
+            raise InputError(f"{path}: MCAP input needs fowt_sim.mcap_io ({exc})") from None
         run = read_run(path)
         cols = {"time": run.time, **run.columns}
         check_table(path, cols, RUN_COLUMNS)
         return {k: np.asarray(v, dtype=float) for k, v in cols.items()}
-    raise ValueError(f"{path}: use a .csv, .npz or .mcap run")
+    raise InputError(f"{path}: use a .csv, .npz or .mcap run")
 
 
 @dataclass
@@ -78,7 +79,7 @@ def compare_runs(open_run: dict, closed_run: dict, beta_limits: tuple, t_from: f
     def window(run):
         keep = run["time"] >= t_from
         if keep.sum() < 2:
-            raise ValueError(f"t_from {t_from} s: fewer than two samples left")
+            raise InputError(f"t_from {t_from} s: fewer than two samples left")
         return {k: v[keep] for k, v in run.items() if np.shape(v) == np.shape(keep)}
 
     o, c = window(open_run), window(closed_run)

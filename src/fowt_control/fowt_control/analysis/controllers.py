@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import RPM_TO_RAD_S
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate
@@ -106,7 +107,7 @@ def save(data: dict, run_dir) -> Path:
 
 
 def load(path) -> dict:
-    """A comparison `save` wrote; ValueError naming the file and what is wrong with it."""
+    """A comparison `save` wrote; InputError naming the file and what is wrong with it."""
     try:
         data = json.loads(Path(path).read_text())
         describe(data)
@@ -114,6 +115,6 @@ def load(path) -> dict:
             for metric in METRICS:
                 float(metrics[metric]["mean"]), float(metrics[metric]["spread"])
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise ValueError(f"{path}: not a comparison of fowt analyze controllers "
+        raise InputError(f"{path}: not a comparison of fowt analyze controllers "
                          f"({type(exc).__name__}: {exc})") from None
     return data

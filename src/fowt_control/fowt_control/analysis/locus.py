@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.model import N_STATES, build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams
 
@@ -63,7 +64,7 @@ def loop_output(dof: str, law: str, weights=PD_WEIGHTS) -> dict[str, float]:
     if law == "pd":
         w_rate, w_pos = weights
         return {f"{dof}_rate": w_rate, dof: w_pos}
-    raise ValueError(f"law: {law!r} is not p or pd")
+    raise InputError(f"law: {law!r} is not p or pd")
 
 
 def feedback_for(actuator: str, output: dict[str, float], gain: float) -> np.ndarray:
@@ -158,10 +159,10 @@ def root_locus(params: ModelParams, dof: str = "pitch", actuator: str = "blade-p
     +/-5 deg pitch).
     """
     if dof not in ("roll", "pitch"):
-        raise ValueError(f"dof: {dof!r} is not roll or pitch")
+        raise InputError(f"dof: {dof!r} is not roll or pitch")
     act = ACTUATORS.get(actuator, actuator)
     if act not in ACTUATOR_UNITS:
-        raise ValueError(f"actuator: {actuator!r} is not blade-pitch or generator-torque")
+        raise InputError(f"actuator: {actuator!r} is not blade-pitch or generator-torque")
     margin, desired_range, k_max = table3_gain(params, dof, act, margin, desired_range)
     model = build_model(params)
     output = loop_output(dof, law, weights)

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import erfc
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.model import build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams, ParameterError
 from fowt_sim.core.schema import DOFS
@@ -49,9 +50,9 @@ def parse_grid(text: str) -> np.ndarray:
             return np.linspace(float(a), float(b), n)
         values = np.array([float(v) for v in text.split(",")])
     except ValueError:
-        raise ValueError(f"grid {text!r}: use start:stop:count or a comma list of numbers") from None
+        raise InputError(f"grid {text!r}: use start:stop:count or a comma list of numbers") from None
     if not np.all(np.isfinite(values)):
-        raise ValueError(f"grid {text!r}: values must be finite")
+        raise InputError(f"grid {text!r}: values must be finite")
     return values
 
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import re
 import shlex
@@ -38,15 +37,17 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim import child_process
-from fowt_sim.commandline import CommandError, Parser, fail
-from fowt_sim.core.params import ParameterError, load_params, params_path
+from fowt_sim.commandline import Parser, fail, number
+from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.progress import Progress
 
 PROG = "fowt launch"
 DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
+MAX_DOMAIN_ID = 232            # Fast DDS maps domain ids to UDP ports; above 232 they overflow
 DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
 SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
@@ -74,23 +75,27 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
                 "as separate processes and stop them cleanly.")
     p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
-    p.add_argument("--duration", type=float, required=True, metavar="S",
+    p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), required=True, metavar="S",
                    help="simulated time [s]; the run ends when the plant has done it")
     p.add_argument("--controller", choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd", "none"),
                    default=None,
                    help="control law (default pd; chirp with --excitation chirp); none: start no "
                         "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")
-    p.add_argument("--control-period", type=float, default=0.05, metavar="S",
+    p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"), default=0.05,
+                   metavar="S",
                    help="controller period [s] (default 0.05)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="S", help="plant step [s] (default 0.01)")
-    p.add_argument("--exchange-period", type=float, default=0.0, metavar="S",
+    # (the plant refuses a step below 0.1 ms)
+    p.add_argument("--dt", type=number(1e-4, 1.0, unit="s"), default=0.01, metavar="S",
+                   help="plant step [s] (default 0.01)")
+    p.add_argument("--exchange-period", type=number(0, 10.0, unit="s"), default=0.0, metavar="S",
                    help="period of the messages between the nodes: plant outputs, /clock, wave and "
                         "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
                         "that divides --control-period; the plant still steps at --dt "
                         "(default: --dt, every step)")
-    p.add_argument("--real-time-factor", type=float, default=0.0, metavar="X",
+    p.add_argument("--real-time-factor", type=number(0), default=0.0, metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
-    p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
+    p.add_argument("--command-timeout", type=number(0, 3600.0, low_open=True, unit="s"), default=0.5,
+                   metavar="S",
                    help="plant watchdog: fall back to nominal actuators after S [s] without commands")
     p.add_argument("--allow-fallback", action="store_true",
                    help="lockstep: succeed even when the plant ran steps on the watchdog fallback "
@@ -103,12 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "path; the disturbance and the recorder keep their own processes")
     p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to FILE")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
-    p.add_argument("--domain-id", type=int, default=None, metavar="N",
+    p.add_argument("--domain-id", type=number(0, MAX_DOMAIN_ID, integer=True), default=None, metavar="N",
                    help=f"ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=DISCOVERY_RANGES, default="LOCALHOST",
                    help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this host only; "
                         "SUBNET to reach a hardware-in-the-loop rig)")
-    p.add_argument("--timeout", type=float, default=0.0, metavar="S",
+    p.add_argument("--timeout", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wall-clock limit [s]: stop and fail if the run takes longer (0: none)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (on a terminal) or progress lines (every few seconds otherwise)")
@@ -159,82 +164,53 @@ def ros_args(params: dict) -> list[str]:
     return out
 
 
-def _positive(args, name: str, flag: str, upper: float) -> None:
-    value = getattr(args, name)
-    if not (math.isfinite(value) and 0.0 < value <= upper):
-        raise CommandError(f"{flag}: {value} must be > 0 and <= {upper:g}")
-
-
 def _domain_id(args) -> int:
     if args.domain_id is not None:
-        did, source = args.domain_id, "--domain-id"
-    elif os.environ.get("ROS_DOMAIN_ID", "").strip():
-        source = "ROS_DOMAIN_ID"
-        try:
-            did = int(os.environ["ROS_DOMAIN_ID"])
-        except ValueError:
-            raise CommandError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not an integer") from None
-    else:
+        return args.domain_id
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
         return DEFAULT_DOMAIN_ID
-    # Fast DDS maps domain ids to UDP ports; above 232 they overflow the port range
-    if not 0 <= did <= 232:
-        raise CommandError(f"{source}: {did} outside 0..232 (the ROS 2 domain id range)")
-    return did
+    try:
+        value = int(text)
+    except ValueError:
+        value = text
+    return check_number("ROS_DOMAIN_ID", value, 0, MAX_DOMAIN_ID, integer=True)
 
 
 def validate(args) -> tuple[str, int]:
-    """Check every value; return (absolute parameter file, domain id). Raises CommandError."""
-    _positive(args, "duration", "--duration", 1e6)
-    _positive(args, "dt", "--dt", 1.0)
-    _positive(args, "control_period", "--control-period", 10.0)
-    _positive(args, "command_timeout", "--command-timeout", 3600.0)
-    if args.dt < 1e-4:
-        raise CommandError(f"--dt: {args.dt} s is below the plant's 1e-4 s")
+    """Check every value; return (absolute parameter file, domain id). Raises InputError."""
     grids = [("--control-period", args.control_period, args.dt, "--dt")]
     if args.exchange_period:
-        _positive(args, "exchange_period", "--exchange-period", 10.0)
         grids += [("--exchange-period", args.exchange_period, args.dt, "--dt"),
                   ("--control-period", args.control_period, args.exchange_period, "--exchange-period")]
     for grid in grids:
         reason = not_a_multiple(*grid)
         if reason:
-            raise CommandError(reason)
-    if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
-        raise CommandError(f"--real-time-factor: {args.real_time_factor} must be >= 0 "
-                           "(0: as fast as possible)")
+            raise InputError(reason)
     if args.real_time_factor > 0 and args.mode != "fast":
-        raise CommandError("--real-time-factor applies to --mode fast only")
-    if not (math.isfinite(args.timeout) and args.timeout >= 0):
-        raise CommandError(f"--timeout: {args.timeout} must be >= 0")
+        raise InputError("--real-time-factor applies to --mode fast only")
     if args.excitation == "chirp":
         if args.controller not in (None, "chirp"):
-            raise CommandError(f"--excitation chirp drives the actuators open loop: it needs "
-                             f"--controller chirp, not {args.controller}")
+            raise InputError(f"--excitation chirp drives the actuators open loop: it needs "
+                           f"--controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
     if args.compose and args.controller == "none":
-        raise CommandError("--compose puts the controller in the plant's process: it needs a "
-                         "controller, not --controller none")
+        raise InputError("--compose puts the controller in the plant's process: it needs a "
+                       "controller, not --controller none")
     for flag in ("wave_file", "wind_file"):
         if getattr(args, flag):
             path = Path(getattr(args, flag))
             if not path.is_file():
-                raise CommandError(f"--{flag.replace('_', '-')}: {path} is not a file")
+                raise InputError(f"--{flag.replace('_', '-')}: {path} is not a file")
             setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
-    try:
-        params = load_params(args.params)
-    except ParameterError as exc:
-        raise CommandError(str(exc)) from None
-    try:
-        Scenario(config_from_args(args, args.duration), params)
-    except (ValueError, OSError) as exc:
-        raise CommandError(str(exc)) from None
+    Scenario(config_from_args(args, args.duration), load_params(args.params))
     if args.record:
         out = Path(args.record)
         if not out.parent.resolve().is_dir():
-            raise CommandError(f"--record: directory {out.parent} does not exist")
+            raise InputError(f"--record: directory {out.parent} does not exist")
         if out.exists() and not args.overwrite:
-            raise CommandError(f"--record: {out} exists (add --overwrite to replace it)")
+            raise InputError(f"--record: {out} exists (add --overwrite to replace it)")
     return str(params_path(args.params).resolve()), _domain_id(args)
 
 
@@ -592,7 +568,7 @@ def launch_main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         params_file, domain_id = validate(args)
-    except CommandError as exc:     # a flag value or file that makes the run impossible
+    except InputError as exc:     # a flag value or file that makes the run impossible
         return fail(PROG, exc)
     except SystemExit as exc:       # --help
         return int(exc.code or 0)

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fowt_sim.commandline import CommandError, Parser, command, positive
+from fowt_msgs_py.checks import InputError, user_file
+from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.params import load_params
 
 from ..laws import PAPER_GAIN, PitchPD
-from .common import HEADING, print_json
+from .common import HEADING, print_json, scenario_value
 
 ANALYSES = {}
 
@@ -32,9 +33,9 @@ def base_parser(name: str, description: str) -> Parser:
 
 def sea_arguments(p: Parser) -> None:
     p.add_argument("--sea-state", type=int, default=6, help="Douglas sea state (default 6)")
-    p.add_argument("--hs", type=positive("hs", 0, 30), help="override Hs [m]")
-    p.add_argument("--tp", type=positive("tp", 0, 30), help="override Tp [s]")
-    p.add_argument("--gamma", type=positive("gamma", 0, 10), help="override peak shape")
+    p.add_argument("--hs", type=scenario_value("hs"), help="override Hs [m]")
+    p.add_argument("--tp", type=scenario_value("tp"), help="override Tp [s]")
+    p.add_argument("--gamma", type=scenario_value("gamma"), help="override peak shape")
     p.add_argument("--heading", type=HEADING, help="wave heading [deg] (default: the file's)")
 
 
@@ -49,7 +50,8 @@ def figure_dir(args) -> Path | None:
     if not args.plots:
         return None
     path = Path(args.plots)
-    path.mkdir(parents=True, exist_ok=True)
+    with user_file(path, "create the directory"):
+        path.mkdir(parents=True, exist_ok=True)
     return path
 
 
@@ -98,9 +100,9 @@ def root_locus_command(argv):
     p.add_argument("--actuator", choices=("blade-pitch", "generator-torque"), default="blade-pitch")
     p.add_argument("--law", choices=("p", "pd"), default="pd",
                    help="p: y = dof; pd: y = 0.7 dof_rate + 0.7 dof (Eq. 36)")
-    p.add_argument("--blade-pitch-margin", type=positive("blade-pitch-margin", 0, 90),
+    p.add_argument("--blade-pitch-margin", type=number(0, 90, low_open=True, unit="deg"),
                    help="actuator margin [deg] (default: the parameter file's actuators.blade_pitch_range)")
-    p.add_argument("--torque-margin", type=positive("torque-margin", 0, 1e4),
+    p.add_argument("--torque-margin", type=number(0, 1e4, low_open=True, unit="kN*m"),
                    help="actuator margin [kN*m] (default: the file's actuators.generator_torque_range)")
     range_arguments(p)
     args = p.parse_args(argv)
@@ -132,7 +134,7 @@ def range_arguments(p: Parser) -> None:
     from ..analysis.locus import DESIRED_RANGE
 
     for dof, rng in DESIRED_RANGE.items():
-        p.add_argument(f"--{dof}-range", type=positive(f"{dof}-range", 0, 90), default=rng,
+        p.add_argument(f"--{dof}-range", type=number(0, 90, low_open=True, unit="deg"), default=rng,
                        help=f"desired {dof} range, +/- [deg] (default {rng:g}, the paper's)")
 
 
@@ -143,7 +145,7 @@ def table3_command(argv):
     range_arguments(p)
     args = p.parse_args(argv)
     if args.plots:
-        raise CommandError("--plots: table3 draws no figure")
+        raise InputError("--plots: table3 draws no figure")
     from ..analysis import table3
 
     rows = table3(load_params(args.params), args.roll_range, args.pitch_range)
@@ -228,7 +230,7 @@ def sweep_command(argv):
                    help="sweep a model coefficient too, e.g. G_psi_phidot=0:0.08:5 (repeatable)")
     p.add_argument("--generator-sense", choices=("file", "same", "counter", "both"), default="file",
                    help="generator rotation sense relative to the rotor (Eq. 7)")
-    p.add_argument("--energy-target", type=positive("energy-target", 0, 10), default=0.6,
+    p.add_argument("--energy-target", type=number(0, 10, low_open=True), default=0.6,
                    help="energy ratio a design must reach for the actuator ranking (default 0.6)")
     p.add_argument("--top", type=int, default=10, help="designs listed per ranking")
     p.add_argument("--out", help="write every design to this CSV/NPZ")
@@ -242,7 +244,7 @@ def sweep_command(argv):
     for item in args.coef:
         name, sep, grid = item.partition("=")
         if not sep:
-            raise CommandError(f"--coef {item!r}: use NAME=GRID")
+            raise InputError(f"--coef {item!r}: use NAME=GRID")
         coefs[name.strip()] = parse_grid(grid)
     senses = {"file": (None,), "same": (False,), "counter": (True,), "both": (False, True)}
     hs, tp, gamma = resolve_sea(args)
@@ -283,11 +285,12 @@ def controllers_command(argv):
     p = base_parser("controllers", "Open loop, the paper's pitch PD, ROSCO and ROSCO + PD on the same "
                     "waves and turbulent wind, several seeds: platform, rotor, blade pitch and power.")
     sea_arguments(p)
-    p.add_argument("--wind", type=positive("wind", 0, 50), default=14.0, help="mean wind [m/s] (14)")
+    p.add_argument("--wind", type=scenario_value("wind"), default=14.0, help="mean wind [m/s] (14)")
     p.add_argument("--turbulence", choices=("A", "B", "C"), default="B", help="IEC class (B)")
     p.add_argument("--seeds", type=seed_list, default=(1, 2, 3), help="comma-separated seeds (1,2,3)")
-    p.add_argument("--duration", type=positive("duration", 0, 1e5), default=1200.0, help="[s] (1200)")
-    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.05,
+    p.add_argument("--duration", type=number(0, 1e5, low_open=True, unit="s"), default=1200.0,
+                   help="[s] (1200)")
+    p.add_argument("--dt", type=number(0, 1.0, low_open=True, unit="s"), default=0.05,
                    help="step and control period [s] (0.05)")
     p.add_argument("--t-from", type=float, default=100.0, help="ignore samples before this time [s]")
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's)")
@@ -342,5 +345,5 @@ def main(argv):
         return 0 if argv else 2
     name = argv[0]
     if name not in ANALYSES:
-        raise CommandError(f"unknown analysis {name!r} (one of {', '.join(ANALYSES)})")
+        raise InputError(f"unknown analysis {name!r} (one of {', '.join(ANALYSES)})")
     return ANALYSES[name](argv[1:])

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import time
 
-from fowt_sim.commandline import Parser, command, positive
+from fowt_msgs_py.checks import InputError
+from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate
@@ -19,14 +20,15 @@ DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 def build_parser() -> Parser:
     p = Parser(prog="fowt simulate", description="Simulate the FOWT model headless (no ROS).")
     p.add_argument("--params", help="parameter file (default: the bundled NREL 5-MW ITI barge)")
-    p.add_argument("--duration", type=positive("duration", 0, 1e6), default=600.0, help="[s]")
-    p.add_argument("--dt", type=positive("dt", 0, 1.0), default=0.01, help="step [s] (default 0.01)")
+    p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), default=600.0, help="[s]")
+    p.add_argument("--dt", type=number(0, 1.0, low_open=True, unit="s"), default=0.01,
+                   help="step [s] (default 0.01)")
     p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd"),
                    default="off", help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 "
                    "roll loops; rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's libdiscon.so)")
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW DISCON.IN)")
-    p.add_argument("--control-period", type=positive("control-period", 0, 10.0),
+    p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"),
                    help="controller period [s] (default: every step)")
     p.add_argument("--no-limits", action="store_true", help="do not apply actuator limits")
     p.add_argument("--out", help="write the time series (.csv or .npz)")
@@ -59,7 +61,7 @@ def main(argv):
     params = load_params(args.params)
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:
-        raise ValueError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
+        raise InputError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
     scenario = Scenario(config_from_args(args, args.duration), params)
     inputs = scenario.inputs(n_steps, args.dt)
     controller = make_law(args.controller, params, args.control_period, args.dt,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fowt_sim.commandline import Parser, command
+from fowt_sim.commandline import INTERRUPTED, Parser, command, number
 
 
 def build_parser() -> Parser:
@@ -19,7 +19,8 @@ def build_parser() -> Parser:
     p.add_argument("--out", help="output folder (default: STUDY-results beside the file); "
                                  "a folder that holds part of this study is resumed")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, metavar="N", help="run on a local pool of N processes")
+    where.add_argument("--workers", type=number(1, 1024, integer=True), metavar="N",
+                       help="run on a local pool of N processes")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on a Dask cluster, e.g. tcp://host:8786 (dask scheduler / dask worker)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -30,8 +31,6 @@ def _executor(args):
     from ..study import dask_cluster, in_process, process_pool
 
     if args.workers is not None:
-        if not 1 <= args.workers <= 1024:
-            raise ValueError(f"--workers: {args.workers} outside the allowed range 1..1024")
         return process_pool(args.workers)
     return dask_cluster(args.scheduler) if args.scheduler else in_process
 
@@ -48,7 +47,7 @@ def main(argv):
     if outcome.interrupted:
         print(f"fowt study: interrupted: {done}/{outcome.total} runs kept in {out}; "
               "run again to resume", file=sys.stderr)
-        return 130
+        return INTERRUPTED
     lost = sum(n for n, _ in outcome.lost_chunks)
     print(f"study {study['name']}: {done}/{outcome.total} runs in {out} "
           f"({outcome.skipped} kept from before, {outcome.failed_runs} failed)", file=sys.stderr)

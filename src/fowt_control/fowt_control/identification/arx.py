@@ -27,10 +27,12 @@ import numpy as np
 from scipy.linalg import logm
 from scipy.signal import butter, sosfiltfilt
 
+from fowt_msgs_py.checks import InputError
+
 from .equations import Signal, discrete_pair
 
 
-class IdentificationError(ValueError):
+class IdentificationError(InputError):
     """Data or model that cannot give a trustworthy equation; the message names the DoF and why."""
 
 

@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 
 from fowt_control.commands.common import HEADING
-from fowt_sim.commandline import Parser, command, positive
+from fowt_msgs_py.checks import user_file
+from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
 
@@ -31,7 +32,7 @@ def _parser() -> argparse.ArgumentParser:
                         "lag, both reported, OE kept where it validates better (default arx)")
     p.add_argument("--prior", default=None,
                    help="parameter file for the values not identified (default: the bundled one)")
-    p.add_argument("--dt-id", type=positive("dt-id"), default=0.1,
+    p.add_argument("--dt-id", type=number(0, low_open=True, unit="s"), default=0.1,
                    help="ARX sample time after decimation [s] (default 0.1)")
     p.add_argument("--dofs", default=",".join(DOFS),
                    help=f"equations to identify, comma separated (default all: {','.join(DOFS)})")
@@ -73,7 +74,8 @@ def identify_main(argv=None) -> int:
             if note not in res.notes:
                 print(f"fowt identify: {dof}: {note}", file=sys.stderr)
     if args.summary:
-        Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
+        with user_file(args.summary):
+            Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
     if args.json:
         out = res.to_dict()
         out["out"], out["plots"] = args.out, plots

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import savgol_filter
 
+from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.io_tables import check_table, strip_unit
+from fowt_sim.core.scenario import RANGES
 
 POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
@@ -29,7 +31,7 @@ RATE_OF = {"surge": "surge_rate", "sway": "sway_rate", "heave": "heave_rate", "r
            "pitch": "pitch_rate", "yaw": "yaw_rate", "rotor_speed": "rotor_acceleration"}
 
 
-class DataError(ValueError):
+class DataError(InputError):
     """A run that cannot be used: missing column, bad window, bad grid; the message says which."""
 
 
@@ -135,10 +137,9 @@ def resolve_heading(heading, series: Series, params) -> float:
     if heading is None:
         heading = series.wave_heading if series.wave_heading is not None else \
             params.operating_point["wave_heading"]
-    if not (np.isfinite(heading) and -360.0 <= heading <= 360.0):
-        raise DataError(f"wave heading {heading} deg (--heading or the run's wave_heading): "
-                        "allowed a finite angle in -360..360 deg")
-    return float(heading)
+    low, high, unit = RANGES["heading"]
+    return check_number("wave heading (--heading or the run's wave_heading)", heading, low, high,
+                        unit=unit, error=DataError)
 
 
 def load_series(source, wave_heading: float | None = None) -> Series:
@@ -167,24 +168,21 @@ def load_series(source, wave_heading: float | None = None) -> Series:
 
         try:
             return from_columns(read_out(path).signals(), str(path), wave_heading)
-        except ValueError as exc:
+        except InputError as exc:
             raise DataError(str(exc)) from None
     if suffix in (".csv", ".npz"):
         from fowt_sim.core.io_tables import read_table
 
         try:
             return from_columns(read_table(path, REQUIRED), str(path), wave_heading)
-        except ValueError as exc:
+        except InputError as exc:
             raise DataError(str(exc)) from None
     if suffix == ".mcap" or path.is_dir():
         try:
             from fowt_sim.mcap_io.reader import read_run
         except ImportError as exc:
             raise DataError(f"{path}: the MCAP reader is not available ({exc})") from None
-        try:
-            run = read_run(path)
-        except (ValueError, FileNotFoundError) as exc:
-            raise DataError(str(exc)) from None
+        run = read_run(path)
         cols = {"time": run.time, **run.columns}
         return from_columns(cols, str(path), wave_heading)
     raise DataError(f"{path}: unknown run format {suffix or '(none)'} (use .out, .csv, .npz or .mcap)")

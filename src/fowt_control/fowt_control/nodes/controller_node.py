@@ -38,6 +38,7 @@ from fowt_control.discon import DisconError
 from fowt_control.laws import PAPER_GAIN, Rosco, make_law, nominal_settings
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
 from fowt_msgs_py import convert, topics
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
 from fowt_sim.nodes.runtime.outbox import Outbox
@@ -176,7 +177,7 @@ class ControllerNode(Node):
             values = dict(self.values, **new)
             try:
                 law = build_law(values, self._law_wind)
-            except ValueError as exc:
+            except InputError as exc:
                 return str(exc)
             if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:
                 return f"law {values['law']}: reads the rotor, restart the node to subscribe to it"

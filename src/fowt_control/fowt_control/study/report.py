@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.simulate import COLUMN_UNITS
 
 from .run import ACTUATORS, stat_columns
@@ -120,7 +121,7 @@ def read_study(folder: Path):
     try:
         study = json.loads(marker.read_text())["study"]
     except (OSError, ValueError, KeyError) as exc:
-        raise ValueError(f"{marker}: not readable as a fowt study's study.json ({exc})") from None
+        raise InputError(f"{marker}: not readable as a fowt study's study.json ({exc})") from None
     return (study, pq.read_table(folder / "runs.parquet").to_pylist(),
             pq.read_table(folder / "summary.parquet").to_pylist())
 

@@ -12,12 +12,13 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import math
 from pathlib import Path
 
 import yaml
 
+from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.params import ParameterError, load_params, params_path
+from fowt_sim.core.scenario import RANGES
 
 from ..commands.simulate import DOF_COLUMNS
 from ..laws import make_law
@@ -29,22 +30,21 @@ KEYS = ("name", "duration", "dt", "transient", "sea_states", "headings", "wind",
         "controllers", "models", "channels", "statistics", "limits", "runs_per_task")
 
 
-class StudyError(ValueError):
+class StudyError(InputError):
     """A refused study file: the message names the file and the key."""
 
 
-def _number(value, key, low, high, low_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or not ((low < value) if low_open else (low <= value)) or value > high:
-        bracket = "(" if low_open else "["
-        raise StudyError(f"{key}: {value!r} is not a number in {bracket}{low}, {high}]")
-    return float(value)
+def _number(value, key, low, high, low_open=False, unit=""):
+    return check_number(key, value, low, high, low_open=low_open, unit=unit, error=StudyError)
+
+
+def _scenario_value(value, key, name):
+    low, high, unit = RANGES[name]
+    return _number(value, key, low, high, unit=unit)
 
 
 def _integer(value, key, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise StudyError(f"{key}: {value!r} is not an integer in [{low}, {high}]")
-    return value
+    return check_number(key, value, low, high, integer=True, error=StudyError)
 
 
 def _items(data, key, default):
@@ -76,9 +76,9 @@ def _sea_state(item, key):
         if name not in item:
             raise StudyError(f"{key}.{name}: missing (give a preset 0-9 or both hs and tp)")
     gamma = item.get("gamma")
-    return {"sea_state": None, "hs": _number(item["hs"], f"{key}.hs", 0.0, 30.0),
-            "tp": _number(item["tp"], f"{key}.tp", 1.0, 30.0),
-            "gamma": None if gamma is None else _number(gamma, f"{key}.gamma", 1.0, 10.0)}
+    return {"sea_state": None, "hs": _scenario_value(item["hs"], f"{key}.hs", "hs"),
+            "tp": _scenario_value(item["tp"], f"{key}.tp", "tp"),
+            "gamma": None if gamma is None else _scenario_value(gamma, f"{key}.gamma", "gamma")}
 
 
 def _wind(item, key):
@@ -86,7 +86,7 @@ def _wind(item, key):
     turbulence = item.get("turbulence")
     if turbulence not in (None, "A", "B", "C"):
         raise StudyError(f"{key}.turbulence: {turbulence!r} is not A, B or C (IEC class) or null")
-    return {"wind": _number(item.get("mean", 14.0), f"{key}.mean", 0.0, 40.0), "turbulence": turbulence}
+    return {"wind": _scenario_value(item.get("mean", 14.0), f"{key}.mean", "wind"), "turbulence": turbulence}
 
 
 def _controller(item, key, params):
@@ -140,11 +140,11 @@ def _seeds(value):
 
 
 def _run_settings(data) -> dict:
-    duration = _number(data.get("duration", 600.0), "duration", 0.0, 1e6, low_open=True)
-    dt = _number(data.get("dt", 0.01), "dt", 0.0, 1.0, low_open=True)
+    duration = _number(data.get("duration", 600.0), "duration", 0.0, 1e6, low_open=True, unit="s")
+    dt = _number(data.get("dt", 0.01), "dt", 0.0, 1.0, low_open=True, unit="s")
     if round(duration / dt) > MAX_STEPS:
         raise StudyError(f"duration/dt: {round(duration / dt)} steps, more than the {MAX_STEPS:,} allowed")
-    transient = _number(data.get("transient", 0.0), "transient", 0.0, duration)
+    transient = _number(data.get("transient", 0.0), "transient", 0.0, duration, unit="s")
     if transient >= duration:
         raise StudyError(f"transient: {transient} s leaves nothing of the {duration} s run")
     limits = data.get("limits", True)
@@ -175,7 +175,7 @@ def validate(data, folder: Path) -> dict:
         "name": name, **_run_settings(data),
         "models": [m for m, _ in models],
         "sea_states": _each(data, "sea_states", [6], _sea_state),
-        "headings": _each(data, "headings", [30.0], lambda h, key: _number(h, key, -360.0, 360.0)),
+        "headings": _each(data, "headings", [30.0], lambda h, key: _scenario_value(h, key, "heading")),
         "wind": _each(data, "wind", [14.0], _wind),
         "controllers": controllers,
         "seeds": _seeds(data.get("seeds", 1)),

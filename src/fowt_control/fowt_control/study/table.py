@@ -17,6 +17,8 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from fowt_msgs_py.checks import InputError
+
 from .run import INPUT_COLUMNS, stat_columns
 from .spec import fingerprint
 
@@ -49,7 +51,7 @@ class ResultFolder:
         if marker.exists():
             held = json.loads(marker.read_text()).get("fingerprint")
             if held != key:
-                raise ValueError(f"--out {self.out}: holds the results of another study "
+                raise InputError(f"--out {self.out}: holds the results of another study "
                                  f"(fingerprint {held}, this one {key}); choose another folder")
         self.parts.mkdir(parents=True, exist_ok=True)
         _atomic_text(marker, json.dumps({"fingerprint": key, "study": self.study}, indent=1))

@@ -17,11 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError, user_file
+
 # "time [s]" / "time (s)": a unit written after the name in a header cell.
 _UNIT_SUFFIX = re.compile(r"\s*[\[(][^\])]*[\])]\s*$")
 
 
-class TableError(ValueError):
+class TableError(InputError):
     """A table that cannot be used; the message names the file, column and row."""
 
 
@@ -71,11 +73,16 @@ def check_table(source, columns: dict, required=(), time: str = "time", lines=No
 
 def write_table(path, columns: dict[str, np.ndarray], units: dict[str, str]) -> None:
     path = Path(path)
+    if path.suffix.lower() not in (".csv", ".npz"):
+        raise InputError(f"--out {path}: use a .csv or .npz file name")
+    with user_file(path):
+        _write(path, columns, units)
+
+
+def _write(path: Path, columns: dict[str, np.ndarray], units: dict[str, str]) -> None:
     if path.suffix.lower() == ".npz":
         np.savez(path, **columns, units=np.array([f"{k}={units.get(k, '')}" for k in columns]))
         return
-    if path.suffix.lower() != ".csv":
-        raise ValueError(f"--out {path}: use a .csv or .npz file name")
     names = list(columns)
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
     with path.open("w", newline="") as fh:

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
+from fowt_msgs_py.checks import InputError
+
 from .params import ModelParams
 from .schema import DOFS, STATE_NAMES, TERMS, pos_index, vel_index
 
@@ -142,7 +144,7 @@ class LinearModel:
     def discretize(self, dt: float) -> DiscreteModel:
         """Exact zero-order-hold discretization (matrix exponential of the augmented system)."""
         if not dt > 0:
-            raise ValueError(f"dt: must be > 0 s, got {dt}")
+            raise InputError(f"dt: must be > 0 s, got {dt}")
         n, m = self.B.shape
         accel = accel_matrix()
         aug = np.zeros((n + m + len(DOFS), n + m + len(DOFS)))

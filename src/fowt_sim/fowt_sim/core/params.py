@@ -15,6 +15,8 @@ from pathlib import Path
 
 import yaml
 
+from fowt_msgs_py.checks import InputError, check_number, user_file
+
 from .schema import DOFS, TERMS, coefficient_names
 
 DEFAULT_PARAMS = "nrel5mw_itibarge.yaml"
@@ -35,7 +37,7 @@ OPTIONAL_TOP = ("name", "provenance", "validation")
 PAPER_DOFS = ("roll", "pitch", "yaw")
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file or value that cannot be used; the message names the key."""
 
 
@@ -151,12 +153,10 @@ def load_params(name_or_path: str | Path | None = None, check_stability: bool = 
     return params
 
 
-def _number(block: str, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{block}.{key}: expected a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(value):
-        raise ParameterError(f"{block}.{key}: must be finite, got {value}")
-    return float(value)
+def _number(block: str, key: str, value, low=-math.inf, high=math.inf, low_open=False,
+            unit="") -> float:
+    return check_number(f"{block}.{key}", value, low, high, low_open=low_open, unit=unit,
+                        error=ParameterError)
 
 
 def _block(data: dict, block: str, keys, optional=("units",)) -> dict:
@@ -208,16 +208,14 @@ def _numbers(data: dict, block: str, keys, positive: bool = False) -> dict[str, 
     values = _block(data, block, keys)
     out = {}
     for key in keys:
-        out[key] = _number(block, key, values[key])
-        if positive and out[key] <= 0:
-            raise ParameterError(f"{block}.{key}: must be > 0, got {out[key]}")
+        out[key] = _number(block, key, values[key], 0.0 if positive else -math.inf, low_open=positive)
     return out
 
 
 def _operating_point(data: dict) -> dict[str, float]:
     operating_point = _numbers(data, "operating_point", OPERATING_POINT_KEYS)
-    if operating_point["rotor_speed"] <= 0:
-        raise ParameterError("operating_point.rotor_speed: must be > 0 rpm")
+    _number("operating_point", "rotor_speed", operating_point["rotor_speed"], 0.0, low_open=True,
+            unit="rpm")
     return operating_point
 
 
@@ -227,9 +225,7 @@ def _gyroscopic(data: dict) -> dict:
     for key, kind in GYRO_KEYS.items():
         value = gyro_block[key]
         if kind is float:
-            value = _number("gyroscopic", key, value)
-            if value <= 0:
-                raise ParameterError(f"gyroscopic.{key}: must be > 0, got {value}")
+            value = _number("gyroscopic", key, value, 0.0, low_open=True)
         elif not isinstance(value, kind):
             raise ParameterError(f"gyroscopic.{key}: expected {kind.__name__}, got {value!r}")
         gyroscopic[key] = value
@@ -243,12 +239,8 @@ def _wave_lag(data: dict) -> dict[str, float]:
     lag_block = _block(data, "wave_lag", DOFS)
     wave_lag = {}
     for dof in DOFS:
-        value = wave_lag[dof] = _number("wave_lag", dof, lag_block[dof])
-        if value < 0:
-            raise ParameterError(
-                f"wave_lag.{dof}: {value} s is a lead; only delays (>= 0 s) can be realized causally")
-        if value > 60:
-            raise ParameterError(f"wave_lag.{dof}: {value} s is outside the allowed range 0..60 s")
+        # >= 0: a lead (negative lag) cannot be realized causally
+        wave_lag[dof] = _number("wave_lag", dof, lag_block[dof], 0.0, 60.0, unit="s")
     return wave_lag
 
 
@@ -270,4 +262,5 @@ def save_params(params: ModelParams, path: str | Path, header: str = "") -> None
     text = yaml.safe_dump(params.to_dict(), sort_keys=False, width=100)
     if header:
         text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
-    Path(path).write_text(text)
+    with user_file(path):
+        Path(path).write_text(text)

@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
+
 
 def not_a_multiple(name: str, value: float, base: float, base_name: str) -> str | None:
     """Why `value` s is no whole multiple (>= 1) of `base` s, or None. A period on the step
@@ -75,7 +77,7 @@ class DeadlineScheduler:
     def __init__(self, period: float, spin_margin: float = 0.0005,
                  clock: Callable[[], float] = time.monotonic, window: int = 8192):
         if not period > 0:
-            raise ValueError(f"period: must be > 0 s, got {period}")
+            raise InputError(f"period: must be > 0 s, got {period}")
         self.period = period
         self.spin_margin = spin_margin
         self.clock = clock

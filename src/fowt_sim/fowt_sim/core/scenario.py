@@ -8,13 +8,19 @@ excitation (`commands(t)`); both paths give the same numbers to 1e-9.
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError, check_number
+
 from .params import ModelParams
+
+# The allowed range of every scenario value a user gives (low, high, unit): here, in a study
+# file and on the command line.
+RANGES = {"hs": (0.0, 30.0, "m"), "tp": (1.0, 30.0, "s"), "gamma": (1.0, 7.0, ""),
+          "wind": (0.0, 40.0, "m/s"), "heading": (-360.0, 360.0, "deg"), "ramp": (0.0, 600.0, "s")}
 
 
 @dataclass
@@ -40,20 +46,15 @@ class ScenarioConfig:
 
     def validate(self) -> None:
         if self.wave not in ("irregular", "regular", "none"):
-            raise ValueError(f"wave: {self.wave!r} is not irregular, regular or none")
+            raise InputError(f"wave: {self.wave!r} is not irregular, regular or none")
         if self.excitation not in ("none", "chirp"):
-            raise ValueError(f"excitation: {self.excitation!r} is not none or chirp")
+            raise InputError(f"excitation: {self.excitation!r} is not none or chirp")
         if self.turbulence not in (None, "A", "B", "C"):
-            raise ValueError(f"turbulence: {self.turbulence!r} is not A, B or C (IEC class)")
-        for name, low, high in (("hs", 0.0, 30.0), ("tp", 1.0, 30.0), ("gamma", 1.0, 10.0),
-                                ("wind", 0.0, 40.0), ("heading", -360.0, 360.0)):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and low <= value <= high):
-                raise ValueError(f"{name}: {value} outside the allowed range {low}..{high}")
-        if not (math.isfinite(self.ramp) and 0 <= self.ramp <= 600):
-            raise ValueError(f"ramp: {self.ramp} s outside the allowed range 0..600 s")
-        if self.duration <= 0:
-            raise ValueError(f"duration: must be > 0 s, got {self.duration}")
+            raise InputError(f"turbulence: {self.turbulence!r} is not A, B or C (IEC class)")
+        for name, (low, high, unit) in RANGES.items():
+            if getattr(self, name) is not None:
+                check_number(name, getattr(self, name), low, high, unit=unit)
+        check_number("duration", self.duration, 0.0, low_open=True, unit="s")
 
 
 class Scenario:
@@ -110,7 +111,7 @@ class Scenario:
         tp = c.tp if c.tp is not None else (preset.tp if preset else None)
         gamma = c.gamma if c.gamma is not None else (preset.gamma if preset else 3.3)
         if hs is None or tp is None:
-            raise ValueError("sea state: give --sea-state N or both --hs and --tp")
+            raise InputError("sea state: give --sea-state N or both --hs and --tp")
         return hs, tp, gamma
 
     def wave(self, t: float) -> tuple[float, float, float]:
@@ -190,7 +191,7 @@ def file_series(path: str, column: str, required: bool = True):
         values = run.columns.get(column)
         if values is None or not np.all(np.isfinite(values)):
             if required:
-                raise ValueError(f"{path}: no complete {column} signal in the recording")
+                raise InputError(f"{path}: no complete {column} signal in the recording")
             return None
         return CsvSeries.from_arrays(run.time, values, name=column)
     try:
@@ -212,7 +213,7 @@ def parse_steps(text: str) -> tuple:
             t, delta = item.split(":")
             steps.append((float(t), float(delta)))
         except ValueError:
-            raise ValueError(f"--wind-steps: {item!r} is not T:DELTA (s:m/s)") from None
+            raise InputError(f"--wind-steps: {item!r} is not T:DELTA (s:m/s)") from None
     return tuple(steps)
 
 

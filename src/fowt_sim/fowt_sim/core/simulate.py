@@ -18,6 +18,8 @@ from typing import Protocol
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
+
 from .actuators import ActuatorLimits
 from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
@@ -384,7 +386,7 @@ def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | No
 def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResult:
     """Step loop through Plant (the nonlinear rotor-speed-scaled gyroscopic variant)."""
     if inputs.n_runs is not None:
-        raise ValueError("gyroscopic.mode rotor_speed_scaled: batches of runs are not supported")
+        raise InputError("gyroscopic.mode rotor_speed_scaled: batches of runs are not supported")
     plant = Plant(params, inputs.dt, apply_limits)
     plant.reset(x0)
     N = inputs.n_steps

@@ -24,6 +24,7 @@ from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
@@ -34,7 +35,7 @@ __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError"
 log = logging.getLogger(__name__)
 
 
-class MissingTopicsError(ValueError):
+class MissingTopicsError(InputError):
     """The recording lacks topics needed for the requested data."""
 
 
@@ -55,8 +56,8 @@ def bag_files(path) -> list[Path]:
         files = sorted(path.glob("*.mcap"), key=_split_index)
         if files:
             return files
-        raise FileNotFoundError(f"no .mcap files in directory {path}")
-    raise FileNotFoundError(f"no such recording: {path}")
+        raise McapFileError(f"{path}: no .mcap files in the directory")
+    raise McapFileError(f"{path}: no such recording")
 
 
 def _split_index(p: Path):

@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from fowt_msgs_py.checks import user_file
+
 from .scan import FileReport, McapFileError, scan_messages
 from .writer import McapWriter
 
@@ -21,25 +23,26 @@ def repair(path, output=None, *, overwrite: bool = False) -> FileReport:
     """Rewrite `path` (in place, or to `output`) with a summary and footer.
 
     Returns the report of what was wrong and what was recovered; a complete file is left
-    as it is (`report.complete`). Raises McapFileError for a file that is not MCAP,
-    FileExistsError if `output` exists and not `overwrite`.
+    as it is (`report.complete`). Raises McapFileError for a file that is missing or not
+    MCAP, or when `output` exists and not `overwrite`.
     """
     src = Path(path)
     if not src.exists():
-        raise FileNotFoundError(f"no such recording: {src}")
+        raise McapFileError(f"{src}: no such recording")
     if not src.is_file():
         raise McapFileError(f"{src}: not a file (repair takes one .mcap file of a recording)")
     dst = Path(output) if output is not None else src
     if dst != src and dst.exists() and not overwrite:
-        raise FileExistsError(f"output file {dst} exists")
+        raise McapFileError(f"{dst}: the output file exists")
     tmp = dst.with_name(f".{dst.name}.repair-{os.getpid()}")
     report = FileReport(src)
     try:
-        _rewrite(src, tmp, report)
-        if report.complete:
-            tmp.unlink()
-        else:
-            os.replace(tmp, dst)
+        with user_file(dst):
+            _rewrite(src, tmp, report)
+            if report.complete:
+                tmp.unlink()
+            else:
+                os.replace(tmp, dst)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -31,6 +31,8 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schem
 from mcap.stream_reader import CRCValidationError, breakup_chunk
 from mcap.writer import MCAP0_MAGIC
 
+from fowt_msgs_py.checks import InputError, user_file
+
 try:
     from zstandard import ZstdError
 except ImportError:                       # mcap then refuses zstd chunks with a McapError
@@ -45,7 +47,7 @@ KNOWN_OPCODES = frozenset(int(o) for o in Opcode)
 PRIVATE_OPCODES = 0x80                    # 0x80-0xFF: user records, skipped as the spec says
 
 
-class McapFileError(ValueError):
+class McapFileError(InputError):
     """The file is not an MCAP file at all: refused, nothing read."""
 
 
@@ -109,7 +111,7 @@ def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
 
 def refuse_non_mcap(path) -> None:
     """Raise McapFileError unless the file starts with the MCAP magic (a cheap first check)."""
-    with open(path, "rb") as fh:
+    with user_file(path, "read"), open(path, "rb") as fh:
         _check_magic(fh, Path(path))
 
 
@@ -122,8 +124,9 @@ def _check_magic(fh, path: Path) -> None:
 
 def _open_checked(path: Path):
     """The open file after its magic, its size, and whether it ends with the closing magic."""
-    size, n = path.stat().st_size, len(MCAP0_MAGIC)
-    fh = open(path, "rb")
+    with user_file(path, "read"):
+        size, n = path.stat().st_size, len(MCAP0_MAGIC)
+        fh = open(path, "rb")
     try:
         _check_magic(fh, path)
     except McapFileError:

@@ -15,6 +15,8 @@ import re
 import sys
 from pathlib import Path
 
+from fowt_msgs_py.checks import InputError
+
 SEPARATOR = "=" * 80
 PRIMITIVE_TYPES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
@@ -25,15 +27,15 @@ _NAME = r"[a-zA-Z][a-zA-Z0-9_]*"
 _TYPE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
 
 
-class DefinitionNotFoundError(LookupError):
-    """No `.msg` file for a type under any ament prefix."""
+class DefinitionNotFoundError(InputError, LookupError):
+    """No `.msg` file for a type under any ament prefix, or no Python class for it."""
 
 
 def split_type(type_name: str) -> tuple[str, str, str]:
     """'pkg/msg/Name' or 'pkg/Name' -> ('pkg', 'msg', 'Name')."""
     m = _TYPE.match(type_name)
     if not m:
-        raise ValueError(f"not a ROS interface type name: {type_name!r} (expected pkg/msg/Name)")
+        raise InputError(f"not a ROS interface type name: {type_name!r} (expected pkg/msg/Name)")
     return m.group(1), m.group(2) or "msg", m.group(3)
 
 
@@ -107,4 +109,4 @@ def get_message_class(type_name: str) -> type:
     try:
         return getattr(importlib.import_module(f"{pkg}.{ns}"), name)
     except (ImportError, AttributeError) as exc:
-        raise LookupError(f"cannot import message type {type_name}: {exc}") from exc
+        raise DefinitionNotFoundError(f"cannot import message type {type_name}: {exc}") from exc

@@ -29,6 +29,8 @@ import yaml
 from mcap.writer import CompressionType
 from mcap.writer import Writer as _McapWriter
 
+from fowt_msgs_py.checks import InputError, user_file
+
 from .schema import message_definition
 
 ROS_DISTRO = "jazzy"
@@ -90,7 +92,7 @@ def _compression(name: str | None) -> CompressionType:
         return CompressionType.ZSTD
     if name.lower() == "lz4":
         return CompressionType.LZ4
-    raise ValueError(f"unknown compression {name!r} (none, zstd, lz4)")
+    raise InputError(f"unknown compression {name!r} (none, zstd, lz4)")
 
 
 def _default_compression() -> str:
@@ -113,9 +115,9 @@ class McapWriter:
                  compression: str | None = None, overwrite: bool = False,
                  custom_data: Mapping[str, str] | None = None):
         if max_bag_size < 0 or max_bag_duration < 0:
-            raise ValueError("max_bag_size and max_bag_duration must be >= 0")
+            raise InputError("max_bag_size and max_bag_duration must be >= 0")
         if 0 < max_bag_size < 1024:
-            raise ValueError("max_bag_size must be at least 1024 bytes (rosbag2's MCAP minimum)")
+            raise InputError("max_bag_size must be at least 1024 bytes (rosbag2's MCAP minimum)")
         self.split = max_bag_size > 0 or max_bag_duration > 0
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = int(max_bag_duration * 1e9)
@@ -128,13 +130,15 @@ class McapWriter:
         if self.split:
             self.directory = path.with_suffix("") if path.suffix == ".mcap" else path
             if self.directory.exists() and any(self.directory.iterdir()) and not overwrite:
-                raise FileExistsError(f"output directory {self.directory} exists and is not empty")
-            self.directory.mkdir(parents=True, exist_ok=True)
+                raise InputError(f"output directory {self.directory} exists and is not empty")
+            with user_file(self.directory, "create the directory"):
+                self.directory.mkdir(parents=True, exist_ok=True)
         else:
             self.directory = None
             if path.exists() and not overwrite:
-                raise FileExistsError(f"output file {path} exists")
-            path.parent.mkdir(parents=True, exist_ok=True)
+                raise InputError(f"output file {path} exists")
+            with user_file(path.parent, "create the directory"):
+                path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path if not self.split else self.directory
         self.topics: dict[str, TopicInfo] = {}
         self.files: list[_FileInfo] = []
@@ -142,7 +146,8 @@ class McapWriter:
         self._closed = False
         self._seq: dict[str, int] = {}
         self._definitions: dict[str, str] = {}
-        self._open_file()
+        with user_file(self._file_path(0)):
+            self._open_file()
 
     # ------------------------------------------------------------------ file handling
     def _file_path(self, index: int) -> Path:

@@ -51,6 +51,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from fowt_msgs_py import convert, topics
+from fowt_msgs_py.checks import InputError
 
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.plant import Plant
@@ -112,7 +113,7 @@ class PlantNode(Node):
         p = declare_all(self, PLANT_PARAMETERS)
         reason = stepping.grid_error(p, p)
         if reason:
-            raise ValueError(reason)
+            raise InputError(reason)
         self.model_params = load_params(p["params_file"])     # ParameterError: one line, exit 2
         self.mode, self.dt = p["mode"], p["dt"]
         self.dt_ns = int(round(self.dt * NS))

@@ -30,9 +30,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
+from fowt_msgs_py.checks import InputError
+from fowt_sim.commandline import Parser, fail, split_ros_args
 from fowt_sim.mcap_io.repair import repair
-from fowt_sim.mcap_io.schema import DefinitionNotFoundError, get_message_class, message_definition
+from fowt_sim.mcap_io.schema import get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 from fowt_sim.nodes.runtime import early_stop
 from fowt_sim.nodes.runtime.rejections import Rejections
@@ -129,7 +130,7 @@ class Recorder(Node):
         try:
             msg_class = get_message_class(type_name)
             definition = message_definition(type_name)
-        except (LookupError, DefinitionNotFoundError, ValueError) as exc:
+        except InputError as exc:        # a type the recorder cannot resolve: not recorded, said once
             if name not in self._warned:
                 self._warned.add(name)
                 self.get_logger().error(f"not recording {name}: {exc}")
@@ -219,7 +220,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     own, ros_args = split_ros_args(argv)
     try:
         args = parse_args(own, prog)
-    except CommandError as exc:
+    except InputError as exc:
         return fail(prog, exc)
     if args.repair:
         early_stop.release()                    # no node: Ctrl-C ends a long repair
@@ -228,7 +229,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
         writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
                             max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
                             compression=args.compression)
-    except (OSError, ValueError) as exc:
+    except InputError as exc:
         return fail(prog, exc)
     stop: dict = {}
 
@@ -293,7 +294,7 @@ def repair_main(args, prog: str = "fowt record") -> int:
     """`fowt record --repair FILE [-o OUT]`: one line saying what was recovered; 2 if refused."""
     try:
         report = repair(args.repair, args.output, overwrite=args.overwrite)
-    except (OSError, ValueError) as exc:
+    except InputError as exc:
         return fail(prog, exc)
     if report.complete:
         print(f"{report.path}: complete ({report.messages:,} messages), nothing to repair")

@@ -22,7 +22,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
+from fowt_msgs_py.checks import InputError, user_file
+from fowt_sim.commandline import Parser, fail, split_ros_args
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.schema import get_message_class
@@ -70,7 +71,7 @@ class Replayer(Node):
                  context=None):
         super().__init__(node_name, context=context)
         if rate <= 0:
-            raise ValueError("rate must be > 0")
+            raise InputError("rate must be > 0")
         self.rate = float(rate)
         self.loop = loop
         self.clock_hz = float(clock_hz)
@@ -209,14 +210,14 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
     own, ros_args = split_ros_args(argv)
     try:
         args = parse_args(own, prog)
-    except CommandError as exc:
+    except InputError as exc:
         return fail(prog, exc)
     from pathlib import Path
 
     try:                    # refused before any ROS set-up
         for f in bag_files(args.file):
             refuse_non_mcap(f)
-    except (OSError, ValueError) as exc:
+    except InputError as exc:
         return fail(prog, exc)
     holder: dict = {}
 
@@ -234,15 +235,13 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
             node = Replayer(args.file, rate=args.rate, clock_hz=args.clock, loop=args.loop,
                             start_offset=args.start_offset, topics=args.topics, remap=args.remap,
                             context=context)
-        except (OSError, ValueError, LookupError) as exc:
-            print(f"{prog}: error: {exc}", file=sys.stderr)
-            return 2
+        except InputError as exc:
+            return fail(prog, exc)
         holder["node"] = node
         node.stop_requested = holder.get("stop", False)
         if not node.messages:
-            print(f"{prog}: error: nothing to replay in {args.file} (no messages"
-                  + (" on the selected topics)" if args.topics else ")"), file=sys.stderr)
-            return 2
+            return fail(prog, f"nothing to replay in {args.file} (no messages"
+                        + (" on the selected topics)" if args.topics else ")"))
         if args.wait_for_subscribers > 0 and not node.wait_for_subscribers(args.wait_for_subscribers):
             print(f"{prog}: warning: not every topic has a subscriber", file=sys.stderr)
         if args.delay > 0:
@@ -254,7 +253,8 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
                 f"p99 {stats['timing_error_ms_p99']:.3f} ms")
         print(line, flush=True)
         if args.stats_json:
-            Path(args.stats_json).write_text(json.dumps(stats))
+            with user_file(args.stats_json):
+                Path(args.stats_json).write_text(json.dumps(stats))
     finally:
         if node is not None:
             node.destroy_node()

@@ -12,12 +12,11 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
-from numbers import Integral
 
 import numpy as np
 from scipy.signal import czt
 
-from ._checks import check_positive
+from fowt_msgs_py.checks import InputError, check_number
 
 # Independent random streams per generator kind, so that waves and wind built with the
 # same user seed are not driven by the same phase sequence.
@@ -34,23 +33,18 @@ SCALAR_TYPES = (float, int, np.floating, np.integer)
 
 
 def rng_for(seed, stream: int) -> np.random.Generator:
-    if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    return np.random.default_rng([int(seed), stream])
+    return np.random.default_rng([check_number("seed", seed, 0, integer=True), stream])
 
 
 def check_seeds(seeds) -> list[int]:
     seeds = list(np.atleast_1d(np.asarray(seeds)).tolist())
     if not seeds:
-        raise ValueError("seeds must hold at least one seed, got an empty sequence")
+        raise InputError("seeds must hold at least one seed, got an empty sequence")
     return seeds
 
 
 def check_grid(dt, n) -> tuple[float, int]:
-    dt = check_positive("dt", dt)
-    if isinstance(n, bool) or not isinstance(n, Integral) or n < 0:
-        raise ValueError(f"n must be a non-negative integer number of samples, got {n!r}")
-    return dt, int(n)
+    return check_number("dt", dt, 0.0, low_open=True), check_number("n", n, 0, integer=True)
 
 
 def frequency_bins(period: float, w_max: float) -> tuple[np.ndarray, float]:
@@ -58,7 +52,7 @@ def frequency_bins(period: float, w_max: float) -> tuple[np.ndarray, float]:
     dw = 2.0 * math.pi / period
     count = int(math.floor(w_max / dw + 1e-9))
     if count < 1:
-        raise ValueError(
+        raise InputError(
             f"the frequency cut-off {w_max:g} rad/s is below the grid spacing {dw:g} rad/s "
             "(2 pi / duration): raise the cut-off or the duration"
         )

@@ -17,7 +17,8 @@ import math
 import numpy as np
 from scipy.signal import chirp
 
-from ._checks import check_non_negative, check_positive, check_real
+from fowt_msgs_py.checks import InputError, check_number
+
 from ._synthesis import SCALAR_TYPES, check_grid, rng_for
 
 SWEEPS = {"linear": "linear", "log": "logarithmic"}
@@ -36,22 +37,22 @@ class ChirpSegments:
 
     def __init__(self, nominal, amplitudes=(1.0,), f_start=0.01, f_end=0.25, segment_duration=1200.0,
                  sweep="linear", start_time=0.0, ramp_time=20.0, seed=None):
-        self.nominal = check_real("nominal", nominal)
+        self.nominal = check_number("nominal", nominal)
         amplitudes = tuple(np.atleast_1d(np.asarray(amplitudes, dtype=float)).tolist())
         if not amplitudes:
-            raise ValueError("amplitudes must hold at least one segment amplitude")
+            raise InputError("amplitudes must hold at least one segment amplitude")
         for i, a in enumerate(amplitudes):
-            check_non_negative(f"amplitudes[{i}]", a)
-        self.f_start = check_real("f_start", f_start, 0.0, 1e3, low_open=True)
-        self.f_end = check_real("f_end", f_end, 0.0, 1e3, low_open=True)
+            check_number(f"amplitudes[{i}]", a, 0.0)
+        self.f_start = check_number("f_start", f_start, 0.0, 1e3, low_open=True)
+        self.f_end = check_number("f_end", f_end, 0.0, 1e3, low_open=True)
         if self.f_start == self.f_end:
-            raise ValueError(f"f_end must differ from f_start ({self.f_start:g} Hz) for a sweep")
+            raise InputError(f"f_end must differ from f_start ({self.f_start:g} Hz) for a sweep")
         if sweep not in SWEEPS:
-            raise ValueError(f"sweep must be one of {sorted(SWEEPS)}, got {sweep!r}")
+            raise InputError(f"sweep must be one of {sorted(SWEEPS)}, got {sweep!r}")
         self.sweep = sweep
-        self.segment_duration = check_positive("segment_duration", segment_duration)
-        self.start_time = check_non_negative("start_time", start_time)
-        self.ramp_time = check_real("ramp_time", ramp_time, 0.0, self.segment_duration / 2.0)
+        self.segment_duration = check_number("segment_duration", segment_duration, 0.0, low_open=True)
+        self.start_time = check_number("start_time", start_time, 0.0)
+        self.ramp_time = check_number("ramp_time", ramp_time, 0.0, self.segment_duration / 2.0)
         self.seed = seed
 
         bands = [(self.f_start, self.f_end)] * len(amplitudes)

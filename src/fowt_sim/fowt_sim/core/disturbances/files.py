@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
+
 from ..io_tables import TableError, check_table, read_table
 from ._synthesis import check_grid
 
@@ -45,7 +47,7 @@ class CsvSeries:
 
     def _init(self, t, values, source, outside):
         if outside not in OUTSIDE:
-            raise ValueError(f"outside must be one of {OUTSIDE}, got {outside!r}")
+            raise InputError(f"outside must be one of {OUTSIDE}, got {outside!r}")
         self.source = source
         self.outside = outside
         self.t = t

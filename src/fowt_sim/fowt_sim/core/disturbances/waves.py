@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_non_negative, check_positive, check_real
+from fowt_msgs_py.checks import InputError, check_number
+
 from ._synthesis import (
     STREAM_WAVES,
     ComponentSum,
@@ -33,12 +34,12 @@ def jonswap_spectrum(omega, hs, tp, gamma=3.3):
     f = omega / 2pi, C = 1 - 0.287 ln(gamma), sigma 0.07 for f <= fp else 0.09. The 1/2pi turns the
     per-Hz density into per-rad/s, so the integral over omega is (Hs/4)^2.
     """
-    hs = check_non_negative("hs", hs)
-    tp = check_positive("tp", tp)
-    gamma = check_real("gamma", gamma, 1.0, 7.0)
+    hs = check_number("hs", hs, 0.0)
+    tp = check_number("tp", tp, 0.0, low_open=True)
+    gamma = check_number("gamma", gamma, 1.0, 7.0)
     omega = np.asarray(omega, dtype=float)
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
-        raise ValueError("omega must be finite and >= 0 rad/s")
+        raise InputError("omega must be finite and >= 0 rad/s")
     f = omega / (2.0 * math.pi)
     fp = 1.0 / tp
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -52,8 +53,8 @@ def jonswap_spectrum(omega, hs, tp, gamma=3.3):
 
 def iec_peak_shape(hs, tp) -> float:
     """IEC 61400-3 peak-shape parameter gamma from Hs (m) and Tp (s)."""
-    hs = check_non_negative("hs", hs)
-    tp = check_positive("tp", tp)
+    hs = check_number("hs", hs, 0.0)
+    tp = check_number("tp", tp, 0.0, low_open=True)
     if hs == 0.0:
         return 1.0
     ratio = tp / math.sqrt(hs)
@@ -108,9 +109,7 @@ SEA_STATES = {
 
 def sea_state(n) -> SeaState:
     """Preset of Douglas sea state number n (0..9)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n not in SEA_STATES:
-        raise ValueError(f"sea_state must be an integer Douglas sea state number in 0..9, got {n!r}")
-    return SEA_STATES[int(n)]
+    return SEA_STATES[check_number("sea_state", n, min(SEA_STATES), max(SEA_STATES), integer=True)]
 
 
 # -- generators -----------------------------------------------------------------------
@@ -132,19 +131,19 @@ class IrregularWaves:
 
     def __init__(self, hs, tp, gamma=3.3, heading_deg=30.0, seed=0, duration=3600.0,
                  omega_max=None, random_amplitudes=False):
-        self.hs = check_non_negative("hs", hs)
-        self.tp = check_positive("tp", tp)
+        self.hs = check_number("hs", hs, 0.0)
+        self.tp = check_number("tp", tp, 0.0, low_open=True)
         if isinstance(gamma, str):
             if gamma.lower() != "iec":
-                raise ValueError(f'gamma must be a number in [1, 7] or "iec", got {gamma!r}')
+                raise InputError(f'gamma must be a number in [1, 7] or "iec", got {gamma!r}')
             gamma = iec_peak_shape(self.hs, self.tp)
-        self.gamma = check_real("gamma", gamma, 1.0, 7.0)
-        self.heading_deg = check_real("heading_deg", heading_deg, -360.0, 360.0)
-        self.duration = check_real("duration", duration, 1.0, 1e7)
+        self.gamma = check_number("gamma", gamma, 1.0, 7.0)
+        self.heading_deg = check_number("heading_deg", heading_deg, -360.0, 360.0)
+        self.duration = check_number("duration", duration, 1.0, 1e7)
         omega_p = 2.0 * math.pi / self.tp
         if omega_max is None:
             omega_max = 5.0 * omega_p
-        self.omega_max = check_real("omega_max", omega_max, 0.0, 1e3, low_open=True)
+        self.omega_max = check_number("omega_max", omega_max, 0.0, 1e3, low_open=True)
         self.seed = seed
         self.random_amplitudes = bool(random_amplitudes)
         rng_for(seed, STREAM_WAVES)  # validate the seed now, not at first use
@@ -247,10 +246,10 @@ class RegularWaves:
     """
 
     def __init__(self, height, period, heading_deg=30.0, phase=0.0):
-        self.height = check_non_negative("height", height)
-        self.period = check_positive("period", period)
-        self.heading_deg = check_real("heading_deg", heading_deg, -360.0, 360.0)
-        self.phase = check_real("phase", phase)
+        self.height = check_number("height", height, 0.0)
+        self.period = check_number("period", period, 0.0, low_open=True)
+        self.heading_deg = check_number("heading_deg", heading_deg, -360.0, 360.0)
+        self.phase = check_number("phase", phase)
         self.omega = 2.0 * math.pi / self.period
         self._k = self.omega**2 / GRAVITY
         self._amp = 0.5 * self.height

@@ -10,7 +10,8 @@ from numbers import Real
 
 import numpy as np
 
-from ._checks import check_non_negative, check_positive, check_real
+from fowt_msgs_py.checks import InputError, check_number
+
 from ._synthesis import (
     SCALAR_TYPES,
     STREAM_WIND,
@@ -34,16 +35,16 @@ def reference_intensity(turbulence) -> float:
     if isinstance(turbulence, str):
         key = turbulence.strip().upper()
         if key not in TURBULENCE_CLASSES:
-            raise ValueError(f"turbulence must be {_TURBULENCE_CHOICES}, got {turbulence!r}")
+            raise InputError(f"turbulence must be {_TURBULENCE_CHOICES}, got {turbulence!r}")
         return TURBULENCE_CLASSES[key]
     if isinstance(turbulence, bool) or not isinstance(turbulence, Real):
-        raise ValueError(f"turbulence must be {_TURBULENCE_CHOICES}, got {turbulence!r}")
-    return check_real("turbulence", turbulence, 0.0, 1.0, low_open=True, high_open=True)
+        raise InputError(f"turbulence must be {_TURBULENCE_CHOICES}, got {turbulence!r}")
+    return check_number("turbulence", turbulence, 0.0, 1.0, low_open=True, high_open=True)
 
 
 def iec_turbulence_sigma(mean_speed, turbulence) -> float:
     """Longitudinal standard deviation sigma = Iref (0.75 V + 5.6) (m/s), IEC normal turbulence model."""
-    mean_speed = check_non_negative("mean_speed", mean_speed)
+    mean_speed = check_number("mean_speed", mean_speed, 0.0)
     return reference_intensity(turbulence) * (0.75 * mean_speed + 5.6)
 
 
@@ -51,12 +52,12 @@ def kaimal_spectrum(f, mean_speed, sigma, length_scale=KAIMAL_LENGTH_SCALE):
     """One-sided Kaimal spectrum S(f) = 4 sigma^2 (L/V) / (1 + 6 f L/V)^(5/3) in (m/s)^2/Hz.
 
     Its integral over f is sigma^2."""
-    mean_speed = check_positive("mean_speed", mean_speed)
-    sigma = check_non_negative("sigma", sigma)
-    length_scale = check_positive("length_scale", length_scale)
+    mean_speed = check_number("mean_speed", mean_speed, 0.0, low_open=True)
+    sigma = check_number("sigma", sigma, 0.0)
+    length_scale = check_number("length_scale", length_scale, 0.0, low_open=True)
     f = np.asarray(f, dtype=float)
     if np.any(~np.isfinite(f)) or np.any(f < 0):
-        raise ValueError("f must be finite and >= 0 Hz")
+        raise InputError("f must be finite and >= 0 Hz")
     tau = length_scale / mean_speed
     s = 4.0 * sigma**2 * tau / (1.0 + 6.0 * f * tau) ** (5.0 / 3.0)
     return float(s) if s.ndim == 0 else s
@@ -77,12 +78,12 @@ class HubWind:
 
     def __init__(self, mean=14.0, steps=(), turbulence=None, seed=0, duration=3600.0, ramp_time=0.0,
                  f_max=1.0, length_scale=KAIMAL_LENGTH_SCALE, scale_to_sigma=False):
-        self.mean = check_real("mean", mean, 0.0, 100.0)
+        self.mean = check_number("mean", mean, 0.0, 100.0)
         self.steps = _check_steps(steps)
-        self.ramp_time = check_non_negative("ramp_time", ramp_time)
-        self.duration = check_real("duration", duration, 1.0, 1e7)
-        self.f_max = check_real("f_max", f_max, 0.0, 1e3, low_open=True)
-        self.length_scale = check_positive("length_scale", length_scale)
+        self.ramp_time = check_number("ramp_time", ramp_time, 0.0)
+        self.duration = check_number("duration", duration, 1.0, 1e7)
+        self.f_max = check_number("f_max", f_max, 0.0, 1e3, low_open=True)
+        self.length_scale = check_number("length_scale", length_scale, 0.0, low_open=True)
         self.seed = seed
         rng_for(seed, STREAM_WIND)
         self.turbulence = turbulence
@@ -90,7 +91,7 @@ class HubWind:
         self._turb = None
         if self.sigma > 0.0:
             if self.mean == 0.0:
-                raise ValueError("mean must be > 0 m/s when turbulence is set (Kaimal scales with L/V)")
+                raise InputError("mean must be > 0 m/s when turbulence is set (Kaimal scales with L/V)")
             bins, dw = frequency_bins(self.duration, 2.0 * math.pi * self.f_max)
             df = dw / (2.0 * math.pi)
             density = kaimal_spectrum(bins * df, self.mean, self.sigma, self.length_scale)
@@ -159,7 +160,7 @@ def _check_steps(steps) -> tuple[tuple[float, float], ...]:
         try:
             ts, delta = step
         except (TypeError, ValueError):
-            raise ValueError(f"steps[{i}] must be a (time s, delta m/s) pair, got {step!r}") from None
-        out.append((check_non_negative(f"steps[{i}] time", ts), check_real(f"steps[{i}] delta", delta)))
+            raise InputError(f"steps[{i}] must be a (time s, delta m/s) pair, got {step!r}") from None
+        out.append((check_number(f"steps[{i}] time", ts, 0.0), check_number(f"steps[{i}] delta", delta)))
     return tuple(out)
 

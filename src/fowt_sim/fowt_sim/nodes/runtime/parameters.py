@@ -7,6 +7,8 @@ import math
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
+from fowt_msgs_py.checks import InputError, verdict
+
 MODES = ("realtime", "fast", "lockstep")
 
 
@@ -29,27 +31,27 @@ class Spec:
         return d
 
     def check(self, name: str, value) -> str | None:
-        """Why `value` is refused, or None (the range is rclpy's; this adds choices and NaN)."""
+        """Why `value` is refused, or None (rclpy checks the range too; this adds choices and NaN)."""
         if self.choices and value not in self.choices:
             return f"{name}: {value!r} is not one of {', '.join(self.choices)}"
-        if isinstance(value, float) and not math.isfinite(value):
-            return f"{name}: must be finite"
-        if self.low is not None and not (self.low <= value <= self.high):
-            return f"{name}: {value} outside {self.low}..{self.high}"
+        if isinstance(value, float) or (self.low is not None and isinstance(value, int)):
+            low, high = (-math.inf, math.inf) if self.low is None else (self.low, self.high)
+            why = verdict(value, low, high, integer=not isinstance(self.default, float))
+            return f"{name}: {why}" if why else None
         return None
 
 
 def declare_all(node: Node, specs: dict[str, Spec]) -> dict:
-    """Declare every parameter; refuse bad start values with ValueError (one line)."""
+    """Declare every parameter; refuse bad start values with InputError (one line)."""
     values = {}
     for name, spec in specs.items():
         try:
             value = node.declare_parameter(name, spec.default, spec.descriptor(name)).value
         except Exception as exc:   # rclpy raises several types here, each with a clear text
-            raise ValueError(f"{name}: {exc}") from None
+            raise InputError(f"{name}: {exc}") from None
         reason = spec.check(name, value)
         if reason:
-            raise ValueError(reason)
+            raise InputError(reason)
         values[name] = value
     return values
 

@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import os
 import signal
-import sys
 import threading
 import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-from ...commandline import CommandError, fail, split_ros_args
-from ...core.params import ParameterError
+from fowt_msgs_py.checks import InputError
+
+from ...commandline import fail, split_ros_args
 from . import early_stop
 
 ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files before it exits
@@ -109,14 +109,12 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
             for name, factory in factories.items():
                 cli_args = (node_args or {}).get(name)
                 built.append(factory(stop, **({"cli_args": cli_args} if cli_args else {})))
-        except (ParameterError, ValueError) as exc:
-            print(f"{prog}: {exc}", file=sys.stderr, flush=True)
-            return 2
+        except InputError as exc:
+            return fail(prog, exc)
         drivers = [node for node in built if getattr(node, "drives", False)]
         if len(drivers) > 1:
-            print(f"{prog}: {' and '.join(n.get_name() for n in drivers)} each run their own loop; "
-                  "start all but one in a process of its own", file=sys.stderr, flush=True)
-            return 2
+            return fail(prog, f"{' and '.join(n.get_name() for n in drivers)} each run their own "
+                        "loop; start all but one in a process of its own")
         driver = drivers[0] if drivers else None
         executor = make_executor()
         for node in built:
@@ -152,6 +150,6 @@ def run(node_factory, name: str, argv=None, usage: str = "") -> int:
         print(usage)
         return 0
     if own:
-        return fail(name, CommandError(f"unrecognized argument {own[0]!r}: parameters go after "
-                                       "--ros-args as -p NAME:=VALUE; --help lists them"))
+        return fail(name, f"unrecognized argument {own[0]!r}: parameters go after --ros-args as "
+                    "-p NAME:=VALUE; --help lists them")
     return run_nodes({name: node_factory}, name, argv)
