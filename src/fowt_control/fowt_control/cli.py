@@ -9,6 +9,9 @@ from __future__ import annotations
 import importlib
 import sys
 
+from fowt_msgs_py.checks import InputError
+from fowt_sim.commandline import fail, guarded
+
 COMMANDS = {
     "simulate": ("fowt_control.commands.simulate", "main", "headless batch run of the model"),
     "analyze": ("fowt_control.commands.analyze", "main",
@@ -38,20 +41,19 @@ def main(argv=None) -> int:
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        print(f"fowt: error: unknown command {name!r} (one of {', '.join(COMMANDS)})", file=sys.stderr)
-        return 2
+        return fail("fowt", f"unknown command {name!r} (one of {', '.join(COMMANDS)})")
+    # guarded from the import on: it takes seconds under load, and a Ctrl-C during it is the
+    # same one line and 130 as one while the command runs
+    return guarded(f"fowt {name}", _run, name, rest)
+
+
+def _run(name: str, argv: list[str]) -> int:
     module, func, _ = COMMANDS[name]
     try:
         entry = getattr(importlib.import_module(module), func)
-        return int(entry(rest) or 0)
-    except (ImportError, AttributeError) as exc:
-        print(f"fowt {name}: error: not available ({exc})", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        # Ctrl-C where the command has no handler of its own (its imports take seconds under
-        # load; `fowt launch` before it starts a node): one line and the shell's 128 + SIGINT
-        print(f"fowt {name}: interrupted", file=sys.stderr)
-        return 130
+    except ImportError as exc:      # a package the command needs is not installed (rclpy, ...)
+        raise InputError(f"not available ({exc})") from None
+    return entry(argv)
 
 
 if __name__ == "__main__":

@@ -9,11 +9,11 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
-from fowt_sim.commandline import Parser, command, positive
+from fowt_msgs_py.checks import user_file
+from fowt_sim.commandline import Parser, command, fail, number
 
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
 
@@ -21,8 +21,8 @@ WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small st
 def build_parser() -> Parser:
     p = Parser(prog="fowt experiment", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/experiment", help="output directory")
-    p.add_argument("--duration", type=positive("duration", 60, 7200), default=1200.0, help="[s]")
-    p.add_argument("--dt", type=positive("dt", 0, 0.1), default=0.05,
+    p.add_argument("--duration", type=number(60, 7200, unit="s"), default=1200.0, help="[s]")
+    p.add_argument("--dt", type=number(0, 0.1, low_open=True, unit="s"), default=0.05,
                    help="plant step and control period [s] (default 0.05, the reference run's output step)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--method", choices=("arx", "oe", "both"), default="arx")
@@ -40,8 +40,7 @@ def _step(title: str):
 
 def _failed(step: str, code: int) -> int:
     """Errors go to stderr (progress stays on stdout); the step's own message came before."""
-    print(f"fowt experiment: error: {step} failed (exit {code})", file=sys.stderr)
-    return code
+    return fail("fowt experiment", f"{step} failed (exit {code})", code)
 
 
 @command("fowt experiment")
@@ -54,7 +53,8 @@ def main(argv):
 
     args = build_parser().parse_args(argv)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    with user_file(out, "create the directory"):
+        out.mkdir(parents=True, exist_ok=True)
     bag = out / "run.mcap"
     half = args.duration / 2
     timings = {}

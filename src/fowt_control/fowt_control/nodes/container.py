@@ -20,6 +20,8 @@ from __future__ import annotations
 import importlib
 import sys
 
+from fowt_msgs_py.checks import InputError
+from fowt_sim.commandline import fail
 from fowt_sim.nodes.runtime.process import run_nodes
 
 PROG = "container"
@@ -47,13 +49,13 @@ def split_arguments(argv: list[str]) -> tuple[list[str], dict[str, list[str]]]:
             i, named = end + 1, None
             continue
         if token not in NODES:
-            raise ValueError(f"{token!r} is not a node here; {USAGE}")
+            raise InputError(f"{token!r} is not a node here; {USAGE}")
         if token in own:
-            raise ValueError(f"{token} named twice (one node of each kind per container)")
+            raise InputError(f"{token} named twice (one node of each kind per container)")
         own[token], named = [], token
         i += 1
     if not own:
-        raise ValueError(f"no node named; {USAGE}")
+        raise InputError(f"no node named; {USAGE}")
     return shared, own
 
 
@@ -69,9 +71,8 @@ def main(argv=None) -> int:
         return 0
     try:
         shared, own = split_arguments(argv)
-    except ValueError as exc:
-        print(f"{PROG}: {exc}", file=sys.stderr)
-        return 2
+    except InputError as exc:
+        return fail(PROG, exc)
     factories = {name: node_class(name) for name in own}
     return run_nodes(factories, PROG, [PROG, *shared], own)
 
