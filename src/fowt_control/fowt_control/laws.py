@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -263,7 +264,85 @@ def nominal_settings(params) -> dict:
             "gearbox": params.gyroscopic["gearbox_ratio"]}
 
 
-LAWS = ("off", "nominal", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd", "chirp")
+class _Request(NamedTuple):
+    """What make_law was given, for the builders below."""
+    params: object
+    settings: dict          # nominal_settings(params)
+    period: float | None
+    dt: float | None
+    discon: tuple
+    wind: object
+    fields: dict
+
+
+def _pitch_pd(r: _Request) -> PitchPD:
+    n = r.settings
+    return PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
+                   tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=r.period)
+
+
+def _roll(actuator: str):
+    range_key, rate_key, gain = {"blade_pitch": ("beta_range", "beta_rate", "roll_to_blade_pitch"),
+                                 "generator_torque": ("torque_range", "torque_rate",
+                                                      "roll_to_generator_torque")}[actuator]
+
+    def build(r: _Request) -> RollLoop:
+        n = r.settings
+        return RollLoop(actuator, kp=TABLE3[gain], beta_nom=n["beta_nom"], tau_nom=n["tau_nom"],
+                        margin=n[range_key], rate=n[rate_key], period=r.period)
+    return build
+
+
+def _rosco(with_pd: bool):
+    def build(r: _Request) -> Rosco:
+        # (the library is told its communication interval: it must be the one it gets)
+        reason = r.period and r.dt and not_a_multiple("--control-period", r.period, r.dt, "--dt")
+        if reason:
+            raise InputError(reason)
+        name = "rosco+pd" if with_pd else "rosco"
+        pd = _replaced(_pitch_pd(r) if with_pd else None, name, r.fields)
+        return Rosco(r.period or r.dt, ActuatorLimits.from_params(r.params), r.settings, *r.discon,
+                     pd=pd, wind=r.wind)
+    return build
+
+
+def _chirp(r: _Request) -> Scheduled:
+    config = ScenarioConfig(wave="none", excitation="chirp", **r.fields)
+    return Scheduled(Scenario(config, r.params).commands, period=r.period)
+
+
+def _nominal(r: _Request) -> Nominal:
+    return Nominal(r.settings["beta_nom"], r.settings["tau_nom"], period=r.period)
+
+
+class _Entry(NamedTuple):
+    build: object               # _Request -> the law (None: no law)
+    needs: frozenset = frozenset()
+    own_fields: bool = False    # the builder uses `fields` itself (else they replace the law's)
+
+
+# The one list of laws. An interface offers the laws whose needs beyond a parameter file it
+# meets (laws_for): "period", a control period (a DISCON library is told its communication
+# interval); "scenario", a run's seed and duration (the chirp commands).
+_FACTORY = {
+    "off": _Entry(lambda r: None),
+    "nominal": _Entry(_nominal),
+    "pd": _Entry(_pitch_pd),
+    "roll-pitch": _Entry(_roll("blade_pitch")),
+    "roll-torque": _Entry(_roll("generator_torque")),
+    "rosco": _Entry(_rosco(False), frozenset({"period"}), True),
+    "rosco+pd": _Entry(_rosco(True), frozenset({"period"}), True),
+    "chirp": _Entry(_chirp, frozenset({"scenario"}), True),
+}
+LAWS = tuple(_FACTORY)
+# The controller node's `law`: every law ("off" there commands the nominal actuators: a node
+# answers every tick) and "roll", roll-pitch or roll-torque by the node's `actuator`.
+NODE_LAWS = ("roll", *LAWS)
+
+
+def laws_for(*given: str) -> tuple[str, ...]:
+    """The laws whose needs are among `given` ("period", "scenario"), in LAWS order."""
+    return tuple(name for name, entry in _FACTORY.items() if entry.needs <= set(given))
 
 
 def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, **fields):
@@ -272,30 +351,12 @@ def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None,
     chirp the scenario's `seed` and `duration`. "off" is None (the plant holds the nominal
     actuators), "nominal" a law that commands them. For the rosco laws `discon` = (library,
     input file), `wind(t)` the hub wind (m/s) and the period at least the step `dt` (which
-    only they need). ValueError with the reason if the arguments don't fit."""
-    n = nominal_settings(params)
-    pd = PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
-                 tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=period)
-    if name in ("rosco", "rosco+pd"):
-        # (the library is told its communication interval: it must be the one it gets)
-        reason = period and dt and not_a_multiple("--control-period", period, dt, "--dt")
-        if reason:
-            raise InputError(reason)
-        with_pd = _replaced(pd, name, fields) if name == "rosco+pd" else _replaced(None, name, fields)
-        return Rosco(period or dt, ActuatorLimits.from_params(params), n, *discon, pd=with_pd, wind=wind)
-    if name == "chirp":
-        config = ScenarioConfig(wave="none", excitation="chirp", **fields)
-        return Scheduled(Scenario(config, params).commands, period=period)
-    laws = {"off": None, "nominal": Nominal(n["beta_nom"], n["tau_nom"], period=period), "pd": pd,
-            "roll-pitch": RollLoop("blade_pitch", kp=TABLE3["roll_to_blade_pitch"], beta_nom=n["beta_nom"],
-                                   tau_nom=n["tau_nom"], margin=n["beta_range"], rate=n["beta_rate"],
-                                   period=period),
-            "roll-torque": RollLoop("generator_torque", kp=TABLE3["roll_to_generator_torque"],
-                                    beta_nom=n["beta_nom"], tau_nom=n["tau_nom"], margin=n["torque_range"],
-                                    rate=n["torque_rate"], period=period)}
-    if name not in laws:
+    only they need). InputError with the reason if the arguments don't fit."""
+    if name not in _FACTORY:
         raise InputError(f"law: {name!r} is not one of {', '.join(LAWS)}")
-    return _replaced(laws[name], name, fields)
+    entry = _FACTORY[name]
+    law = entry.build(_Request(params, nominal_settings(params), period, dt, discon, wind, fields))
+    return law if entry.own_fields else _replaced(law, name, fields)
 
 
 def _replaced(law, name: str, fields: dict):

@@ -23,8 +23,9 @@ from fowt_sim.core.simulate import simulate
 
 from ..laws import hub_wind
 
-CONTROLLERS = ("off", "pd", "rosco", "rosco+pd")
+# The laws (of laws.LAWS) the comparison runs, with their labels in the table.
 LABELS = {"off": "open loop", "pd": "paper PD (Eq. 36)", "rosco": "ROSCO", "rosco+pd": "ROSCO + PD"}
+CONTROLLERS = tuple(LABELS)
 TABLE_FILE = "controllers.json"
 METRICS = {  # name -> (unit, label)
     "pitch_std": ("deg", "platform pitch std"),

@@ -1,6 +1,6 @@
 """`fowt launch`: the ROS 2 graph as separate processes, supervised without ROS.
 
-    fowt launch --mode realtime|fast|lockstep --duration S [--controller pd|roll|off|chirp|none]
+    fowt launch --mode realtime|fast|lockstep --duration S [--controller LAW|none]
                 [--control-period S] [--exchange-period S] [--compose] [--record FILE.mcap [--overwrite]]
                 [--params FILE] [--dt S]
                 [--real-time-factor X] [--command-timeout S] [--allow-fallback] [--domain-id N]
@@ -37,6 +37,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fowt_control.laws import NODE_LAWS
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
@@ -77,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
     p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), required=True, metavar="S",
                    help="simulated time [s]; the run ends when the plant has done it")
-    p.add_argument("--controller", choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd", "none"),
+    p.add_argument("--controller", choices=(*NODE_LAWS, "none"),
                    default=None,
                    help="control law (default pd; chirp with --excitation chirp); none: start no "
                         "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")

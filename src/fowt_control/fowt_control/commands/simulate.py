@@ -11,7 +11,7 @@ from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 from fowt_sim.progress import Progress
 
-from ..laws import hub_wind, make_law
+from ..laws import hub_wind, laws_for, make_law
 from .common import print_json
 
 DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -23,9 +23,10 @@ def build_parser() -> Parser:
     p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), default=600.0, help="[s]")
     p.add_argument("--dt", type=number(0, 1.0, low_open=True, unit="s"), default=0.01,
                    help="step [s] (default 0.01)")
-    p.add_argument("--controller", choices=("off", "pd", "roll-pitch", "roll-torque", "rosco", "rosco+pd"),
-                   default="off", help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 "
-                   "roll loops; rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
+    # (the chirp commands are --excitation chirp: the scenario's, open loop)
+    p.add_argument("--controller", choices=laws_for("period"), default="off",
+                   help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 roll loops; "
+                   "rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's libdiscon.so)")
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW DISCON.IN)")
     p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"),

@@ -7,9 +7,11 @@ what a lockstep plant waits for. A stamp seen again (a waiting plant re-announci
 step) gets the cached answer: the law is called once per tick, so runs stay
 deterministic.
 
-Laws (`law`): pd (Eq. 36, PitchPD), roll (RollLoop through `actuator`), off (Nominal),
-chirp (the Fig. 4 excitation, Scenario.commands with `seed`), rosco and rosco+pd (a
-Bladed-style library, `discon_library` with `discon_infile`; laws.Rosco). A library that
+Laws (`law`): every law of laws.LAWS, the factory's list: pd (Eq. 36, PitchPD), roll-pitch
+and roll-torque (RollLoop; `roll` picks one by `actuator`), off and nominal (Nominal: the
+node commands the nominal actuators), chirp (the Fig. 4 excitation, Scenario.commands with
+`seed`), rosco and rosco+pd (a Bladed-style library, `discon_library` with `discon_infile`;
+laws.Rosco). A library that
 fails at a tick (non-finite command, aviFAIL < 0) gets no command sent for that tick
 (counted: `discon failures`).
 
@@ -35,7 +37,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from fowt_control.discon import DisconError
-from fowt_control.laws import PAPER_GAIN, Rosco, make_law, nominal_settings
+from fowt_control.laws import NODE_LAWS, PAPER_GAIN, Rosco, make_law, nominal_settings
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
 from fowt_msgs_py import convert, topics
 from fowt_msgs_py.checks import InputError
@@ -51,8 +53,7 @@ from fowt_sim.nodes.runtime.rejections import Rejections
 NS = convert.NS
 
 CONTROLLER_PARAMETERS = {
-    "law": Spec("pd", "pd | roll | off | chirp | rosco | rosco+pd",
-                choices=("pd", "roll", "off", "chirp", "rosco", "rosco+pd")),
+    "law": Spec("pd", " | ".join(NODE_LAWS), choices=NODE_LAWS),
     "period": Spec(0.05, "control period [s]; a tick is a plant stamp that is a multiple of it "
                    "(0 = every stamp)", 0.0, 100.0),
     "pitch_kp": Spec(PAPER_GAIN, "pd: deg blade pitch per deg platform pitch", -100.0, 100.0),
@@ -92,21 +93,19 @@ def build_law(p: dict, wind=None):
     """The control law of the parameters (ValueError with the reason if they don't fit); `wind(t)`:
     the hub wind a rosco law reads (m/s; None: the parameter file's)."""
     period, params = p["period"] or None, load_params(p["params_file"])
+    name = p["law"]
+    if name == "roll":
+        name = "roll-pitch" if p["actuator"] == "blade_pitch" else "roll-torque"
+    name = "nominal" if name == "off" else name        # a node answers every tick
     pd = {"kp": p["pitch_kp"], "kd": p["pitch_kd"], "pitch_ref": p["pitch_ref"]}
     nominal = {"beta_nom": p["beta_nom"], "tau_nom": p["tau_nom"]}
-    if p["law"] == "pd":
-        return make_law("pd", params, period, **pd, **nominal, beta_range=p["beta_range"],
-                        beta_rate=p["beta_rate"])
-    if p["law"] == "roll":
-        name = "roll-pitch" if p["actuator"] == "blade_pitch" else "roll-torque"
-        return make_law(name, params, period, kp=p["roll_kp"], kd=p["roll_kd"], margin=p["roll_margin"],
-                        rate=p["roll_rate"], **nominal)
-    if p["law"] == "off":
-        return make_law("nominal", params, period, **nominal)
-    if p["law"].startswith("rosco"):
-        return make_law(p["law"], params, period, discon=(p["discon_library"] or None,
-                        p["discon_infile"] or None), wind=wind, **(pd if p["law"] == "rosco+pd" else {}))
-    return make_law("chirp", params, period, seed=p["seed"], duration=p["duration"])
+    roll = {"kp": p["roll_kp"], "kd": p["roll_kd"], "margin": p["roll_margin"], "rate": p["roll_rate"],
+            **nominal}
+    fields = {"pd": {**pd, **nominal, "beta_range": p["beta_range"], "beta_rate": p["beta_rate"]},
+              "roll-pitch": roll, "roll-torque": roll, "nominal": nominal, "rosco+pd": pd,
+              "chirp": {"seed": p["seed"], "duration": p["duration"]}}
+    return make_law(name, params, period, discon=(p["discon_library"] or None, p["discon_infile"] or None),
+                    wind=wind, **fields.get(name, {}))
 
 
 class ControllerNode(Node):

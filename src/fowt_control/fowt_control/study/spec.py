@@ -21,9 +21,9 @@ from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.scenario import RANGES
 
 from ..commands.simulate import DOF_COLUMNS
-from ..laws import make_law
+from ..laws import laws_for, make_law
 
-LAWS = ("off", "pd", "roll-pitch", "roll-torque")
+LAWS = laws_for()             # a study has no control period: every run steps its law at dt
 STATISTICS = ("mean", "std", "min", "max")
 MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
 KEYS = ("name", "duration", "dt", "transient", "sea_states", "headings", "wind", "seeds",
