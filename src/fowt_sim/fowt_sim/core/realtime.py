@@ -49,10 +49,6 @@ class TimingStats:
     def samples(self) -> np.ndarray:
         return self._buf[:min(self._n, len(self._buf))]
 
-    def percentile(self, q: float) -> float:
-        s = self.samples()
-        return float(np.percentile(s, q)) if len(s) else 0.0
-
     def summary(self) -> dict[str, float]:
         s = self.samples()
         if not len(s):

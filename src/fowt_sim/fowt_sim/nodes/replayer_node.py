@@ -17,6 +17,7 @@ import signal
 import sys
 import time
 
+import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -52,14 +53,6 @@ def _publisher_qos(offered_yaml: str, topic: str) -> QoSProfile:
         history=HistoryPolicy.KEEP_LAST, depth=1000,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-
-
-def _percentile(values, q: float) -> float:
-    if not values:
-        return float("nan")
-    s = sorted(values)
-    k = min(len(s) - 1, max(0, int(round(q / 100.0 * (len(s) - 1)))))
-    return s[k]
 
 
 class Replayer(Node):
@@ -156,10 +149,11 @@ class Replayer(Node):
         return self.stats()
 
     def stats(self) -> dict:
-        ms = [e * 1e-6 for e in self.errors_ns]
+        ms = np.asarray(self.errors_ns, dtype=float) * 1e-6
+        p50, p99, top = np.percentile(ms, [50, 99, 100]) if ms.size else (float("nan"),) * 3
         return {"published": self.published, "topics": sorted(self.publishers_by_topic),
-                "timing_error_ms_p50": _percentile(ms, 50), "timing_error_ms_p99": _percentile(ms, 99),
-                "timing_error_ms_max": max(ms) if ms else float("nan")}
+                "timing_error_ms_p50": float(p50), "timing_error_ms_p99": float(p99),
+                "timing_error_ms_max": float(top)}
 
     def wait_for_acks(self, timeout: float = 5.0) -> bool:
         ok = True
