@@ -18,6 +18,7 @@ import numpy as np
 
 from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import RPM_TO_RAD_S
+from fowt_sim.core.io_tables import sample_step
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate
 
@@ -41,7 +42,7 @@ METRICS = {  # name -> (unit, label)
 
 def run_metrics(result, t_from: float, gearbox: float) -> dict[str, float]:
     keep = result.time >= t_from
-    dt = result.time[1] - result.time[0]
+    dt = sample_step(result.time)
     beta = result["blade_pitch"][keep]
     power = result["generator_torque"][keep] * result["rotor_speed"][keep] * RPM_TO_RAD_S * gearbox / 1e3
     return {"pitch_std": float(np.std(result["pitch"][keep])),

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from fowt_msgs_py.checks import InputError, check_number
-from fowt_sim.core.io_tables import check_table, strip_unit
+from fowt_sim.core.io_tables import check_table, sample_step, strip_unit
 from fowt_sim.core.scenario import RANGES
 
 POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
@@ -47,7 +47,7 @@ class Series:
 
     @property
     def dt(self) -> float:
-        return float(self.time[1] - self.time[0])
+        return sample_step(self.time)
 
     @property
     def span(self) -> tuple[float, float]:
@@ -117,9 +117,8 @@ def from_columns(columns: dict, source: str = "arrays", wave_heading: float | No
     for name, v in cols.items():
         if v.shape != t.shape:
             raise DataError(f"{source}: column {name!r} has shape {v.shape}, expected {t.shape} like 'time'")
-    steps = np.diff(t)
-    dt = float(np.median(steps))
-    if np.max(np.abs(steps - dt)) > 1e-3 * dt:
+    dt = sample_step(t)
+    if np.max(np.abs(np.diff(t) - dt)) > 1e-3 * dt:
         # Recordings stamped by a scheduler jitter a little: put them on their median grid.
         grid = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-6)) + 1)
         cols = {k: np.interp(grid, t, v) for k, v in cols.items()}

@@ -40,6 +40,13 @@ def _plural(items) -> str:
     return f"column{'s' if len(items) > 1 else ''} {', '.join(repr(c) for c in items)}"
 
 
+def sample_step(t) -> float:
+    """The sample step [s] of a time column: the median of its steps (a recording stamped by a
+    scheduler jitters a little), NaN with fewer than two samples."""
+    t = np.asarray(t, dtype=float)
+    return float(np.median(np.diff(t))) if t.size > 1 else float("nan")
+
+
 def check_table(source, columns: dict, required=(), time: str = "time", lines=None) -> None:
     """Refuse a table unless `time` and every `required` column are there, 1-D, of one length,
     at least one row, finite, and time strictly increasing. `lines[i]` is the text-file line

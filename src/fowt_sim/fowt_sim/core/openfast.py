@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io_tables import TableError, check_table
+from .io_tables import TableError, check_table, sample_step
 
 # model signal -> (OpenFAST channel, unit the model expects, accepted OpenFAST spellings)
 CHANNEL_MAP = {
@@ -58,7 +58,7 @@ class OutFile:
 
     @property
     def dt(self) -> float:
-        return float(np.median(np.diff(self.time)))
+        return sample_step(self.time)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:

@@ -27,6 +27,7 @@ from fowt_msgs_py import units as U
 from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
+from ..core.io_tables import sample_step
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
@@ -170,7 +171,7 @@ class Run:
 
     @property
     def dt(self) -> float:
-        return float(np.median(np.diff(self.time))) if self.time.size > 1 else float("nan")
+        return sample_step(self.time)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
