@@ -9,6 +9,7 @@ the time domain (simulate) keeps it.
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import erfc
 
 from fowt_sim.core.model import N_INPUTS, N_STATES, LinearModel, input_index, output_index
 
@@ -62,3 +63,11 @@ def sea_spectrum(hs: float, tp: float, gamma: float, omega: np.ndarray = OMEGA) 
     from fowt_sim.core.disturbances import jonswap_spectrum
 
     return jonswap_spectrum(omega, hs, tp, gamma)
+
+
+def gaussian_exceedance(std, limit):
+    """P(|x| > limit) for a zero-mean Gaussian of the given std (a linear response to waves);
+    0 where std is 0. Elementwise on arrays."""
+    with np.errstate(divide="ignore"):
+        p = erfc(np.asarray(limit, dtype=float) / (np.sqrt(2.0) * np.asarray(std, dtype=float)))
+    return float(p) if np.ndim(p) == 0 else p

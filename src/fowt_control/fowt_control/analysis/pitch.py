@@ -13,12 +13,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import erfc
 
 from fowt_sim.core.model import build_model
 from fowt_sim.core.params import ModelParams
 
-from ..frequency import OMEGA, closed_loop, dof_mode, energy_index, sea_spectrum, spectral_std
+from ..frequency import (
+    OMEGA,
+    closed_loop,
+    dof_mode,
+    energy_index,
+    gaussian_exceedance,
+    sea_spectrum,
+    spectral_std,
+)
 from ..laws import PitchPD
 
 
@@ -75,11 +82,6 @@ def pitch_loop(params: ModelParams, hs: float = 5.0, tp: float = 10.0, gamma: fl
         sea_state={"hs_m": hs, "tp_s": tp, "gamma": gamma, "heading_deg": heading,
                    "kp": law.kp, "kd": law.kd},
         omega=omega, wave_psd=S, gain_open=np.abs(H_open), gain_closed=np.abs(H_closed))
-
-
-def gaussian_exceedance(std: float, limit: float) -> float:
-    """P(|x| > limit) for a zero-mean Gaussian of the given std (linear response to waves)."""
-    return float(erfc(limit / (np.sqrt(2.0) * std))) if std > 0 else 0.0
 
 
 @dataclass

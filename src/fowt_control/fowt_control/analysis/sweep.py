@@ -21,19 +21,17 @@ gives the closed-loop pitch mode.
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import erfc
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.core.model import build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams, ParameterError
 from fowt_sim.core.schema import DOFS
 
-from ..frequency import OMEGA, sea_spectrum
+from ..frequency import OMEGA, gaussian_exceedance, sea_spectrum
 from ..laws import PAPER_GAIN
 
 SENSE_KEY = "generator_counter_rotating"
@@ -185,8 +183,7 @@ def _evaluate(v: _Variant, kp, kd, segments, Sw, cols: dict, idx: np.ndarray) ->
     cols["energy_ratio"][idx] = energy / v.open_energy
     cols["pitch_std_deg"][idx], cols["pitch_std_ratio"][idx] = std, std / v.open_std
     cols["beta_std_deg"][idx] = beta_std
-    with np.errstate(divide="ignore"):
-        cols["saturation_fraction"][idx] = erfc(cols["_beta_range"] / (math.sqrt(2) * beta_std))
+    cols["saturation_fraction"][idx] = gaussian_exceedance(beta_std, cols["_beta_range"])
     cols["yaw_std_deg"][idx], cols["yaw_std_ratio"][idx] = yaw_std, yaw_std / v.open_std_yaw
     max_re, zeta, wn = _closed_pitch_modes(v, a, b)
     cols["pitch_damping"][idx], cols["pitch_wn_rad_s"][idx] = zeta, wn
