@@ -172,8 +172,9 @@ def test_stamps_checked_against_the_receivers_window():
     wave.header.stamp = convert.stamp_from_ns(5 * s)                          # simulated time, realtime plant
     with pytest.raises(convert.MalformedMessage, match="header.stamp: 5.000 s, need 1797223817.000 to"):
         convert.wave_from_msg(wave, realtime)
-    for sec, nanosec, why in ((0, 1_000_000_000, r"header.stamp.nanosec: 1000000000, need an integer in \[0, 1000000000\)"),
-                              (-1, 0, r"header.stamp.sec: -1, need an integer >= 0")):
+    for sec, nanosec, why in (
+            (0, 1_000_000_000, r"header.stamp.nanosec: 1000000000, need an integer in \[0, 1000000000\)"),
+            (-1, 0, r"header.stamp.sec: -1, need an integer >= 0")):
         with pytest.raises(convert.MalformedMessage, match=why):
             convert.pose_from_msg(_pose(sec=sec, nanosec=nanosec))
     from rosgraph_msgs.msg import Clock

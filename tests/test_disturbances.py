@@ -421,7 +421,8 @@ def test_csv_missing_file_and_bad_arrays(tmp_path):
      (lambda: ChirpSegments(8.0, f_start=0.0), r"f_start: 0, need a finite number in \(0, "),
      (lambda: ChirpSegments(8.0, f_start=0.1, f_end=0.1), r"f_end must differ"),
      (lambda: ChirpSegments(8.0, sweep="quadratic"), r"sweep must be one of"),
-     (lambda: ChirpSegments(8.0, segment_duration=30.0, ramp_time=20.0), r"ramp_time: 20, need a finite number in \[0, 15\]"),
+     (lambda: ChirpSegments(8.0, segment_duration=30.0, ramp_time=20.0),
+      r"ramp_time: 20, need a finite number in \[0, 15\]"),
      (lambda: CsvSeries.from_arrays([0, 1], [1, 2], outside="wrap"), r"outside must be one of")],
 )
 def test_bad_arguments_name_the_argument_and_range(build, match):
