@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from fowt_msgs_py import markers, topics
+from fowt_msgs_py import markers, rotation, topics
 
 REPO = Path(__file__).resolve().parent.parent
 LAYOUT = REPO / "src" / "fowt_sim" / "foxglove" / "fowt_run.json"
@@ -40,7 +40,7 @@ def test_the_rotor_turns_with_the_azimuth_about_the_shaft():
     assert quarter == pytest.approx((-5.0, -30.75, 90.0))
     # the disc's axis (a cylinder's local z) lies along the shaft whatever the azimuth
     for azimuth in (0.0, 1.0, 4.0):
-        axis = markers.rotate(_parts(azimuth=azimuth)["rotor"].orientation, (0.0, 0.0, 1.0))
+        axis = rotation.rotate(_parts(azimuth=azimuth)["rotor"].orientation, (0.0, 0.0, 1.0))
         assert abs(axis[0]) == pytest.approx(1.0)
 
 

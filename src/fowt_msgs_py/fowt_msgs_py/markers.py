@@ -13,8 +13,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]     # (x, y, z, w)
+from .rotation import Quat, Vec3, quaternion_about, quaternion_product, rotate
 
 CUBE, CYLINDER = "cube", "cylinder"
 TOWER_TOP = 87.6          # m above still water
@@ -42,41 +41,23 @@ _FIXED = (
 )
 
 
-def quat_mul(a: Quat, b: Quat) -> Quat:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
-
-
-def rotate(q: Quat, v: Vec3) -> Vec3:
-    """v rotated by the unit quaternion q."""
-    x, y, z, _ = quat_mul(quat_mul(q, (*v, 0.0)), (-q[0], -q[1], -q[2], q[3]))
-    return x, y, z
-
-
-def _about(axis: Vec3, angle: float) -> Quat:
-    s = math.sin(0.5 * angle)
-    return axis[0] * s, axis[1] * s, axis[2] * s, math.cos(0.5 * angle)
-
-
 def turbine_parts(position: Vec3, orientation: Quat, azimuth: float) -> list[Part]:
     """Barge, tower, nacelle, rotor disc and blades in the world frame for a platform at
     `position` [m] / `orientation` (unit quaternion) with the rotor at `azimuth` [rad]."""
     def placed(offset: Vec3, local: Quat = (0.0, 0.0, 0.0, 1.0)) -> tuple[Vec3, Quat]:
         d = rotate(orientation, offset)
         return ((position[0] + d[0], position[1] + d[1], position[2] + d[2]),
-                quat_mul(orientation, local))
+                quaternion_product(orientation, local))
 
     parts = [Part(i, name, shape, *placed(offset), scale, color)
              for i, name, shape, offset, scale, color in _FIXED]
     # the rotor spins about the shaft (x); a cylinder's axis is z, turned onto x
-    spin = _about((1.0, 0.0, 0.0), azimuth)
-    disc = quat_mul(spin, _about((0.0, 1.0, 0.0), math.pi / 2))
+    spin = quaternion_about((1.0, 0.0, 0.0), azimuth)
+    disc = quaternion_product(spin, quaternion_about((0.0, 1.0, 0.0), math.pi / 2))
     parts.append(Part(3, "rotor", CYLINDER, *placed(HUB, disc), (ROTOR_DIAMETER, ROTOR_DIAMETER, 0.5),
                       (0.3, 0.5, 0.9, 0.35)))
     for b in range(BLADES):
-        blade = quat_mul(spin, _about((1.0, 0.0, 0.0), 2 * math.pi * b / BLADES))
+        blade = quaternion_product(spin, quaternion_about((1.0, 0.0, 0.0), 2 * math.pi * b / BLADES))
         # a box from the hub outward along the blade's local z
         mid = rotate(blade, (0.0, 0.0, BLADE_LENGTH / 2))
         center = (HUB[0] + mid[0], HUB[1] + mid[1], HUB[2] + mid[2])

@@ -1,11 +1,15 @@
 """Orientation as the topic table defines it: R = Rz(yaw) Ry(pitch) Rx(roll) (ZYX, REP 103),
-a unit quaternion (x, y, z, w) with w >= 0, angles in rad. Pure math, no ROS: the nodes'
-readers (`convert`) and the MCAP reader (`fowt_sim.mcap_io`) share it, so a quaternion a
-node refuses is one the reader leaves out."""
+a unit quaternion (x, y, z, w) with w >= 0, angles in rad; and the quaternion arithmetic the
+turbine's markers are placed by. Pure math, no ROS: the nodes' readers (`convert`), the
+markers and the MCAP reader (`fowt_sim.mcap_io`) share it, so a quaternion a node refuses is
+one the reader leaves out."""
 
 from __future__ import annotations
 
 import math
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]     # (x, y, z, w)
 
 # |x^2 + y^2 + z^2 + w^2 - 1| up to this: normalised and used; beyond: refused. tf2's rule
 # (BufferCore::setTransform, QUATERNION_NORMALIZATION_TOLERANCE = 10e-3), so what a FOWT node
@@ -47,3 +51,23 @@ def euler_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float
     pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
+
+
+def quaternion_product(a: Quat, b: Quat) -> Quat:
+    """The rotation b, then a (Hamilton product a b)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+
+def quaternion_about(axis: Vec3, angle: float) -> Quat:
+    """The rotation by `angle` [rad] about the unit vector `axis`."""
+    s = math.sin(0.5 * angle)
+    return axis[0] * s, axis[1] * s, axis[2] * s, math.cos(0.5 * angle)
+
+
+def rotate(q: Quat, v: Vec3) -> Vec3:
+    """v rotated by the unit quaternion q."""
+    x, y, z, _ = quaternion_product(quaternion_product(q, (*v, 0.0)), (-q[0], -q[1], -q[2], q[3]))
+    return x, y, z
