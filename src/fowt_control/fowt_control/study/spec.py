@@ -14,11 +14,10 @@ import itertools
 import json
 from pathlib import Path
 
-import yaml
-
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.scenario import RANGES
+from fowt_sim.core.yaml_file import read_yaml
 
 from ..commands.simulate import DOF_COLUMNS
 from ..laws import laws_for, make_law
@@ -187,12 +186,7 @@ def validate(data, folder: Path) -> dict:
 def load_study(path) -> dict:
     """Read and validate a study file; StudyError names the file and the key."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise StudyError(f"{path}: cannot read the study file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise StudyError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = read_yaml(path, "study file", StudyError)
     try:
         return validate(data, path.parent)
     except StudyError as exc:

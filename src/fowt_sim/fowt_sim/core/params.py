@@ -18,6 +18,7 @@ import yaml
 from fowt_msgs_py.checks import InputError, check_number, user_file
 
 from .schema import DOFS, TERMS, coefficient_names
+from .yaml_file import read_yaml
 
 DEFAULT_PARAMS = "nrel5mw_itibarge.yaml"
 GYRO_MODES = ("linear", "rotor_speed_scaled", "off")
@@ -137,14 +138,7 @@ def params_path(name_or_path: str | Path | None) -> Path:
 
 def load_params(name_or_path: str | Path | None = None, check_stability: bool = True) -> ModelParams:
     path = params_path(name_or_path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = read_yaml(path, "parameter file", ParameterError)
     try:
         params = params_from_dict(data, check_stability=check_stability)
     except ParameterError as exc:

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from mcap.exceptions import McapError
 from mcap_ros2._dynamic import generate_dynamic
 
@@ -28,6 +27,7 @@ from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
 from ..core.io_tables import sample_step
+from ..core.yaml_file import read_yaml
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
@@ -49,7 +49,7 @@ def bag_files(path) -> list[Path]:
     if path.is_dir():
         meta = path / "metadata.yaml"
         if meta.is_file():
-            info = yaml.safe_load(meta.read_text()) or {}
+            info = read_yaml(meta, "recording's metadata", McapFileError) or {}
             rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
             files = [path / r for r in rel if (path / r).is_file()]
             if files:
