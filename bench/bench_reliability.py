@@ -463,14 +463,14 @@ def _launch_stop(procs: Processes, peer: Peer, domain: int, i: int, rng: random.
 def escalate(proc: subprocess.Popen) -> tuple[str, float]:
     """ros2 launch's stop of one process: SIGINT, SIGTERM 5 s later, SIGKILL 10 s after that.
     Returns the signal that ended it and the time from SIGINT to its exit."""
-    from fowt_control.bringup.launcher import _group_pids, owned_shm_segments
+    from fowt_sim.child_process import group_pids, owned_shm_segments
 
     t0 = time.monotonic()
     for sig, grace in ((signal.SIGINT, 5.0), (signal.SIGTERM, 10.0)):
         _killpg(proc.pid, sig)
         if wait_for(lambda: proc.poll() is not None, grace) is not None:
             return sig.name, time.monotonic() - t0
-    segments = owned_shm_segments(_group_pids(proc.pid))
+    segments = owned_shm_segments(group_pids(proc.pid))
     _killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     for seg in segments:          # a killed participant cannot unlink its own

@@ -121,14 +121,14 @@ def end_spawned(grace: float = 3.0) -> None:
     """SIGTERM the process group of every spawned child still running, SIGKILL what is left
     after `grace`, and remove the Fast DDS shared-memory segments the killed ones could not.
     (Only children not reaped yet: a reaped one's pid may already belong to someone else.)"""
-    from fowt_control.bringup.launcher import _group_pids, owned_shm_segments
+    from fowt_sim.child_process import group_pids, owned_shm_segments
 
     running = [p for p in _SPAWNED if p.poll() is None]
     _SPAWNED.clear()
     for sig in (signal.SIGTERM, signal.SIGKILL):
         deadline = time.monotonic() + grace
         for proc in running:
-            segments = owned_shm_segments(_group_pids(proc.pid)) if sig == signal.SIGKILL else ()
+            segments = owned_shm_segments(group_pids(proc.pid)) if sig == signal.SIGKILL else ()
             try:
                 os.killpg(proc.pid, sig)
             except ProcessLookupError:

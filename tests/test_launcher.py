@@ -23,6 +23,7 @@ import pytest
 from support import claim_domain_id, spawn
 
 from fowt_control.bringup import launcher
+from fowt_sim import child_process
 
 REPO = Path(__file__).resolve().parent.parent
 LAUNCH_FILE = REPO / "src" / "fowt_control" / "launch" / "fowt.launch.py"
@@ -577,7 +578,7 @@ def test_a_failing_node_is_named_and_the_rest_stopped(tmp_path, domain_id):
     for node in ("controller", "disturbance", "plant"):
         assert run.wait_for(rf"\[{node}\] .*(law |realtime mode)", 60), run.stdout() + run.stderr()
     pid = run.children()["controller"]
-    segments = launcher.owned_shm_segments([pid])
+    segments = child_process.owned_shm_segments([pid])
     os.kill(pid, signal.SIGKILL)
     try:
         rc = run.finish(timeout=30)
@@ -611,7 +612,7 @@ def test_a_node_that_ignores_signals_is_killed_and_its_shm_removed(tmp_path, dom
     child = launcher.Child("stubborn", [PYTHON, str(script)])
     launcher.start(child, dict(os.environ))
     assert child.first_line.wait(30), "stand-in node did not start"
-    segments = launcher.owned_shm_segments([child.proc.pid])
+    segments = child_process.owned_shm_segments([child.proc.pid])
     assert segments and all(p.exists() for p in segments if not p.name.startswith("sem."))
     t0 = time.monotonic()
     launcher.stop([child], sigint_grace=0.5, sigterm_grace=0.5)

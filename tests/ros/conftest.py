@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from fowt_sim.child_process import shm_files
+
 DOMAIN_IDS = range(43, 60)     # 42 is the Makefile's default for `make run`
 # The test modules here also run as child scripts (publishers): find support.py without pytest.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -53,35 +55,11 @@ def ros_env(ros_domain_id):
             os.environ[k] = v
 
 
-def shm_files(pid: int) -> set[str]:
-    """The Fast DDS files in /dev/shm (segments, port segments, their semaphores) a process maps."""
-    out = set()
-    try:
-        maps = Path(f"/proc/{pid}/maps").read_text()
-    except OSError:
-        return out
-    for line in maps.splitlines():
-        parts = line.split()
-        if len(parts) >= 6 and parts[-1].startswith("/dev/shm/") and "fastrtps" in parts[-1]:
-            out.add(parts[-1])
-    try:
-        for fd in Path(f"/proc/{pid}/fd").iterdir():
-            try:
-                target = os.readlink(fd)
-            except OSError:
-                continue
-            if target.startswith("/dev/shm/") and "fastrtps" in target:
-                out.add(target)
-    except OSError:
-        pass
-    return out
-
-
 def _in_use(paths: set[str]) -> set[str]:
     used = set()
     for proc in Path("/proc").iterdir():
         if proc.name.isdigit():
-            used |= shm_files(int(proc.name)) & paths
+            used |= {str(f) for f in shm_files(int(proc.name))} & paths
     return used
 
 
@@ -103,7 +81,7 @@ def kill_and_clean_shm(proc) -> None:
     """SIGKILL a subprocess.Popen and remove the Fast DDS shared-memory files it had mapped
     (segments, their `_el` lock files, port segments and semaphores) once no live process
     maps them; what peers still map is removed by `clean_shm` at the end of the test."""
-    files = shm_files(proc.pid)
+    files = {str(f) for f in shm_files(proc.pid)}
     for f in list(files):
         base = os.path.basename(f)
         if not f.endswith("_el") and not base.startswith("sem."):

@@ -6,6 +6,9 @@ signals the group and a Ctrl-C in the terminal reaches only the parent, and asks
 killed with SIGKILL cannot stop its children itself, and a node left behind (parent PID 1)
 would keep a lockstep loop spinning on its domain. Used by `fowt launch` and by the test
 fixtures. No rclpy here.
+
+A child killed with SIGKILL cannot remove its Fast DDS shared-memory files: `shm_files` and
+`owned_shm_segments` find them (the one scan of /proc for them) so the killer can.
 """
 
 from __future__ import annotations
@@ -16,8 +19,10 @@ import signal
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 PR_SET_PDEATHSIG = 1        # <linux/prctl.h>
+SHM = Path("/dev/shm")
 # Resolved before any fork: the child between fork and exec only calls it.
 _prctl = getattr(ctypes.CDLL(None, use_errno=True), "prctl", None) if sys.platform == "linux" else None
 
@@ -43,3 +48,61 @@ def popen(argv, death_signal: int = signal.SIGTERM, **kwargs) -> subprocess.Pope
     if _prctl is not None:
         kwargs["preexec_fn"] = _die_with(os.getpid(), death_signal)
     return subprocess.Popen(argv, start_new_session=True, **kwargs)
+
+
+def group_pids(pgid: int) -> list[int]:
+    """The processes of the process group `pgid`."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            # the fields after the parenthesised command: state ppid pgrp ...
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == pgid:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+def shm_files(pid: int, mapped: bool = True) -> set[Path]:
+    """The Fast DDS files in /dev/shm (segments, port segments, their lock files and
+    semaphores) process `pid` holds open and, with `mapped`, maps."""
+    found = set()
+    if mapped:
+        try:
+            maps = Path(f"/proc/{pid}/maps").read_text()
+        except OSError:
+            maps = ""
+        for line in maps.splitlines():
+            parts = line.split()
+            if len(parts) >= 6 and parts[-1].startswith(f"{SHM}/") and "fastrtps" in parts[-1]:
+                found.add(Path(parts[-1]))
+    try:
+        fds = list(Path(f"/proc/{pid}/fd").iterdir())
+    except OSError:
+        fds = []
+    for fd in fds:
+        try:
+            target = Path(os.readlink(fd))
+        except OSError:
+            continue
+        if target.parent == SHM and "fastrtps" in target.name:
+            found.add(target)
+    return found
+
+
+def owned_shm_segments(pids) -> set[Path]:
+    """The Fast DDS shared-memory segments these processes own.
+
+    A participant keeps its own segment's lock file `/dev/shm/fastrtps_<id>_el` open;
+    segments of other processes it only maps, and the shared port files
+    (`fastrtps_port<N>`) belong to everyone, so neither is touched.
+    """
+    owned = set()
+    for pid in pids:
+        for path in shm_files(pid, mapped=False):
+            name = path.name
+            if name.startswith("fastrtps_") and name.endswith("_el") and not name.startswith("fastrtps_port"):
+                base = name[:-3]
+                owned |= {SHM / base, path, SHM / f"sem.{base}_mutex"}
+    return owned

@@ -405,43 +405,8 @@ def _wait(children: list[Child], timeout: float) -> list[Child]:
     return alive
 
 
-def _group_pids(pgid: int) -> list[int]:
-    pids = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            # the fields after the parenthesised command: state ppid pgrp ...
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if int(fields[2]) == pgid:
-            pids.append(int(stat.parent.name))
-    return pids
-
-
-def owned_shm_segments(pids) -> set[Path]:
-    """The Fast DDS shared-memory segments these processes own.
-
-    A participant keeps its own segment's lock file `/dev/shm/fastrtps_<id>_el` open;
-    segments of other processes it only maps, and the shared port files
-    (`fastrtps_port<N>`) belong to everyone, so neither is touched.
-    """
-    owned = set()
-    for pid in pids:
-        for fd in Path(f"/proc/{pid}/fd").glob("*"):
-            try:
-                target = Path(os.readlink(fd))
-            except OSError:
-                continue
-            name = target.name
-            if (target.parent == Path("/dev/shm") and name.startswith("fastrtps_")
-                    and name.endswith("_el") and not name.startswith("fastrtps_port")):
-                base = name[:-3]
-                owned |= {target.parent / base, target, target.parent / f"sem.{base}_mutex"}
-    return owned
-
-
 def _kill(child: Child) -> None:
-    segments = owned_shm_segments(_group_pids(child.proc.pid))
+    segments = child_process.owned_shm_segments(child_process.group_pids(child.proc.pid))
     _signal(child, signal.SIGKILL)
     _wait([child], 5.0)
     for path in segments:      # a killed participant cannot unlink them itself
