@@ -22,9 +22,8 @@ from fowt_control.commands.common import HEADING
 from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import Parser, command
 from fowt_sim.core.effective_wave import effective_waves
-from fowt_sim.core.model import build_model
-from fowt_sim.core.params import ModelParams, load_params
-from fowt_sim.core.plant import output_offsets
+from fowt_sim.core.model import LinearModel, model_of
+from fowt_sim.core.params import ModelParams, load_model
 from fowt_sim.core.schema import DOF_UNITS, DOFS, STATE_NAMES
 from fowt_sim.core.simulate import RunInputs, simulate
 
@@ -131,9 +130,9 @@ def run_inputs(series: Series, i0: int, i1: int, heading: float) -> RunInputs:
                      series.rate("wave_elevation")[i0:i1])
 
 
-def initial_state(params: ModelParams, series: Series, i: int, heading: float) -> np.ndarray:
+def initial_state(model: LinearModel, series: Series, i: int, heading: float) -> np.ndarray:
     """Deviation state at sample i from the measured positions and rates: s_q = q_dot - b1 u."""
-    model = build_model(params)
+    params = model.params
     op = params.operating_point
     lag_waves = effective_waves(series["wave_elevation"][: i + 1], heading, params.wave_lag,
                                 series.dt)[-1]
@@ -145,7 +144,7 @@ def initial_state(params: ModelParams, series: Series, i: int, heading: float) -
         col = "rotor_speed" if dof == "rotor" else dof
         y[2 * k] = series.rate(col)[i]
         y[2 * k + 1] = series[col][i]
-    x = y - output_offsets(params)
+    x = y - model.offsets
     x[0::2] -= (model.D @ u)[0::2]
     return x
 
@@ -157,7 +156,8 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
     The simulation starts `warmup` s before t_from (when the data reach back so far) from the
     measured state there, so the wave delay line is filled before the comparison starts.
     """
-    params = params if isinstance(params, ModelParams) else load_params(params)
+    model = model_of(params) if isinstance(params, (ModelParams, LinearModel)) else load_model(params)
+    params = model.params
     series = load_series(source)
     lo, hi = series.span
     if not lo - 1e-9 <= t_from < hi:
@@ -168,8 +168,8 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
     i_start = series.index(max(lo, t_from - warmup))
     i0, i1 = series.index(t_from), series.index(t_to)
     t0 = time.perf_counter()
-    x0 = initial_state(params, series, i_start, heading)
-    result = simulate(params, run_inputs(series, i_start, i1, heading), apply_limits=False, x0=x0)
+    x0 = initial_state(model, series, i_start, heading)
+    result = simulate(model, run_inputs(series, i_start, i1, heading), apply_limits=False, x0=x0)
     sim_time = time.perf_counter() - t0
     k0 = i0 - i_start
     measured, simulated, fits, psd = {}, {}, {}, {}

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fowt_sim.core.model import build_model
+from fowt_sim.core.model import LinearModel, model_of
 from fowt_sim.core.params import ModelParams
 
 from ..frequency import (
@@ -57,12 +57,14 @@ class PitchLoopResult:
         }
 
 
-def pitch_loop(params: ModelParams, hs: float = 5.0, tp: float = 10.0, gamma: float = 3.3,
-               heading_deg: float | None = None, law: PitchPD | None = None,
+def pitch_loop(params: ModelParams | LinearModel, hs: float = 5.0, tp: float = 10.0,
+               gamma: float = 3.3, heading_deg: float | None = None, law: PitchPD | None = None,
                omega: np.ndarray = OMEGA) -> PitchLoopResult:
-    """Section 6.2 in the frequency domain: poles, pitch std ratio and energy ratio."""
+    """Section 6.2 in the frequency domain: poles, pitch std ratio and energy ratio
+    (`params`: a parameter set or its built model)."""
     law = law or PitchPD()
-    model = build_model(params)
+    model = model_of(params)
+    params = model.params
     closed = closed_loop(model, law)
     S = sea_spectrum(hs, tp, gamma, omega)
     H_open = model.frequency_response(omega, "pitch", "wave", heading_deg)
@@ -134,18 +136,19 @@ class PitchLoopAnalysis:
         return plot_pitch_loop(self, path)
 
 
-def pitch_loop_analysis(params: ModelParams, hs: float = 5.0, tp: float = 10.0, gamma: float = 3.3,
-                        heading_deg: float | None = None, law: PitchPD | None = None,
+def pitch_loop_analysis(params: ModelParams | LinearModel, hs: float = 5.0, tp: float = 10.0,
+                        gamma: float = 3.3, heading_deg: float | None = None, law: PitchPD | None = None,
                         omega: np.ndarray = OMEGA) -> PitchLoopAnalysis:
     law = law or PitchPD()
-    base = pitch_loop(params, hs, tp, gamma, heading_deg, law, omega)
-    closed = closed_loop(build_model(params), law)
+    model = model_of(params)
+    base = pitch_loop(model, hs, tp, gamma, heading_deg, law, omega)
+    closed = closed_loop(model, law)
     # beta - beta_nom = the law's gains on the closed-loop responses of what it measures.
     gains = law.linear().K[0]
     H_beta = sum(k * closed.frequency_response(omega, name, "wave", heading_deg)
                  for k, name in zip(gains, law.measured))
     return PitchLoopAnalysis(
         base=base, beta_std=spectral_std(base.wave_psd, H_beta, omega),
-        beta_range=params.actuators["blade_pitch_range"], omega=omega,
+        beta_range=model.params.actuators["blade_pitch_range"], omega=omega,
         density_open=base.wave_psd * base.gain_open, density_closed=base.wave_psd * base.gain_closed,
         beta_gain=np.abs(H_beta))

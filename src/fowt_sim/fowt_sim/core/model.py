@@ -15,14 +15,17 @@ Outputs: xi = [surge_rate, surge, sway_rate, sway, ..., rotor_rate, rotor].
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg import expm
 
 from fowt_msgs_py.checks import InputError
 
-from .params import ModelParams
 from .schema import DOFS, STATE_NAMES, TERMS, pos_index, vel_index
+
+if TYPE_CHECKING:       # (params.py loads a file into ModelParams and checks it on the model)
+    from .params import ModelParams
 
 WAVE_CHANNELS = tuple(f"wave_{dof}" for dof in DOFS)
 INPUT_CHANNELS = WAVE_CHANNELS + ("wind", "blade_pitch", "generator_torque")
@@ -36,6 +39,16 @@ def input_index(name: str) -> int:
 
 def output_index(name: str) -> int:
     return STATE_NAMES.index(name)
+
+
+def output_offsets(params: ModelParams) -> np.ndarray:
+    """Absolute value of every output at the operating point (positions only; rates are 0)."""
+    op = params.operating_point
+    offsets = np.zeros(N_STATES)
+    for dof in DOFS[:-1]:
+        offsets[pos_index(dof)] = op[dof]
+    offsets[pos_index("rotor")] = op["rotor_speed"]
+    return offsets
 
 
 def gyro_sense_factor(gyro: dict) -> float:
@@ -59,6 +72,10 @@ class GyroTerm:
 
 @dataclass
 class LinearModel:
+    """The model of a parameter file (build_model): matrices, the file, and the absolute outputs
+    at its operating point (`offsets`). Build it once per parameter set and hand it on:
+    simulate, Plant and the analyses take it in place of the ModelParams."""
+
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
@@ -67,6 +84,11 @@ class LinearModel:
     input_names: tuple = INPUT_CHANNELS
     output_names: tuple = STATE_NAMES
     gyro_nonlinear: list[GyroTerm] = field(default_factory=list)
+    offsets: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.offsets is None:
+            self.offsets = output_offsets(self.params)
 
     @property
     def is_linear(self) -> bool:
@@ -139,7 +161,8 @@ class LinearModel:
         B = self.B @ M
         C = self.C + self.D @ M @ F @ self.C
         D = self.D @ M
-        return LinearModel(A, B, C, D, self.params, gyro_nonlinear=list(self.gyro_nonlinear))
+        return LinearModel(A, B, C, D, self.params, gyro_nonlinear=list(self.gyro_nonlinear),
+                           offsets=self.offsets)
 
     def discretize(self, dt: float) -> DiscreteModel:
         """Exact zero-order-hold discretization (matrix exponential of the augmented system)."""
@@ -179,6 +202,11 @@ def _source_input(dof: str, term) -> int:
     if term.source == "wave":
         return input_index(f"wave_{dof}")
     return input_index(term.source)
+
+
+def model_of(params_or_model) -> LinearModel:
+    """The built model: a LinearModel as given, a ModelParams built by build_model."""
+    return params_or_model if isinstance(params_or_model, LinearModel) else build_model(params_or_model)
 
 
 def build_model(params: ModelParams) -> LinearModel:

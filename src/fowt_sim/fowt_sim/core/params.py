@@ -17,6 +17,7 @@ import yaml
 
 from fowt_msgs_py.checks import InputError, check_number, user_file
 
+from .model import LinearModel, build_model, model_of
 from .schema import DOFS, TERMS, coefficient_names
 from .yaml_file import read_yaml
 
@@ -137,14 +138,29 @@ def params_path(name_or_path: str | Path | None) -> Path:
 
 
 def load_params(name_or_path: str | Path | None = None, check_stability: bool = True) -> ModelParams:
+    """The parameter file, refused as a whole (the module docstring); load_model when the
+    model of it is needed too (built once, for the stability check and for the caller)."""
+    if check_stability:
+        return load_model(name_or_path).params
     path = params_path(name_or_path)
     data = read_yaml(path, "parameter file", ParameterError)
     try:
-        params = params_from_dict(data, check_stability=check_stability)
+        params = params_from_dict(data, check_stability=False)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
     params.source = str(path)
     return params
+
+
+def load_model(name_or_path: str | Path | None = None) -> LinearModel:
+    """The model of a parameter file (load_params), checked open-loop stable."""
+    params = load_params(name_or_path, check_stability=False)
+    model = build_model(params)
+    try:
+        check_open_loop_stable(model)
+    except ParameterError as exc:
+        raise ParameterError(f"{params.source}: {exc}") from None
+    return model
 
 
 def _number(block: str, key: str, value, low=-math.inf, high=math.inf, low_open=False,
@@ -238,10 +254,9 @@ def _wave_lag(data: dict) -> dict[str, float]:
     return wave_lag
 
 
-def check_open_loop_stable(params: ModelParams) -> None:
-    from .model import build_model  # late import: model depends on this module
-
-    model = build_model(params)
+def check_open_loop_stable(params: ModelParams | LinearModel) -> None:
+    """ParameterError naming the DoF of the model's least stable pole if it is unstable."""
+    model = model_of(params)
     poles = model.poles()
     worst = poles[poles.real.argmax()]
     if worst.real >= 0:

@@ -12,7 +12,7 @@ import numpy as np
 
 from .actuators import ActuatorLimits
 from .effective_wave import WaveDelayLine, projection_matrix
-from .model import N_INPUTS, N_STATES, build_model, input_index
+from .model import N_INPUTS, N_STATES, LinearModel, input_index, model_of
 from .params import ModelParams
 from .schema import DOFS, STATE_NAMES, pos_index, vel_index
 
@@ -20,29 +20,20 @@ I_WIND, I_BETA, I_TAU = input_index("wind"), input_index("blade_pitch"), input_i
 N_WAVE = len(DOFS)
 
 
-def output_offsets(params: ModelParams) -> np.ndarray:
-    """Absolute value of every output at the operating point (positions only; rates are 0)."""
-    op = params.operating_point
-    offsets = np.zeros(N_STATES)
-    for dof in DOFS[:-1]:
-        offsets[pos_index(dof)] = op[dof]
-    offsets[pos_index("rotor")] = op["rotor_speed"]
-    return offsets
-
-
 class Plant:
     """Step the coupled model in absolute paper units (m, deg, rpm, m/s, deg, kN*m)."""
 
-    def __init__(self, params: ModelParams, dt: float = 0.01, apply_limits: bool = True):
-        self.params = params
-        self.model = build_model(params)
+    def __init__(self, params: ModelParams | LinearModel, dt: float = 0.01, apply_limits: bool = True):
+        """`params`: a parameter set or its model (model.model_of)."""
+        self.model = model_of(params)
+        self.params = params = self.model.params
         self.discrete = self.model.discretize(dt)
         self.dt = dt
         self.apply_limits = apply_limits
         self.limits = ActuatorLimits.from_params(params)
         op = params.operating_point
         self.op = op
-        self._offsets = output_offsets(params)
+        self._offsets = self.model.offsets
         self._wind0, self._beta0, self._tau0 = op["wind_speed"], op["blade_pitch"], op["generator_torque"]
         # [x; v] lives in one buffer: after a step it holds x_{k+1} and v_k, exactly what
         # y_{k+1} = C x_{k+1} + D v_k needs, so a step is one matmul and no copies. With no

@@ -25,9 +25,9 @@ from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
 from .lifted import Lifted
 from .linear_loop import loop_system, solve
-from .model import N_INPUTS, N_STATES, DiscreteModel, build_model
+from .model import N_INPUTS, N_STATES, DiscreteModel, LinearModel, model_of
 from .params import ModelParams
-from .plant import N_WAVE, Plant, output_offsets
+from .plant import N_WAVE, Plant
 from .schema import DOFS, STATE_NAMES
 
 # Output names of a result (STATE_NAMES with the rotor spelled out).
@@ -232,7 +232,7 @@ def _step_loop(disc: DiscreteModel, params: ModelParams, V: np.ndarray, controll
     Dm = disc.D[rows]
     Vd = V[:, :, :-2]                        # the disturbance columns
     reduced = ReducedLoop(Ar=Ar, Bu=Br[:, -2:], Cr=Cr, Du=Dm[:, -2:], W=Vd @ Br[:, :-2].T,
-                          Md=Vd @ Dm[:, :-2].T, offsets=output_offsets(params)[rows], z0=x0 @ Vb)
+                          Md=Vd @ Dm[:, :-2].T, offsets=disc.continuous.offsets[rows], z0=x0 @ Vb)
     controller.reset()
     run = reduced.run_scalar if S == 1 else reduced.run_batch
     return run(controller, limits, every, dt, op)
@@ -284,7 +284,7 @@ def _linear_closed_loop(disc, params, inputs, controller, law, rows, apply_limit
     op = params.operating_point
     dt = inputs.dt
     u_op = np.array([op["blade_pitch"], op["generator_torque"]])
-    offsets = output_offsets(params)
+    offsets = disc.continuous.offsets
     measured = [STATE_NAMES.index(name) for name in controller.measured]
     folded, cols = disturbance_columns(disc, params, inputs)
     S, N = inputs.n_runs or 1, inputs.n_steps
@@ -347,12 +347,14 @@ def _outputs(disc: DiscreteModel, V: np.ndarray, x0, rows) -> np.ndarray:
     return lsim_lifted(_Reduced(Ar, Br, Cr, disc.D[rows]), V, z0)
 
 
-def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | None = None,
+def simulate(params: ModelParams | LinearModel, inputs: RunInputs, controller: Controller | None = None,
              apply_limits: bool = True, x0: np.ndarray | None = None, outputs=None) -> SimResult:
-    """Run the model on `inputs`; `outputs` selects result names (default all)."""
-    model = build_model(params)
+    """Run the model of `params` (a parameter set or its built model) on `inputs`; `outputs`
+    selects result names (default all)."""
+    model = model_of(params)
+    params = model.params
     if not model.is_linear:
-        return _simulate_stepwise(params, inputs, controller, apply_limits, x0)
+        return _simulate_stepwise(model, inputs, controller, apply_limits, x0)
     disc = model.discretize(inputs.dt)
     op = params.operating_point
     info = {}
@@ -376,18 +378,18 @@ def simulate(params: ModelParams, inputs: RunInputs, controller: Controller | No
                     beta[s], tau[s] = _limit_open_loop(limits, beta[s], tau[s], op, inputs.dt)
         V[:, :, -2] = beta - op["blade_pitch"]
         V[:, :, -1] = tau - op["generator_torque"]
-        Y = _outputs(disc, V, x0, rows) + output_offsets(params)[rows]
+        Y = _outputs(disc, V, x0, rows) + model.offsets[rows]
     single = inputs.n_runs is None
     if single:
         Y, beta, tau = Y[0], beta[0], tau[0]
     return SimResult(inputs.time, Y, beta, tau, inputs, names, info)
 
 
-def _simulate_stepwise(params, inputs, controller, apply_limits, x0) -> SimResult:
+def _simulate_stepwise(model, inputs, controller, apply_limits, x0) -> SimResult:
     """Step loop through Plant (the nonlinear rotor-speed-scaled gyroscopic variant)."""
     if inputs.n_runs is not None:
         raise InputError("gyroscopic.mode rotor_speed_scaled: batches of runs are not supported")
-    plant = Plant(params, inputs.dt, apply_limits)
+    plant = Plant(model, inputs.dt, apply_limits)
     plant.reset(x0)
     N = inputs.n_steps
     Y = np.empty((N, N_STATES))
