@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from support import Terminal
 
+from fowt_control.commands.identify import identify_main
 from fowt_control.identification import DataError, identify
-from fowt_control.identification.cli import identify_main
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate

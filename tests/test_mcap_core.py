@@ -21,8 +21,8 @@ from mcap_ros2.reader import read_ros2_messages
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.mcap_io import reader as R
+from fowt_sim.mcap_io.definitions import SEPARATOR, find_msg_file, message_definition, msg_dependencies
 from fowt_sim.mcap_io.repair import repair
-from fowt_sim.mcap_io.schema import SEPARATOR, find_msg_file, message_definition, msg_dependencies
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 
 SHARE = Path(sys.prefix) / "share"

@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 from support import needs_rosco_wheel
 
-from fowt_control.identification.cli import identify_main
-from fowt_control.report import report_main
-from fowt_control.validation import validate_main
+from fowt_control.commands.identify import identify_main
+from fowt_control.commands.report import report_main
+from fowt_control.commands.validate import validate_main
 from fowt_sim.core.params import default_params_path, load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate

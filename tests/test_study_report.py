@@ -13,9 +13,9 @@ import pytest
 import yaml
 from test_report import Page, probed
 
-from fowt_control.report import report_main
+from fowt_control.commands.report import report_main
 from fowt_control.study import load_study, run_study
-from fowt_control.study.report import stat_label
+from fowt_control.study.page import stat_label
 from fowt_control.study.run import stat_columns
 
 # 2 sea states x 2 headings x 2 controllers x 2 seeds = 16 runs of 60 s.

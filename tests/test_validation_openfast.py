@@ -11,8 +11,9 @@ import json
 import pytest
 from support import HAVE_REFERENCE, REFERENCE_DIR, needs_reference
 
+from fowt_control.commands.validate import validate_main
 from fowt_control.identification import identify
-from fowt_control.validation import validate, validate_main
+from fowt_control.validation import validate
 from fowt_sim.core.params import load_params
 
 REF_DIR = REFERENCE_DIR if HAVE_REFERENCE else None

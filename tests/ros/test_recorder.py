@@ -181,8 +181,8 @@ def test_recording_decodes_into_published_messages(ros_env, recorder, tmp_path):
     from mcap.reader import make_reader
     from mcap_ros2.reader import read_ros2_messages
 
+    from fowt_sim.mcap_io.definitions import message_definition
     from fowt_sim.mcap_io.reader import is_complete
-    from fowt_sim.mcap_io.schema import message_definition
 
     out = tmp_path / "run.mcap"
     rec = recorder(out)                                   # like `ros2 bag record -a`

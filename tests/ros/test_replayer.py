@@ -57,7 +57,7 @@ def listen_main(argv) -> int:
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from fowt_sim.mcap_io.schema import get_message_class
+    from fowt_sim.mcap_io.definitions import get_message_class
 
     p = argparse.ArgumentParser()
     p.add_argument("--topics", nargs="+", required=True, help="topic=type")

@@ -47,9 +47,9 @@ def _failed(step: str, code: int) -> int:
 def main(argv):
     from fowt_control.bringup.launcher import launch_main
 
-    from ..identification.cli import identify_main
-    from ..report import report_main
-    from ..validation import validate_main
+    from .identify import identify_main
+    from .report import report_main
+    from .validate import validate_main
 
     args = build_parser().parse_args(argv)
     out = Path(args.out)

@@ -91,27 +91,27 @@ class IdentificationResult:
         return "/".join(sorted({r.method.upper() for r in self.chosen.values()}))
 
     def coefficient_table(self) -> str:
-        from .report import coefficient_table
+        from .summary import coefficient_table
 
         return coefficient_table(self)
 
     def fit_table(self) -> str:
-        from .report import fit_table
+        from .summary import fit_table
 
         return fit_table(self)
 
     def to_dict(self) -> dict:
-        from .report import result_dict
+        from .summary import result_dict
 
         return result_dict(self)
 
     def plot(self, directory) -> list[str]:
-        from .report import plot_result
+        from .summary import plot_result
 
         return plot_result(self, directory)
 
     def save(self, path, header: str = "") -> None:
-        from .report import save_identified
+        from .summary import save_identified
 
         save_identified(self, path, header)
 

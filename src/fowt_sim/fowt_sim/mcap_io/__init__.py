@@ -6,9 +6,9 @@ MCAP writer; `scan`: one checked pass over a file (CRCs, where it is cut short o
 file rewritten with its summary and footer.
 """
 
+from .definitions import get_message_class, message_definition
 from .reader import MissingTopicsError, Run, bag_files, check, iter_raw, read_messages, read_run
 from .scan import FileReport, McapFileError
-from .schema import get_message_class, message_definition
 from .writer import McapWriter, qos_dict, qos_to_yaml
 
 __all__ = ["FileReport", "McapFileError", "McapWriter", "MissingTopicsError", "Run", "bag_files",

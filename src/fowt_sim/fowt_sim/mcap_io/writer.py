@@ -31,7 +31,7 @@ from mcap.writer import Writer as _McapWriter
 
 from fowt_msgs_py.checks import InputError, user_file
 
-from .schema import message_definition
+from .definitions import message_definition
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9          # rosbag2 (Jazzy) metadata version: QoS policies as strings

@@ -32,8 +32,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, fail, split_ros_args
+from fowt_sim.mcap_io.definitions import get_message_class, message_definition
 from fowt_sim.mcap_io.repair import repair
-from fowt_sim.mcap_io.schema import get_message_class, message_definition
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 from fowt_sim.nodes.runtime import early_stop
 from fowt_sim.nodes.runtime.rejections import Rejections

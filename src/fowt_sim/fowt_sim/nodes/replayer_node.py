@@ -25,9 +25,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.commandline import Parser, fail, split_ros_args
+from fowt_sim.mcap_io.definitions import get_message_class
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
-from fowt_sim.mcap_io.schema import get_message_class
 from fowt_sim.mcap_io.writer import qos_from_yaml
 from fowt_sim.nodes.runtime import early_stop
 

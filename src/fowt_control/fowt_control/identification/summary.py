@@ -67,9 +67,10 @@ def fit_table(res) -> str:
     return "\n".join(rows)
 
 
-def sea_state(series) -> dict:
-    """What the run's sea and wind were, as recorded: Hs = 4 std of the elevation, the peak
-    period of its Welch PSD (200 s segments), the mean wind."""
+def recorded_sea(series) -> dict:
+    """What the run's sea and wind were, estimated from the record (not a sea-state preset):
+    Hs = 4 std of the elevation, the peak period of its Welch PSD (200 s segments), the mean
+    wind."""
     from scipy.signal import welch
 
     eta = series["wave_elevation"] - np.mean(series["wave_elevation"])
@@ -82,7 +83,7 @@ def result_dict(res) -> dict:
     out = {
         "source": res.series.source, "train": list(res.train), "validate": list(res.validate),
         "prior": res.prior.source or res.prior.name, "wave_heading_deg": res.heading,
-        "sea_state": sea_state(res.series),
+        "recorded_sea": recorded_sea(res.series),
         "methods": list(res.methods), "timings_s": {k: round(v, 4) for k, v in res.timings.items()},
         "notes": res.notes, "equations": {},
     }

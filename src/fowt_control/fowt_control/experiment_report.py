@@ -1,4 +1,5 @@
-"""`fowt report RUN_DIR`: one page a person reads top-down, in one folder opened from disk.
+"""The experiment's report (`fowt report RUN_DIR`): one page a person reads top-down, in one
+folder opened from disk.
 
 RUN_DIR is what `fowt experiment` writes (or `fowt identify --out RUN_DIR/identified.yaml
 --plots RUN_DIR/plots --summary RUN_DIR/identification.json` and `fowt validate --plots
@@ -15,13 +16,12 @@ the analyses use --params or the bundled file.
 Every image is copied or drawn into `<page>_files/`, so the page and that folder can be
 moved together.
 A folder written by `fowt study` (it holds runs.parquet) gets the study's page instead
-(study/report.py).
+(study/page.py). The page machinery both use is html_page.
 """
 
 from __future__ import annotations
 
 import json
-import re
 import shutil
 import time
 from dataclasses import dataclass, field
@@ -30,15 +30,12 @@ from pathlib import Path
 import numpy as np
 
 from fowt_msgs_py.checks import InputError, user_file
-from fowt_sim.commandline import Parser, command
 from fowt_sim.core.params import default_params_path, load_params, paper_coefficients
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
-from .commands.common import print_json
+from .html_page import Page, num, pretty, render
 from .laws import TABLE3
 
-TEMPLATE = "report.html.j2"
-NUMBER = re.compile(r"^[+-]?\d[\d.e+-]*$")
 # The identified coefficients the headline holds against Eqs. (33)-(35); 5% is the bound the
 # identification tests hold on batch data.
 HEADLINE_COEFFICIENTS = (("pitch", "D_phi"), ("pitch", "K_phi"), ("pitch", "Fd_phi"),
@@ -59,62 +56,6 @@ RUN_FIGURES = {
 }
 # fowt identify's own coupled re-simulation shows what validation_* shows, on its window.
 SAME_AS = {f"coupled_{g}": f"validation_{g}" for g in ("rotor", "translational", "rotational", "psd")}
-
-
-def pretty(unit: str) -> str:
-    return unit.replace("*", "·")
-
-
-def num(v, digits: int = 4) -> str:
-    """A number to `digits` significant digits; blank for None or NaN."""
-    if v is None or isinstance(v, str):
-        return v or ""
-    v = float(v)
-    return "" if v != v else f"{v:.{digits}g}"
-
-
-class Page:
-    """Sections holding figures, tables and text; `numbered()` numbers them in reading order."""
-
-    def __init__(self, title: str, files_dir: Path):
-        self.title, self.files_dir = title, files_dir
-        self.sections: list[dict] = []
-
-    def section(self, ident: str, title: str, *texts: str):
-        """A section; the page's top line links it by the title's words before any '('."""
-        self.sections.append({"id": ident, "title": title, "short": title.split(" (")[0],
-                              "items": [{"kind": "text", "text": t} for t in texts if t]})
-
-    def add(self, item: dict):
-        self.sections[-1]["items"].append(item)
-
-    def rel(self, path: Path) -> str:
-        return path.relative_to(self.files_dir.parent).as_posix()
-
-    def figure(self, path: Path, caption: str, half: bool = False):
-        self.add({"kind": "figure", "src": self.rel(path), "caption": caption, "half": half})
-
-    def table(self, caption: str, columns: list[str], rows: list[list], ident: str | None = None,
-              classes: list[list[str]] | None = None):
-        """rows of cells: numbers are shown to 4 significant digits, None as a blank, and
-        right-aligned (class n) like text that reads as a number; `classes` adds per cell."""
-        cells = [[{"text": c if isinstance(c, str) else num(c),
-                   "cls": " ".join(filter(None, ["" if isinstance(c, str) and not NUMBER.match(c) else "n",
-                                                 classes[i][j] if classes else ""]))}
-                  for j, c in enumerate(r)] for i, r in enumerate(rows)]
-        self.add({"kind": "table", "ident": ident, "caption": caption, "columns": columns, "rows": cells})
-
-    def numbered(self) -> tuple[list[str], list[str]]:
-        """Number figures and tables in reading order; (figure paths, table ids)."""
-        figures, tables = [], []
-        for item in (i for s in self.sections for i in s["items"]):
-            if item["kind"] == "figure":
-                figures.append(item["src"])
-                item["number"], item["id"] = len(figures), f"fig-{len(figures)}"
-            elif item["kind"] == "table":
-                tables.append(item["ident"] or f"tab-{len(tables) + 1}")
-                item["number"], item["id"] = len(tables), tables[-1]
-        return figures, tables
 
 
 # -- what RUN_DIR holds --------------------------------------------------------------------
@@ -150,9 +91,9 @@ def load_run_files(run_dir: Path) -> RunFiles:
     return files
 
 
-def sea_state_text(files: RunFiles) -> str:
+def recorded_sea_text(files: RunFiles) -> str:
     """The run's sea and wind as fowt identify measured them (identification.json)."""
-    sea = (files.summary or {}).get("sea_state")
+    sea = (files.summary or {}).get("recorded_sea")
     if not sea:
         return "not in identification.json (written by an older fowt identify)"
     return (f"Hs {sea['hs_m']:.2f} m (4 std of the recorded elevation), peak period "
@@ -174,7 +115,7 @@ def summary_facts(files: RunFiles, params, out: Path) -> list[tuple[str, str]]:
              ("identified model file", f"identified.yaml ({files.ident.name})" if files.ident else ""),
              ("coupled re-simulation", f"{v.get('params', '')} from {window((v['from'], v['to']))}"
               if v else "no validation.json in the folder"),
-             ("sea state of the run", sea_state_text(files) if files.summary else ""),
+             ("sea state of the run", recorded_sea_text(files) if files.summary else ""),
              ("model of the analyses", params.source or params.name),
              ("built", f"{time.strftime('%Y-%m-%d %H:%M %Z')} into {out.name} + {out.stem}_files/")]
     return [(k, val) for k, val in facts if val] + [("note", n) for n in files.notes]
@@ -502,15 +443,6 @@ def controllers_section(page: Page, run_dir: Path) -> dict | None:
     return data
 
 
-# -- the page -----------------------------------------------------------------------------------
-def render(page: Page, **context) -> str:
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
-                             autoescape=True, undefined=jinja2.StrictUndefined)
-    return env.get_template(TEMPLATE).render(title=page.title, sections=page.sections, **context)
-
-
 def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21",
                  roll_range=None, pitch_range=None) -> dict:
     from .analysis.locus import DESIRED_RANGE
@@ -558,36 +490,3 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     return {"report": str(out), "files": str(files_dir), "figures": figures, "tables": tables,
             "params": params.source, "identified": files.ident is not None, "headline": head,
             "numbers": numbers, "size_bytes": size, "build_s": round(time.perf_counter() - started, 2)}
-
-
-@command("fowt report")
-def report_main(argv):
-    from .commands.analyze import range_arguments
-
-    p = Parser(prog="fowt report", description="One HTML page (and its _files folder) of what was run, "
-               "the paper's numbers against this run's, the identification and validation figures, "
-               "the coefficients and the section 6 analyses.")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by fowt experiment, or by "
-                   "fowt study (it holds runs.parquet): the study's page")
-    p.add_argument("--out", help="HTML file (default RUN_DIR/report.html; figures in <name>_files/)")
-    p.add_argument("--params", help="model for the analyses (default RUN_DIR/identified.yaml, else bundled)")
-    p.add_argument("--compare", nargs=2, metavar=("RUN_OPEN", "RUN_CLOSED"),
-                   help="open and closed runs for Figs. 13-14 (.csv, .npz, .mcap)")
-    p.add_argument("--sweep-grid", default="0:2.24:21",
-                   help="kp and kd grid of the sweep (start:stop:count; '' for no sweep)")
-    range_arguments(p)
-    p.add_argument("--json", action="store_true", help="print what was written as JSON")
-    args = p.parse_args(argv)
-    if (Path(args.run_dir) / "runs.parquet").is_file():      # a `fowt study` folder
-        from .study.report import build_study_report
-
-        info = build_study_report(Path(args.run_dir), args.out)
-    else:
-        info = build_report(args.run_dir, args.out, args.params, args.compare, args.sweep_grid,
-                             args.roll_range, args.pitch_range)
-    if args.json:
-        print_json(info)
-    else:
-        print(f"{info['report']}: {len(info['figures'])} figures, {len(info['tables'])} tables, "
-              f"{info['size_bytes'] / 1e6:.1f} MB, built in {info['build_s']:.1f} s")
-    return 0

@@ -7,14 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-from fowt_control.commands.common import HEADING
 from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
 
-from .core import identify
-from .data import parse_window
+from ..identification.core import identify
+from ..identification.data import parse_window
+from .common import HEADING
 
 
 def _parser() -> argparse.ArgumentParser:

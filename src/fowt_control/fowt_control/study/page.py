@@ -127,8 +127,8 @@ def read_study(folder: Path):
 
 
 def build_study_report(folder: Path, out: Path | None = None) -> dict:
-    from ..report import Page, render
-    from .report_plot import plot_statistic
+    from ..html_page import Page, render
+    from .page_plot import plot_statistic
 
     started = time.perf_counter()
     study, runs, summary = read_study(folder)
