@@ -46,7 +46,7 @@ def monte_carlo(params, seeds, sequential_sample, stepwise_sample):
     wind, beta, tau = np.full(n, 14.0), np.full(n, 8.0), np.full(n, 43.09)
 
     def stepwise(seed):
-        eta = waves.elevation_many([seed], DT, n)[0] * fade
+        eta = waves.sample_many([seed], DT, n)[0][0] * fade
         plant, law = Plant(params, DT), PitchPD()
         law.reset()
         Y = np.empty((n, len(STATE_NAMES)))
@@ -57,12 +57,12 @@ def monte_carlo(params, seeds, sequential_sample, stepwise_sample):
         return Y[:, I_PITCH]
 
     def run_one(seed):
-        eta = waves.elevation_many([seed], DT, n)[0] * fade
+        eta = waves.sample_many([seed], DT, n)[0][0] * fade
         return simulate(params, RunInputs(DT, eta, wind, beta, tau, 30.0), PitchPD(),
                         outputs=("pitch",))["pitch"]
 
     def run_all():
-        eta = waves.elevation_many(range(seeds), DT, n)
+        eta = waves.sample_many(range(seeds), DT, n)[0]
         eta *= fade
         return simulate(params, RunInputs(DT, eta, wind, beta, tau, 30.0), PitchPD(), outputs=("pitch",))
 
@@ -132,7 +132,7 @@ def main(seeds: int = 1000, sequential_sample: int = 10, stepwise_sample: int = 
         f"  {stepwise_sample} seeds (wave sampling included) and scaled to {seeds}.",
         "simulate() per seed: one simulate() call per seed (already vectorised over time), timed on",
         f"  {sequential_sample} seeds and scaled to {seeds}.",
-        f"together: elevation_many() for all {seeds} seeds + one simulate() of the batch; median of",
+        f"together: sample_many() for all {seeds} seeds + one simulate() of the batch; median of",
         f"  {BATCH_REPEAT} runs after one untimed warm-up run (cold: that first run, which also pays",
         "  the VM's first touch of fresh memory pages).",
     ]

@@ -32,13 +32,13 @@ def test_stamps():
     for ns in (0, 10_000_000, 299_990_000_000, 1_797_223_827_429_277_089):
         stamp = convert.stamp_from_ns(ns)
         assert convert.ns_from_stamp(stamp) == ns and 0 <= stamp.nanosec < convert.NS
-    assert convert.ns_from_stamp(convert.stamp_from_seconds(0.07)) == 70_000_000
-    assert convert.seconds_from_stamp(convert.stamp_from_seconds(12.5)) == 12.5
+    assert convert.ns_from_seconds(0.07) == 70_000_000           # rounded, not truncated
+    assert convert.ns_from_stamp(convert.stamp_from_ns(convert.ns_from_seconds(12.5))) == 12_500_000_000
 
 
 def test_outputs_round_trip_in_paper_units():
     y = [0.01, 1.5, -0.02, 0.3, 0.05, -0.2, 0.4, 1.2, -0.7, 2.5, 0.03, -0.8, 0.2, 12.3]
-    stamp = convert.stamp_from_seconds(3.0)
+    stamp = convert.stamp_from_ns(3 * convert.NS)
     pose, twist = convert.pose_from_outputs(y, stamp), convert.twist_from_outputs(y, stamp)
     joints = convert.joints_from_outputs(y, 9.0, 1.0, 45.0, 0.5, 97.0, stamp)
     assert pose.header.frame_id == "world" and pose.pose.position.x == 1.5
@@ -105,8 +105,7 @@ def test_disturbances_and_diagnostics():
     arr = convert.diagnostic_array("fowt plant", "plant", 1, "watchdog", {"steps": 3, "p99": 0.123456789},
                                    stamp)
     assert arr.status[0].level == b"\x01"
-    assert convert.diagnostic_values(arr) == {"steps": "3", "p99": "0.123457"}
-    assert convert.diagnostic_values(arr, "other") == {}
+    assert {kv.key: kv.value for kv in arr.status[0].values} == {"steps": "3", "p99": "0.123457"}
 
 
 def _pose(q=(0.0, 0.0, 0.0, 1.0), position=(1.0, 2.0, 3.0), frame="world", sec=5, nanosec=0):

@@ -210,17 +210,6 @@ def test_sample_many_rows_are_the_single_seed_realizations():
         np.testing.assert_allclose(rate[row], single[1], rtol=0, atol=1e-12)
 
 
-def test_elevation_at_uses_deep_water_dispersion():
-    w = IrregularWaves(5.0, 10.0, heading_deg=30.0, seed=2)
-    t = np.linspace(0.0, 100.0, 21)
-    np.testing.assert_allclose(w.elevation_at(t, 0.0, 0.0), w.elevation(t), atol=1e-9)
-    x, y = 20.0, -7.0
-    along = x * math.cos(math.radians(30)) + y * math.sin(math.radians(30))
-    k = w.omega**2 / G
-    expected = np.cos(np.multiply.outer(t, w.omega) - k * along + w.phases) @ w.amplitudes
-    np.testing.assert_allclose(w.elevation_at(t, x, y), expected, atol=1e-9)
-
-
 # -- regular waves -----------------------------------------------------------------------
 def test_regular_waves():
     r = RegularWaves(2.0, 8.0, heading_deg=0.0, phase=0.3)
@@ -230,9 +219,6 @@ def test_regular_waves():
     eta, rate = r.sample(0.1, 801)
     np.testing.assert_allclose(eta, r.elevation(np.arange(801) * 0.1), atol=1e-12)
     assert eta.std() == pytest.approx(2.0 / (2 * math.sqrt(2)), rel=1e-3)
-    # A crest travels at the deep-water phase speed g / omega along the heading.
-    c = G / (2 * math.pi / 8.0)
-    assert r.elevation_at(13.0, c * 5.0, 0.0) == pytest.approx(r.elevation(8.0), abs=1e-9)
     assert r.sample_many([0, 1], 0.1, 10)[0].shape == (2, 10)
 
 

@@ -279,10 +279,6 @@ def test_read_run_aligns_in_paper_units(tmp_path):
     np.testing.assert_allclose(run["blade_pitch_cmd"], held / 10, atol=1e-9)
     np.testing.assert_allclose(run["generator_torque_cmd"], held * 1.0)
     assert run.units["generator_torque"] == "kN*m" and run.units["rotor_speed"] == "rpm"
-    csv = tmp_path / "run.csv"
-    run.to_csv(csv)
-    lines = csv.read_text().splitlines()
-    assert lines[0].startswith("time [s],surge [m]") and len(lines) == 201
     assert len(run.window(0.5, 1.0)) == 50
 
 

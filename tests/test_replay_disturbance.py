@@ -20,7 +20,7 @@ def record(path, params, inputs, result):
         for name, type_name in names.items():
             writer.add_topic(name, type_name)
         for k in range(N):
-            stamp = convert.stamp_from_seconds(k * DT)
+            stamp = convert.stamp_from_ns(convert.ns_from_seconds(k * DT))
             y = result.outputs[k].tolist()
             msgs = {
                 topics.PLATFORM_POSE.name: convert.pose_from_outputs(y, stamp),

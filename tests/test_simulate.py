@@ -197,8 +197,8 @@ def test_monte_carlo_batch_equals_each_seed_through_the_plant(params, outputs, p
     """Seeds together (the LTI fast path, and the step loop for the storm run where the
     actuator limits act) against every seed alone through Plant.step()."""
     n = 6000
-    zeta = np.vstack([IrregularWaves(5.0, 10.0, duration=600.0).elevation_many([1, 2], 0.01, n),
-                      IrregularWaves(15.0, 17.0, duration=600.0).elevation_many([3], 0.01, n)])
+    zeta = np.vstack([IrregularWaves(5.0, 10.0, duration=600.0).sample_many([1, 2], 0.01, n)[0],
+                      IrregularWaves(15.0, 17.0, duration=600.0).sample_many([3], 0.01, n)[0]])
     zeta *= np.minimum(np.arange(n) * 0.01 / 10.0, 1.0)
     wind = 14.0 + np.outer([0.0, 1.0, -1.0], np.ones(n)) if per_run_wind else np.full(n, 14.0)
     x0 = None

@@ -287,7 +287,7 @@ def test_disturbance_survives_malformed_clock(nodes, probe):
             assert probe.wait_for(lambda last=last: last in waves, timeout=60), \
                 (t_ns, waves[-3:], nodes.output(dist))
         # Far ahead is not malformed (simulated time has no other now), but is no burst of samples,
-        clock.publish(Clock(clock=convert.stamp_from_seconds(1e6)))
+        clock.publish(Clock(clock=convert.stamp_from_ns(convert.ns_from_seconds(1e6))))
         clock.publish(Clock(clock=convert.stamp_from_ns(t_ns)))   # and a plant waiting at t gets its again
         assert probe.wait_for(lambda: waves.count(t_ns) >= 2, timeout=60), waves[-3:]
         diag_ok = lambda: probe.last_diagnostics("fowt disturbance").get("rejected /clock") == str(N)  # noqa: E731

@@ -6,9 +6,9 @@ pitch, yaw_rate, yaw, rotor_rate, rotor]); the messages speak SI and radians. Ev
 conversion between the two lives here, as pure functions, so the nodes only move values.
 
 Orientation: R = Rz(yaw) Ry(pitch) Rx(roll) (ZYX, the topic table's convention), as a
-unit quaternion (x, y, z, w) with w >= 0. Stamps: builtin_interfaces/Time <-> float
-seconds or integer nanoseconds; nodes match stamps as integers (floats do not compare
-exactly after a round trip).
+unit quaternion (x, y, z, w) with w >= 0. Stamps: builtin_interfaces/Time <-> integer
+nanoseconds (float seconds -> ns rounded); nodes match stamps as integers (floats do not
+compare exactly after a round trip).
 
 Reading: every message a FOWT node reads goes through a `*_from_msg` function here, which
 checks it before use and raises `MalformedMessage` (one line naming the field and what is
@@ -50,16 +50,8 @@ def stamp_from_ns(ns: int) -> Time:
     return Time(sec=ns // NS, nanosec=ns % NS)
 
 
-def stamp_from_seconds(t: float) -> Time:
-    return stamp_from_ns(ns_from_seconds(t))
-
-
 def ns_from_stamp(stamp) -> int:
     return stamp.sec * NS + stamp.nanosec
-
-
-def seconds_from_stamp(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 # ----------------------------------------------------------------------------- validation
@@ -337,11 +329,3 @@ def diagnostic_array(name: str, hardware_id: str, level: int, message: str, valu
     arr = DiagnosticArray(status=[status])
     arr.header.stamp = stamp
     return arr
-
-
-def diagnostic_values(msg, name: str | None = None) -> dict:
-    """The key/value pairs of a DiagnosticArray (of the status called `name`, else the first)."""
-    for status in msg.status:
-        if name is None or status.name == name:
-            return {kv.key: kv.value for kv in status.values}
-    return {}

@@ -9,7 +9,6 @@ in the model's (paper's) units, aligned on the plant's pose stamps (simulated ti
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 from collections.abc import Iterable, Iterator
@@ -188,15 +187,6 @@ class Run:
         sel = (self.time >= t0) & (self.time < t1)
         return Run(self.time[sel], {k: v[sel] for k, v in self.columns.items()}, dict(self.units),
                    self.source)
-
-    def to_csv(self, path) -> None:
-        """Header row `time [s]`, `name [unit]`, ...; one row per sample."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time [s]"] + [f"{k} [{self.units.get(k, '')}]" for k in self.columns])
-            data = np.column_stack([self.time] + list(self.columns.values()))
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
 
 
 def _stamp(msg) -> float:

@@ -24,8 +24,6 @@ from ._synthesis import (
     sample_grid,
 )
 
-GRAVITY = 9.80665  # m/s^2, as in HydroDyn
-
 
 def jonswap_spectrum(omega, hs, tp, gamma=3.3):
     """One-sided JONSWAP spectrum S(omega) in m^2 s/rad, as HydroDyn writes it.
@@ -159,7 +157,6 @@ class IrregularWaves:
         self._mean_amplitude = np.sqrt(2.0 * density[keep] * self._dw)
         self._amplitude, self._phase = self._draw(seed)
         self._sum = ComponentSum(self._bins, self._dw, self._amplitude * np.exp(1j * self._phase))
-        self._k = self._sum.omega**2 / GRAVITY
 
     @property
     def omega(self) -> np.ndarray:
@@ -212,31 +209,8 @@ class IrregularWaves:
 
     def sample_many(self, seeds, dt, n):
         """(elevation, rate), each (len(seeds), n): the realizations of IrregularWaves(seed=s)."""
-        return self._sample_seeds(seeds, dt, n, with_rate=True)
-
-    def elevation_many(self, seeds, dt, n):
-        """sample_many()'s elevation alone, (len(seeds), n): half the transforms."""
-        return self._sample_seeds(seeds, dt, n, with_rate=False)
-
-    def _sample_seeds(self, seeds, dt, n, with_rate):
         coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
-        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=with_rate)
-
-    def elevation_at(self, t, x, y):
-        """Elevation (m) at time t (s) and horizontal position (x, y) (m), deep-water
-        dispersion k = w^2/g; elevation_at(t, 0, 0) == elevation(t). t, x, y broadcast."""
-        heading = math.radians(self.heading_deg)
-        t, x, y = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t, x, y)))
-        along = x * math.cos(heading) + y * math.sin(heading)
-        c = self._sum.coefficients
-        out = np.empty(t.size)
-        rows = max(1, (1 << 20) // c.size)
-        tf, af = t.ravel(), along.ravel()
-        for i in range(0, t.size, rows):
-            ph = (np.multiply.outer(np.fmod(tf[i:i + rows], self._sum.period), self.omega)
-                  - np.multiply.outer(af[i:i + rows], self._k))
-            out[i:i + rows] = (np.exp(1j * ph) @ c).real
-        return float(out[0]) if t.ndim == 0 else out.reshape(t.shape)
+        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=True)
 
 
 class RegularWaves:
@@ -251,7 +225,6 @@ class RegularWaves:
         self.heading_deg = check_number("heading_deg", heading_deg, -360.0, 360.0)
         self.phase = check_number("phase", phase)
         self.omega = 2.0 * math.pi / self.period
-        self._k = self.omega**2 / GRAVITY
         self._amp = 0.5 * self.height
 
     def elevation(self, t):
@@ -277,12 +250,4 @@ class RegularWaves:
         count = len(check_seeds(seeds))
         value, rate = self.sample(dt, n)
         return np.tile(value, (count, 1)), np.tile(rate, (count, 1))
-
-    def elevation_at(self, t, x, y):
-        """Elevation (m) at time t (s) and position (x, y) (m), deep-water dispersion."""
-        heading = math.radians(self.heading_deg)
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        along = x * math.cos(heading) + y * math.sin(heading)
-        out = self._amp * np.cos(self.omega * np.asarray(t, dtype=float) - self._k * along + self.phase)
-        return float(out) if np.ndim(out) == 0 else out
 
