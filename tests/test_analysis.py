@@ -1,5 +1,13 @@
-"""Section 6 of the paper (Figs. 9-14, Table 3) on the default parameters: the numbers are the
-paper's, not this code's; every figure command writes a PNG whose axes carry units."""
+"""Section 6 of the paper (Figs. 9-14, Table 3) on the default parameters.
+
+Two kinds of expectation, kept apart:
+- PAPER: the numbers section 6.2 prints, each held with the paper's own tolerance, the
+  rounding of the digits it prints (0.27 means 0.265 to 0.275). One of them does not hold at
+  that precision and is marked so (an xfail that must keep failing), with how far it is off.
+- REGRESSION: this code's own outputs, to the digits README.md's "here" column prints; they
+  catch a change, they are not the paper's.
+Every figure command writes a PNG whose axes carry units.
+"""
 
 import json
 
@@ -23,6 +31,17 @@ from fowt_sim.core.simulate import simulate
 SSN6_PEAK = 2 * np.pi / 10.0   # rad/s, JONSWAP peak of Tp = 10 s
 
 
+def as_printed(value: float, printed: str) -> bool:
+    """`value` is the printed number to its last digit: within half a unit of that digit."""
+    decimals = len(printed.partition(".")[2])
+    return abs(value - float(printed)) <= 0.5 * 10.0 ** -decimals + 1e-12
+
+
+def test_as_printed_is_the_rounding_of_the_last_digit():
+    assert as_printed(0.2693, "0.27") and as_printed(0.445, "0.45") and as_printed(0.4284, "0.4")
+    assert not as_printed(0.2751, "0.27") and not as_printed(0.437, "0.43")
+
+
 @pytest.fixture(scope="module")
 def params():
     return load_params()
@@ -31,6 +50,11 @@ def params():
 @pytest.fixture(scope="module")
 def freq(params):
     return frequency_analysis(params)
+
+
+@pytest.fixture(scope="module")
+def pitch(params):
+    return pitch_loop_analysis(params).to_dict()
 
 
 def axis_labels(fig):
@@ -44,25 +68,80 @@ def assert_units(fig):
         assert "[" in lab and lab.rstrip().endswith("]"), f"axis label without unit: {lab!r}"
 
 
-def test_pitch_mode_and_pd_closed_loop(params):
-    # Section 6.2: open loop 0.10 / 0.52 rad/s; PD of Eq. (36) 0.27 / 0.45 rad/s.
-    d = pitch_loop_analysis(params).to_dict()
-    assert d["open_loop"]["damping_ratio"] == pytest.approx(0.10, abs=0.01)
-    assert d["open_loop"]["natural_frequency_rad_s"] == pytest.approx(0.52, abs=0.01)
-    assert d["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
-    assert d["closed_loop"]["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
-    # SSN 6 ratios: pitch std 0.43, propagated energy about half (Fig. 12).
-    assert d["std_ratio"] == pytest.approx(0.43, abs=0.02)
-    assert d["energy_ratio"] == pytest.approx(0.5, abs=0.05)
-    # The README's "here" column, to the digits it prints.
-    here = (d["open_loop"]["damping_ratio"], d["open_loop"]["natural_frequency_rad_s"],
-            d["closed_loop"]["damping_ratio"], d["closed_loop"]["natural_frequency_rad_s"],
-            d["std_ratio"], d["energy_ratio"])
-    assert here == pytest.approx((0.101, 0.517, 0.269, 0.445, 0.437, 0.475), abs=5e-4)
-    # The closed loop's gain peak moves below the open loop's, away from the wave peak.
-    assert d["gain_peak_closed"]["frequency_rad_s"] < d["gain_peak_open"]["frequency_rad_s"] < SSN6_PEAK
-    # Blade pitch stays well inside +/-8 deg against waves alone ("saturating only rarely").
-    assert 3 * d["blade_pitch_std_deg"] < 8.0
+# -- the paper's numbers, at the paper's precision --------------------------------------------
+def test_pd_closed_loop_is_the_papers(pitch):
+    # "the achievable closed-loop system has a damping ratio of 0.27 and a natural frequency
+    # of 0.45 rad/s"
+    assert as_printed(pitch["closed_loop"]["damping_ratio"], "0.27")
+    assert as_printed(pitch["closed_loop"]["natural_frequency_rad_s"], "0.45")
+    # "moving it farther from the peak wave excitation frequency"
+    assert pitch["gain_peak_closed"]["frequency_rad_s"] < pitch["gain_peak_open"]["frequency_rad_s"] \
+        < SSN6_PEAK
+
+
+def test_p_loop_at_the_table3_gain_damps_about_0_4(params):
+    # "constrained by the maximum gain from Table 3, provide a damping ratio of approximately 0.4"
+    p = root_locus(params, "pitch", "blade-pitch", "p")
+    assert p.max_gain == pytest.approx(8 / 5)
+    assert as_printed(p.closed_mode["damping_ratio"], "0.4")
+
+
+@pytest.mark.xfail(strict=True, reason="the paper's 0.43 (its own time-domain run, Fig. 13) is "
+                   "not this model's at two digits: 0.437 in the frequency domain, 0.435-0.444 "
+                   "over seeds and winds in the time domain (test_std_ratio_near_the_papers)")
+def test_std_ratio_is_the_papers_at_its_precision(pitch):
+    # "the standard deviation is used as a performance index, yielding a reduction factor of 0.43"
+    assert as_printed(pitch["std_ratio"], "0.43")
+
+
+def test_std_ratio_near_the_papers(pitch):
+    """The deviation the xfail above records, bounded: within 0.01 of 0.43 (0.007 here)."""
+    assert abs(pitch["std_ratio"] - 0.43) < 0.01
+
+
+def test_blade_pitch_rarely_saturates_against_waves(pitch):
+    # "The corresponding control signal remains within the specified +/-8 deg limit,
+    # saturating only rarely": the Gaussian estimate of |beta - beta_nom| > 8 deg.
+    assert pitch["blade_pitch_saturation_fraction_gaussian"] < 0.01
+
+
+# -- this code's own numbers (README "here" column): regressions, not the paper's --------------
+REGRESSION = {
+    "open-loop pitch damping": 0.101, "open-loop pitch natural frequency": 0.517,
+    "PD closed-loop damping": 0.269, "PD closed-loop natural frequency": 0.445,
+    "P loop damping at the Table 3 gain": 0.428,
+    "SSN 6 pitch std ratio (frequency domain)": 0.437, "propagated energy ratio": 0.475,
+    "roll resonance / SSN 6 peak": 0.84, "pitch resonance / SSN 6 peak": 0.82,
+    "yaw resonance / SSN 6 peak": 0.27, "pitch-to-yaw gyroscopic peak 1": 0.171,
+    "pitch-to-yaw gyroscopic peak 2": 0.510, "roll loop pole shift, blade pitch": 0.017,
+    "roll loop pole shift, generator torque": 0.013,
+}
+
+
+def test_regression_values_of_this_code(params, freq, pitch):
+    """This code's outputs to the digits they are quoted with (half a unit of the last digit)."""
+    d = freq.to_dict()
+    peak = d["spectral_peak_rad_s"]
+    got = {
+        "open-loop pitch damping": pitch["open_loop"]["damping_ratio"],
+        "open-loop pitch natural frequency": pitch["open_loop"]["natural_frequency_rad_s"],
+        "PD closed-loop damping": pitch["closed_loop"]["damping_ratio"],
+        "PD closed-loop natural frequency": pitch["closed_loop"]["natural_frequency_rad_s"],
+        "P loop damping at the Table 3 gain":
+            root_locus(params, "pitch", "blade-pitch", "p").closed_mode["damping_ratio"],
+        "SSN 6 pitch std ratio (frequency domain)": pitch["std_ratio"],
+        "propagated energy ratio": pitch["energy_ratio"],
+        **{f"{dof} resonance / SSN 6 peak": d["resonances"][dof]["resonance_rad_s"] / peak
+           for dof in ("roll", "pitch", "yaw")},
+        **dict(zip(("pitch-to-yaw gyroscopic peak 1", "pitch-to-yaw gyroscopic peak 2"),
+                   sorted(d["gyroscopic_pitch_to_yaw"]["peaks_rad_s"])[:2], strict=True)),
+        "roll loop pole shift, blade pitch":
+            root_locus(params, "roll", "blade-pitch", "p").pole_shift_relative,
+        "roll loop pole shift, generator torque":
+            root_locus(params, "roll", "generator-torque", "p").pole_shift_relative,
+    }
+    off = {k: (got[k], v) for k, v in REGRESSION.items() if not as_printed(got[k], f"{v:g}")}
+    assert off == {}, off
 
 
 def test_resonances_against_ssn6_peak(freq):
@@ -72,11 +151,8 @@ def test_resonances_against_ssn6_peak(freq):
     for dof in ("roll", "pitch"):
         assert abs(d["resonances"][dof]["resonance_rad_s"] / SSN6_PEAK - 1) < 0.25
     assert d["resonances"]["yaw"]["resonance_rad_s"] < SSN6_PEAK / 3
-    # The README's 0.84 / 0.82 / 0.27 x peak.
-    ratios = [d["resonances"][dof]["resonance_rad_s"] / d["spectral_peak_rad_s"]
-              for dof in ("roll", "pitch", "yaw")]
-    assert ratios == pytest.approx([0.84, 0.82, 0.27], abs=5e-3)
-    # Every DoF has a natural frequency and a damping ratio; the paper's pitch values.
+    # Every DoF has a natural frequency and a damping ratio; pitch's by hand from Eq. (34):
+    # wn = sqrt(K_phi), zeta = D_phi / (2 wn) with the paper's -0.2678 and -0.1048.
     assert set(d["modes"]) == {"surge", "sway", "heave", "roll", "pitch", "yaw", "rotor"}
     assert d["modes"]["pitch"]["natural_frequency_rad_s"] == pytest.approx(np.sqrt(0.2678), rel=1e-6)
     assert d["modes"]["pitch"]["damping_ratio"] == pytest.approx(0.1048 / (2 * np.sqrt(0.2678)), rel=1e-6)
@@ -89,20 +165,18 @@ def test_gyroscopic_peaks_at_yaw_and_pitch(freq):
     w_pitch = freq.modes["pitch"]["natural_frequency_rad_s"]
     assert any(abs(p / w_yaw - 1) < 0.05 for p in peaks)
     assert any(abs(p / w_pitch - 1) < 0.05 for p in peaks)
-    assert sorted(peaks)[:2] == pytest.approx([0.171, 0.510], abs=5e-4)        # README
     # A secondary influence: below the direct wave -> pitch gain over the wave band.
     band = (freq.omega > 0.4) & (freq.omega < 1.5)
     assert np.all(freq.gyro_gain[band] < freq.gains["pitch"][band])
 
 
-@pytest.mark.parametrize("actuator,gain,shift", [("blade-pitch", 0.8, 0.017),
-                                                  ("generator-torque", 1.5, 0.013)])
-def test_roll_loop_barely_moves(params, actuator, gain, shift):
+@pytest.mark.parametrize("actuator,gain", [("blade-pitch", 8 / 10), ("generator-torque", 15 / 10)])
+def test_roll_loop_barely_moves(params, actuator, gain):
     # Table 3 gains; Fig. 10: closed-loop poles "virtually overlapping" the open-loop ones
-    # (README: 1.7% and 1.3%).
+    # (this code's shifts are REGRESSION's; overlapping: the pole moves by under 5% of itself).
     r = root_locus(params, "roll", actuator, "p")
     assert r.max_gain == pytest.approx(gain)
-    assert r.pole_shift_relative == pytest.approx(shift, abs=5e-4)
+    assert r.pole_shift_relative < 0.05
     # The python-control locus at that gain agrees with the exactly closed full model.
     assert r.to_dict()["locus_vs_state_space_max_error"] < 1e-8
 
@@ -110,12 +184,14 @@ def test_roll_loop_barely_moves(params, actuator, gain, shift):
 def test_pitch_loops_table3(params):
     p = root_locus(params, "pitch", "blade-pitch", "p")
     pd = root_locus(params, "pitch", "blade-pitch", "pd")
-    assert p.max_gain == pytest.approx(1.6) and pd.max_gain == pytest.approx(1.6)
-    assert p.closed_mode["damping_ratio"] == pytest.approx(0.4, abs=0.05)       # "approximately 0.4"
-    assert p.closed_mode["damping_ratio"] == pytest.approx(0.43, abs=5e-3)      # README
-    assert pd.closed_mode["damping_ratio"] == pytest.approx(0.27, abs=0.01)
-    assert pd.closed_mode["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
+    assert p.max_gain == pytest.approx(8 / 5) and pd.max_gain == pytest.approx(8 / 5)
+    # The root locus closes the loop of Eq. (36): kp = kd = 8/5 * 0.7, and finds the pole
+    # the pitch-loop analysis finds.
     assert pd.to_dict()["kp"] == pytest.approx(1.12) and pd.to_dict()["kd"] == pytest.approx(1.12)
+    closed = pitch_loop_analysis(params).to_dict()["closed_loop"]
+    assert pd.closed_mode["damping_ratio"] == pytest.approx(closed["damping_ratio"], rel=1e-9)
+    assert pd.closed_mode["natural_frequency_rad_s"] == pytest.approx(closed["natural_frequency_rad_s"],
+                                                                      rel=1e-9)
     # Positive feedback (the other sign) would be the destabilizing one for pitch.
     assert pd.pole_shift_relative > 0.1 and pd.closed_mode["pole"][0] < pd.open_mode["pole"][0]
 
@@ -175,12 +251,14 @@ def runs(params, tmp_path_factory):
     return d / "open.csv", d / "closed.npz"
 
 
-def test_compare_time_domain(params, runs):
+def test_compare_time_domain(params, runs, pitch):
+    """Fig. 13 from two written runs: the time-domain std ratio of 1100 s of waves (and a
+    steady wind, which moves only the mean) is the frequency domain's within 0.01 (an
+    independent computation: a spectral integral against a simulated record)."""
     c = compare_runs(load_run(runs[0]), load_run(runs[1]), (0.0, 16.0), t_from=100.0)
     d = c.to_dict()
-    # Section 6.2 linear model: std ratio 0.43 (time domain within a few percent + wind).
-    assert d["std_ratio"] == pytest.approx(0.43, abs=0.06)
-    assert d["blade_pitch_saturated_fraction"] < 0.05        # "saturating only rarely"
+    assert abs(d["std_ratio"] - pitch["std_ratio"]) < 0.01
+    assert d["blade_pitch_saturated_fraction"] < 0.01        # "saturating only rarely"
     assert np.all((c.beta_closed >= -1e-9) & (c.beta_closed <= 16 + 1e-9))
 
 

@@ -85,14 +85,18 @@ def test_invalid_parameter_file(tmp_path):
 
 
 def test_analyze_pitch_loop_json():
+    """The command prints the analysis's numbers (the paper's are test_analysis's to judge)."""
+    from fowt_control.analysis import pitch_loop_analysis
+    from fowt_sim.core.params import load_params
+
     res = fowt("analyze", "pitch-loop", "--json")
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)
-    assert data["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
-    assert data["closed_loop"]["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
-    assert data["open_loop"]["damping_ratio"] == pytest.approx(0.10, abs=0.01)
-    assert data["std_ratio"] == pytest.approx(0.43, abs=0.03)
-    assert data["energy_ratio"] == pytest.approx(0.50, abs=0.05)
+    want = pitch_loop_analysis(load_params()).to_dict()
+    for key in ("open_loop", "closed_loop"):
+        assert data[key] == pytest.approx(want[key], rel=1e-12)
+    assert (data["std_ratio"], data["energy_ratio"]) == pytest.approx((want["std_ratio"],
+                                                                      want["energy_ratio"]), rel=1e-12)
 
 
 INTERRUPTED_WHILE_IMPORTING = """

@@ -1,4 +1,5 @@
-"""Section 6.2: the pitch PD on the model, Table 3, saturation and rate limits."""
+"""Section 6.2: the control laws on the model, Table 3, saturation and rate limits. (The paper's
+numbers of the pitch loop are held once, in test_analysis.py.)"""
 
 import math
 
@@ -6,7 +7,6 @@ import numpy as np
 import pytest
 
 from fowt_control.analysis.locus import feedback_for
-from fowt_control.analysis.pitch import pitch_loop
 from fowt_control.frequency import closed_loop, dof_mode, energy_index, law_feedback, spectral_std
 from fowt_control.laws import PAPER_GAIN, TABLE3, PitchPD, RollLoop, Saturation, make_law, max_gain
 from fowt_sim.core.model import build_model, input_index, output_index
@@ -18,21 +18,6 @@ def params():
     return load_params()
 
 
-@pytest.fixture(scope="module")
-def result(params):
-    return pitch_loop(params, hs=5.0, tp=10.0, gamma=3.3, heading_deg=30.0)
-
-
-def test_open_loop_pitch_mode(result):
-    assert result.open_loop["damping_ratio"] == pytest.approx(0.10, abs=0.01)
-    assert result.open_loop["natural_frequency_rad_s"] == pytest.approx(0.52, abs=0.01)
-
-
-def test_closed_loop_pitch_mode_is_the_papers(result):
-    assert result.closed_loop["damping_ratio"] == pytest.approx(0.27, abs=0.01)
-    assert result.closed_loop["natural_frequency_rad_s"] == pytest.approx(0.45, abs=0.01)
-
-
 def test_closed_loop_poles_by_hand(params):
     """Eq. (34) closed by hand: (1 + K b1) s^2 + (-D + K b1 - K b0) s + (-K_phi - K b0) = 0."""
     K, b1, b0 = PAPER_GAIN, 0.1906, -0.0244
@@ -40,11 +25,6 @@ def test_closed_loop_poles_by_hand(params):
     model = closed_loop(build_model(params), PitchPD())
     got = dof_mode(model, "pitch")["pole"]
     assert min(abs(poles - got)) < 1e-9
-
-
-def test_ssn6_ratios(result):
-    assert result.std_ratio == pytest.approx(0.43, abs=0.03)
-    assert result.energy_ratio == pytest.approx(0.50, abs=0.05)
 
 
 def test_printed_plus_sign_would_destabilize_in_the_models_convention(params):
@@ -59,15 +39,6 @@ def test_table3_gains():
     assert PAPER_GAIN == pytest.approx(0.7 * max_gain(8, 5))
     with pytest.raises(ValueError, match="must be > 0"):
         max_gain(8, 0)
-
-
-def test_roll_loop_at_table3_gain_barely_moves_the_poles(params):
-    # README: the pole moves by 1.7% (blade pitch) and 1.3% (generator torque).
-    model = build_model(params)
-    open_mode = dof_mode(model, "roll")["pole"]
-    for actuator, gain, shift in (("blade_pitch", 0.8, 0.017), ("generator_torque", 1.5, 0.013)):
-        closed = dof_mode(closed_loop(model, RollLoop(actuator, kp=gain)), "roll")["pole"]
-        assert abs(closed - open_mode) / abs(open_mode) == pytest.approx(shift, abs=5e-4)
 
 
 def test_pd_saturates_and_rate_limits():

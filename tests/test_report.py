@@ -217,9 +217,14 @@ def test_report_in_chromium(report, experiment, tmp_path):
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and shot.stat().st_size > 20_000
 
 
-def test_report_numbers_next_to_papers(report):
+def test_report_numbers_next_to_papers(report, experiment):
+    """The page's section 6 numbers are those of the analysis of the identified file (their
+    agreement with the paper is test_analysis's, on the paper's own coefficients)."""
+    from fowt_control.analysis import pitch_loop_analysis
+
     n = report["numbers"]
-    assert n["pitch_loop"]["closed_loop"]["damping_ratio"] == pytest.approx(0.27, abs=0.01)
+    analysed = pitch_loop_analysis(load_params(experiment / "identified.yaml")).to_dict()
+    assert n["pitch_loop"]["closed_loop"] == pytest.approx(analysed["closed_loop"], rel=1e-12)
     assert n["root_locus"]["roll_generator-torque_p"]["max_gain"] == pytest.approx(1.5)
     # A 300 s run identifies pitch within the headline's 5%: the check marks say so.
     marks = {h["quantity"]: h["ok"] for h in report["headline"]}

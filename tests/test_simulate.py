@@ -78,14 +78,14 @@ def test_same_seed_same_run_other_seed_other_run(params):
 
 def test_time_domain_std_ratio_matches_the_frequency_domain(params):
     """Section 6.2: 3600 s of SSN 6 waves alone, PD on vs off: within 0.01 of the frequency
-    domain's 0.437 (README; this seed gives 0.435), and of the paper's 0.43."""
+    domain's ratio (two independent computations; this seed gives 0.435, the frequency domain
+    0.437; the paper's 0.43 is test_analysis's)."""
     config = ScenarioConfig(sea_state=6, seed=11, duration=3600.0)
     inputs = Scenario(config, params).inputs(360_000, 0.01)
     open_std = simulate(params, inputs, outputs=("pitch",))["pitch"][20_000:].std()
     closed_std = simulate(params, inputs, PitchPD(), outputs=("pitch",))["pitch"][20_000:].std()
     expected = pitch_loop(params).std_ratio
     assert abs(closed_std / open_std - expected) < 0.01
-    assert abs(closed_std / open_std - 0.43) < 0.01
 
 
 def test_actuator_limits_hold_in_a_storm(params):

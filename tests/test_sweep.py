@@ -32,7 +32,7 @@ def test_paper_entry_matches_pitch_loop(params):
         assert abs(d["energy_pitch"] - ref.energy_closed) < 1e-9
         assert abs(d["energy_open"] - ref.energy_open) < 1e-9
         assert abs(d["pitch_std_deg"] - ref.std_closed) < 1e-9
-        assert d["pitch_damping"] == pytest.approx(0.27, abs=0.01)
+        assert d["pitch_damping"] == pytest.approx(ref.closed_loop["damping_ratio"], rel=1e-9)
 
 
 def test_designs_match_the_full_closed_loop(params):
