@@ -21,21 +21,24 @@ from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import CSV_COLUMNS, simulate
 
 DT, N = 0.01, 120_000          # 1200 s at 100 Hz
-# Dominant coefficients of every equation and the tolerance each must be recovered within.
-# 5% is the issue's bound; the rotor's fast generator-current pole (2 rad/s) at the 0.1 s
-# identification step carries the largest ZOH-averaging error (about 1.5%).
+# Dominant coefficients of every equation and the tolerance each is recovered within from
+# these noise-free data. What is left is the method's own bias, deterministic: the rotor's
+# fast generator-current pole (2 rad/s) at the 0.1 s identification step carries the
+# largest ZOH-averaging error (measured 1.1-1.4% on all six), so 2%; every other DoF's
+# worst is 0.8% (sway's stiffness, excited least), so 1%.
+ROTOR_TOLERANCE, TOLERANCE = 0.02, 0.01
 DOMINANT = {
-    "surge": {"D_x": 0.05, "K_x": 0.05, "Fh_dx": 0.05, "Fa_vx": 0.05},
-    "sway": {"D_y": 0.05, "K_y": 0.05, "Fh_dy": 0.05},
-    "heave": {"D_z": 0.05, "K_z": 0.05, "Fh_dz": 0.05, "Fh_kz": 0.05},
-    "roll": {"D_theta": 0.05, "K_theta": 0.05, "Th_dtheta": 0.05},
-    "pitch": {"D_phi": 0.05, "K_phi": 0.05, "Fd_phi": 0.05, "Fk_phi": 0.05, "Ta_phi_v": 0.05,
-              "Ta_dphi": 0.05, "Ta_kphi": 0.05},
-    "yaw": {"D_psi": 0.05, "K_psi": 0.05, "Fd_psi": 0.05, "Fk_psi": 0.05, "G_psi_phidot": 0.05,
-            "C_psi_wdot": 0.05},
-    "rotor": {"L_w": 0.05, "D_w": 0.05, "Ta_v": 0.05, "Ta_w_phidot": 0.05, "T_kbeta": 0.05,
-              "T_e": 0.05},
+    "surge": ("D_x", "K_x", "Fh_dx", "Fa_vx"),
+    "sway": ("D_y", "K_y", "Fh_dy"),
+    "heave": ("D_z", "K_z", "Fh_dz", "Fh_kz"),
+    "roll": ("D_theta", "K_theta", "Th_dtheta"),
+    "pitch": ("D_phi", "K_phi", "Fd_phi", "Fk_phi", "Ta_phi_v", "Ta_dphi", "Ta_kphi"),
+    "yaw": ("D_psi", "K_psi", "Fd_psi", "Fk_psi", "G_psi_phidot", "C_psi_wdot"),
+    "rotor": ("L_w", "D_w", "Ta_v", "Ta_w_phidot", "T_kbeta", "T_e"),
 }
+# With white measurement noise at 2% of each output's std (identified at 0.5 s): the
+# coefficients below measured within 0.9% over three noise seeds, held within 2%.
+NOISY_TOLERANCE = 0.02
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +59,10 @@ def identified(run, default):
 
 
 def test_round_trip_coefficients(identified, default):
-    for dof, tolerances in DOMINANT.items():
+    for dof, names in DOMINANT.items():
         got = identified.equations["arx"][dof].model.coefficients
-        for name, tol in tolerances.items():
+        tol = ROTOR_TOLERANCE if dof == "rotor" else TOLERANCE
+        for name in names:
             true = default.coefficients[dof][name]
             assert got[name] == pytest.approx(true, rel=tol), f"{dof}.{name}: {got[name]} vs {true}"
 
@@ -87,7 +91,8 @@ def test_measurement_noise_degrades_gracefully(run, default):
     """White noise of 2% of each output's std on every measured DoF. Equation-error ARX is
     biased by noise on the output (the 2nd difference of y at a 0.1 s step is ~1% of y), so
     noisy data are identified at --dt-id 0.5 s: against the noisy record the validation fit
-    drops by at most 5 points from its noise-free value (measured: 2-4), the coefficients stay within 5%."""
+    drops by at most 5 points from its noise-free value (measured: 1-4), the coefficients stay
+    within NOISY_TOLERANCE."""
     rng = np.random.default_rng(7)
     cols = run.columns()
     noisy = dict(cols)
@@ -104,7 +109,7 @@ def test_measurement_noise_degrades_gracefully(run, default):
     for dof, name in (("pitch", "K_phi"), ("pitch", "Fd_phi"), ("roll", "K_theta"),
                       ("roll", "Th_dtheta"), ("heave", "K_z")):
         assert res.equations["arx"][dof].model.coefficients[name] == pytest.approx(
-            default.coefficients[dof][name], rel=0.05), name
+            default.coefficients[dof][name], rel=NOISY_TOLERANCE), name
 
 
 def test_too_little_excitation(default):

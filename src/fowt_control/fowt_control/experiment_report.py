@@ -36,8 +36,9 @@ from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 from .html_page import Page, num, pretty, render
 from .laws import TABLE3
 
-# The identified coefficients the headline holds against Eqs. (33)-(35); 5% is the bound the
-# identification tests hold on batch data.
+# The identified coefficients the headline holds against Eqs. (33)-(35), within 5%: a recorded
+# run, which carries the graph's sampling and the chirp's own spread (batch data without noise
+# hold 1%, the rotor's 2%: tests/test_identification.py).
 HEADLINE_COEFFICIENTS = (("pitch", "D_phi"), ("pitch", "K_phi"), ("pitch", "Fd_phi"),
                          ("pitch", "Ta_dphi"), ("roll", "K_theta"), ("roll", "Th_dtheta"),
                          ("yaw", "G_psi_phidot"))
