@@ -1,4 +1,6 @@
-"""Disturbance generators checked against the formulas they implement (not their own output)."""
+"""Disturbance generators checked against published values and independent properties of what
+they generate (a spectrum's moments, a realization's variance, a record's slope), not against
+their own formulas typed again."""
 
 from __future__ import annotations
 
@@ -29,14 +31,18 @@ from fowt_sim.core.disturbances import (
     sea_state,
 )
 
-G = 9.80665
 REFERENCE = REFERENCE_OUT
 
 
-def m0(hs=5.0, tp=10.0, gamma=3.3):
-    """Zeroth moment of the JONSWAP spectrum, by adaptive quadrature."""
+def moment(n=0, hs=5.0, tp=10.0, gamma=3.3):
+    """n-th spectral moment of the JONSWAP spectrum, int w^n S(w) dw, by adaptive quadrature."""
     wp = 2 * math.pi / tp
-    return quad(lambda w: jonswap_spectrum(w, hs, tp, gamma), 0.05 * wp, 40 * wp, points=[wp], limit=400)[0]
+    return quad(lambda w: w**n * jonswap_spectrum(w, hs, tp, gamma), 0.05 * wp, 40 * wp, points=[wp],
+                limit=400)[0]
+
+
+def m0(hs=5.0, tp=10.0, gamma=3.3):
+    return moment(0, hs, tp, gamma)
 
 
 def direct_sum(waves, t):
@@ -51,10 +57,12 @@ def direct_rate(waves, t):
 
 
 # -- JONSWAP -------------------------------------------------------------------------
-def test_jonswap_integral_is_hs_over_4_squared():
-    assert m0() == pytest.approx((5.0 / 4.0) ** 2, rel=0.02)
-    assert m0() == pytest.approx(1.56, abs=0.01)
-    assert m0(2.0, 7.0, 1.0) == pytest.approx(0.25, rel=0.02)
+@pytest.mark.parametrize("gamma", [1.0, 2.0, 3.3, 5.0])
+def test_jonswap_zeroth_moment_is_hs_squared_over_16(gamma):
+    """The normalising factor 1 - 0.287 ln(gamma) keeps m0 = Hs^2/16 within 0.3% for gamma in
+    1..5 (README; the factor is an approximation: 1.8% off at gamma 7)."""
+    for hs, tp in ((5.0, 10.0), (2.0, 7.0)):
+        assert m0(hs, tp, gamma) == pytest.approx(hs**2 / 16, rel=3e-3)
 
 
 def test_jonswap_peak_at_two_pi_over_tp():
@@ -64,26 +72,32 @@ def test_jonswap_peak_at_two_pi_over_tp():
         assert peak == pytest.approx(2 * math.pi / tp, rel=1e-3)
 
 
-def pierson_moskowitz(omega, hs, tp):
-    f, fp = omega / (2 * math.pi), 1 / tp
-    return (5 / 16) * hs**2 * fp**4 / f**5 * np.exp(-1.25 * (fp / f) ** 4) / (2 * math.pi)
+def mean_periods(gamma, tp=10.0) -> tuple[float, float]:
+    """(T1, Tz) / Tp of the spectrum: T1 = 2 pi m0 / m1, Tz = 2 pi sqrt(m0 / m2)."""
+    m = [moment(n, 5.0, tp, gamma) for n in range(3)]
+    return 2 * math.pi * m[0] / m[1] / tp, 2 * math.pi * math.sqrt(m[0] / m[2]) / tp
 
 
-def test_jonswap_normalising_factor_and_peak_enhancement():
-    wp = 2 * math.pi / 10.0
-    for gamma in (1.0, 2.0, 3.3, 5.0):
-        ratio = jonswap_spectrum(wp, 5.0, 10.0, gamma) / pierson_moskowitz(wp, 5.0, 10.0)
-        assert ratio == pytest.approx((1 - 0.287 * math.log(gamma)) * gamma, rel=1e-12)
+def test_pierson_moskowitz_mean_periods_by_hand():
+    """gamma = 1 is Pierson-Moskowitz, whose moments are Gamma functions: m_n is proportional to
+    Gamma(1 - n/4) (1.25 wp^4)^(n/4 - 1), so T1/Tp = 1 / (1.25^(1/4) Gamma(3/4)) = 0.7718 and
+    Tz/Tp = 1 / (1.25^(1/4) pi^(1/4)) = 0.7104 (the textbook 0.772 and 0.710)."""
+    t1, tz = mean_periods(1.0)
+    assert t1 == pytest.approx(1 / (1.25**0.25 * math.gamma(0.75)), rel=1e-3)
+    assert tz == pytest.approx(1 / (1.25**0.25 * math.pi**0.25), rel=1e-3)
 
 
-@pytest.mark.parametrize("offset, sigma", [(-0.05, 0.07), (0.05, 0.09), (-0.1, 0.07), (0.1, 0.09)])
-def test_jonswap_sigma_switches_at_the_peak(offset, sigma):
-    gamma, tp = 3.3, 10.0
-    w = 2 * math.pi / tp * (1 + offset)
-    c = 1 - 0.287 * math.log(gamma)
-    enhancement = jonswap_spectrum(w, 5.0, tp, gamma) / pierson_moskowitz(w, 5.0, tp) / c
-    recovered = abs(offset) / math.sqrt(-2 * math.log(math.log(enhancement) / math.log(gamma)))
-    assert recovered == pytest.approx(sigma, rel=1e-9)
+@pytest.mark.parametrize("gamma", [1.0, 2.0, 3.3, 5.0, 7.0])
+def test_jonswap_mean_periods_are_dnvs(gamma):
+    """The peak shape (gamma, and the widths 0.07 below and 0.09 above the peak) seen through
+    the spectrum's mean periods against DNV-RP-C205 3.5.5.5's fits (within 0.3%; swapping the
+    two widths moves them by 0.4-0.6%):
+    Tz/Tp = 0.6673 + 0.05037 g - 0.006230 g^2 + 0.0003341 g^3,
+    T1/Tp = 0.7303 + 0.04936 g - 0.006556 g^2 + 0.0003610 g^3."""
+    t1, tz = mean_periods(gamma)
+    g = gamma
+    assert tz == pytest.approx(0.6673 + 0.05037 * g - 0.006230 * g**2 + 0.0003341 * g**3, rel=3e-3)
+    assert t1 == pytest.approx(0.7303 + 0.04936 * g - 0.006556 * g**2 + 0.0003610 * g**3, rel=3e-3)
 
 
 def test_jonswap_zero_at_zero_frequency_and_scales_with_hs_squared():
@@ -93,11 +107,17 @@ def test_jonswap_zero_at_zero_frequency_and_scales_with_hs_squared():
 
 
 def test_iec_peak_shape_rule():
+    """IEC 61400-3: 5 up to Tp/sqrt(Hs) = 3.6, 1 from 5 on, exp(5.75 - 1.15 Tp/sqrt(Hs)) between,
+    which joins both ends (e^1.61 = 5.003, e^0 = 1) and falls monotonically."""
     assert iec_peak_shape(4.0, 3.0 * 2) == 5.0  # Tp/sqrt(Hs) = 3
     assert iec_peak_shape(4.0, 3.6 * 2) == 5.0
     assert iec_peak_shape(4.0, 5.0 * 2) == 1.0
     assert iec_peak_shape(4.0, 12.0) == 1.0
-    assert iec_peak_shape(5.0, 10.0) == pytest.approx(math.exp(5.75 - 1.15 * 10 / math.sqrt(5)), rel=1e-12)
+    assert iec_peak_shape(4.0, 3.6001 * 2) == pytest.approx(5.0, rel=1e-3)
+    assert iec_peak_shape(4.0, 4.9999 * 2) == pytest.approx(1.0, rel=1e-3)
+    between = [iec_peak_shape(4.0, 2 * r) for r in np.linspace(3.61, 4.99, 50)]
+    assert np.all(np.diff(between) < 0)
+    # By hand for SSN 6 (Hs 5 m, Tp 10 s): Tp/sqrt(Hs) = 4.472, exp(5.75 - 5.143) = 1.835.
     assert IrregularWaves(5.0, 10.0, gamma="iec").gamma == pytest.approx(1.835, abs=1e-3)
 
 
@@ -137,12 +157,14 @@ def test_same_seed_identical_different_seed_differs():
                                   IrregularWaves(5, 10, seed=5).amplitudes)
 
 
-def test_amplitudes_follow_the_spectrum():
+def test_components_carry_the_spectrum():
+    """On the grid w_k = k 2 pi / T the components' variance, sum a_k^2 / 2, is the spectrum's
+    m0 = Hs^2/16 (within the 0.3% of the normalisation and 0.1% of the grid); the largest
+    component sits at the peak."""
     w = IrregularWaves(5.0, 10.0, duration=3600.0)
-    dw = 2 * math.pi / 3600.0
-    np.testing.assert_allclose(np.diff(w.omega), dw, rtol=1e-9)
-    expected = np.sqrt(2 * jonswap_spectrum(w.omega, 5.0, 10.0) * dw)
-    np.testing.assert_allclose(w.amplitudes, expected, rtol=1e-12)
+    np.testing.assert_allclose(np.diff(w.omega), 2 * math.pi / 3600.0, rtol=1e-9)
+    assert np.sum(w.amplitudes**2) / 2 == pytest.approx(5.0**2 / 16, rel=4e-3)
+    assert w.omega[np.argmax(w.amplitudes)] == pytest.approx(2 * math.pi / 10.0, rel=2e-3)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -212,25 +234,39 @@ def test_sample_many_rows_are_the_single_seed_realizations():
 
 # -- regular waves -----------------------------------------------------------------------
 def test_regular_waves():
+    """Airy waves of height 2 m and period 8 s: crest to trough 2 m, an up-crossing every 8 s,
+    the std of a sine of amplitude 1, and a rate that is the record's slope."""
     r = RegularWaves(2.0, 8.0, heading_deg=0.0, phase=0.3)
-    t = np.linspace(0, 80, 801)
-    np.testing.assert_allclose(r.elevation(t), np.cos(2 * math.pi * t / 8 + 0.3), atol=1e-12)
-    np.testing.assert_allclose(r.rate(t), -2 * math.pi / 8 * np.sin(2 * math.pi * t / 8 + 0.3), atol=1e-12)
-    eta, rate = r.sample(0.1, 801)
-    np.testing.assert_allclose(eta, r.elevation(np.arange(801) * 0.1), atol=1e-12)
-    assert eta.std() == pytest.approx(2.0 / (2 * math.sqrt(2)), rel=1e-3)
+    eta, rate = r.sample(0.001, 80_001)
+    t = np.arange(80_001) * 0.001
+    assert eta.max() - eta.min() == pytest.approx(2.0, abs=1e-6)
+    np.testing.assert_allclose(np.diff(upcrossings(t, eta)), 8.0, atol=1e-4)
+    assert eta.std() == pytest.approx(1 / math.sqrt(2), rel=1e-3)
+    np.testing.assert_allclose(rate[1:-1], (eta[2:] - eta[:-2]) / 0.002, atol=1e-5)
+    np.testing.assert_array_equal(eta, r.elevation(t))      # the per-call value a node takes
     assert r.sample_many([0, 1], 0.1, 10)[0].shape == (2, 10)
 
 
 # -- wind ---------------------------------------------------------------------------------
-def test_iec_sigma_and_kaimal_integral():
-    assert iec_turbulence_sigma(14.0, "B") == pytest.approx(2.25, abs=0.005)
-    assert iec_turbulence_sigma(14.0, "A") == pytest.approx(0.16 * 16.1, rel=1e-12)
-    assert iec_turbulence_sigma(14.0, 0.1) == pytest.approx(1.61, rel=1e-12)
+def test_iec_normal_turbulence_sigma_by_hand():
+    """IEC 61400-1 NTM, sigma = Iref (0.75 V + 5.6 m/s) with Iref 0.16 / 0.14 / 0.12 for classes
+    A / B / C: at 14 m/s 0.75 V + 5.6 = 16.1 m/s, so 2.576, 2.254 and 1.932 m/s."""
+    for cls, sigma in (("A", 2.576), ("B", 2.254), ("C", 1.932), (0.1, 1.61)):
+        assert iec_turbulence_sigma(14.0, cls) == pytest.approx(sigma, abs=5e-4)
+
+
+def test_kaimal_variance_length_scale_and_inertial_range():
+    """Three properties of the IEC Kaimal spectrum, none its formula: its integral is sigma^2;
+    f S(f) peaks at f = V / (4 L), so the peak names L = 8.1 x 42 m = 340.2 m (IEC 61400-1 for
+    hub heights above 60 m); well above the peak S falls as f^(-5/3) (Kolmogorov)."""
     total = quad(lambda f: kaimal_spectrum(f, 14.0, 2.0), 0, np.inf, limit=400)[0]
     assert total == pytest.approx(4.0, rel=1e-6)
-    lv = 340.2 / 14.0
-    assert kaimal_spectrum(0.1, 14.0, 2.0) == pytest.approx(16 * lv / (1 + 0.6 * lv) ** (5 / 3), rel=1e-12)
+    f = np.linspace(1e-4, 0.1, 200_001)
+    peak = f[np.argmax(f * kaimal_spectrum(f, 14.0, 2.0))]
+    assert 14.0 / (4 * peak) == pytest.approx(340.2, rel=1e-3)
+    f1, f2 = 5.0, 10.0
+    slope = math.log(kaimal_spectrum(f2, 14.0, 2.0) / kaimal_spectrum(f1, 14.0, 2.0)) / math.log(f2 / f1)
+    assert slope == pytest.approx(-5 / 3, rel=2e-3)
 
 
 @pytest.mark.parametrize("seed", [0, 5, 9])
@@ -328,8 +364,9 @@ def test_chirp_smooth_start_and_seeded_variation():
 def test_chirp_factories_reproduce_the_openfast_reference():
     data = np.loadtxt(REFERENCE, skiprows=9, usecols=(0, 9, 10))
     t = data[:, 0]
-    assert np.abs(blade_pitch_chirp().value(t) - data[:, 1]).max() < 1e-3
-    assert np.abs(generator_torque_chirp().value(t) - data[:, 2]).max() < 1e-3
+    # within 1e-4 of each chirp's amplitude (1 deg, 2 kN*m; measured 7e-5 deg and 1.5e-4 kN*m)
+    assert np.abs(blade_pitch_chirp().value(t) - data[:, 1]).max() < 1e-4 * 1.0
+    assert np.abs(generator_torque_chirp().value(t) - data[:, 2]).max() < 1e-4 * 2.0
 
 
 # -- files ------------------------------------------------------------------------------------
