@@ -65,11 +65,17 @@ def test_late_steps_are_counted_and_do_not_shift_the_grid():
 
 
 def test_real_clock_short_run():
+    """On the real clock the 50th step cannot start before its deadline t0 + 49 periods,
+    however loaded the machine (a lower bound only: no timing threshold here)."""
+    import time
+
     sched = DeadlineScheduler(0.002)
     sched.start()
     for _ in range(50):
         sched.wait()
-    assert sched.k == 50 and sched.latency.count == 50      # no timing threshold here
+    assert time.monotonic() - sched.t0 >= 49 * 0.002
+    assert sched.k == 50 and sched.latency.count == 50
+    assert min(sched.latency.samples()) >= 0.0
 
 
 def test_bad_period():

@@ -174,5 +174,10 @@ def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, change, me
 def test_example_study_is_valid():
     from importlib import resources
 
-    study = load_study(resources.files("fowt_control") / "studies" / "example.yaml")
-    assert len(expand(study)) == 96
+    path = resources.files("fowt_control") / "studies" / "example.yaml"
+    study = load_study(path)
+    # by hand from the file: 1 model x 2 sea states x 2 headings x 2 winds x 3 controllers x 4 seeds
+    assert len(expand(study)) == 1 * 2 * 2 * 2 * 3 * 4
+    raw = yaml.safe_load(path.read_text())
+    assert [c["controller"] for c in study["controllers"]] == [c["name"] for c in raw["controllers"]]
+    assert study["seeds"] == list(range(raw["seeds"]))

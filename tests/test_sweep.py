@@ -83,9 +83,17 @@ def test_grid_parsing():
 
 
 def test_ten_thousand_designs_in_one_call(params):
-    # (its speed is bench/bench_sweep.py's: timing belongs in benchmarks)
+    """A 100 x 100 grid in one call, and its Pareto front is one: no stable design has both
+    less energy and less blade-pitch use than a front design, and the front reaches down to
+    no control (kp = kd = 0: no blade-pitch use). (Its speed is bench/bench_sweep.py's.)"""
     res = sweep(params, np.linspace(0, 3, 100), np.linspace(0, 3, 100))
+    d = res.designs
     assert res.n == 10_000 and len(res.pareto) > 0
+    energy, use, stable = d["energy_pitch"], d["beta_std_deg"], d["stable"]
+    for i in res.pareto:
+        better = stable & (energy <= energy[i]) & (use <= use[i]) & ((energy < energy[i]) | (use < use[i]))
+        assert not better.any(), i
+    assert min(use[res.pareto]) == 0.0
 
 
 def test_sweep_command(tmp_path, capsys):

@@ -12,7 +12,7 @@ headings: [0, 30]      # deg
 wind:                  # mean hub wind [m/s], turbulence: IEC class A, B, C or null
   - {mean: 14}
   - {mean: 18, turbulence: B}
-controllers:           # name: a label; law: off | pd | roll-pitch | roll-torque; gains: the law's fields
+controllers:           # name: a label; law: a law of fowt_control.laws.laws_for(); gains: its fields
   - {name: open-loop, law: off}
   - {name: pd-paper, law: pd}
   - {name: pd-high, law: pd, kp: 2.0, kd: 2.0}
