@@ -37,7 +37,7 @@ def test_table3_gains():
     assert TABLE3 == pytest.approx({"roll_to_blade_pitch": 0.8, "roll_to_generator_torque": 1.5,
                                     "pitch_to_blade_pitch": 1.6})
     assert PAPER_GAIN == pytest.approx(0.7 * max_gain(8, 5))
-    with pytest.raises(ValueError, match="must be > 0"):
+    with pytest.raises(ValueError, match="desired_range: 0, need a finite number > 0"):
         max_gain(8, 0)
 
 

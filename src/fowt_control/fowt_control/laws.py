@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fowt_msgs_py.checks import InputError
+from fowt_msgs_py.checks import InputError, check_number
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.linear_loop import LinearLaw
@@ -369,9 +369,8 @@ def _replaced(law, name: str, fields: dict):
 
 def max_gain(actuator_margin: float, desired_range: float) -> float:
     """Table 3: the largest gain that keeps the actuator within its margin over the range."""
-    if desired_range <= 0 or actuator_margin <= 0:
-        raise InputError("actuator_margin and desired_range: must be > 0")
-    return actuator_margin / desired_range
+    return (check_number("actuator_margin", actuator_margin, 0, low_open=True)
+            / check_number("desired_range", desired_range, 0, low_open=True))
 
 
 TABLE3 = {

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.linalg import expm
 
-from fowt_msgs_py.checks import InputError
+from fowt_msgs_py.checks import check_number
 
 from .schema import DOFS, STATE_NAMES, TERMS, pos_index, vel_index
 
@@ -166,8 +166,7 @@ class LinearModel:
 
     def discretize(self, dt: float) -> DiscreteModel:
         """Exact zero-order-hold discretization (matrix exponential of the augmented system)."""
-        if not dt > 0:
-            raise InputError(f"dt: must be > 0 s, got {dt}")
+        check_number("dt", dt, 0, low_open=True, unit="s")
         n, m = self.B.shape
         accel = accel_matrix()
         aug = np.zeros((n + m + len(DOFS), n + m + len(DOFS)))

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fowt_msgs_py.checks import InputError
+from fowt_msgs_py.checks import check_number
 
 
 def not_a_multiple(name: str, value: float, base: float, base_name: str) -> str | None:
@@ -72,9 +72,7 @@ class DeadlineScheduler:
 
     def __init__(self, period: float, spin_margin: float = 0.0005,
                  clock: Callable[[], float] = time.monotonic, window: int = 8192):
-        if not period > 0:
-            raise InputError(f"period: must be > 0 s, got {period}")
-        self.period = period
+        self.period = check_number("period", period, 0, low_open=True, unit="s")
         self.spin_margin = spin_margin
         self.clock = clock
         self.latency = TimingStats(window)   # ms

@@ -29,7 +29,7 @@ import yaml
 from mcap.writer import CompressionType
 from mcap.writer import Writer as _McapWriter
 
-from fowt_msgs_py.checks import InputError, user_file
+from fowt_msgs_py.checks import InputError, check_number, user_file
 
 from .definitions import message_definition
 
@@ -114,8 +114,8 @@ class McapWriter:
                  chunk_size: int = 256 * 1024, flush_interval: float = 0.5,
                  compression: str | None = None, overwrite: bool = False,
                  custom_data: Mapping[str, str] | None = None):
-        if max_bag_size < 0 or max_bag_duration < 0:
-            raise InputError("max_bag_size and max_bag_duration must be >= 0")
+        check_number("max_bag_size", max_bag_size, 0, integer=True)
+        check_number("max_bag_duration", max_bag_duration, 0, unit="s")
         if 0 < max_bag_size < 1024:
             raise InputError("max_bag_size must be at least 1024 bytes (rosbag2's MCAP minimum)")
         self.split = max_bag_size > 0 or max_bag_duration > 0

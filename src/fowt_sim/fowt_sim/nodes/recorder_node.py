@@ -31,7 +31,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from fowt_msgs_py.checks import InputError
-from fowt_sim.commandline import Parser, fail, split_ros_args
+from fowt_sim.commandline import Parser, fail, number, split_ros_args
 from fowt_sim.mcap_io.definitions import get_message_class, message_definition
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
@@ -182,9 +182,9 @@ def build_parser(prog: str = "fowt record") -> argparse.ArgumentParser:
     p.add_argument("--exclude-regex", default=None, help="do not record topics matching this")
     p.add_argument("--max-bag-size", type=int, default=0, metavar="BYTES",
                    help="split when a file reaches this size (0: no split)")
-    p.add_argument("--max-bag-duration", type=float, default=0.0, metavar="S",
+    p.add_argument("--max-bag-duration", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="split when a file spans this many seconds (0: no split)")
-    p.add_argument("--duration", type=float, default=0.0, metavar="S",
+    p.add_argument("--duration", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="stop after S seconds (0: until SIGINT/SIGTERM)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output")
     p.add_argument("--compression", choices=("zstd", "lz4", "none"), default=None,
@@ -206,8 +206,6 @@ def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
                 p.error(f"--{flag.replace('_', '-')} {val!r} is not a valid regular expression: {exc}")
     if a.max_bag_size < 0 or 0 < a.max_bag_size < 1024:
         p.error("--max-bag-size must be 0 (no split) or at least 1024 bytes")
-    if a.max_bag_duration < 0 or a.duration < 0:
-        p.error("--max-bag-duration and --duration must be >= 0")
     if a.topics:
         bad = [t for t in a.topics if not t.startswith("/")]
         if bad:

@@ -23,8 +23,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_msgs_py.checks import InputError, user_file
-from fowt_sim.commandline import Parser, fail, split_ros_args
+from fowt_msgs_py.checks import InputError, check_number, user_file
+from fowt_sim.commandline import Parser, fail, number, split_ros_args
 from fowt_sim.mcap_io.definitions import get_message_class
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
@@ -63,9 +63,7 @@ class Replayer(Node):
                  remap: dict[str, str] | None = None, node_name: str = "fowt_replayer",
                  context=None):
         super().__init__(node_name, context=context)
-        if rate <= 0:
-            raise InputError("rate must be > 0")
-        self.rate = float(rate)
+        self.rate = check_number("rate", rate, 0, low_open=True)
         self.loop = loop
         self.clock_hz = float(clock_hz)
         remap = dict(remap or {})
@@ -165,17 +163,18 @@ class Replayer(Node):
 def build_parser(prog: str = "fowt replay") -> argparse.ArgumentParser:
     p = Parser(prog=prog, description="Replay a rosbag2 MCAP recording.")
     p.add_argument("file", help="recording: FILE.mcap or a split directory")
-    p.add_argument("--rate", type=float, default=1.0, help="playback rate factor (default 1)")
-    p.add_argument("--clock", type=float, nargs="?", const=40.0, default=0.0, metavar="HZ",
+    p.add_argument("--rate", type=number(0, low_open=True), default=1.0,
+                   help="playback rate factor (default 1)")
+    p.add_argument("--clock", type=number(0, unit="Hz"), nargs="?", const=40.0, default=0.0, metavar="HZ",
                    help="publish the recorded time on /clock at HZ (default 40)")
     p.add_argument("--loop", action="store_true", help="play again and again until stopped")
-    p.add_argument("--start-offset", type=float, default=0.0, metavar="S",
+    p.add_argument("--start-offset", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="skip the first S seconds of the recording")
     p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="replay only these")
     p.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="rename topics")
-    p.add_argument("--delay", type=float, default=0.0, metavar="S",
+    p.add_argument("--delay", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wait S seconds after creating the publishers")
-    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
+    p.add_argument("--wait-for-subscribers", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic")
     p.add_argument("--stats-json", default=None, metavar="FILE",
                    help="write the playback statistics (timing error p50/p99) to FILE")
@@ -185,10 +184,6 @@ def build_parser(prog: str = "fowt replay") -> argparse.ArgumentParser:
 def parse_args(argv, prog: str = "fowt replay"):
     p = build_parser(prog)
     a = p.parse_args(argv)
-    if not a.rate > 0:
-        p.error("--rate must be > 0")
-    if a.clock < 0 or a.start_offset < 0 or a.delay < 0:
-        p.error("--clock, --start-offset and --delay must be >= 0")
     remap = {}
     for r in a.remap:
         old, sep, new = r.partition(":=")
