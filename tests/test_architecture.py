@@ -6,6 +6,11 @@
   package.xml declares the project packages its Python code imports.
 - ARCHITECTURE.md names every subpackage there is, and nothing that is gone.
 - No function in src/ is longer than 60 lines.
+- No import cycle between modules (late imports inside functions count; annotations-only
+  imports under TYPE_CHECKING do not); fowt_control/commands/ is the top layer, imported by
+  nothing else; the command-line convention (commandline, child_process, progress) imports
+  nothing of the core above it.
+- The law factory (laws.LAWS) is the only list of law names.
 """
 
 from __future__ import annotations
@@ -100,3 +105,114 @@ def test_no_function_longer_than_a_screen():
                 if lines > 60:
                     long.append(f"{path.relative_to(REPO)}:{node.lineno} {node.name} ({lines} lines)")
     assert long == [], "\n".join(long)
+
+
+# -- what issue 21 settled: one law list, no import cycle, commands/ on top -------------------
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(SRC).with_suffix("").parts[1:])      # drop the package folder
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _type_checking_only(tree) -> set[int]:
+    """Line numbers of imports under `if TYPE_CHECKING:` (annotations only, never run)."""
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            lines |= {n.lineno for stmt in node.body for n in ast.walk(stmt) if hasattr(n, "lineno")}
+    return lines
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """module -> the project modules it imports, at the top or inside a function (a late
+    import dodges a cycle at run time but is the same dependency); `from pkg import name`
+    counts as pkg.name where that is a module."""
+    paths = {_module_name(p): p for pkg in PACKAGES for p in (SRC / pkg / pkg).rglob("*.py")}
+    graph = {}
+    for name, path in paths.items():
+        tree = ast.parse(path.read_text(), str(path))
+        skip = _type_checking_only(tree)
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        found = set()
+        for node in ast.walk(tree):
+            if getattr(node, "lineno", None) in skip:
+                continue
+            if isinstance(node, ast.Import):
+                found |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                    base = ".".join(up + ([base] if base else []))
+                for a in node.names:
+                    found.add(f"{base}.{a.name}" if f"{base}.{a.name}" in paths else base)
+        graph[name] = {m for m in found if m in paths and m != name}
+    return graph
+
+
+def test_no_import_cycle():
+    graph = _import_graph()
+    assert "fowt_sim.core.model" in graph["fowt_sim.core.params"]          # the scan sees imports
+    index, low, stack, on_stack, cycles = {}, {}, [], set(), []
+
+    def visit(v):                   # Tarjan: every strongly connected set of two or more is a cycle
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                cycles.append(sorted(group))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    assert cycles == [], f"import cycles: {cycles}"
+
+
+def test_nothing_below_the_commands_imports_them():
+    """fowt_control/commands/ is the top layer: no module outside it imports from it (the
+    `fowt` dispatcher names them by string)."""
+    graph = _import_graph()
+    above = [m for m, deps in graph.items() if not m.startswith("fowt_control.commands")
+             for d in deps if d.startswith("fowt_control.commands")]
+    assert above == [], f"import from fowt_control.commands: {above}"
+
+
+def test_the_command_line_convention_sits_below_the_core():
+    """commandline, child_process and progress import nothing of the model, the MCAP core or
+    the nodes: every package above them may use them."""
+    graph = _import_graph()
+    for low in ("fowt_sim.commandline", "fowt_sim.child_process", "fowt_sim.progress"):
+        bad = {d for d in graph[low] if d.startswith(("fowt_sim.", "fowt_control."))}
+        assert bad == set(), f"{low} imports {bad}"
+
+
+def test_the_law_factory_is_the_only_list_of_laws():
+    """No module but laws.py spells out several law names in one tuple, list or set: every
+    interface takes its laws from laws.LAWS (laws_for, NODE_LAWS)."""
+    from fowt_control.laws import LAWS, make_law
+
+    lists = []
+    for path in sorted(SRC.rglob("*.py")):
+        if path.name == "laws.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+                names = [e.value for e in node.elts if isinstance(e, ast.Constant) and e.value in LAWS]
+                if len(names) >= 3:
+                    lists.append(f"{path.relative_to(REPO)}:{node.lineno} {names}")
+    assert lists == [], "\n".join(lists)
+    with pytest.raises(ValueError, match="law: 'lqr' is not one of off, nominal, pd"):
+        make_law("lqr", None, None)

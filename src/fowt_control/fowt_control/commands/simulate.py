@@ -8,13 +8,11 @@ from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
-from fowt_sim.core.simulate import CSV_COLUMNS, simulate
+from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, simulate
 from fowt_sim.progress import Progress
 
 from ..laws import hub_wind, laws_for, make_law
 from .common import print_json
-
-DOF_COLUMNS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
 
 
 def build_parser() -> Parser:

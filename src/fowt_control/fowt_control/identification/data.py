@@ -17,8 +17,9 @@ from scipy.signal import savgol_filter
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.io_tables import check_table, sample_step, strip_unit
 from fowt_sim.core.scenario import RANGES
+from fowt_sim.core.simulate import DOF_COLUMNS
 
-POSITIONS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
+POSITIONS = DOF_COLUMNS
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
 REQUIRED = POSITIONS + INPUT_COLUMNS
 UNITS = {

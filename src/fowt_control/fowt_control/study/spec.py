@@ -17,9 +17,9 @@ from pathlib import Path
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.scenario import RANGES
+from fowt_sim.core.simulate import DOF_COLUMNS
 from fowt_sim.core.yaml_file import read_yaml
 
-from ..commands.simulate import DOF_COLUMNS
 from ..laws import laws_for, make_law
 
 LAWS = laws_for()             # a study has no control period: every run steps its law at dt

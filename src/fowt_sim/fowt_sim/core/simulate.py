@@ -33,9 +33,10 @@ from .schema import DOFS, STATE_NAMES
 # Output names of a result (STATE_NAMES with the rotor spelled out).
 RESULT_NAMES = tuple({"rotor_rate": "rotor_acceleration", "rotor": "rotor_speed"}.get(n, n)
                      for n in STATE_NAMES)
-CSV_COLUMNS = ("time", "surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed",
-               "wave_elevation", "wave_elevation_rate", "wind_speed", "blade_pitch",
-               "generator_torque")
+# The position of every DoF (the rotor's: its speed), as a run's columns name them.
+DOF_COLUMNS = RESULT_NAMES[1::2]
+CSV_COLUMNS = ("time", *DOF_COLUMNS, "wave_elevation", "wave_elevation_rate", "wind_speed",
+               "blade_pitch", "generator_torque")
 COLUMN_UNITS = {
     "time": "s", "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg",
     "yaw": "deg", "rotor_speed": "rpm", "wave_elevation": "m", "wave_elevation_rate": "m/s",
