@@ -1,11 +1,14 @@
 """What the fowt subcommands share beyond the command-line convention of
-fowt_sim.commandline: --heading, JSON output."""
+fowt_sim.commandline: --heading, scenario values, where a result goes (--plots, --json,
+--summary), JSON output."""
 
 from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
+from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import number
 from fowt_sim.core.scenario import RANGES
 
@@ -23,3 +26,16 @@ HEADING = scenario_value("heading")
 def print_json(data) -> None:
     json.dump(data, sys.stdout, indent=2, default=float)
     sys.stdout.write("\n")
+
+
+def output_arguments(p, plots: str) -> None:
+    """--plots DIR (`plots` says what is drawn), --json, --summary FILE."""
+    p.add_argument("--plots", metavar="DIR", help=f"write {plots} here")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
+
+
+def write_summary(path, data: dict) -> None:
+    """--summary FILE: the result as JSON (a file that cannot be written: one line)."""
+    with user_file(path):
+        Path(path).write_text(json.dumps(data, indent=2, default=float))

@@ -5,16 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.schema import DOFS
 from fowt_sim.progress import Progress
 
 from ..identification.core import identify
 from ..identification.data import parse_window
-from .common import HEADING
+from .common import HEADING, output_arguments, write_summary
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -44,9 +42,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-lag", action="store_true", help="OE without the wave-excitation lag")
     p.add_argument("--heading", type=HEADING, default=None,
                    help="wave heading [deg] if the run does not record it (default: the prior's)")
-    p.add_argument("--plots", metavar="DIR", help="write Figs. 6-8-style PNGs here")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
+    output_arguments(p, "Figs. 6-8-style PNGs")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     return p
 
@@ -74,8 +70,7 @@ def identify_main(argv=None) -> int:
             if note not in res.notes:
                 print(f"fowt identify: {dof}: {note}", file=sys.stderr)
     if args.summary:
-        with user_file(args.summary):
-            Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
+        write_summary(args.summary, res.to_dict())
     if args.json:
         out = res.to_dict()
         out["out"], out["plots"] = args.out, plots

@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
-from fowt_msgs_py.checks import user_file
 from fowt_sim.commandline import Parser, command
 
 from ..validation import validate
-from .common import HEADING
+from .common import HEADING, output_arguments, write_summary
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -26,9 +24,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--to", dest="t_to", type=float, default=None, help="end of the comparison [s]")
     p.add_argument("--heading", type=HEADING, default=None,
                    help="wave heading [deg] if the run does not record it (default: the file's)")
-    p.add_argument("--plots", metavar="DIR", help="write overlay and PSD PNGs here")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
+    output_arguments(p, "overlay and PSD PNGs")
     return p
 
 
@@ -38,8 +34,7 @@ def validate_main(argv=None) -> int:
     res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
     plots = res.plot(args.plots) if args.plots else []
     if args.summary:
-        with user_file(args.summary):
-            Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
+        write_summary(args.summary, res.to_dict())
     if args.json:
         out = res.to_dict()
         out["plots"] = plots
