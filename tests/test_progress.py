@@ -54,7 +54,7 @@ def test_sweep_progress_goes_to_stderr_and_json_stays_clean(capsys, monkeypatch)
 def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monkeypatch, capsys):
     from fowt_control.bringup import launcher
     from fowt_control.commands import experiment
-    from fowt_control.identification import cli
+    from fowt_control.commands import identify as cli
 
     asked = {}
     monkeypatch.setattr(launcher, "launch_main", lambda argv: asked.setdefault("launch", argv) and 0)

@@ -294,7 +294,7 @@ def test_disturbance_survives_malformed_clock(nodes, probe):
         assert probe.wait_for(diag_ok, timeout=30), probe.last_diagnostics("fowt disturbance")
         assert probe.last_diagnostics("fowt disturbance")["callback errors"] == "0"
         assert dist.poll() is None and "Traceback" not in nodes.output(dist)
-        assert "rejected /clock: clock.sec: -1, need >= 0" in nodes.output(dist)
+        assert "rejected /clock: clock.sec: -1, need an integer >= 0" in nodes.output(dist)
         assert nodes.stop(dist) == 0
     finally:
         spinning = False
