@@ -78,14 +78,14 @@ def test_same_seed_same_run_other_seed_other_run(params):
 
 def test_time_domain_std_ratio_matches_the_frequency_domain(params):
     """Section 6.2: 3600 s of SSN 6 waves alone, PD on vs off: within 0.01 of the frequency
-    domain's 0.437 (README; this seed gives 0.435), and of the paper's 0.43."""
+    domain's ratio (two independent computations; this seed gives 0.435, the frequency domain
+    0.437; the paper's 0.43 is test_analysis's)."""
     config = ScenarioConfig(sea_state=6, seed=11, duration=3600.0)
     inputs = Scenario(config, params).inputs(360_000, 0.01)
     open_std = simulate(params, inputs, outputs=("pitch",))["pitch"][20_000:].std()
     closed_std = simulate(params, inputs, PitchPD(), outputs=("pitch",))["pitch"][20_000:].std()
     expected = pitch_loop(params).std_ratio
     assert abs(closed_std / open_std - expected) < 0.01
-    assert abs(closed_std / open_std - 0.43) < 0.01
 
 
 def test_actuator_limits_hold_in_a_storm(params):
@@ -197,8 +197,8 @@ def test_monte_carlo_batch_equals_each_seed_through_the_plant(params, outputs, p
     """Seeds together (the LTI fast path, and the step loop for the storm run where the
     actuator limits act) against every seed alone through Plant.step()."""
     n = 6000
-    zeta = np.vstack([IrregularWaves(5.0, 10.0, duration=600.0).elevation_many([1, 2], 0.01, n),
-                      IrregularWaves(15.0, 17.0, duration=600.0).elevation_many([3], 0.01, n)])
+    zeta = np.vstack([IrregularWaves(5.0, 10.0, duration=600.0).sample_many([1, 2], 0.01, n)[0],
+                      IrregularWaves(15.0, 17.0, duration=600.0).sample_many([3], 0.01, n)[0]])
     zeta *= np.minimum(np.arange(n) * 0.01 / 10.0, 1.0)
     wind = 14.0 + np.outer([0.0, 1.0, -1.0], np.ones(n)) if per_run_wind else np.full(n, 14.0)
     x0 = None

@@ -29,6 +29,8 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from fowt_msgs_py.checks import InputError
+
 SWAP_SIZE = 3000            # as ServoDyn's extended array: room for records 1001-1018
 MESSAGE_SIZE = 1024
 # Records ServoDyn sends (1-based).
@@ -58,7 +60,7 @@ DATA = Path(__file__).parent / "rosco"
 DEFAULT_INFILE = DATA / "DISCON.IN"
 
 
-class DisconError(ValueError):
+class DisconError(InputError):
     """The library cannot run (not found, not loadable, refused its input, bad command)."""
 
 

@@ -17,15 +17,17 @@ import signal
 import sys
 import time
 
+import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from fowt_sim.commandline import CommandError, Parser, fail, split_ros_args
+from fowt_msgs_py.checks import InputError, check_number, user_file
+from fowt_sim.commandline import Parser, fail, number, split_ros_args
+from fowt_sim.mcap_io.definitions import get_message_class
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
-from fowt_sim.mcap_io.schema import get_message_class
 from fowt_sim.mcap_io.writer import qos_from_yaml
 from fowt_sim.nodes.runtime import early_stop
 
@@ -53,14 +55,6 @@ def _publisher_qos(offered_yaml: str, topic: str) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def _percentile(values, q: float) -> float:
-    if not values:
-        return float("nan")
-    s = sorted(values)
-    k = min(len(s) - 1, max(0, int(round(q / 100.0 * (len(s) - 1)))))
-    return s[k]
-
-
 class Replayer(Node):
     """Loads a recording (file or split directory) and plays it with `play()`."""
 
@@ -69,9 +63,7 @@ class Replayer(Node):
                  remap: dict[str, str] | None = None, node_name: str = "fowt_replayer",
                  context=None):
         super().__init__(node_name, context=context)
-        if rate <= 0:
-            raise ValueError("rate must be > 0")
-        self.rate = float(rate)
+        self.rate = check_number("rate", rate, 0, low_open=True)
         self.loop = loop
         self.clock_hz = float(clock_hz)
         remap = dict(remap or {})
@@ -155,10 +147,11 @@ class Replayer(Node):
         return self.stats()
 
     def stats(self) -> dict:
-        ms = [e * 1e-6 for e in self.errors_ns]
+        ms = np.asarray(self.errors_ns, dtype=float) * 1e-6
+        p50, p99, top = np.percentile(ms, [50, 99, 100]) if ms.size else (float("nan"),) * 3
         return {"published": self.published, "topics": sorted(self.publishers_by_topic),
-                "timing_error_ms_p50": _percentile(ms, 50), "timing_error_ms_p99": _percentile(ms, 99),
-                "timing_error_ms_max": max(ms) if ms else float("nan")}
+                "timing_error_ms_p50": float(p50), "timing_error_ms_p99": float(p99),
+                "timing_error_ms_max": float(top)}
 
     def wait_for_acks(self, timeout: float = 5.0) -> bool:
         ok = True
@@ -170,17 +163,18 @@ class Replayer(Node):
 def build_parser(prog: str = "fowt replay") -> argparse.ArgumentParser:
     p = Parser(prog=prog, description="Replay a rosbag2 MCAP recording.")
     p.add_argument("file", help="recording: FILE.mcap or a split directory")
-    p.add_argument("--rate", type=float, default=1.0, help="playback rate factor (default 1)")
-    p.add_argument("--clock", type=float, nargs="?", const=40.0, default=0.0, metavar="HZ",
+    p.add_argument("--rate", type=number(0, low_open=True), default=1.0,
+                   help="playback rate factor (default 1)")
+    p.add_argument("--clock", type=number(0, unit="Hz"), nargs="?", const=40.0, default=0.0, metavar="HZ",
                    help="publish the recorded time on /clock at HZ (default 40)")
     p.add_argument("--loop", action="store_true", help="play again and again until stopped")
-    p.add_argument("--start-offset", type=float, default=0.0, metavar="S",
+    p.add_argument("--start-offset", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="skip the first S seconds of the recording")
     p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="replay only these")
     p.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="rename topics")
-    p.add_argument("--delay", type=float, default=0.0, metavar="S",
+    p.add_argument("--delay", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wait S seconds after creating the publishers")
-    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
+    p.add_argument("--wait-for-subscribers", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic")
     p.add_argument("--stats-json", default=None, metavar="FILE",
                    help="write the playback statistics (timing error p50/p99) to FILE")
@@ -190,10 +184,6 @@ def build_parser(prog: str = "fowt replay") -> argparse.ArgumentParser:
 def parse_args(argv, prog: str = "fowt replay"):
     p = build_parser(prog)
     a = p.parse_args(argv)
-    if not a.rate > 0:
-        p.error("--rate must be > 0")
-    if a.clock < 0 or a.start_offset < 0 or a.delay < 0:
-        p.error("--clock, --start-offset and --delay must be >= 0")
     remap = {}
     for r in a.remap:
         old, sep, new = r.partition(":=")
@@ -209,14 +199,14 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
     own, ros_args = split_ros_args(argv)
     try:
         args = parse_args(own, prog)
-    except CommandError as exc:
+    except InputError as exc:
         return fail(prog, exc)
     from pathlib import Path
 
     try:                    # refused before any ROS set-up
         for f in bag_files(args.file):
             refuse_non_mcap(f)
-    except (OSError, ValueError) as exc:
+    except InputError as exc:
         return fail(prog, exc)
     holder: dict = {}
 
@@ -234,15 +224,13 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
             node = Replayer(args.file, rate=args.rate, clock_hz=args.clock, loop=args.loop,
                             start_offset=args.start_offset, topics=args.topics, remap=args.remap,
                             context=context)
-        except (OSError, ValueError, LookupError) as exc:
-            print(f"{prog}: error: {exc}", file=sys.stderr)
-            return 2
+        except InputError as exc:
+            return fail(prog, exc)
         holder["node"] = node
         node.stop_requested = holder.get("stop", False)
         if not node.messages:
-            print(f"{prog}: error: nothing to replay in {args.file} (no messages"
-                  + (" on the selected topics)" if args.topics else ")"), file=sys.stderr)
-            return 2
+            return fail(prog, f"nothing to replay in {args.file} (no messages"
+                        + (" on the selected topics)" if args.topics else ")"))
         if args.wait_for_subscribers > 0 and not node.wait_for_subscribers(args.wait_for_subscribers):
             print(f"{prog}: warning: not every topic has a subscriber", file=sys.stderr)
         if args.delay > 0:
@@ -254,7 +242,8 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
                 f"p99 {stats['timing_error_ms_p99']:.3f} ms")
         print(line, flush=True)
         if args.stats_json:
-            Path(args.stats_json).write_text(json.dumps(stats))
+            with user_file(args.stats_json):
+                Path(args.stats_json).write_text(json.dumps(stats))
     finally:
         if node is not None:
             node.destroy_node()

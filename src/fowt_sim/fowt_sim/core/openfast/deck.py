@@ -30,10 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
+
 from ..realtime import not_a_multiple
 
 
-class DeckError(ValueError):
+class DeckError(InputError):
     """A deck that cannot be prepared; the message names the file and the line or key."""
 
 

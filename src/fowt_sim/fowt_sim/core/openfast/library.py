@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
+
 VERSION = "5.0.0"
 # The cache key of tools/build_openfast.sh: version, build type, precision, the flag that
 # lets ServoDyn take external pitch and torque (PCMode/VSContrl 4; OpenFAST issue 3143).
@@ -35,7 +37,7 @@ ERR_WARN, ERR_FATAL = 2, 4
 IN_GEN_TORQUE, IN_ELEC_POWER, IN_PITCH = 0, 1, slice(4, 7)
 
 
-class LibraryMissing(ValueError):
+class LibraryMissing(InputError):
     """No OpenFAST library where one was looked for; the message says how to build it."""
 
 

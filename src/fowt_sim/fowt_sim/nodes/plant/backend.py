@@ -31,7 +31,7 @@ OPENFAST_PARAMETERS = {
 
 def build_plant(node, p: dict, model_params):
     """The plant the parameters `p` ask for; a bad OpenFAST deck, library or scenario raises
-    ValueError (one line, exit 2, before anything is published)."""
+    InputError (one line, exit 2, before anything is published)."""
     if p["backend"] == "linear":
         return Plant(model_params, p["dt"], p["apply_limits"])
     q = declare_all(node, OPENFAST_PARAMETERS)
