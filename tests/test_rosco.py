@@ -207,6 +207,6 @@ def test_a_librarys_console_output_is_said_once_per_kind(tmp_path, capsys):
                          "--control-period", "0.05", "--json")
     assert code == 0 and json.loads(out)["controller"] == "rosco"
     said = [line for line in err.splitlines() if line.startswith("libchatty.so:")]
-    # 200 calls after the first (which initialises the controller; its output is dropped)
-    assert said == ["libchatty.so: WSE: estimate 0.050 m/s is off",
+    # 200 calls, one a tick (the initialising call before the first is dropped)
+    assert said == ["libchatty.so: WSE: estimate 0.000 m/s is off",
                     "libchatty.so: said 199 times in all: 'WSE: estimate 0.050 m/s is off' ..."], err

@@ -182,8 +182,9 @@ def _to_stderr(library: str):
 class Discon:
     """One controller of a Bladed-style library, called once per control period `dt`.
 
-    The first call initializes it (status 0; ROSCO reads `infile` then, and its banner and
-    warnings are discarded, its errors come back as DisconError with the library's message);
+    The first step initializes it as ServoDyn does (a status-0 call: ROSCO reads `infile` then,
+    its banner and warnings are discarded, its errors come back as DisconError with the
+    library's message), then makes the step's own call (status 1) at the same time;
     what the library prints during the run goes to `say` (default: stderr), once per kind
     with a count at `close()` (ConsoleLog), never to the process's stdout."""
 
@@ -234,10 +235,13 @@ class Discon:
         s[PLATFORM_PITCH - 1], s[PLATFORM_PITCH_RATE - 1] = m.platform_pitch, m.platform_pitch_rate
         s[PLATFORM_PITCH_ACCELERATION - 1] = m.platform_pitch_acceleration
         s[NACELLE_NODDING_ACCELERATION - 1] = m.platform_pitch_acceleration
-        self._call(self._devnull if self._status == 0 else self.console.fd)
-        if self._status:
-            self.console.collect()
-        self._status = 1
+        if self._status == 0:
+            # ServoDyn's order: an initialising call (status 0, its output unused), then the
+            # first step's own call (status 1) at the same time, whose command acts from t = 0
+            self._call(self._devnull)
+            self._status = s[STATUS - 1] = 1
+        self._call(self.console.fd)
+        self.console.collect()
         pitch, torque = s[PITCH_COMMAND - 1], s[TORQUE_COMMAND - 1]
         if not (math.isfinite(pitch) and math.isfinite(torque)):
             raise DisconError(f"{self.library.name} at t={m.time:g} s: non-finite command "

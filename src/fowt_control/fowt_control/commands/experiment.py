@@ -91,7 +91,8 @@ def _steps(args, out: Path) -> list:
     if openfast:      # the paper's own coefficients against the model they were identified from
         steps.append(("validate bundled", "validation of the bundled file", "re-simulate the bundled "
                       "parameter file (the paper's Eqs. (33)-(35)) against the OpenFAST run", validate_main,
-                      [str(bag), "--from", f"{half:g}", "--summary", str(out / "validation_bundled.json")]))
+                      [str(bag), "--params", "nrel5mw_itibarge.yaml", "--from", f"{half:g}",
+                       "--summary", str(out / "validation_bundled.json")]))
     return steps + [("report", "the report", "report", report_main, [str(out)])]
 
 
