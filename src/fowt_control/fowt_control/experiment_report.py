@@ -66,6 +66,7 @@ class RunFiles:
     ident: object = None                               # ModelParams of identified.yaml
     summary: dict | None = None                        # identification.json
     validation: dict | None = None                     # validation.json
+    bundled: dict | None = None                        # validation_bundled.json (OpenFAST runs)
     notes: list[str] = field(default_factory=list)    # what could not be read, said on the page
 
     @property
@@ -81,7 +82,8 @@ def load_run_files(run_dir: Path) -> RunFiles:
     path = run_dir / "identified.yaml"
     if path.is_file():
         files.ident = load_params(path, check_stability=False)
-    for name, attr in (("identification.json", "summary"), ("validation.json", "validation")):
+    for name, attr in (("identification.json", "summary"), ("validation.json", "validation"),
+                       ("validation_bundled.json", "bundled")):
         path = run_dir / name
         if not path.is_file():
             continue
@@ -108,7 +110,10 @@ def window(pair) -> str:
 
 def summary_facts(files: RunFiles, params, out: Path) -> list[tuple[str, str]]:
     b, v = files.block, files.validation or {}
+    openfast = files.run_dir / "openfast"
     facts = [("source", files.source() or "not known"),
+             ("plant", f"OpenFAST itself behind the topics; its own output files in {openfast.name}/"
+              if openfast.is_dir() else ""),
              ("identification", f"{', '.join(b.get('methods', [])).upper()}, train "
                                 f"{window(b.get('train_s'))}, validate {window(b.get('validate_s'))}"
               if b else "identified.yaml has no validation block" if files.ident else
@@ -312,6 +317,18 @@ def run_sections(page: Page, files: RunFiles, reference):
                                               "re-simulation RMSE [DoF unit]", "std model/run [-]"],
                    [[r["dof"], r["unit"], r["method"], r["equation"], r["coupled"], r["resim"], r["rmse"],
                      r["std_ratio"]] for r in fits])
+    if files.bundled:
+        bundled_table(page, files.bundled)
+
+
+def bundled_table(page: Page, validation: dict) -> None:
+    """An OpenFAST run: the bundled file (the paper's coefficients) re-simulated against it."""
+    page.table(f"the bundled parameter file ({validation.get('params', '')}) re-simulated against this "
+               f"run from {window((validation['from'], validation['to']))}: the paper's model against the "
+               "model it was identified from",
+               ["signal", "unit", "fit [%]", "fit of the fluctuations [%]", "RMSE", "std model/run [-]"],
+               [[name, f["unit"], f["fit_percent"], f["fit_fluctuation_percent"], f["rmse"], f["std_ratio"]]
+                for name, f in validation.get("fits", {}).items()])
 
 
 # -- section 6 on the model ---------------------------------------------------------------------
