@@ -209,4 +209,9 @@ def test_a_librarys_console_output_is_said_once_per_kind(tmp_path, capsys):
     said = [line for line in err.splitlines() if line.startswith("libchatty.so:")]
     # 200 calls, one a tick (the initialising call before the first is dropped)
     assert said == ["libchatty.so: WSE: estimate 0.000 m/s is off",
-                    "libchatty.so: said 199 times in all: 'WSE: estimate 0.050 m/s is off' ..."], err
+                    "libchatty.so: said 200 times in this run: 'WSE: estimate 0.000 m/s is off'"], err
+    # a second run in the same process: the kind was told already, only its count
+    code, out, err = cli(capsys, "--discon-library", str(library), "--duration", "1",
+                         "--control-period", "0.05")
+    said = [line for line in err.splitlines() if line.startswith("libchatty.so:")]
+    assert said == ["libchatty.so: said 20 times in this run: 'WSE: estimate 0.000 m/s is off'"], err

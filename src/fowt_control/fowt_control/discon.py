@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import _ctypes
 import ctypes
+import functools
 import importlib.util
 import math
 import os
@@ -140,11 +141,13 @@ class _Console:
 
 class ConsoleLog:
     """What a library prints during its calls, one block a call: each kind of block (its
-    numbers blanked) goes to `say` the first time, later ones are counted, and `close()`
-    says how often each kind came (ROSCO's wind-speed estimator repeats one 6-line warning
-    every few seconds of a run far from its operating point)."""
+    numbers blanked) goes to `say` the first time in the process (for that `say`), later ones
+    are counted, and `close()` says how often each kind came in this controller's run (ROSCO's
+    wind-speed estimator repeats one 6-line warning every few seconds of a run far from its
+    operating point; a comparison of controllers over seeds runs it again and again)."""
 
     NUMBER = re.compile(r"[-+]?\d[\d.]*(?:[eE][-+]?\d+)?")
+    told: set = set()          # (say, kind) already said in this process
 
     def __init__(self, path: str, say):
         self.fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
@@ -162,20 +165,22 @@ class ConsoleLog:
         if not block:
             return
         kind = self.NUMBER.sub("#", block)
-        if not self.counts[kind]:
-            self.first[kind] = block
+        self.first.setdefault(kind, block)
+        if (self.say, kind) not in self.told:
+            self.told.add((self.say, kind))
             self.say(block)
         self.counts[kind] += 1
 
     def close(self) -> None:
         for kind, count in self.counts.items():
-            if count > 1:
-                line = self.first[kind].splitlines()[0]
-                self.say(f"said {count} times in all: {line!r} ...")
+            line = next((ln for ln in self.first[kind].splitlines() if ln.strip("*= -")), "")
+            self.say(f"said {count} time{'s' if count > 1 else ''} in this run: {line[:100]!r}")
         os.close(self.fd)
 
 
+@functools.cache
 def _to_stderr(library: str):
+    """One `say` a library name (ConsoleLog tells each kind once per `say`)."""
     return lambda text: print(f"{library}: {text}", file=sys.stderr, flush=True)
 
 

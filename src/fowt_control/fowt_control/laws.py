@@ -204,10 +204,12 @@ class Rosco:
         self._initial = (n["beta_nom"], n["tau_nom"])
         self._wind_nom, self._gearbox = n["wind_nom"], n["gearbox"]
         self._discon, self._applied, self._last_rate = None, self._initial, None
+        self.say = lambda text: None        # (the check of the library and its input is no run)
         try:
             self.update(0.0, (0.0, n["pitch_ref"], n["rotor_nom"]))
         finally:
             self.reset()
+            self.say = say
 
     def reset(self):
         """The next update starts a fresh controller (a new copy of the library)."""
