@@ -130,3 +130,30 @@ def test_no_library_names_make_openfast(tmp_path):
     with pytest.raises(LibraryMissing,
                        match=r"no OpenFAST library at .*nowhere\.so: build it once with `make openfast`"):
         find_library(str(tmp_path / "nowhere.so"))
+
+
+def test_the_commands_refuse_in_one_line(tmp_path, capsys, monkeypatch):
+    """No library, a deck OpenFAST refuses, a step off the deck's grid: one line, exit 2."""
+    import shutil
+
+    from fowt_control.bringup.launcher import launch_main
+    from fowt_control.commands.simulate import main as simulate_main
+
+    deck = tmp_path / "deck"
+    shutil.copytree(DEFAULT_DECK, deck, symlinks=True)
+    servo = deck / "chirp" / "ITIBarge_ServoDyn.dat"
+    servo.write_text(servo.read_text().replace("   94.4   GenEff", "  194.4   GenEff"))
+    cases = [(["--deck", str(deck)], "OpenFAST: FAST_Sizes"),
+             (["--dt", "0.02"], "--dt: 0.02 s is not a multiple of the deck's DT 0.0125 s")]
+    for args, expected in cases:
+        code = simulate_main(["--plant", "openfast", "--duration", "1", "--openfast-run-dir",
+                              str(tmp_path / "run"), *args])
+        err = capsys.readouterr().err
+        assert code == 2 and expected in err and len(err.strip().splitlines()) == 1, err
+    monkeypatch.setenv("FOWT_OPENFAST_LIB", str(tmp_path / "none.so"))
+    for main in (simulate_main, launch_main):
+        code = main(["--plant", "openfast", "--duration", "1", *(["--mode", "lockstep"] if main is launch_main
+                                                                  else [])])
+        err = capsys.readouterr().err
+        assert code == 2 and "build it once with `make openfast`" in err, err
+        assert len(err.strip().splitlines()) == 1, err

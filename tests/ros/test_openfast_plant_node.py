@@ -1,7 +1,8 @@
-"""OpenFAST behind the same topics (the plant node's backend:=openfast) in lockstep with the
-paper's PD in another process: every step equals OpenFAST driven by the same law without ROS
-(fowt_sim.core.simulate.run_plant on an OpenFastPlant), two runs give the same bits, and a
-`fowt launch --plant openfast --record` run holds the sea OpenFAST had and leaves its .out.
+"""OpenFAST behind the same topics (the plant node's backend:=openfast). In lockstep with the
+paper's PD in another process every step equals OpenFAST driven by the same law without ROS
+(fowt_sim.core.simulate.run_plant on an OpenFastPlant) and two runs give the same bits; a
+`fowt launch --plant openfast --record` run holds the sea OpenFAST had and leaves its .out;
+fast and realtime run it too; OpenFAST ending mid-run fails the launch, not the recording.
 Needs the library `make openfast` builds (skipped with the reason where it is missing)."""
 
 from __future__ import annotations
@@ -137,3 +138,22 @@ def test_openfast_ending_mid_run_fails_the_launch_and_keeps_the_recording(tmp_pa
     assert "FAILED plant: exited with status 1" in output
     run = read_run(bag)                     # closed readable, with what came before
     assert len(run.time) > 10
+
+
+@pytest.mark.parametrize("mode", ["fast", "realtime"])
+def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
+    """Realtime at the deck's own 0.0125 s step: a loaded machine misses deadlines (counted on
+    /diagnostics, never fatal), the run ends after its steps all the same."""
+    dt = 0.0125 if mode == "realtime" else DT
+    controller = nodes.start("controller", law="pd", period=PERIOD, use_sim_time=mode == "fast")
+    plant = nodes.start("plant", backend="openfast", mode=mode, dt=dt, duration=3.0, control_period=PERIOD,
+                        openfast_run_dir=str(tmp_path / "of"), wait_for_subscribers=1)
+    assert plant.wait(timeout=300) == 0, nodes.output(plant)
+    assert nodes.stop(controller) == 0, nodes.output(controller)
+    steps = int(round(3.0 / dt))
+    assert f"done after {steps} steps" in nodes.output(plant)
+    assert probe.wait_for(lambda: "openfast_glue_steps" in probe.last_diagnostics(), 10)
+    diag = probe.last_diagnostics()
+    assert int(diag["step_count"]) == steps and float(diag["openfast_step_p50_ms"]) > 0, diag
+    if mode == "realtime":
+        assert "overruns" in diag and "latency_p99_ms" in diag
