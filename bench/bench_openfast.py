@@ -25,7 +25,8 @@ import numpy as np
 from fowt_sim.core.openfast import read_out
 from fowt_sim.core.openfast.deck import DEFAULT_DECK, Control, Sea, Wind
 from fowt_sim.core.openfast.library import LibraryMissing, cache_dir, find_library
-from fowt_sim.core.openfast.plant import OpenFastConfig, OpenFastPlant, sea_and_wind
+from fowt_sim.core.openfast.options import OpenFastConfig, sea_and_wind
+from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 

@@ -14,7 +14,8 @@ import support
 from fowt_sim.core.openfast import OpenFastError, read_out
 from fowt_sim.core.openfast.deck import DEFAULT_DECK, DeckError, Sea, Wind, series_grid
 from fowt_sim.core.openfast.library import LibraryMissing, find_library
-from fowt_sim.core.openfast.plant import OpenFastConfig, OpenFastPlant
+from fowt_sim.core.openfast.options import OpenFastConfig
+from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.schema import STATE_NAMES
 
@@ -79,7 +80,7 @@ def test_the_projects_sea_is_the_sea_openfast_feels(tmp_path):
     """An SSN 6 sea of the project as SeaState's elevation series (WaveMod 5): OpenFAST's
     Wave1Elev at the platform is the scenario's elevation within SeaState's linear
     interpolation of its 0.125 s grid (under a millimetre), its mean included."""
-    from fowt_sim.core.openfast.plant import sea_and_wind
+    from fowt_sim.core.openfast.options import sea_and_wind
     from fowt_sim.core.scenario import Scenario, ScenarioConfig
 
     scenario = Scenario(ScenarioConfig(seed=3, duration=15.0), PARAMS)

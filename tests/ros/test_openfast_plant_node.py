@@ -27,7 +27,8 @@ def without_ros(run_dir):
     """The same plant and law, stepped by the core (no messages)."""
     from fowt_control.laws import PitchPD
     from fowt_sim.core.openfast.deck import DEFAULT_DECK
-    from fowt_sim.core.openfast.plant import OpenFastConfig, OpenFastPlant, sea_and_wind
+    from fowt_sim.core.openfast.options import OpenFastConfig, sea_and_wind
+    from fowt_sim.core.openfast.plant import OpenFastPlant
     from fowt_sim.core.params import load_params
     from fowt_sim.core.scenario import Scenario, ScenarioConfig
     from fowt_sim.core.simulate import run_plant

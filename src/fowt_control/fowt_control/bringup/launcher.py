@@ -42,7 +42,7 @@ from fowt_control.laws import NODE_LAWS
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
-from fowt_sim.core.openfast.plant import add_plant_arguments, resolve_plant_arguments
+from fowt_sim.core.openfast.options import add_plant_arguments, resolve_plant_arguments
 from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args

@@ -6,7 +6,8 @@ import time
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, command, number
-from fowt_sim.core.openfast import plant as openfast
+from fowt_sim.core.openfast import options as openfast
+from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
 from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, run_plant, simulate
@@ -61,7 +62,7 @@ def _run(args, params, scenario, inputs, law):
     if args.plant == "linear":
         return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
     config = openfast.config_from_args(args, scenario, args.duration)
-    with openfast.OpenFastPlant(params, config, args.dt, args.duration, not args.no_limits) as plant:
+    with OpenFastPlant(params, config, args.dt, args.duration, not args.no_limits) as plant:
         return run_plant(plant, inputs, law)
 
 

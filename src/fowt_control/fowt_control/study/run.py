@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 from fowt_sim.core.actuators import ActuatorLimits
-from fowt_sim.core.openfast import plant as openfast
+from fowt_sim.core.openfast import options as openfast
+from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import run_plant, simulate
@@ -99,7 +100,7 @@ def _openfast(study: dict, scenario, inputs, law, params):
     with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
         config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
-        with openfast.OpenFastPlant(params, config, study["dt"], study["duration"], study["limits"]) as plant:
+        with OpenFastPlant(params, config, study["dt"], study["duration"], study["limits"]) as plant:
             return run_plant(plant, inputs, law)
 
 

@@ -160,7 +160,7 @@ def _run_settings(data) -> dict:
 def _openfast(data, plants, dt) -> dict | None:
     """The OpenFAST settings (deck, sea) when a run uses it; dt a multiple of the deck's."""
     from fowt_sim.core.openfast.deck import DEFAULT_DECK, DeckError, check_step, deck_dt, find_fst
-    from fowt_sim.core.openfast.plant import SEAS
+    from fowt_sim.core.openfast.options import SEAS
 
     item = _mapping(data.get("openfast") or {}, "openfast", ("deck", "sea"))
     if "openfast" not in plants:

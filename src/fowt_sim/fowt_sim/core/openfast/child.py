@@ -2,7 +2,7 @@
 
 It loads the library (one turbine per process: the glue's state is Fortran module globals,
 and a fatal error may call Fortran EXIT, which ends this process, never its parent), then
-serves the parent (`core.openfast.plant.OpenFastProcess`) over its stdin and stdout, which
+serves the parent (`core.openfast.process.OpenFastProcess`) over its stdin and stdout, which
 it first moves aside: OpenFAST's console output (Fortran unit 6) and Python's own then go
 to the log file the parent opened as stderr.
 

@@ -17,40 +17,20 @@ step, Wind1VelX); the wave and wind arguments of `step()` are not used.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import os
-import signal
-import subprocess
-import sys
-import threading
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ...child_process import popen
 from ..actuators import ActuatorLimits, HeldActuators
 from ..params import ModelParams
 from ..realtime import TimingStats
 from ..schema import STATE_NAMES
-from . import protocol
-from .deck import (
-    DEFAULT_DECK,
-    Control,
-    DeckError,
-    Sea,
-    Wind,
-    check_step,
-    deck_dt,
-    find_fst,
-    prepare,
-    series_grid,
-)
+from .deck import DeckError, check_step, deck_dt, find_fst, prepare
 from .library import find_library
-from .outfile import CHANNEL_MAP, OpenFastError
+from .options import OpenFastConfig
+from .outfile import CHANNEL_MAP
+from .process import OpenFastProcess
 
 # state name -> (OpenFAST channel, factor to the paper's unit)
 OUTPUTS = {
@@ -59,168 +39,6 @@ OUTPUTS = {
     "roll_rate": ("PtfmRVxi", 1.0), "pitch_rate": ("PtfmRVyi", 1.0), "yaw_rate": ("PtfmRVzi", 1.0),
     "rotor": ("RotSpeed", 1.0), "rotor_rate": ("RotAccel", 1.0 / 6.0),
 }
-SEA_STEP = 0.125            # s: the elevation series' WaveDT (SeaState recommends 0.1-1; a
-                            # binary fraction keeps its FFT length exact: deck.series_grid)
-WIND_STEP = 0.05            # s: the hub-wind series' step (InflowWind interpolates linearly)
-SEAS = ("series", "jonswap", "deck")
-WINDS = ("scenario", "deck")
-
-
-@dataclass
-class OpenFastConfig:
-    """Where and how a run of OpenFAST is made (the deck as in `deck.prepare`)."""
-
-    deck: str
-    run_dir: str
-    library: str | None = None
-    sea: Sea = field(default_factory=Sea)
-    wind: Wind = field(default_factory=Wind)
-    control: Control = field(default_factory=Control)
-
-
-def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
-    """--plant and the OpenFAST options, the same for `fowt simulate`, `fowt launch`, `fowt experiment`."""
-    g = parser.add_argument_group("OpenFAST as the plant")
-    g.add_argument("--plant", choices=("linear", "openfast"), default="linear",
-                   help="linear: the paper's model (default); openfast: OpenFAST itself (build it once "
-                        "with `make openfast`), with its own sea and wind")
-    g.add_argument("--deck", default=None, metavar="DIR",
-                   help="OpenFAST deck: a folder holding one .fst, or a .fst (default: the bundled "
-                        "ITI barge deck of the reference run)")
-    g.add_argument("--openfast-sea", choices=SEAS, default="series",
-                   help="series: the scenario's wave elevation (WaveMod 5, default); jonswap: its "
-                        "Hs/Tp/gamma/heading/seed to SeaState (WaveMod 2); deck: the deck's sea")
-    g.add_argument("--openfast-wind", choices=WINDS, default="scenario",
-                   help="scenario: the run's wind (default); deck: the deck's")
-    g.add_argument("--openfast-run-dir", default=None, metavar="DIR",
-                   help="folder for the run's deck and OpenFAST's own output (.out, .sum, log; "
-                        "default: openfast-<date>-<pid> here)")
-
-
-def default_run_dir() -> Path:
-    return Path.cwd() / f"openfast-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
-
-
-def resolve_plant_arguments(args, linear_dt: float = 0.01) -> None:
-    """Fill in what --plant openfast leaves open: the deck (its .fst, absolute), `dt` (the
-    deck's DT unless given, and then a multiple of it) and the run folder (absolute). A bad
-    deck or step raises DeckError naming the flag, a missing library LibraryMissing (which
-    names `make openfast`): before anything starts."""
-    if args.plant != "openfast":
-        args.dt = linear_dt if args.dt is None else args.dt
-        return
-    find_library()
-    try:
-        args.deck = str(find_fst(args.deck or DEFAULT_DECK)[0])
-        step = deck_dt(args.deck)
-    except DeckError as exc:
-        raise DeckError(f"--deck: {exc}") from None
-    args.dt = step if args.dt is None else args.dt
-    check_step("--dt", args.dt, step, Path(args.deck))
-    args.openfast_run_dir = str(Path(args.openfast_run_dir or default_run_dir()).resolve())
-
-
-def config_from_args(args, scenario, duration: float, control: Control | None = None) -> OpenFastConfig:
-    """The OpenFastConfig of resolved --plant openfast arguments and the run's scenario."""
-    sea, wind = sea_and_wind(scenario, duration, args.openfast_sea, args.openfast_wind)
-    return OpenFastConfig(args.deck, args.openfast_run_dir, None, sea, wind, control or Control())
-
-
-def sea_and_wind(scenario, duration: float, sea: str = "series", wind: str = "scenario") -> tuple[Sea, Wind]:
-    """What OpenFAST gets of a `core.scenario.Scenario`. sea: series (the scenario's own
-    elevation, as the disturbance node would publish it: WaveMod 5), jonswap (its Hs, Tp,
-    gamma, heading and seed to SeaState's own synthesis: WaveMod 2) or deck (the deck's sea);
-    wind: scenario (steady, or the hub wind series when it has steps, turbulence or a file)
-    or deck."""
-    config = scenario.config
-    if sea == "series":
-        t = series_grid(duration, SEA_STEP)
-        elevation = np.array([scenario.wave(ti)[0] for ti in t])
-        sea_in = Sea("series", heading=config.heading, time=t, elevation=elevation)
-    elif sea == "jonswap":
-        hs, tp, gamma = scenario.sea()
-        sea_in = Sea("jonswap", hs, tp, gamma, config.heading, config.seed)
-    else:
-        sea_in = Sea("deck")
-    if wind == "deck":
-        wind_in = Wind("deck")
-    elif config.wind_steps or config.turbulence or config.wind_file:
-        t = series_grid(duration, WIND_STEP)
-        wind_in = Wind("series", time=t, series=np.array([scenario.wind(ti) for ti in t]))
-    else:
-        wind_in = Wind("steady", speed=config.wind)
-    return sea_in, wind_in
-
-
-class OpenFastProcess:
-    """The child holding OpenFAST, and its frames (`protocol`)."""
-
-    def __init__(self, library: Path, fst: Path, gen_eff: float, log: Path):
-        self.log = log
-        argv = [sys.executable, "-m", "fowt_sim.core.openfast.child", str(library), str(fst), repr(gen_eff)]
-        with open(log, "wb") as stream:
-            pipes = dict(stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stream, cwd=fst.parent)
-            if threading.current_thread() is threading.main_thread():
-                self.proc = popen(argv, death_signal=signal.SIGKILL, **pipes)
-            else:
-                # A pool's worker thread (Dask): the kernel's death signal would follow that
-                # thread, not the process. The child ends anyway when this process does: it
-                # reads its next frame from the pipe, and an end of file ends it.
-                self.proc = subprocess.Popen(argv, start_new_session=True, **pipes)
-        self.warnings: list[str] = []
-        header = self._expect(protocol.READY, "starting")
-        text, _, row = header.partition(b"}")
-        self.info = json.loads(text + b"}")
-        self.first = np.frombuffer(row, dtype=float).copy()
-
-    def _expect(self, kind: bytes, doing: str) -> bytes:
-        while True:
-            got, payload = protocol.receive(self.proc.stdout)
-            if got == protocol.WARNING:
-                self.warnings.append(payload.decode(errors="replace"))
-                continue
-            if got == kind:
-                return payload
-            if got == protocol.FATAL:
-                self.proc.wait()
-                raise OpenFastError(f"OpenFAST: {payload.decode(errors='replace')} (log: {self.log})")
-            raise OpenFastError(self._died(doing))
-
-    def _died(self, doing: str) -> str:
-        status = self.proc.wait()
-        lines = [ln.strip() for ln in self.log.read_text(errors="replace").splitlines() if ln.strip()]
-        said = next((ln for ln in reversed(lines) if "error" in ln.lower()), lines[-1] if lines else "")
-        return (f"OpenFAST ended while {doing} (exit status {status})"
-                + (f": {said}" if said else "") + f" (log: {self.log})")
-
-    def step(self, n_steps: int, torque_nm: float, pitch_rad: float) -> tuple[float, np.ndarray]:
-        """(wall seconds the glue steps took, outputs after them)."""
-        try:
-            frame = protocol.STEP_FORMAT.pack(n_steps, torque_nm, pitch_rad)
-            protocol.send(self.proc.stdin, protocol.STEP, frame)
-            self.proc.stdin.flush()
-        except BrokenPipeError:
-            raise OpenFastError(self._died("stepping")) from None
-        payload = self._expect(protocol.OUTPUTS, "stepping")
-        (busy,) = protocol.TIME_FORMAT.unpack_from(payload)
-        return busy, np.frombuffer(payload, dtype=float, offset=protocol.TIME_FORMAT.size)
-
-    def close(self, timeout: float = 60.0) -> None:
-        """END (OpenFAST completes its output files), then the process is gone."""
-        if self.proc.poll() is None:
-            try:
-                protocol.send(self.proc.stdin, protocol.END, b"")
-                self.proc.stdin.close()
-                self._expect(protocol.DONE, "closing")
-            except (BrokenPipeError, OpenFastError):
-                pass
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.proc.stdout.close()
-
 
 class OpenFastPlant(HeldActuators):
     """Step OpenFAST in absolute paper units (m, deg, rpm, m/s, deg, kN*m), like Plant.

@@ -5,7 +5,8 @@ same topics. The OpenFAST parameters are declared only with `backend:=openfast`.
 from __future__ import annotations
 
 from ...core.openfast.deck import DEFAULT_DECK
-from ...core.openfast.plant import SEAS, WINDS, OpenFastConfig, OpenFastPlant, default_run_dir, sea_and_wind
+from ...core.openfast.options import SEAS, WINDS, OpenFastConfig, default_run_dir, sea_and_wind
+from ...core.openfast.plant import OpenFastPlant
 from ...core.plant import Plant
 from ...core.scenario import Scenario
 from ..runtime.parameters import Spec, declare_all
