@@ -40,6 +40,11 @@ from fowt_sim.nodes.runtime.rejections import Rejections
 SUBSCRIPTION_DEPTH = 5000
 STOP_BUDGET = 1.5      # s after SIGINT/SIGTERM to write what had arrived: the file is closed < 2 s
 BATCH = 0.05           # s of taking messages between two executor turns (timers, discovery)
+# s between two turns of the loop: the executor wakes for every message (a wait set each
+# time: in lockstep, where messages trickle in one by one, that cost more CPU than the run's
+# four nodes together); asleep, the subscriptions' queues fill and are taken in one batch
+# (the writers keep every sample meanwhile: KEEP_ALL, FAST_DEPTH)
+POLL = 0.02
 INFINITE_NS = 9223372036854775807
 
 
@@ -267,8 +272,10 @@ def _record(writer: McapWriter, args, ros_args: list, stop: dict, prog: str):
             if time.monotonic() >= t_end:
                 stop.update(signal="--duration", wall_ns=time.time_ns(), at=time.monotonic())
                 break
-            executor.spin_once(timeout_sec=0.05)
-            node.take_queued(time.monotonic() + BATCH)
+            executor.spin_once(timeout_sec=0.0)     # timers (discovery, the writer's tick)
+            taken, _ = node.take_queued(time.monotonic() + BATCH)
+            if not taken:
+                time.sleep(POLL)
         node.discovery.cancel()
         stop["backlog"], cut = node.take_queued(stop["at"] + STOP_BUDGET, stop["wall_ns"])
     finally:
