@@ -159,3 +159,35 @@ class Terminal(io.StringIO):
 
     def isatty(self):
         return True
+
+
+def assert_bulk_decodes_as_mcap_ros2(path) -> int:
+    """Every message of every topic `mcap_io.cdr` decodes in a recording, decoded one by one by
+    mcap_ros2 (the independent decoder): the same messages in the same order, every numeric
+    field bit for bit, every string; returns how many messages were compared."""
+    import numpy as np
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from fowt_sim.mcap_io import bulk, cdr
+
+    expected: dict[str, list] = {}
+    with open(path, "rb") as fh:
+        for schema, channel, message, msg in make_reader(fh, decoder_factories=[DecoderFactory()]) \
+                .iter_decoded_messages(log_time_order=True):
+            if schema.name in cdr.LAYOUTS:
+                expected.setdefault(channel.topic, []).append((message.log_time, msg))
+    tables = bulk.read_tables(path, expected)
+    compared = 0
+    for topic, messages in expected.items():
+        table = tables[topic]
+        assert table.log_time_ns.tolist() == [t for t, _ in messages], topic
+        for group in table.groups:
+            for j, row in enumerate(group.rows):
+                want = bulk.message_group(messages[row][1], table.type, np.array([0]))
+                assert group.strings == want.strings, (topic, row)
+                for name, values in group.fields.items():
+                    got, ref = np.atleast_1d(values[j]), np.atleast_1d(want.fields[name][0])
+                    assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (topic, row, name)
+                compared += 1
+    return compared

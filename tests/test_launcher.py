@@ -20,7 +20,7 @@ import types
 from pathlib import Path
 
 import pytest
-from support import claim_domain_id, spawn
+from support import assert_bulk_decodes_as_mcap_ros2, claim_domain_id, spawn
 
 from fowt_control.bringup import launcher
 
@@ -418,6 +418,8 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     data = (tmp_path / "run.mcap").read_bytes()
     assert data.startswith(MCAP_MAGIC) and data.endswith(MCAP_MAGIC)   # closed complete
     _assert_markers_follow_the_pose(tmp_path / "run.mcap", duration=5.0)
+    # what the graph recorded (Fast DDS's CDR) decodes in bulk as mcap_ros2 decodes it
+    assert assert_bulk_decodes_as_mcap_ros2(tmp_path / "run.mcap") > 500 * 5
 
 
 def _pose_values(pose) -> tuple:

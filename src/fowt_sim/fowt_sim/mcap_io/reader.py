@@ -197,8 +197,9 @@ class Run:
                 w.writerow([repr(float(x)) for x in row])
 
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+def _stamps(table) -> np.ndarray:
+    """header.stamp [s] of a Table's messages, as sec + nanosec * 1e-9 (one rounding, as ever)."""
+    return table.column("header.stamp.sec") + table.column("header.stamp.nanosec") * 1e-9
 
 
 def _lead_one(values: np.ndarray) -> np.ndarray:
@@ -226,13 +227,16 @@ def _angles(q: np.ndarray, index: list[int], log_ns: list[int], path) -> np.ndar
     return angles
 
 
-def _joint(msg, name: str, attr: str, default_index: int) -> float:
-    names = list(msg.name)
-    values = list(getattr(msg, attr))
-    i = names.index(name) if name in names else (default_index if not names else -1)
-    if i < 0 or i >= len(values):
-        return float("nan")
-    return float(values[i])
+def _joint(table, name: str, attr: str, default_index: int) -> np.ndarray:
+    """`attr` (position, velocity, effort) of joint `name` in every message of a JointState
+    Table: by name, by `default_index` in a message without names; NaN where it has none."""
+    out = np.full(len(table), np.nan)
+    for g in table.groups:
+        names, values = g.strings["name"], g.fields[attr]
+        i = names.index(name) if name in names else (default_index if not names else -1)
+        if 0 <= i < values.shape[1]:
+            out[g.rows] = values[:, i]
+    return out
 
 
 def _hold(src_t: np.ndarray, src_v: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -257,16 +261,14 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     quaternion is not a unit one (zero, not finite, squared norm off 1 by more than
     rotation.QUATERNION_TOLERANCE) is left out, with one warning.
     """
-    series, pose_log_ns = _messages_by_topic(path, require)
+    series = _tables_of_run(path, require)
     poses = series[T.PLATFORM_POSE.name]
-    t_pose = np.array([_stamp(m) for m in poses])
-    t, first = np.unique(t_pose, return_index=True)
-    poses = [poses[i] for i in first]
+    t, first = np.unique(_stamps(poses), return_index=True)
     cols: dict[str, np.ndarray] = {}
-    p = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z,
-                   m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
-                   m.pose.orientation.w] for m in poses], dtype=float).reshape(-1, 7)
-    angles = _angles(p[:, 3:], list(first), [pose_log_ns[i] for i in first], path)
+    p = np.column_stack([poses.column(f"pose.{name}")[first] for name in (
+        "position.x", "position.y", "position.z", "orientation.x", "orientation.y", "orientation.z",
+        "orientation.w")]).reshape(-1, 7)
+    angles = _angles(p[:, 3:], list(first), poses.log_time_ns[first].tolist(), path)
     ok = ~np.isnan(angles[:, 0])
     t, p, angles = t[ok], p[ok], U.rad_to_deg(angles[ok])
     cols["surge"], cols["sway"], cols["heave"] = p[:, 0], p[:, 1], p[:, 2]
@@ -275,54 +277,51 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
     return Run(t, cols, {k: COLUMN_UNITS[k] for k in cols}, str(path))
 
 
-def _messages_by_topic(path, require) -> tuple[dict[str, list], list[int]]:
-    """Every message of the run's topics, per topic, and the pose messages' log times;
-    a required topic without messages is refused naming what the file has."""
+def _tables_of_run(path, require) -> dict:
+    """The run's topics decoded in one pass (bulk.read_tables); a required topic without
+    messages is refused naming what the file has."""
+    from .bulk import read_tables
+
     wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
-    series: dict[str, list] = {name: [] for name in wanted}
-    pose_log_ns = []
-    for m in read_messages(path, topics=wanted):
-        series[m.topic].append(m.msg)
-        if m.topic == T.PLATFORM_POSE.name:
-            pose_log_ns.append(m.log_time_ns)
-    missing = [t for t in require if not series.get(t)]
+    series = read_tables(path, wanted)
+    missing = [t for t in require if t not in series]
     if missing:
         present = sorted(topic_counts(path))
         raise MissingTopicsError(
             f"{path}: recording lacks {', '.join(missing)} (needed for the model's signals); "
             f"it has: {', '.join(present) or 'no messages'}")
-    return series, pose_log_ns
+    return series
 
 
-def _aligned(msgs: list, extract, t: np.ndarray) -> np.ndarray | None:
-    """(len(t), k) values extract(msg) at the stamps t (hold), None without messages."""
-    if not msgs:
+def _aligned(table, columns, t: np.ndarray) -> np.ndarray | None:
+    """(len(t), k) of the (n,) `columns` of a Table at the stamps t (hold), None without messages."""
+    if table is None:
         return None
-    st = np.array([_stamp(m) for m in msgs])
-    vals = np.array([extract(m) for m in msgs], dtype=float)
-    if vals.ndim == 1:
-        vals = vals[:, None]
-    return np.column_stack([_hold(st, vals[:, k], t) for k in range(vals.shape[1])])
+    st = _stamps(table)
+    return np.column_stack([_hold(st, np.asarray(c, dtype=float), t) for c in columns])
 
 
 def _aligned_columns(series: dict[str, list], t: np.ndarray) -> dict[str, np.ndarray]:
     """The columns of every topic but the pose, at the pose stamps t, in paper units."""
     cols: dict[str, np.ndarray] = {}
 
-    def aligned(topic, extract):
-        return _aligned(series.get(topic) or [], extract, t)
+    def aligned(topic, *fields):
+        table = series.get(topic)
+        return _aligned(table, [f(table) if callable(f) else table.column(f) for f in fields]
+                        if table is not None else [], t)
 
-    tw = aligned(T.PLATFORM_TWIST.name, lambda m: (
-        m.twist.linear.x, m.twist.linear.y, m.twist.linear.z,
-        m.twist.angular.x, m.twist.angular.y, m.twist.angular.z))
+    def joint(name, attr, index):
+        return lambda table: _joint(table, name, attr, index)
+
+    tw = aligned(T.PLATFORM_TWIST.name, *(f"twist.{part}.{c}" for part in ("linear", "angular")
+                                          for c in "xyz"))
     if tw is not None:
         cols["surge_rate"], cols["sway_rate"], cols["heave_rate"] = tw[:, 0], tw[:, 1], tw[:, 2]
         cols["roll_rate"] = U.rad_to_deg(tw[:, 3])
         cols["pitch_rate"] = U.rad_to_deg(tw[:, 4])
         cols["yaw_rate"] = U.rad_to_deg(tw[:, 5])
-    js = aligned(T.ROTOR_JOINTS.name, lambda m: (
-        _joint(m, "rotor", "velocity", 0), _joint(m, "blade_pitch", "position", 1),
-        _joint(m, "generator", "effort", 2)))
+    js = aligned(T.ROTOR_JOINTS.name, joint("rotor", "velocity", 0), joint("blade_pitch", "position", 1),
+                 joint("generator", "effort", 2))
     if js is not None:
         cols["rotor_speed"] = U.rad_s_to_rpm(js[:, 0])
         # The joint state stamped t_k carries the actuators applied over [t_k-1, t_k) (the
@@ -330,15 +329,14 @@ def _aligned_columns(series: dict[str, list], t: np.ndarray) -> dict[str, np.nda
         # input held over [t_k, t_k+1), as in the batch simulator: one sample earlier.
         cols["blade_pitch"] = _lead_one(U.rad_to_deg(js[:, 1]))
         cols["generator_torque"] = _lead_one(U.nm_to_knm(js[:, 2]))
-    wave = aligned(T.WAVE.name, lambda m: (m.vector.x, m.vector.y, m.vector.z))
+    wave = aligned(T.WAVE.name, "vector.x", "vector.y", "vector.z")
     if wave is not None:
         cols["wave_elevation"], cols["wave_elevation_rate"] = wave[:, 0], wave[:, 1]
         cols["wave_heading"] = U.rad_to_deg(wave[:, 2])
-    wind = aligned(T.WIND.name, lambda m: m.vector.x)
+    wind = aligned(T.WIND.name, "vector.x")
     if wind is not None:
         cols["wind_speed"] = wind[:, 0]
-    cmd = aligned(T.ACTUATOR_CMD.name, lambda m: (
-        _joint(m, "blade_pitch", "position", 0), _joint(m, "generator", "effort", 1)))
+    cmd = aligned(T.ACTUATOR_CMD.name, joint("blade_pitch", "position", 0), joint("generator", "effort", 1))
     if cmd is not None:
         cols["blade_pitch_cmd"] = U.rad_to_deg(cmd[:, 0])
         cols["generator_torque_cmd"] = U.nm_to_knm(cmd[:, 1])

@@ -28,7 +28,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema
-from mcap.stream_reader import CRCValidationError, breakup_chunk
+from mcap.stream_reader import CRCValidationError, breakup_chunk, get_chunk_data_stream
 from mcap.writer import MCAP0_MAGIC
 
 try:
@@ -137,8 +137,36 @@ def _open_checked(path: Path):
     return fh, size, closed
 
 
-def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
-    """(offset, record) of the data section, chunks opened; stops at the first problem."""
+class ChunkRecords(NamedTuple):
+    """A chunk's records as bytes, decompressed and CRC-checked (`scan_chunks`)."""
+
+    data: bytes
+
+
+class IndexRecord(NamedTuple):
+    """The body of a message index record (`scan_chunks`): not CRC-checked by itself."""
+
+    body: bytes
+
+
+def _chunk_bytes(chunk: Chunk) -> tuple[ChunkRecords]:
+    stream, length = get_chunk_data_stream(chunk, validate_crc=True)
+    return (ChunkRecords(stream.read(length)),)
+
+
+def scan_chunks(path, report: FileReport) -> Iterator[tuple[int, object]]:
+    """(offset, record) of one file's data section with each chunk as one `ChunkRecords` and
+    the message indexes as `IndexRecord`: the same checks as `scan_messages`, for a reader
+    that frames the chunk's messages itself (mcap_io.bulk). The caller counts the messages
+    into `report`."""
+    yield from _records(Path(path), report, _chunk_bytes, indexes=True)
+
+
+def _records(path: Path, report: FileReport, open_chunk=None, indexes: bool = False
+             ) -> Iterator[tuple[int, object]]:
+    """(offset, record) of the data section, chunks opened (by mcap's breakup_chunk, or
+    `open_chunk`); stops at the first problem."""
+    open_chunk = open_chunk or (lambda rec: breakup_chunk(rec, validate_crc=True))
     fh, size, closed = _open_checked(path)
     with fh:
         crc, offset, data_end = zlib.crc32(MCAP0_MAGIC), len(MCAP0_MAGIC), False
@@ -154,8 +182,9 @@ def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
                 return
             body = fh.read(length)
             try:
-                rec = _parse(opcode, body)
-                inner = breakup_chunk(rec, validate_crc=True) if isinstance(rec, Chunk) else None
+                index = indexes and opcode == Opcode.MESSAGE_INDEX
+                rec = IndexRecord(body) if index else _parse(opcode, body)
+                inner = open_chunk(rec) if isinstance(rec, Chunk) else None
             except CRCValidationError:
                 report.problem = f"chunk at byte {offset}: CRC mismatch (read stopped there)"
                 return
