@@ -34,6 +34,7 @@ from fowt_sim.core.params import default_params_path, load_params, paper_coeffic
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
 from .commands.common import print_json
+from .figures import Figures
 from .laws import TABLE3
 
 TEMPLATE = "report.html.j2"
@@ -73,11 +74,14 @@ def num(v, digits: int = 4) -> str:
 
 
 class Page:
-    """Sections holding figures, tables and text; `numbered()` numbers them in reading order."""
+    """Sections holding figures, tables and text; `numbered()` numbers them in reading order.
+    `draw(job)`: a figure to draw, all of them side by side once the page is built."""
 
     def __init__(self, title: str, files_dir: Path):
         self.title, self.files_dir = title, files_dir
         self.sections: list[dict] = []
+        self.figures = Figures()
+        self.draw = self.figures.add
 
     def section(self, ident: str, title: str, *texts: str):
         """A section; the page's top line links it by the title's words before any '('."""
@@ -378,7 +382,7 @@ def analysis_numbers(page: Page, params, ranges: dict) -> dict:
 
     fig_dir = page.files_dir
     freq = frequency_analysis(params)
-    freq.plot(fig_dir / "frequency.png")
+    page.draw(lambda: freq.plot(fig_dir / "frequency.png"))
     page.figure(fig_dir / "frequency.png", "wave PSD against the wave -> roll, pitch, yaw gains and the "
                 "gyroscopic pitch -> yaw gain (Fig. 9)")
     fd = freq.to_dict()
@@ -391,13 +395,13 @@ def analysis_numbers(page: Page, params, ranges: dict) -> dict:
                           ("pitch", "blade-pitch", "p"), ("pitch", "blade-pitch", "pd")):
         r = root_locus(params, dof, act, law, desired_range=ranges[dof])
         path = fig_dir / f"root_locus_{dof}_{act}_{law}.png"
-        r.plot(path)
+        page.draw(lambda r=r, path=path: r.plot(path))
         loci[f"{dof}_{act}_{law}"] = r.to_dict()
         page.figure(path, f"root locus, {dof} through {act.replace('-', ' ')}, {law.upper()} law, at the "
                     f"Table 3 gain {r.max_gain:.3g} {pretty(r.unit)} (Fig. {10 if dof == 'roll' else 11})",
                     half=True)
     pl = pitch_loop_analysis(params)
-    pl.plot(fig_dir / "pitch_loop.png")
+    page.draw(lambda: pl.plot(fig_dir / "pitch_loop.png"))
     page.figure(fig_dir / "pitch_loop.png", "pitch loop of Eq. (36): gains against the wave PSD and the "
                 "propagated energy, open and closed (Fig. 12)")
     return {"frequency": fd, "pitch_loop": pl.to_dict(), "root_locus": loci}
@@ -431,7 +435,7 @@ def sweep_section(page: Page, params, grid: str, numbers: dict):
     from .analysis import parse_grid, sweep
 
     sw = sweep(params, parse_grid(grid), parse_grid(grid))
-    sw.plot(page.files_dir / "sweep.png")
+    page.draw(lambda: sw.plot(page.files_dir / "sweep.png"))
     page.section("sweep", "Sweep (co-design over the pitch PD gains)",
                  f"{len(sw.designs['kp'])} designs on the grid kp, kd = {grid} (start:stop:count); the "
                  f"energy index is the propagated wave energy of Fig. 12. The paper's design kp = kd = 1.12 "
@@ -452,7 +456,7 @@ def compare_section(page: Page, params, pair) -> dict:
 
     beta0, rng = params.operating_point["blade_pitch"], params.actuators["blade_pitch_range"]
     c = compare_runs(load_run(pair[0]), load_run(pair[1]), (beta0 - rng, beta0 + rng), sources=pair)
-    c.plot(page.files_dir / "compare.png")
+    page.draw(lambda: c.plot(page.files_dir / "compare.png"))
     d = c.to_dict()
     page.section("compare", "Open and closed loop (time domain)",
                  f"Runs: {Path(pair[0]).name} (open), {Path(pair[1]).name} (closed).")
@@ -545,10 +549,11 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     headline_table(page, head)
     fits = fit_rows(files)
     if fits:
-        plot_fits(fits, files_dir / "fit_per_dof.png")
+        page.draw(lambda: plot_fits(fits, files_dir / "fit_per_dof.png"))
         page.figure(files_dir / "fit_per_dof.png", "validation fit per DoF: each identified equation and "
                     "the coupled model re-simulated against the run")
     page.sections += rest
+    page.figures.draw_all()
     figures, tables = page.numbered()
     out.write_text(render(page, facts=summary_facts(files, params, out),
                           passed=sum(r["ok"] for r in head), checked=len(head)))

@@ -76,35 +76,47 @@ class ValidationResult:
                          for k, v in self.fits.items()}}
 
     def plot(self, directory, prefix: str = "validation") -> list[str]:
-        """Overlays like the paper's Figs. 6-8 and a PSD comparison; returns the PNG paths."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        """Overlays like the paper's Figs. 6-8 and a PSD comparison, drawn side by side
+        (fowt_control.figures); returns the PNG paths."""
+        from .figures import draw
 
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         groups = {"rotor": ("rotor_speed",), "translational": ("surge", "sway", "heave"),
                   "rotational": ("roll", "pitch", "yaw")}
-        paths = []
-        for group, names in groups.items():
-            fig, axes = plt.subplots(len(names), 1, figsize=(10, 2.6 * len(names)), sharex=True,
-                                     squeeze=False)
-            for ax, name in zip(axes[:, 0], names):
-                f = self.fits[name]
-                ax.plot(self.time, self.measured[name], color="tab:blue", lw=1.0, label="run")
-                ax.plot(self.time, self.simulated[name], "--", color="tab:orange", lw=1.0,
-                        label=f"model (fit {f.fit:.1f}%, RMSE {f.rmse:.3g} {f.unit})")
-                ax.set_ylabel(f"{name} [{f.unit}]")
-                ax.legend(loc="upper right", fontsize=8)
-                ax.grid(alpha=0.3)
-            axes[-1, 0].set_xlabel("time [s]")
-            fig.suptitle(f"{self.params_name} vs {Path(self.source).name}")
-            fig.tight_layout()
-            path = directory / f"{prefix}_{group}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            paths.append(str(path))
+        paths = [directory / f"{prefix}_{group}.png" for group in groups] + [directory / f"{prefix}_psd.png"]
+        draw([lambda names=names, path=path: self._plot_overlay(names, path)
+              for names, path in zip(groups.values(), paths)] + [lambda: self._plot_psd(paths[-1])])
+        return [str(p) for p in paths]
+
+    def _plot_overlay(self, names, path) -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(len(names), 1, figsize=(10, 2.6 * len(names)), sharex=True,
+                                 squeeze=False)
+        for ax, name in zip(axes[:, 0], names):
+            f = self.fits[name]
+            ax.plot(self.time, self.measured[name], color="tab:blue", lw=1.0, label="run")
+            ax.plot(self.time, self.simulated[name], "--", color="tab:orange", lw=1.0,
+                    label=f"model (fit {f.fit:.1f}%, RMSE {f.rmse:.3g} {f.unit})")
+            ax.set_ylabel(f"{name} [{f.unit}]")
+            ax.legend(loc="upper right", fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.suptitle(f"{self.params_name} vs {Path(self.source).name}")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+
+    def _plot_psd(self, path) -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         fig, axes = plt.subplots(4, 2, figsize=(11, 10), squeeze=False)
         for ax, name in zip(axes.flat, SIGNALS):
             fr, p_run, p_model = self.psd[name]
@@ -117,11 +129,8 @@ class ValidationResult:
         axes.flat[0].legend()
         axes.flat[-1].axis("off")
         fig.tight_layout()
-        path = directory / f"{prefix}_psd.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
-        paths.append(str(path))
-        return paths
 
 
 def run_inputs(series: Series, i0: int, i1: int, heading: float) -> RunInputs:
@@ -212,9 +221,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 @command("fowt validate")
-def validate_main(argv=None) -> int:
+def validate_main(argv=None, run=None) -> int:
+    """`run`: the run already read (a Series of `args.run`; fowt experiment reads it once)."""
     args = _parser().parse_args(argv)
-    res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
+    res = validate(args.params, args.run if run is None else run, args.t_from, args.t_to,
+                   heading=args.heading)
     plots = res.plot(args.plots) if args.plots else []
     if args.summary:
         Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))

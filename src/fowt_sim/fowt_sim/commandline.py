@@ -56,13 +56,15 @@ def positive(name: str, low: float = 0.0, high: float = math.inf, low_open: bool
 
 
 def command(prog: str):
-    """Decorator: run main(argv), turning user errors into one line on stderr and exit 2."""
+    """Decorator: run main(argv), turning user errors into one line on stderr and exit 2.
+    Keyword arguments go to main as they are (a caller in Python, such as fowt experiment,
+    handing over what it already has)."""
 
     def wrap(func):
         @functools.wraps(func)
-        def run(argv=None):
+        def run(argv=None, **kwargs):
             try:
-                return func(sys.argv[1:] if argv is None else list(argv)) or 0
+                return func(sys.argv[1:] if argv is None else list(argv), **kwargs) or 0
             except (CommandError, ParameterError, ValueError, OSError, KeyError) as exc:
                 return fail(prog, exc)
             except KeyboardInterrupt:

@@ -49,6 +49,7 @@ def main(argv):
     from fowt_control.bringup.launcher import launch_main
 
     from ..identification.cli import identify_main
+    from ..identification.data import load_series
     from ..report import report_main
     from ..validation import validate_main
 
@@ -74,17 +75,20 @@ def main(argv):
     timings["record_s"] = time.perf_counter() - start
 
     start = _step("2/4 identify Eqs. (26)-(32) by ARX (train first half, validate second half)")
+    series = load_series(bag)        # read once (one pass, mcap_io.bulk) for steps 2 and 3
+    # (its coupled re-simulation is step 3's figures: drawn there, not twice)
     code = identify_main([str(bag), "--train", f"0:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
                           "--method", args.method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
                           "--plots", str(out / "plots"), "--summary", str(out / "identification.json"),
-                          *quiet])
+                          *quiet], run=series, coupled_plots=False)
     if code != 0:
         return _failed("identification", code)
     timings["identify_s"] = time.perf_counter() - start
 
     start = _step("3/4 re-simulate the identified model against the recording")
     code = validate_main([str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
-                          "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])
+                          "--plots", str(out / "plots"), "--summary", str(out / "validation.json")],
+                         run=series)
     if code != 0:
         return _failed("validation", code)
     timings["validate_s"] = time.perf_counter() - start

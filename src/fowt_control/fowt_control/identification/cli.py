@@ -51,21 +51,24 @@ def _parser() -> argparse.ArgumentParser:
 
 
 @command("fowt identify")
-def identify_main(argv=None) -> int:
+def identify_main(argv=None, run=None, coupled_plots: bool = True) -> int:
+    """`run`: the run already read (a Series of `args.run`; fowt experiment reads it once);
+    `coupled_plots`: also draw the coupled re-simulation (fowt validate draws it otherwise)."""
     args = _parser().parse_args(argv)
     dofs = tuple(d for d in args.dofs.split(",") if d)
     # one step per equation, then the coupled validation; OE reports its stages within a step
     progress = Progress("fowt identify", len(dofs) + 1, "steps", args.quiet)
     with progress:
         res = identify(
-            args.run, parse_window(args.train, "--train"), parse_window(args.validate, "--validate"),
+            args.run if run is None else run, parse_window(args.train, "--train"),
+            parse_window(args.validate, "--validate"),
             method=args.method, prior=args.prior, dt_id=args.dt_id, dofs=dofs,
             extra_terms=tuple(t for t in args.extra_terms.split(",") if t),
             fit_lag=not args.no_lag, heading=args.heading,
             allow_prior=tuple(d for d in args.allow_prior.split(",") if d),
             progress=progress.update)
     res.save(args.out)
-    plots = res.plot(args.plots) if args.plots else []
+    plots = res.plot(args.plots, coupled=coupled_plots) if args.plots else []
     for note in res.notes:
         print(f"fowt identify: note: {note}", file=sys.stderr)
     for dof, eqs in res.equations["arx"].items():

@@ -105,10 +105,10 @@ class IdentificationResult:
 
         return result_dict(self)
 
-    def plot(self, directory) -> list[str]:
+    def plot(self, directory, coupled: bool = True) -> list[str]:
         from .report import plot_result
 
-        return plot_result(self, directory)
+        return plot_result(self, directory, coupled)
 
     def save(self, path, header: str = "") -> None:
         from .report import save_identified

@@ -140,50 +140,53 @@ def save_identified(res, path, header: str = "") -> None:
     save_params(params, path, "\n".join(lines))
 
 
-def plot_result(res, directory) -> list[str]:
+def plot_result(res, directory, coupled: bool = True) -> list[str]:
     """Figs. 6-8-style overlays of each equation on the validation window (run vs ARX vs OE),
-    and the coupled-model overlays and PSDs of the final file."""
+    and (`coupled`) the coupled-model overlays and PSDs of the final file; drawn side by side
+    (fowt_control.figures)."""
+    from ..figures import draw
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    groups = {"fig6_rotor": ("rotor",), "fig7_translational": ("surge", "sway", "heave"),
+              "fig8_rotational": ("roll", "pitch", "yaw")}
+    drawn = {directory / f"{fname}.png": [d for d in dofs if d in res.chosen]
+             for fname, dofs in groups.items()}
+    drawn = {path: dofs for path, dofs in drawn.items() if dofs}
+    draw([lambda path=path, dofs=dofs: _plot_equations(res, dofs, path) for path, dofs in drawn.items()])
+    paths = [str(p) for p in drawn]
+    if coupled and res.coupled and "final" in res.coupled:
+        paths += res.coupled["final"].plot(directory, prefix="coupled")
+    return paths
+
+
+def _plot_equations(res, dofs, path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     v0, _ = res.validate
-    groups = {"fig6_rotor": ("rotor",), "fig7_translational": ("surge", "sway", "heave"),
-              "fig8_rotational": ("roll", "pitch", "yaw")}
-    paths = []
     styles = {"arx": ("--", "tab:orange"), "oe": ("-.", "tab:green")}
-    for fname, dofs in groups.items():
-        dofs = [d for d in dofs if d in res.chosen]
-        if not dofs:
-            continue
-        fig, axes = plt.subplots(len(dofs), 1, figsize=(10, 2.7 * len(dofs)), sharex=True,
-                                 squeeze=False)
-        for ax, dof in zip(axes[:, 0], dofs):
-            first = res.equations[res.methods[0]][dof]
-            t = v0 + res.series.dt * np.arange(len(first.y_validate))
-            ax.plot(t, first.y_validate, color="tab:blue", lw=1.0, label="run")
-            for m in res.methods:
-                e = res.equations[m][dof]
-                ls, color = styles[m]
-                ax.plot(t, e.y_hat_validate, ls, color=color, lw=1.0,
-                        label=f"{m.upper()} (fit {e.fit_validate:.1f}%, RMSE {e.rmse_validate:.3g})")
-            unit = DOF_UNITS[dof]
-            ax.set_ylabel(f"{'rotor speed' if dof == 'rotor' else dof} [{unit}]")
-            ax.legend(loc="upper right", fontsize=8)
-            ax.grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("time [s]")
-        fig.suptitle("validation: run vs identified equations (simulation, measured couplings)")
-        fig.tight_layout()
-        path = directory / f"{fname}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(str(path))
-    if res.coupled and "final" in res.coupled:
-        paths += res.coupled["final"].plot(directory, prefix="coupled")
-    return paths
+    fig, axes = plt.subplots(len(dofs), 1, figsize=(10, 2.7 * len(dofs)), sharex=True, squeeze=False)
+    for ax, dof in zip(axes[:, 0], dofs):
+        first = res.equations[res.methods[0]][dof]
+        t = v0 + res.series.dt * np.arange(len(first.y_validate))
+        ax.plot(t, first.y_validate, color="tab:blue", lw=1.0, label="run")
+        for m in res.methods:
+            e = res.equations[m][dof]
+            ls, color = styles[m]
+            ax.plot(t, e.y_hat_validate, ls, color=color, lw=1.0,
+                    label=f"{m.upper()} (fit {e.fit_validate:.1f}%, RMSE {e.rmse_validate:.3g})")
+        unit = DOF_UNITS[dof]
+        ax.set_ylabel(f"{'rotor speed' if dof == 'rotor' else dof} [{unit}]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("validation: run vs identified equations (simulation, measured couplings)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 __all__ = ["coefficient_table", "fit_table", "result_dict", "save_identified", "plot_result", "DOFS"]
