@@ -209,10 +209,15 @@ def twist_from_outputs(y, stamp: Time, frame_id: str = topics.PLATFORM_TWIST.fra
     msg = TwistStamped() if out is None else out
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     lin, ang = msg.twist.linear, msg.twist.angular
-    lin.x, lin.y, lin.z = float(y[SURGE_RATE]), float(y[SWAY_RATE]), float(y[HEAVE_RATE])
-    ang.x, ang.y, ang.z = (float(y[ROLL_RATE]) * DEG_TO_RAD, float(y[PITCH_RATE]) * DEG_TO_RAD,
-                           float(y[YAW_RATE]) * DEG_TO_RAD)
+    (lin.x, lin.y, lin.z), (ang.x, ang.y, ang.z) = platform_twist(y)
     return msg
+
+
+def platform_twist(y) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Linear [m/s] and angular [rad/s] rates of the platform in the outputs y."""
+    return ((float(y[SURGE_RATE]), float(y[SWAY_RATE]), float(y[HEAVE_RATE])),
+            (float(y[ROLL_RATE]) * DEG_TO_RAD, float(y[PITCH_RATE]) * DEG_TO_RAD,
+             float(y[YAW_RATE]) * DEG_TO_RAD))
 
 
 def joints_from_outputs(y, blade_pitch: float, blade_pitch_rate: float, generator_torque: float,
@@ -221,15 +226,23 @@ def joints_from_outputs(y, blade_pitch: float, blade_pitch_rate: float, generato
                         out: JointState | None = None) -> JointState:
     """Rotor / blade pitch / generator joints. blade pitch deg and deg/s, torque kN*m,
     rotor azimuth rad (the plant integrates it; the model has no azimuth state)."""
-    omega = float(y[ROTOR]) * RPM_TO_RAD_S
     msg = JointState() if out is None else out
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.name = list(ROTOR_JOINTS)
-    msg.position = [float(rotor_azimuth), blade_pitch * DEG_TO_RAD,
-                    math.fmod(rotor_azimuth * gearbox_ratio, 2.0 * math.pi)]
-    msg.velocity = [float(omega), blade_pitch_rate * DEG_TO_RAD, omega * gearbox_ratio]
-    msg.effort = [0.0, 0.0, generator_torque * KNM_TO_NM]
+    position, velocity, effort = rotor_joints(y, blade_pitch, blade_pitch_rate, generator_torque,
+                                              rotor_azimuth, gearbox_ratio)
+    msg.position, msg.velocity, msg.effort = list(position), list(velocity), list(effort)
     return msg
+
+
+def rotor_joints(y, blade_pitch: float, blade_pitch_rate: float, generator_torque: float,
+                 rotor_azimuth: float, gearbox_ratio: float) -> tuple[tuple, tuple, tuple]:
+    """(position, velocity, effort) of the ROTOR_JOINTS in SI (see joints_from_outputs)."""
+    omega = float(y[ROTOR]) * RPM_TO_RAD_S
+    return ((float(rotor_azimuth), blade_pitch * DEG_TO_RAD,
+             math.fmod(rotor_azimuth * gearbox_ratio, 2.0 * math.pi)),
+            (float(omega), blade_pitch_rate * DEG_TO_RAD, omega * gearbox_ratio),
+            (0.0, 0.0, generator_torque * KNM_TO_NM))
 
 
 def pose_from_msg(msg: PoseStamped, window: StampWindow | None = None) -> tuple[float, ...]:
@@ -273,8 +286,13 @@ def wave_msg(elevation: float, rate: float, heading_deg: float, stamp: Time,
              frame_id: str = topics.WAVE.frame_id) -> Vector3Stamped:
     msg = Vector3Stamped()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
-    msg.vector.x, msg.vector.y, msg.vector.z = float(elevation), float(rate), heading_deg * DEG_TO_RAD
+    msg.vector.x, msg.vector.y, msg.vector.z = wave_vector(elevation, rate, heading_deg)
     return msg
+
+
+def wave_vector(elevation: float, rate: float, heading_deg: float) -> tuple[float, float, float]:
+    """The wave message's vector: elevation m, rate m/s, heading rad."""
+    return float(elevation), float(rate), heading_deg * DEG_TO_RAD
 
 
 def wave_from_msg(msg: Vector3Stamped, window: StampWindow | None = None) -> tuple[float, float, float]:
@@ -309,9 +327,14 @@ def command_msg(blade_pitch: float, generator_torque: float, stamp: Time) -> Joi
     msg = JointState()
     msg.header.stamp = stamp
     msg.name = list(COMMAND_JOINTS)
-    msg.position = [blade_pitch * DEG_TO_RAD, 0.0]
-    msg.effort = [0.0, generator_torque * KNM_TO_NM]
+    position, effort = command_values(blade_pitch, generator_torque)
+    msg.position, msg.effort = list(position), list(effort)
     return msg
+
+
+def command_values(blade_pitch: float, generator_torque: float) -> tuple[tuple, tuple]:
+    """(position, effort) of the COMMAND_JOINTS: blade pitch deg -> rad, torque kN*m -> N*m."""
+    return (blade_pitch * DEG_TO_RAD, 0.0), (0.0, generator_torque * KNM_TO_NM)
 
 
 def command_from_msg(msg: JointState, window: StampWindow | None = None) -> tuple[float, float]:

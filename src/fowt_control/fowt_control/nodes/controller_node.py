@@ -40,6 +40,7 @@ from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
 from fowt_msgs_py import convert, topics
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
+from fowt_sim.nodes.runtime import serialized
 from fowt_sim.nodes.runtime.outbox import Outbox
 from fowt_sim.nodes.runtime.parameters import Spec, declare_all, help_text, refuse
 from fowt_sim.nodes.runtime.presence import STARTUP_ABSENCE
@@ -278,7 +279,7 @@ class ControllerNode(Node):
             return                                   # older than what we answered: stale
         if self.answer is None:
             return                                   # the library failed this tick: nothing to send
-        msg = convert.command_msg(*self.answer, convert.stamp_from_ns(stamp))
+        msg = serialized.command(*self.answer, stamp)     # convert.command_msg, serialized
         if self.mode == "realtime":
             self.pub_cmd.publish(msg)
         else:

@@ -141,3 +141,64 @@ def _fields(type_name: str, lay: Layout, block: np.ndarray) -> dict:
         "names": names, "formats": formats, "offsets": [off for _, off, _, _ in lay.numeric],
         "itemsize": block.shape[1]}))[:, 0]
     return {n: view[n] for n in names}
+
+
+class Encoder:
+    """Serialized messages of one type whose strings (frame id, joint names) and sequence
+    lengths are fixed: the bytes are laid out once, each message only packs its numbers.
+
+    A node publishes these bytes (rclpy's `publish(bytes)`): building a message object and
+    rclpy converting it in C cost about 70 us a message here, packing 1 us and publishing the
+    bytes 20 us. `pack(*numbers)`: every numeric field in the order of LAYOUTS, a sequence's
+    elements in a row. Padding is zeros; a reader sees the message convert would build."""
+
+    def __init__(self, type_name: str, strings: dict | None = None, lengths: dict | None = None):
+        strings, lengths = strings or {}, lengths or {}
+        data, segments, self.type = bytearray(ENCAPSULATION + b"\x00\x00"), [], type_name
+
+        def pad(size: int) -> None:
+            data.extend(bytes(_align(len(data), size) - len(data)))
+
+        def text(value: str) -> None:
+            pad(4)
+            raw = value.encode() + b"\x00"
+            data.extend(U32.pack(len(raw)) + raw)
+
+        def numbers(code: str, count: int) -> None:
+            if segments and segments[-1][0] + struct.calcsize("<" + segments[-1][1]) == len(data):
+                segments[-1][1] += code * count           # right after the previous numbers
+            else:
+                segments.append([len(data), code * count])
+            data.extend(bytes(SIZES[code_kind[code]] * count))
+
+        code_kind = {"i": "i4", "I": "u4", "d": "f8"}
+        for name, kind in LAYOUTS[type_name]:
+            if kind in SIZES:
+                pad(SIZES[kind])
+                numbers({"i4": "i", "u4": "I", "f8": "d"}[kind], 1)
+            elif kind == "string":
+                text(strings.get(name, ""))
+            elif kind == "string[]":
+                pad(4)
+                data.extend(U32.pack(len(strings.get(name, ()))))
+                for value in strings.get(name, ()):
+                    text(value)
+            else:                                                   # f8[]
+                n = lengths.get(name, 0)
+                pad(4)
+                data.extend(U32.pack(n))
+                if n:
+                    pad(8)
+                    numbers("d", n)
+        self.template = bytes(data)
+        self.segments = [(off, struct.Struct("<" + codes), len(codes)) for off, codes in segments]
+        self.count = sum(n for _, _, n in self.segments)
+
+    def pack(self, *values) -> bytes:
+        if len(values) != self.count:
+            raise ValueError(f"{self.type}: {len(values)} numbers for the {self.count} fields")
+        out, i = bytearray(self.template), 0
+        for offset, fmt, n in self.segments:
+            fmt.pack_into(out, offset, *values[i:i + n])
+            i += n
+        return bytes(out)

@@ -28,6 +28,7 @@ from fowt_msgs_py import convert, topics
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario, ScenarioConfig, parse_steps
+from .runtime import serialized
 from .runtime.outbox import Outbox
 from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
@@ -115,9 +116,9 @@ class DisturbanceNode(Node):
     def publish_sample(self, k: int, stamp_ns: int) -> None:
         t = k * self.dt                       # the batch grid's time, exactly
         elevation, rate, heading = self.scenario.wave(t)
-        stamp = convert.stamp_from_ns(stamp_ns)
-        self.outbox.publish(self.pub_wave, convert.wave_msg(elevation, rate, heading, stamp))
-        self.outbox.publish(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp))
+        # serialized (runtime.serialized: convert.wave_msg and wind_msg without the objects)
+        self.outbox.publish(self.pub_wave, serialized.wave(elevation, rate, heading, stamp_ns))
+        self.outbox.publish(self.pub_wind, serialized.wind(self.scenario.wind(t), stamp_ns))
         self.published += 1
 
     def _on_clock(self, msg: Clock) -> None:

@@ -215,15 +215,14 @@ class PlantNode(Node):
         # What the controller reads goes out first and its answer is awaited; /clock
         # follows (nothing waits for it: the disturbance node runs ahead).
         if published:
-            stamp = convert.stamp_from_ns(stamp_ns)
             if tick:
                 self.report.round_trip.sent(stamp_ns)
-            self.outputs.measured(y, stamp_ns, stamp)
+            self.outputs.measured(y, stamp_ns)
         command = self.supervision.command(stamp_ns, tick)
         if command is None:
             return False
         if published:
-            self.outputs.publish_clock(stamp)
+            self.outputs.publish_clock(stamp_ns)
         if self.grid.markers(k):        # after the command: off the round trip
             self.outputs.publish_markers(y, stamp_ns)
         self.outputs.advance_azimuth(y, self.dt)

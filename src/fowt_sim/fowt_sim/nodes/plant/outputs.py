@@ -3,8 +3,9 @@
 
 Faster than real time every writer goes through a `runtime.outbox.Outbox` (no sample lost
 while a reader is matched; what is lost is counted as `dropped <topic>`); realtime publishes
-directly and keeps the last samples. The step loop fills the same pose, twist, joints and
-clock messages every step instead of building new ones.
+directly and keeps the last samples. Pose, twist, joints and clock go out serialized
+(runtime.serialized: the messages convert builds, without building them), the markers as
+message objects.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from visualization_msgs.msg import MarkerArray
 
 from fowt_msgs_py import convert, topics, units
 
+from ..runtime import serialized
 from ..runtime.outbox import Outbox
 from ..runtime.qos import deep_qos
 
@@ -36,28 +38,25 @@ class Outputs:
         self.outbox = Outbox(node.get_logger(), stop)
         self._send = self.outbox.publish if mode != "realtime" else (lambda pub, msg: pub.publish(msg))
         self.plant, self.gearbox, self.azimuth = plant, gearbox, 0.0
-        self._clock_msg = Clock()
-        self._pose_msg, self._twist_msg, self._joints_msg = PoseStamped(), TwistStamped(), JointState()
         self._last = (None, -1)          # (y, stamp_ns) last published
 
-    def measured(self, y, stamp_ns: int, stamp) -> None:
+    def measured(self, y, stamp_ns: int) -> None:
         """y_k, what the controller reads."""
-        self._send_outputs(y, stamp, self._pose_msg, self._twist_msg, self._joints_msg)
+        self._send_outputs(y, stamp_ns)
         self._last = (y, stamp_ns)
 
-    def _send_outputs(self, y, stamp, pose, twist, joints) -> None:
-        """y_k as pose, twist and rotor joints, filled into the given messages (None: new ones);
-        the joints also carry the actuators applied up to t_k (a law such as ROSCO reads them)."""
+    def _send_outputs(self, y, stamp_ns: int) -> None:
+        """y_k as pose, twist and rotor joints; the joints also carry the actuators applied up
+        to t_k (a law such as ROSCO reads them)."""
         plant = self.plant
-        self._send(self.pose, convert.pose_from_outputs(y, stamp, out=pose))
-        self._send(self.twist, convert.twist_from_outputs(y, stamp, out=twist))
-        self._send(self.joints, convert.joints_from_outputs(y, plant.beta, plant.beta_rate, plant.tau,
-                                                            self.azimuth, self.gearbox, stamp, out=joints))
+        self._send(self.pose, serialized.pose(y, stamp_ns))
+        self._send(self.twist, serialized.twist(y, stamp_ns))
+        self._send(self.joints, serialized.joints(y, plant.beta, plant.beta_rate, plant.tau, self.azimuth,
+                                                  self.gearbox, stamp_ns))
 
-    def publish_clock(self, stamp) -> None:
+    def publish_clock(self, stamp_ns: int) -> None:
         if self.clock is not None:
-            self._clock_msg.clock = stamp
-            self._send(self.clock, self._clock_msg)
+            self._send(self.clock, serialized.clock(stamp_ns))
 
     def publish_markers(self, y, stamp_ns: int) -> None:
         stamp = convert.stamp_from_ns(stamp_ns)
@@ -69,12 +68,11 @@ class Outputs:
 
     def republish(self, stamp_ns: int) -> None:
         """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
-        stamp = convert.stamp_from_ns(stamp_ns)
-        self.publish_clock(stamp)
+        self.publish_clock(stamp_ns)
         y, published = self._last
         if published != stamp_ns:         # a step between publish ticks: /clock only
             return
-        self._send_outputs(y, stamp, None, None, None)     # new messages, as convert builds them
+        self._send_outputs(y, stamp_ns)
 
     def dropped(self) -> dict:
         """The /diagnostics entries `dropped <topic>` of every writer."""
