@@ -19,6 +19,7 @@ import time
 import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 from support import assert_bulk_decodes_as_mcap_ros2, claim_domain_id, spawn
 
@@ -420,6 +421,49 @@ def test_lockstep_run_finishes_and_leaves_nothing(tmp_path, domain_id):
     _assert_markers_follow_the_pose(tmp_path / "run.mcap", duration=5.0)
     # what the graph recorded (Fast DDS's CDR) decodes in bulk as mcap_ros2 decodes it
     assert assert_bulk_decodes_as_mcap_ros2(tmp_path / "run.mcap") > 500 * 5
+
+
+RUN_TOPICS = ("/fowt/platform/pose", "/fowt/platform/twist", "/fowt/rotor/joint_states",
+              "/fowt/cmd/actuators", "/fowt/wave", "/fowt/wind", "/clock")
+
+
+def _stamped_samples(path: Path) -> dict:
+    """topic -> {stamp ns: every field of the sample}; a stamp sent again (a waiting plant's
+    resend, the disturbance's) must carry the same values."""
+    from fowt_sim.mcap_io.bulk import read_tables
+
+    out = {}
+    for topic, table in read_tables(path, RUN_TOPICS).items():
+        samples, stamps = {}, table.stamp_ns()
+        for g in table.groups:
+            for j, row in enumerate(g.rows):
+                values = (tuple(sorted(g.strings.items())),
+                          tuple((k, np.atleast_1d(v[j]).tobytes()) for k, v in sorted(g.fields.items())))
+                assert samples.setdefault(int(stamps[row]), values) == values, (topic, int(stamps[row]))
+        out[topic] = samples
+    return out
+
+
+def test_disturbance_ahead_of_the_clock_changes_no_sample(tmp_path, domain_id):
+    """Lockstep with the disturbance publishing up to its default lead ahead of the plant, and
+    with lead 0 (each sample only once the plant is at its step): every stamped sample of the
+    run's own topics is the same, bit for bit."""
+    runs = {}
+    for lead in ("0", None):
+        folder = tmp_path / f"lead_{lead}"
+        folder.mkdir()
+        run = Run(folder, domain_id, "--mode", "lockstep", "--duration", "4", "--dt", "0.05",
+                  "--control-period", "0.05", "--seed", "3", "--record", "run.mcap", "--timeout", "90",
+                  *(["--disturbance-lead", lead] if lead is not None else []))
+        assert run.finish(timeout=120) == 0, run.stdout()[-3000:] + run.stderr()[-3000:]
+        runs[lead] = _stamped_samples(folder / "run.mcap")
+    zero, default = runs["0"], runs[None]
+    steps = set(range(0, 80 * 50_000_000, 50_000_000))          # 4 s at 0.05 s
+    for topic in RUN_TOPICS:
+        common = set(zero[topic]) & set(default[topic])
+        assert steps <= common, (topic, sorted(steps - common)[:5])
+        assert all(zero[topic][s] == default[topic][s] for s in common), topic
+    assert len(default["/fowt/wave"]) > len(zero["/fowt/wave"])       # it did run ahead
 
 
 def _pose_values(pose) -> tuple:

@@ -37,6 +37,7 @@ ARGUMENTS = (
     ("control_period", "0.05", "controller period [s]"),
     ("dt", "0.01", "plant step [s]"),
     ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
+    ("disturbance_lead", "", "how far ahead of /clock the disturbance publishes [s] ('' : 0.5)"),
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
     ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "

@@ -88,6 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
                         "that divides --control-period; the plant still steps at --dt "
                         "(default: --dt, every step)")
+    p.add_argument("--disturbance-lead", type=float, default=None, metavar="S",
+                   help="fast/lockstep: how far ahead of the plant's /clock the disturbance node "
+                        "publishes wave and wind [s] (the node's `lead`, default 0.5; the plant files "
+                        "them by stamp, so the run is the same for any lead; 0: each sample only when "
+                        "the plant reaches its step, a round trip through the disturbance every step)")
     p.add_argument("--real-time-factor", type=float, default=0.0, metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
     p.add_argument("--command-timeout", type=float, default=0.5, metavar="S",
@@ -199,6 +204,9 @@ def validate(args) -> tuple[str, int]:
         reason = not_a_multiple(*grid)
         if reason:
             raise CommandError(reason)
+    if args.disturbance_lead is not None and not (math.isfinite(args.disturbance_lead)
+                                                  and 0.0 <= args.disturbance_lead <= 10.0):
+        raise CommandError(f"--disturbance-lead: {args.disturbance_lead} must be in 0..10 s")
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor >= 0):
         raise CommandError(f"--real-time-factor: {args.real_time_factor} must be >= 0 "
                            "(0: as fast as possible)")
@@ -290,7 +298,7 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "duration": max(float(args.duration), 1.0),
             "wave_file": args.wave_file, "wind_file": args.wind_file,
             "params_file": params_file, "dt": args.exchange_period or args.dt, "mode": args.mode,
-            "use_sim_time": sim_time},
+            "lead": args.disturbance_lead, "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's

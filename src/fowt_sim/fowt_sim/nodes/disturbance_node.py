@@ -59,7 +59,9 @@ DISTURBANCE_PARAMETERS = {
     "wave_file": Spec("", "CSV with time, wave_elevation[, wave_elevation_rate] (replaces waves)",
                       read_only=True),
     "wind_file": Spec("", "CSV with time, wind_speed (replaces wind)", read_only=True),
-    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s]", 0.0, 10.0),
+    # 0.5 s: 50 samples at dt 0.01, the first burst within the plant's keep-last 100 inputs
+    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s] (the window; the plant "
+                 "files samples by stamp, any lead gives the same run)", 0.0, 10.0),
 }
 
 

@@ -38,21 +38,18 @@ class Outputs:
         self.outbox = Outbox(node.get_logger(), stop)
         self._send = self.outbox.publish if mode != "realtime" else (lambda pub, msg: pub.publish(msg))
         self.plant, self.gearbox, self.azimuth = plant, gearbox, 0.0
-        self._last = (None, -1)          # (y, stamp_ns) last published
+        self._last = (-1, ())            # (stamp_ns, its pose, twist and joints) last published
 
     def measured(self, y, stamp_ns: int) -> None:
-        """y_k, what the controller reads."""
-        self._send_outputs(y, stamp_ns)
-        self._last = (y, stamp_ns)
-
-    def _send_outputs(self, y, stamp_ns: int) -> None:
-        """y_k as pose, twist and rotor joints; the joints also carry the actuators applied up
-        to t_k (a law such as ROSCO reads them)."""
+        """y_k, what the controller reads; the joints also carry the actuators applied up to t_k
+        (a law such as ROSCO reads them)."""
         plant = self.plant
-        self._send(self.pose, serialized.pose(y, stamp_ns))
-        self._send(self.twist, serialized.twist(y, stamp_ns))
-        self._send(self.joints, serialized.joints(y, plant.beta, plant.beta_rate, plant.tau, self.azimuth,
-                                                  self.gearbox, stamp_ns))
+        sent = (serialized.pose(y, stamp_ns), serialized.twist(y, stamp_ns),
+                serialized.joints(y, plant.beta, plant.beta_rate, plant.tau, self.azimuth, self.gearbox,
+                                  stamp_ns))
+        for pub, data in zip((self.pose, self.twist, self.joints), sent):
+            self._send(pub, data)
+        self._last = (stamp_ns, sent)
 
     def publish_clock(self, stamp_ns: int) -> None:
         if self.clock is not None:
@@ -67,12 +64,14 @@ class Outputs:
         self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * dt, 2.0 * math.pi)
 
     def republish(self, stamp_ns: int) -> None:
-        """A waiting lockstep plant re-announces step k (clock and outputs, same stamp)."""
+        """A waiting lockstep plant re-announces step k: /clock and, if step k published them,
+        the very outputs it sent (once the step moved on, its azimuth has)."""
         self.publish_clock(stamp_ns)
-        y, published = self._last
+        published, sent = self._last
         if published != stamp_ns:         # a step between publish ticks: /clock only
             return
-        self._send_outputs(y, stamp_ns)
+        for pub, data in zip((self.pose, self.twist, self.joints), sent):
+            self._send(pub, data)
 
     def dropped(self) -> dict:
         """The /diagnostics entries `dropped <topic>` of every writer."""
