@@ -21,7 +21,6 @@ from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Message, Schema
 from mcap_ros2._dynamic import generate_dynamic
-from numpy.lib.stride_tricks import sliding_window_view
 
 from . import cdr
 from .scan import DAMAGE, ChunkRecords, FileReport, IndexRecord, McapFileError, scan_chunks
@@ -101,10 +100,17 @@ def _by_index(data: bytes, indexes: list[bytes]):
     length = np.diff(offset, append=len(data)) - RECORD.size
     if (length < MESSAGE_HEAD).any():
         return None
-    head = np.ascontiguousarray(sliding_window_view(np.frombuffer(data, U8), RECORD.size)[offset])
+    head = rows_at(np.frombuffer(data, U8), offset, RECORD.size)
     if not ((head[:, 0] == Opcode.MESSAGE).all() and (head[:, 1:].view("<u8")[:, 0] == length).all()):
         return None             # other records between the messages (a channel declared late)
     return table[:, 0], offset, length, table[:, 1]
+
+
+def rows_at(raw: np.ndarray, offsets: np.ndarray, size: int) -> np.ndarray:
+    """(n, size) uint8: the `size` bytes at each offset of `raw`, one copy per row (a view of
+    raw as overlapping size-byte items, indexed; a 2-D strided view copies byte by byte)."""
+    items = np.ndarray((len(raw) - size + 1,), dtype=np.dtype((np.void, size)), buffer=raw, strides=(1,))
+    return items[offsets].view(U8).reshape(len(offsets), size)
 
 
 class _File:
@@ -157,8 +163,8 @@ class _File:
             mine = channel == ch
             for size in np.unique(length[mine]):
                 same = mine & (length == size)
-                records = sliding_window_view(raw, RECORD.size + int(size))[offset[same]]
-                head = np.ascontiguousarray(records[:, :RECORD.size + MESSAGE_HEAD])
+                records = rows_at(raw, offset[same], RECORD.size + int(size))
+                head = records[:, :RECORD.size + MESSAGE_HEAD]
                 if not ((head[:, 0] == Opcode.MESSAGE).all()
                         and (head[:, 1:9].view("<u8")[:, 0] == size).all()
                         and (head[:, 9:11].view("<u2")[:, 0] == ch).all()
