@@ -287,14 +287,14 @@ def test_disturbance_survives_malformed_clock(nodes, probe):
             assert probe.wait_for(lambda last=last: last in waves, timeout=60), \
                 (t_ns, waves[-3:], nodes.output(dist))
         # Far ahead is not malformed (simulated time has no other now), but is no burst of samples,
-        clock.publish(Clock(clock=convert.stamp_from_seconds(1e6)))
+        clock.publish(Clock(clock=convert.stamp_from_ns(convert.ns_from_seconds(1e6))))
         clock.publish(Clock(clock=convert.stamp_from_ns(t_ns)))   # and a plant waiting at t gets its again
         assert probe.wait_for(lambda: waves.count(t_ns) >= 2, timeout=60), waves[-3:]
         diag_ok = lambda: probe.last_diagnostics("fowt disturbance").get("rejected /clock") == str(N)  # noqa: E731
         assert probe.wait_for(diag_ok, timeout=30), probe.last_diagnostics("fowt disturbance")
         assert probe.last_diagnostics("fowt disturbance")["callback errors"] == "0"
         assert dist.poll() is None and "Traceback" not in nodes.output(dist)
-        assert "rejected /clock: clock.sec: -1, need >= 0" in nodes.output(dist)
+        assert "rejected /clock: clock.sec: -1, need an integer >= 0" in nodes.output(dist)
         assert nodes.stop(dist) == 0
     finally:
         spinning = False

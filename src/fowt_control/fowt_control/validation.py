@@ -9,8 +9,6 @@ standard deviations, and Welch PSDs. ROS-free.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,18 +16,15 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import welch
 
-from fowt_control.commands.common import HEADING
-from fowt_sim.commandline import Parser, command
 from fowt_sim.core.effective_wave import effective_waves
-from fowt_sim.core.model import build_model
-from fowt_sim.core.params import ModelParams, load_params
-from fowt_sim.core.plant import output_offsets
+from fowt_sim.core.model import LinearModel, model_of
+from fowt_sim.core.params import ModelParams, load_model
 from fowt_sim.core.schema import DOF_UNITS, DOFS, STATE_NAMES
-from fowt_sim.core.simulate import RunInputs, simulate
+from fowt_sim.core.simulate import DOF_COLUMNS, RunInputs, simulate
 
 from .identification.data import DataError, Series, load_series, resolve_heading
 
-SIGNALS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "rotor_speed")
+SIGNALS = DOF_COLUMNS
 UNITS = {**{d: DOF_UNITS[d] for d in DOFS[:-1]}, "rotor_speed": "rpm"}
 
 
@@ -139,9 +134,9 @@ def run_inputs(series: Series, i0: int, i1: int, heading: float) -> RunInputs:
                      series.rate("wave_elevation")[i0:i1])
 
 
-def initial_state(params: ModelParams, series: Series, i: int, heading: float) -> np.ndarray:
+def initial_state(model: LinearModel, series: Series, i: int, heading: float) -> np.ndarray:
     """Deviation state at sample i from the measured positions and rates: s_q = q_dot - b1 u."""
-    model = build_model(params)
+    params = model.params
     op = params.operating_point
     lag_waves = effective_waves(series["wave_elevation"][: i + 1], heading, params.wave_lag,
                                 series.dt)[-1]
@@ -153,7 +148,7 @@ def initial_state(params: ModelParams, series: Series, i: int, heading: float) -
         col = "rotor_speed" if dof == "rotor" else dof
         y[2 * k] = series.rate(col)[i]
         y[2 * k + 1] = series[col][i]
-    x = y - output_offsets(params)
+    x = y - model.offsets
     x[0::2] -= (model.D @ u)[0::2]
     return x
 
@@ -165,7 +160,8 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
     The simulation starts `warmup` s before t_from (when the data reach back so far) from the
     measured state there, so the wave delay line is filled before the comparison starts.
     """
-    params = params if isinstance(params, ModelParams) else load_params(params)
+    model = model_of(params) if isinstance(params, (ModelParams, LinearModel)) else load_model(params)
+    params = model.params
     series = load_series(source)
     lo, hi = series.span
     if not lo - 1e-9 <= t_from < hi:
@@ -176,8 +172,8 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
     i_start = series.index(max(lo, t_from - warmup))
     i0, i1 = series.index(t_from), series.index(t_to)
     t0 = time.perf_counter()
-    x0 = initial_state(params, series, i_start, heading)
-    result = simulate(params, run_inputs(series, i_start, i1, heading), apply_limits=False, x0=x0)
+    x0 = initial_state(model, series, i_start, heading)
+    result = simulate(model, run_inputs(series, i_start, i1, heading), apply_limits=False, x0=x0)
     sim_time = time.perf_counter() - t0
     k0 = i0 - i_start
     measured, simulated, fits, psd = {}, {}, {}, {}
@@ -200,47 +196,3 @@ def validate(params, source, t_from: float = 200.0, t_to: float | None = None,
     name = params.name or Path(params.source or "params").name
     return ValidationResult(name, series.source, float(series.time[i0]), float(t_to),
                             series.time[i0:i1], measured, simulated, fits, psd, sim_time)
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = Parser(
-        prog="fowt validate",
-        description="Drive the model with a run's inputs (waves, wind, blade pitch, generator torque; "
-                    "limits off) and compare every DoF and the rotor speed with the run.")
-    p.add_argument("run", help="run: OpenFAST .out, .csv (fowt simulate --out), .npz or .mcap")
-    p.add_argument("--params", required=True, help="parameter file (path or bundled name)")
-    p.add_argument("--from", dest="t_from", type=float, default=200.0,
-                   help="start of the comparison [s] (default 200: skips OpenFAST's start-up)")
-    p.add_argument("--to", dest="t_to", type=float, default=None, help="end of the comparison [s]")
-    p.add_argument("--heading", type=HEADING, default=None,
-                   help="wave heading [deg] if the run does not record it (default: the file's)")
-    p.add_argument("--plots", metavar="DIR", help="write overlay and PSD PNGs here")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--summary", metavar="FILE", help="also write the result as JSON here")
-    return p
-
-
-@command("fowt validate")
-def validate_main(argv=None, run=None) -> int:
-    """`run`: the run already read (a Series of `args.run`; fowt experiment reads it once)."""
-    args = _parser().parse_args(argv)
-    res = validate(args.params, args.run if run is None else run, args.t_from, args.t_to,
-                   heading=args.heading)
-    plots = res.plot(args.plots) if args.plots else []
-    if args.summary:
-        Path(args.summary).write_text(json.dumps(res.to_dict(), indent=2, default=float))
-    if args.json:
-        out = res.to_dict()
-        out["plots"] = plots
-        print(json.dumps(out, indent=2))
-    else:
-        print(f"{res.params_name} vs {res.source}, {res.t_from:g}-{res.t_to:g} s "
-              f"(model simulation {res.sim_time_s * 1e3:.0f} ms)")
-        print(res.table())
-        for path in plots:
-            print(f"wrote {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(validate_main())

@@ -16,14 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import RPM_TO_RAD_S
+from fowt_sim.core.io_tables import sample_step
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate
 
 from ..laws import hub_wind
 
-CONTROLLERS = ("off", "pd", "rosco", "rosco+pd")
+# The laws (of laws.LAWS) the comparison runs, with their labels in the table.
 LABELS = {"off": "open loop", "pd": "paper PD (Eq. 36)", "rosco": "ROSCO", "rosco+pd": "ROSCO + PD"}
+CONTROLLERS = tuple(LABELS)
 TABLE_FILE = "controllers.json"
 METRICS = {  # name -> (unit, label)
     "pitch_std": ("deg", "platform pitch std"),
@@ -39,7 +42,7 @@ METRICS = {  # name -> (unit, label)
 
 def run_metrics(result, t_from: float, gearbox: float) -> dict[str, float]:
     keep = result.time >= t_from
-    dt = result.time[1] - result.time[0]
+    dt = sample_step(result.time)
     beta = result["blade_pitch"][keep]
     power = result["generator_torque"][keep] * result["rotor_speed"][keep] * RPM_TO_RAD_S * gearbox / 1e3
     return {"pitch_std": float(np.std(result["pitch"][keep])),
@@ -106,7 +109,7 @@ def save(data: dict, run_dir) -> Path:
 
 
 def load(path) -> dict:
-    """A comparison `save` wrote; ValueError naming the file and what is wrong with it."""
+    """A comparison `save` wrote; InputError naming the file and what is wrong with it."""
     try:
         data = json.loads(Path(path).read_text())
         describe(data)
@@ -114,6 +117,6 @@ def load(path) -> dict:
             for metric in METRICS:
                 float(metrics[metric]["mean"]), float(metrics[metric]["spread"])
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise ValueError(f"{path}: not a comparison of fowt analyze controllers "
+        raise InputError(f"{path}: not a comparison of fowt analyze controllers "
                          f"({type(exc).__name__}: {exc})") from None
     return data

@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from fowt_msgs_py.checks import check_number
+
 
 def not_a_multiple(name: str, value: float, base: float, base_name: str) -> str | None:
     """Why `value` s is no whole multiple (>= 1) of `base` s, or None. A period on the step
@@ -47,10 +49,6 @@ class TimingStats:
     def samples(self) -> np.ndarray:
         return self._buf[:min(self._n, len(self._buf))]
 
-    def percentile(self, q: float) -> float:
-        s = self.samples()
-        return float(np.percentile(s, q)) if len(s) else 0.0
-
     def summary(self) -> dict[str, float]:
         s = self.samples()
         if not len(s):
@@ -74,9 +72,7 @@ class DeadlineScheduler:
 
     def __init__(self, period: float, spin_margin: float = 0.0005,
                  clock: Callable[[], float] = time.monotonic, window: int = 8192):
-        if not period > 0:
-            raise ValueError(f"period: must be > 0 s, got {period}")
-        self.period = period
+        self.period = check_number("period", period, 0, low_open=True, unit="s")
         self.spin_margin = spin_margin
         self.clock = clock
         self.latency = TimingStats(window)   # ms

@@ -23,7 +23,7 @@ from mcap.records import Channel, Message, Schema
 from mcap_ros2._dynamic import generate_dynamic
 
 from . import cdr
-from .scan import DAMAGE, ChunkRecords, FileReport, IndexRecord, McapFileError, scan_chunks
+from .scan import DAMAGE, ChunkRecords, FileReport, IndexRecord, McapFileError, bag_files, scan_chunks
 
 log = logging.getLogger("fowt_sim.mcap_io.reader")       # the reader's warnings, one logger
 RECORD = struct.Struct("<BQ")
@@ -275,8 +275,6 @@ def _decode(path, f: _File, topic: str, size: int, log_ns, block, type_name: str
 def read_tables(path, topics) -> dict[str, Table]:
     """The messages of `topics` in a recording (a file or split directory; bag_files), one
     checked pass per file; a topic without messages is left out."""
-    from .reader import bag_files
-
     wanted = set(topics)
     pieces: dict[str, list] = {}           # topic -> [(log times, groups, type)] in file order
     for i, path_i in enumerate(bag_files(path)):

@@ -9,24 +9,23 @@ in the model's (paper's) units, aligned on the plant's pose stamps (simulated ti
 
 from __future__ import annotations
 
-import csv
 import logging
-import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from mcap.exceptions import McapError
 from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
-from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
+from ..core.io_tables import sample_step
+from .scan import DAMAGE, FileReport, McapFileError, RawMessage, bag_files, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
            "Run", "bag_files", "check", "is_complete", "iter_raw", "read_messages", "read_run",
@@ -34,37 +33,11 @@ __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError"
 log = logging.getLogger(__name__)
 
 
-class MissingTopicsError(ValueError):
+class MissingTopicsError(InputError):
     """The recording lacks topics needed for the requested data."""
 
 
 # ---------------------------------------------------------------------------- files
-def bag_files(path) -> list[Path]:
-    """The MCAP files of a recording: the file itself, or a split directory's files in order."""
-    path = Path(path)
-    if path.is_file():
-        return [path]
-    if path.is_dir():
-        meta = path / "metadata.yaml"
-        if meta.is_file():
-            info = yaml.safe_load(meta.read_text()) or {}
-            rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
-            files = [path / r for r in rel if (path / r).is_file()]
-            if files:
-                return files
-        files = sorted(path.glob("*.mcap"), key=_split_index)
-        if files:
-            return files
-        raise FileNotFoundError(f"no .mcap files in directory {path}")
-    raise FileNotFoundError(f"no such recording: {path}")
-
-
-def _split_index(p: Path):
-    stem = p.stem
-    tail = stem.rsplit("_", 1)[-1]
-    return (int(tail) if tail.isdigit() else math.inf, stem)
-
-
 def _iter_file(path: Path, topics: set[str] | None, log_time_order: bool) -> Iterator[RawMessage]:
     report = FileReport(path)
     msgs = (m for m in scan_messages(path, report) if topics is None or m.topic in topics)
@@ -169,7 +142,7 @@ class Run:
 
     @property
     def dt(self) -> float:
-        return float(np.median(np.diff(self.time))) if self.time.size > 1 else float("nan")
+        return sample_step(self.time)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -186,15 +159,6 @@ class Run:
         sel = (self.time >= t0) & (self.time < t1)
         return Run(self.time[sel], {k: v[sel] for k, v in self.columns.items()}, dict(self.units),
                    self.source)
-
-    def to_csv(self, path) -> None:
-        """Header row `time [s]`, `name [unit]`, ...; one row per sample."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time [s]"] + [f"{k} [{self.units.get(k, '')}]" for k in self.columns])
-            data = np.column_stack([self.time] + list(self.columns.values()))
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
 
 
 def _stamps(table) -> np.ndarray:

@@ -16,6 +16,7 @@ unnoticed). The record bodies, chunk decompression and chunk CRC checks are mcap
 
 from __future__ import annotations
 
+import math
 import struct
 import zlib
 from collections.abc import Iterator
@@ -31,6 +32,10 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schem
 from mcap.stream_reader import CRCValidationError, breakup_chunk, get_chunk_data_stream
 from mcap.writer import MCAP0_MAGIC
 
+from fowt_msgs_py.checks import InputError, user_file
+
+from ..core.yaml_file import read_yaml
+
 try:
     from zstandard import ZstdError
 except ImportError:                       # mcap then refuses zstd chunks with a McapError
@@ -45,7 +50,7 @@ KNOWN_OPCODES = frozenset(int(o) for o in Opcode)
 PRIVATE_OPCODES = 0x80                    # 0x80-0xFF: user records, skipped as the spec says
 
 
-class McapFileError(ValueError):
+class McapFileError(InputError):
     """The file is not an MCAP file at all: refused, nothing read."""
 
 
@@ -87,6 +92,32 @@ class FileReport:
         return f"{self.path}: {what}; recovered {self.messages:,} messages, 0-{self.span_s:.1f} s"
 
 
+def bag_files(path) -> list[Path]:
+    """The MCAP files of a recording: the file itself, or a split directory's files in order."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if path.is_dir():
+        meta = path / "metadata.yaml"
+        if meta.is_file():
+            info = read_yaml(meta, "recording's metadata", McapFileError) or {}
+            rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
+            files = [path / r for r in rel if (path / r).is_file()]
+            if files:
+                return files
+        files = sorted(path.glob("*.mcap"), key=_split_index)
+        if files:
+            return files
+        raise McapFileError(f"{path}: no .mcap files in the directory")
+    raise McapFileError(f"{path}: no such recording")
+
+
+def _split_index(p: Path):
+    stem = p.stem
+    tail = stem.rsplit("_", 1)[-1]
+    return (int(tail) if tail.isdigit() else math.inf, stem)
+
+
 def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
     """The messages of one file in file order; `report` is filled in as the pass goes."""
     schemas: dict[int, Schema] = {}
@@ -109,7 +140,7 @@ def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
 
 def refuse_non_mcap(path) -> None:
     """Raise McapFileError unless the file starts with the MCAP magic (a cheap first check)."""
-    with open(path, "rb") as fh:
+    with user_file(path, "read"), open(path, "rb") as fh:
         _check_magic(fh, Path(path))
 
 
@@ -122,8 +153,9 @@ def _check_magic(fh, path: Path) -> None:
 
 def _open_checked(path: Path):
     """The open file after its magic, its size, and whether it ends with the closing magic."""
-    size, n = path.stat().st_size, len(MCAP0_MAGIC)
-    fh = open(path, "rb")
+    with user_file(path, "read"):
+        size, n = path.stat().st_size, len(MCAP0_MAGIC)
+        fh = open(path, "rb")
     try:
         _check_magic(fh, path)
     except McapFileError:
