@@ -55,14 +55,18 @@ def test_experiment_quiet_reaches_the_run_and_the_identification(tmp_path, monke
     from fowt_control.bringup import launcher
     from fowt_control.commands import experiment
     from fowt_control.commands import identify as cli
+    from fowt_control.identification import data
 
     asked = {}
     monkeypatch.setattr(launcher, "launch_main", lambda argv: asked.setdefault("launch", argv) and 0)
-    monkeypatch.setattr(cli, "identify_main", lambda argv: asked.setdefault("identify", argv) and 3)
+    monkeypatch.setattr(data, "load_series", lambda path: "the run, read once")
+    monkeypatch.setattr(cli, "identify_main", lambda argv, **kw: asked.setdefault("identify", (argv, kw))
+                        and 3)
     for quiet in ([], ["--quiet"]):
         asked.clear()
         assert experiment.main(["--out", str(tmp_path), *quiet]) == 3     # stops after identify
-        assert [("--quiet" in asked[step]) for step in ("launch", "identify")] == [bool(quiet)] * 2
+        assert [("--quiet" in asked["launch"]), ("--quiet" in asked["identify"][0])] == [bool(quiet)] * 2
+        assert asked["identify"][1]["run"] == "the run, read once"
 
 
 def test_controllers_comparison_reports_every_run():
