@@ -16,6 +16,7 @@ unnoticed). The record bodies, chunk decompression and chunk CRC checks are mcap
 
 from __future__ import annotations
 
+import math
 import struct
 import zlib
 from collections.abc import Iterator
@@ -28,10 +29,12 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema
-from mcap.stream_reader import CRCValidationError, breakup_chunk
+from mcap.stream_reader import CRCValidationError, breakup_chunk, get_chunk_data_stream
 from mcap.writer import MCAP0_MAGIC
 
 from fowt_msgs_py.checks import InputError, user_file
+
+from ..core.yaml_file import read_yaml
 
 try:
     from zstandard import ZstdError
@@ -89,6 +92,32 @@ class FileReport:
         return f"{self.path}: {what}; recovered {self.messages:,} messages, 0-{self.span_s:.1f} s"
 
 
+def bag_files(path) -> list[Path]:
+    """The MCAP files of a recording: the file itself, or a split directory's files in order."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if path.is_dir():
+        meta = path / "metadata.yaml"
+        if meta.is_file():
+            info = read_yaml(meta, "recording's metadata", McapFileError) or {}
+            rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
+            files = [path / r for r in rel if (path / r).is_file()]
+            if files:
+                return files
+        files = sorted(path.glob("*.mcap"), key=_split_index)
+        if files:
+            return files
+        raise McapFileError(f"{path}: no .mcap files in the directory")
+    raise McapFileError(f"{path}: no such recording")
+
+
+def _split_index(p: Path):
+    stem = p.stem
+    tail = stem.rsplit("_", 1)[-1]
+    return (int(tail) if tail.isdigit() else math.inf, stem)
+
+
 def scan_messages(path, report: FileReport) -> Iterator[RawMessage]:
     """The messages of one file in file order; `report` is filled in as the pass goes."""
     schemas: dict[int, Schema] = {}
@@ -140,8 +169,36 @@ def _open_checked(path: Path):
     return fh, size, closed
 
 
-def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
-    """(offset, record) of the data section, chunks opened; stops at the first problem."""
+class ChunkRecords(NamedTuple):
+    """A chunk's records as bytes, decompressed and CRC-checked (`scan_chunks`)."""
+
+    data: bytes
+
+
+class IndexRecord(NamedTuple):
+    """The body of a message index record (`scan_chunks`): not CRC-checked by itself."""
+
+    body: bytes
+
+
+def _chunk_bytes(chunk: Chunk) -> tuple[ChunkRecords]:
+    stream, length = get_chunk_data_stream(chunk, validate_crc=True)
+    return (ChunkRecords(stream.read(length)),)
+
+
+def scan_chunks(path, report: FileReport) -> Iterator[tuple[int, object]]:
+    """(offset, record) of one file's data section with each chunk as one `ChunkRecords` and
+    the message indexes as `IndexRecord`: the same checks as `scan_messages`, for a reader
+    that frames the chunk's messages itself (mcap_io.bulk). The caller counts the messages
+    into `report`."""
+    yield from _records(Path(path), report, _chunk_bytes, indexes=True)
+
+
+def _records(path: Path, report: FileReport, open_chunk=None, indexes: bool = False
+             ) -> Iterator[tuple[int, object]]:
+    """(offset, record) of the data section, chunks opened (by mcap's breakup_chunk, or
+    `open_chunk`); stops at the first problem."""
+    open_chunk = open_chunk or (lambda rec: breakup_chunk(rec, validate_crc=True))
     fh, size, closed = _open_checked(path)
     with fh:
         crc, offset, data_end = zlib.crc32(MCAP0_MAGIC), len(MCAP0_MAGIC), False
@@ -157,8 +214,9 @@ def _records(path: Path, report: FileReport) -> Iterator[tuple[int, object]]:
                 return
             body = fh.read(length)
             try:
-                rec = _parse(opcode, body)
-                inner = breakup_chunk(rec, validate_crc=True) if isinstance(rec, Chunk) else None
+                index = indexes and opcode == Opcode.MESSAGE_INDEX
+                rec = IndexRecord(body) if index else _parse(opcode, body)
+                inner = open_chunk(rec) if isinstance(rec, Chunk) else None
             except CRCValidationError:
                 report.problem = f"chunk at byte {offset}: CRC mismatch (read stopped there)"
                 return

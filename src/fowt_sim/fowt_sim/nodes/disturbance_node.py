@@ -28,6 +28,7 @@ from fowt_msgs_py import convert, topics
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario, ScenarioConfig, parse_steps
+from .runtime import serialized
 from .runtime.outbox import Outbox
 from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
@@ -58,7 +59,9 @@ DISTURBANCE_PARAMETERS = {
     "wave_file": Spec("", "CSV with time, wave_elevation[, wave_elevation_rate] (replaces waves)",
                       read_only=True),
     "wind_file": Spec("", "CSV with time, wind_speed (replaces wind)", read_only=True),
-    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s]", 0.0, 10.0),
+    # 0.5 s: 50 samples at dt 0.01, the first burst within the plant's keep-last 100 inputs
+    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s] (the window; the plant "
+                 "files samples by stamp, any lead gives the same run)", 0.0, 10.0),
 }
 
 
@@ -115,9 +118,9 @@ class DisturbanceNode(Node):
     def publish_sample(self, k: int, stamp_ns: int) -> None:
         t = k * self.dt                       # the batch grid's time, exactly
         elevation, rate, heading = self.scenario.wave(t)
-        stamp = convert.stamp_from_ns(stamp_ns)
-        self.outbox.publish(self.pub_wave, convert.wave_msg(elevation, rate, heading, stamp))
-        self.outbox.publish(self.pub_wind, convert.wind_msg(self.scenario.wind(t), stamp))
+        # serialized (runtime.serialized: convert.wave_msg and wind_msg without the objects)
+        self.outbox.publish(self.pub_wave, serialized.wave(elevation, rate, heading, stamp_ns))
+        self.outbox.publish(self.pub_wind, serialized.wind(self.scenario.wind(t), stamp_ns))
         self.published += 1
 
     def _on_clock(self, msg: Clock) -> None:
