@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from .figures import Figures
+
 TEMPLATE = "report.html.j2"
 NUMBER = re.compile(r"^[+-]?\d[\d.e+-]*$")
 
@@ -23,11 +25,15 @@ def num(v, digits: int = 4) -> str:
 
 
 class Page:
-    """Sections holding figures, tables and text; `numbered()` numbers them in reading order."""
+    """Sections holding figures, tables and text; `numbered()` numbers them in reading order.
+    `draw(job)`: a figure to draw, all of them side by side once the page is built
+    (`figures.draw_all()`)."""
 
     def __init__(self, title: str, files_dir: Path):
         self.title, self.files_dir = title, files_dir
         self.sections: list[dict] = []
+        self.figures = Figures()
+        self.draw = self.figures.add
 
     def section(self, ident: str, title: str, *texts: str):
         """A section; the page's top line links it by the title's words before any '('."""

@@ -70,12 +70,14 @@ def guarded(prog: str, func, *args) -> int:
 
 
 def command(prog: str):
-    """Decorator: run main(argv) guarded (one line and exit 2 for a user error)."""
+    """Decorator: run main(argv) guarded (one line and exit 2 for a user error). Keyword
+    arguments go to main as they are (a caller in Python, such as fowt experiment, handing
+    over what it already has)."""
 
     def wrap(func):
         @functools.wraps(func)
-        def run(argv=None):
-            return guarded(prog, func, sys.argv[1:] if argv is None else list(argv))
+        def run(argv=None, **kwargs):
+            return guarded(prog, lambda a: func(a, **kwargs), sys.argv[1:] if argv is None else list(argv))
 
         return run
 

@@ -60,6 +60,7 @@ def _steps(args, out: Path) -> list:
     """(timing key, what, title, command, argv) of each step in order."""
     from fowt_control.bringup.launcher import launch_main
 
+    from ..identification.data import load_series
     from .identify import identify_main
     from .report import report_main
     from .validate import validate_main
@@ -77,20 +78,31 @@ def _steps(args, out: Path) -> list:
     if openfast:
         launch += ["--plant", "openfast", "--openfast-run-dir", str(out / "openfast")]
         launch += ["--deck", args.deck] if args.deck else []
+    recording = {}
+
+    def read_once():      # the recording, read once (one pass, mcap_io.bulk) for the steps after it
+        if "run" not in recording:
+            recording["run"] = load_series(bag)
+        return recording["run"]
+
+    # (identify's coupled re-simulation is validate's figures: drawn there, not twice)
     steps = [
         ("record", "the ROS graph", f"excite and record {args.duration:.0f} s of the {args.plant} "
          f"plant through ROS 2 (lockstep) -> {bag}", launch_main, launch),
         ("identify", "identification", f"identify Eqs. (26)-(32) by {method.upper()} (train "
-         f"{first:g}-{half:g} s, validate {half:g}-{args.duration:g} s)", identify_main,
+         f"{first:g}-{half:g} s, validate {half:g}-{args.duration:g} s)",
+         lambda argv: identify_main(argv, run=read_once(), coupled_plots=False),
          [str(bag), "--train", f"{first:g}:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
           "--method", method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
           "--plots", str(out / "plots"), "--summary", str(out / "identification.json"), *quiet]),
-        ("validate", "validation", "re-simulate the identified model against the recording", validate_main,
+        ("validate", "validation", "re-simulate the identified model against the recording",
+         lambda argv: validate_main(argv, run=read_once()),
          [str(bag), "--params", str(out / "identified.yaml"), "--from", f"{half:g}",
           "--plots", str(out / "plots"), "--summary", str(out / "validation.json")])]
     if openfast:      # the paper's own coefficients against the model they were identified from
         steps.append(("validate bundled", "validation of the bundled file", "re-simulate the bundled "
-                      "parameter file (the paper's Eqs. (33)-(35)) against the OpenFAST run", validate_main,
+                      "parameter file (the paper's Eqs. (33)-(35)) against the OpenFAST run",
+                      lambda argv: validate_main(argv, run=read_once()),
                       [str(bag), "--params", "nrel5mw_itibarge.yaml", "--from", f"{half:g}",
                        "--summary", str(out / "validation_bundled.json")]))
     return steps + [("report", "the report", "report", report_main, [str(out)])]

@@ -222,18 +222,17 @@ class PlantNode(Node):
         # What the controller reads goes out first and its answer is awaited (a plant with a
         # sea of its own also sends the wave and the wind: ROSCO reads the hub wind); /clock
         # follows (nothing waits for it: the disturbance node runs ahead).
-        stamp = convert.stamp_from_ns(stamp_ns)
         if published:
             if tick:
                 self.report.round_trip.sent(stamp_ns)
-            self.outputs.measured(y, stamp_ns, stamp)
+            self.outputs.measured(y, stamp_ns)
         if self.own_disturbance and self.grid.new_disturbance(k):
-            self._held_disturbance = self.outputs.publish_disturbance(self.plant.disturbance(), stamp)
+            self._held_disturbance = self.outputs.publish_disturbance(self.plant.disturbance(), stamp_ns)
         command = self.supervision.command(stamp_ns, tick)
         if command is None:
             return False
         if published:
-            self.outputs.publish_clock(stamp)
+            self.outputs.publish_clock(stamp_ns)
         if self.grid.markers(k):        # after the command: off the round trip
             self.outputs.publish_markers(y, stamp_ns)
         self.outputs.advance_azimuth(y, self.dt)
