@@ -53,7 +53,7 @@ def alone(duration: float, dt: float, folder: Path, sea=None, wind=None, control
     """OpenFAST through the core, no ROS: wall seconds of the stepping (its start excluded)."""
     config = OpenFastConfig(str(DEFAULT_DECK), str(folder), None, sea or Sea("deck"), wind or Wind("deck"),
                             control or Control())
-    with OpenFastPlant(PARAMS, config, dt, duration, apply_limits=False) as plant:
+    with OpenFastPlant(PARAMS, config, dt, duration) as plant:
         start = time.perf_counter()
         for k in range(int(round(duration / dt))):
             plant.step(0, 0, 0, *(commands(k * dt) if commands else (8.0, 43.09355)))

@@ -31,7 +31,8 @@ def build_parser() -> Parser:
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW DISCON.IN)")
     p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"),
                    help="controller period [s] (default: every step)")
-    p.add_argument("--no-limits", action="store_true", help="do not apply actuator limits")
+    p.add_argument("--no-limits", action="store_true",
+                   help="do not apply the parameter file's actuator limits (--plant openfast applies none)")
     p.add_argument("--out", help="write the time series (.csv or .npz)")
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
@@ -62,7 +63,7 @@ def _run(args, params, scenario, inputs, law):
     if args.plant == "linear":
         return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
     config = openfast.config_from_args(args, scenario, args.duration)
-    with OpenFastPlant(params, config, args.dt, args.duration, not args.no_limits) as plant:
+    with OpenFastPlant(params, config, args.dt, args.duration) as plant:     # (no design limits)
         return run_plant(plant, inputs, law)
 
 

@@ -100,7 +100,7 @@ def _openfast(study: dict, scenario, inputs, law, params):
     with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
         config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
-        with OpenFastPlant(params, config, study["dt"], study["duration"], study["limits"]) as plant:
+        with OpenFastPlant(params, config, study["dt"], study["duration"]) as plant:   # (no design limits)
             return run_plant(plant, inputs, law)
 
 

@@ -92,7 +92,9 @@ PLANT_PARAMETERS = {
                             "or disturbance sender has been absent", 0.001, 3600.0),
     "allow_fallback": Spec(False, "lockstep: exit 0 even when steps ran on a fallback (the run is "
                            "then not deterministic)"),
-    "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file"),
+    "apply_limits": Spec(True, "apply the actuator range and rate limits of the parameter file (the "
+                         "paper's design ranges; backend openfast starts without them, as OpenFAST "
+                         "runs a turbine's controller)"),
     "diagnostics_period": Spec(1.0, "period of /diagnostics [wall s]", 0.01, 3600.0),
     "progress_period": Spec(0.0, "log `progress: T s simulated of D s, real-time factor X` every "
                             "that many wall seconds (fowt launch draws its progress bar from it; "

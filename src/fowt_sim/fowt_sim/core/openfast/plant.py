@@ -43,13 +43,16 @@ OUTPUTS = {
 class OpenFastPlant(HeldActuators):
     """Step OpenFAST in absolute paper units (m, deg, rpm, m/s, deg, kN*m), like Plant.
 
-    `params` gives the operating point and the actuator limits (applied as Plant does);
-    `duration` [s] is the run's length (OpenFAST needs its TMax in advance)."""
+    `params` gives the operating point; its actuator limits (the paper's design ranges of the
+    linear model, blade pitch 8 +/- 8 deg) are not applied unless `apply_limits`: OpenFAST
+    models the turbine, whose controller limits its own commands (ROSCO pitches to 30 deg and
+    more in a storm; ServoDyn, given the same library, clips nothing). `duration` [s] is the
+    run's length (OpenFAST needs its TMax in advance)."""
 
     own_disturbance = True      # the sea and the wind are OpenFAST's, not step()'s arguments
 
     def __init__(self, params: ModelParams, config: OpenFastConfig, dt: float, duration: float,
-                 apply_limits: bool = True):
+                 apply_limits: bool = False):
         if not (duration > 0 and math.isfinite(duration)):
             raise DeckError(f"duration: OpenFAST needs the run's length in advance (> 0 s), not {duration}")
         library = find_library(config.library)

@@ -41,7 +41,7 @@ def build_plant(node, p: dict, model_params):
     config = OpenFastConfig(q["openfast_deck"] or str(DEFAULT_DECK),
                             q["openfast_run_dir"] or str(default_run_dir()), q["openfast_library"] or None,
                             sea, wind)
-    plant = OpenFastPlant(model_params, config, p["dt"], p["duration"], p["apply_limits"])
+    plant = OpenFastPlant(model_params, config, p["dt"], p["duration"])    # (no design limits)
     node.get_logger().info(f"OpenFAST: deck {plant.fst}, {plant.glue_steps} glue steps a plant step, "
                            f"sea {q['openfast_sea']}, wind {q['openfast_wind']}; its output {plant.out_path}")
     return plant
