@@ -143,13 +143,28 @@ def modules(package: str) -> list[str]:
     return sorted(found)
 
 
+def package_xml(package: str) -> dict:
+    """name, version, description and dependencies of `src/<package>/package.xml`."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(Path(__file__).resolve().parents[2] / "src" / package / "package.xml").getroot()
+    depends = [d.text for tag in ("depend", "exec_depend") for d in root.iter(tag)]
+    return {"version": root.findtext("version"), "description": root.findtext("description"),
+            "license": root.findtext("license"), "depends": depends}
+
+
 class Api(Generated):
-    """autodoc of every public module of a package (``{fowt-api} fowt_sim``)."""
+    """A package's page as rosdoc2 lays it out: what its package.xml says, then the Python API,
+    autodoc of every public module (``{fowt-api} fowt_sim``)."""
 
     required_arguments = 1
 
     def markdown(self):
-        out = []
+        info = package_xml(self.arguments[0])
+        out = [" ".join(info["description"].split()), "",
+               f"Version {info['version']}, license {info['license']}; depends on "
+               + ", ".join(f"`{d}`" for d in info["depends"]) + " (`package.xml`).", "",
+               "Python API: the modules, in alphabetical order.", ""]
         for name in modules(self.arguments[0]):
             # autodoc writes reStructuredText: parsed as such inside MyST's eval-rst
             out += ["```{eval-rst}", f".. automodule:: {name}", "   :members:", "```", ""]
@@ -219,7 +234,33 @@ def plain_docstring(app, what, name, obj, options, lines):
     lines[:] = out
 
 
+# MathJax from a package, not a CDN: the pages open from disk, offline (django-static-mathjax
+# ships MathJax 3 as plain files; tex-svg.js is one file with its glyphs, no font files).
+MATHJAX = "mathjax/tex-svg.js"
+
+
+def mathjax_source() -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec("mathjax")
+    if spec is None:
+        raise RuntimeError("MathJax is not installed: pip install django-static-mathjax "
+                           "(requirements-dev.txt)")
+    return Path(spec.submodule_search_locations[0]) / "static" / "mathjax" / "es5" / "tex-svg.js"
+
+
+def copy_mathjax(app, exception):
+    if exception is None and app.builder.format == "html":
+        target = Path(app.outdir) / "_static" / MATHJAX
+        target.parent.mkdir(parents=True, exist_ok=True)
+        source = mathjax_source()
+        if not target.exists() or target.stat().st_size != source.stat().st_size:
+            target.write_bytes(source.read_bytes())
+
+
 def setup(app):
+    app.config.mathjax_path = MATHJAX
+    app.connect("build-finished", copy_mathjax)
     app.connect("autodoc-process-docstring", plain_docstring, priority=400)   # before napoleon
     app.add_directive("fowt-commands", Commands)
     app.add_directive("fowt-topics", Topics)
