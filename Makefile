@@ -7,13 +7,13 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out/experiment
 
-# Discovery stays on this host unless a user opens it on purpose (see README, HIL rigs).
+# Discovery stays on this host unless a user opens it on purpose (docs/guides/hil.md).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
 
-.PHONY: run test test-under-load lint bench clean venv
+.PHONY: run test test-under-load lint bench clean venv docs
 
 venv: $(STAMP)
 
@@ -42,6 +42,12 @@ test: $(STAMP)
 test-under-load: $(STAMP)
 	$(PY) tests/under_load.py -q $(PYTEST_ARGS) tests
 
+# The documentation site (docs/, Sphinx + MyST) into docs/_build/html, warnings as errors; then
+# linkcheck on the same doctrees (internal links only: docs/conf.py). tests/test_docs.py builds it too.
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -q -b html -d docs/_build/doctrees docs docs/_build/html
+	$(PY) -m sphinx -W --keep-going -q -b linkcheck -d docs/_build/doctrees docs docs/_build/linkcheck
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests bench
 
@@ -49,4 +55,4 @@ bench: $(STAMP)
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) out ros2_ws/build ros2_ws/install ros2_ws/log
+	rm -rf $(VENV) out ros2_ws/build ros2_ws/install ros2_ws/log docs/_build

@@ -9,6 +9,7 @@ import fcntl
 import io
 import os
 import platform
+import shutil
 import signal
 import subprocess
 import sys
@@ -159,3 +160,24 @@ class Terminal(io.StringIO):
 
     def isatty(self):
         return True
+
+
+# ----------------------------------------------------------------------------- the browser
+def chromium() -> str:
+    """Debian's chromium: skipped without it, failed in CI (`.ci/run` installs it)."""
+    exe = shutil.which("chromium")
+    if exe is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
+    return exe
+
+
+def browse(page: Path, profile: Path, *args: str) -> str:
+    """Headless Chromium on a page from disk (1280 x 900); its stdout (e.g. with --dump-dom)."""
+    cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
+           "--window-size=1280,900", "--virtual-time-budget=10000", *args, page.as_uri()]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout

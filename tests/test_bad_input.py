@@ -17,7 +17,7 @@ from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import COLUMN_UNITS, simulate
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+TUTORIAL = (Path(__file__).resolve().parents[1] / "docs" / "tutorials" / "identify-openfast.md").read_text()
 DT, N = 0.05, 6000            # 300 s: enough for ARX at 0.1 s on one equation
 
 
@@ -201,10 +201,12 @@ def test_experiment_errors_go_to_stderr(monkeypatch, tmp_path, capsys):
 
 
 @needs_reference
-def test_readme_openfast_identify_command_exits_0(tmp_path):
-    text = README.split(".venv/bin/fowt identify ../shared/reference/openfast_itibarge/", 1)[1]
-    argv = shlex.split(text.split("\n.venv/bin/", 1)[0].replace("\\\n", " "))
+def test_tutorial_openfast_identify_command_exits_0(tmp_path):
+    """The tutorial's command needs --allow-prior (the run's sway is not identifiable)."""
+    text = TUTORIAL.split(".venv/bin/fowt identify ../shared/reference/openfast_itibarge/", 1)[1]
+    argv = shlex.split(text.split("\n```", 1)[0].replace("\\\n", " "))
     argv[0] = str(REFERENCE_DIR / argv[0])
     argv[argv.index("--out") + 1] = str(tmp_path / "of.yaml")
+    argv[argv.index("--plots") + 1] = str(tmp_path / "figs")
     assert "--allow-prior" in argv
     assert main(["identify", *argv]) == 0

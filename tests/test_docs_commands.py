@@ -34,7 +34,7 @@ from fowt_control.cli import COMMANDS
 
 SHELL = ("bash", "sh", "shell", "console")
 NOT_RUN_PROGRAMS = ("docker",)
-FENCE = re.compile(r"(?:<!--\s*(?P<marker>[^>]*?)\s*-->[ \t]*\n)?^(?P<fence>```+)(?P<lang>[^\n`]*)\n"
+FENCE = re.compile(r"(?:<!--[ \t]*(?P<marker>[^\n]*?)[ \t]*-->[ \t]*\n)?^(?P<fence>```+)(?P<lang>[^\n`]*)\n"
                    r"(?P<body>.*?)^(?P=fence)[ \t]*$", re.S | re.M)
 
 
@@ -115,7 +115,7 @@ def test_run_by_names_what_exists():
 def test_every_substitution_applies():
     """A shortening that no longer matches its block would run the long command, or another."""
     for b in ALL:
-        for old, new in b.substitutions():
+        for old, _ in b.substitutions():
             assert old and old in b.body, f"{b.where()}: {old!r} is not in the block"
 
 
@@ -195,8 +195,10 @@ def end_group(proc: subprocess.Popen) -> None:
             time.sleep(0.1)
 
 
-def test_make_run_is_the_experiment_the_docs_run():
-    """`make run` (marked run-by this test) is the `fowt experiment` command Getting started runs."""
+def test_make_run_and_make_test_are_run():
+    """`make run` (marked run-by this test) is the `fowt experiment` command Getting started runs;
+    `make test` is what CI runs."""
+    assert re.search(r"^make test$", (ROOT / ".ci" / "run").read_text(), re.M)
     recipe = re.search(r"^run: .*\n\t(.*)$", (ROOT / "Makefile").read_text(), re.M)[1]
     assert recipe.replace("$(VENV)", ".venv").replace("$(OUT)", "out/experiment") == \
         ".venv/bin/fowt experiment --out out/experiment"

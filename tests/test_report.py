@@ -5,15 +5,13 @@ headline holding the run's numbers)."""
 import html
 import json
 import math
-import os
 import re
 import shutil
-import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
-from support import needs_rosco_wheel
+from support import browse, needs_rosco_wheel
 
 from fowt_control.identification.cli import identify_main
 from fowt_control.report import report_main
@@ -144,15 +142,6 @@ def test_report_folder_moves(report, tmp_path):
     assert report["size_bytes"] == sum(p.stat().st_size for p in tmp_path.rglob("*") if p.is_file())
 
 
-def chromium() -> str:
-    exe = shutil.which("chromium")
-    if exe is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
-        pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
-    return exe
-
-
 # Written into a copy of the page: what the browser loaded and laid out, put into the DOM.
 PROBE = """<script>window.addEventListener("load", () => {
   const rows = id => [...document.querySelectorAll(`#${id} tbody tr`)].map(
@@ -165,15 +154,6 @@ PROBE = """<script>window.addEventListener("load", () => {
   pre.textContent = JSON.stringify(out);
   document.body.appendChild(pre);
 });</script>"""
-
-
-def browse(page: Path, profile: Path, *args: str) -> str:
-    cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
-           "--window-size=1280,900", "--virtual-time-budget=10000", *args, page.as_uri()]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return done.stdout
 
 
 def probed(page: Path, profile: Path) -> dict:

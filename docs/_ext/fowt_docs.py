@@ -53,9 +53,10 @@ class Generated(SphinxDirective):
 
 class Topics(Generated):
     def markdown(self):
-        from fowt_msgs_py.topics import markdown_table
+        from fowt_msgs_py import topics
 
-        return markdown_table().splitlines()
+        self.env.note_dependency(topics.__file__)
+        return topics.markdown_table().splitlines()
 
 
 def shown_default(value) -> str:
@@ -73,7 +74,9 @@ class Parameters(Generated):
 
     def markdown(self):
         module, name = self.arguments[0].split(":")
-        specs = getattr(importlib.import_module(module), name)
+        imported = importlib.import_module(module)
+        self.env.note_dependency(imported.__file__)        # an incremental build rereads the page
+        specs = getattr(imported, name)
         rows = []
         for key, spec in specs.items():
             allowed = (", ".join(f"`{c}`" for c in spec.choices) if spec.choices else
@@ -102,7 +105,11 @@ class ParameterFile(Generated):
         from fowt_sim.core import params as P
         from fowt_sim.core.schema import DOFS, TERMS
 
+        import fowt_sim.core.schema as schema
+
         folder = Path(P.default_params_path()).parent
+        for source in (P.__file__, schema.__file__, folder / P.DEFAULT_PARAMS):
+            self.env.note_dependency(str(source))
         files = {"default": yaml.safe_load((folder / P.DEFAULT_PARAMS).read_text()),
                  "openfast": yaml.safe_load((folder / "nrel5mw_itibarge_openfast.yaml").read_text())}
         head = [f"`{P.DEFAULT_PARAMS}`", "`nrel5mw_itibarge_openfast.yaml`"]
