@@ -40,7 +40,7 @@ def main() -> None:
     rows.append(("  of which ARX least squares + ZOH inverse", res.timings["arx"], ""))
     if REF is not None:
         # The reference run's surge drifts and its sway is not linear: ARX identifies neither
-        # (README, "Against a real OpenFAST v5 run"), OE replaces surge.
+        # (docs/guides/identification.md, "Against a real OpenFAST v5 run"), OE replaces surge.
         t, res = best_of(lambda: identify(REF, (200, 700), (700, 1200), method="arx",
                                           coupled=False, allow_prior=("surge", "sway")))
         rows.append(("ARX on the OpenFAST reference (7 equations)", t, ""))

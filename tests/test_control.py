@@ -62,7 +62,7 @@ def test_table3_gains():
 
 
 def test_roll_loop_at_table3_gain_barely_moves_the_poles(params):
-    # README: the pole moves by 1.7% (blade pitch) and 1.3% (generator torque).
+    # docs/guides/control-analysis.md: the pole moves by 1.7% (blade pitch) and 1.3% (generator torque).
     model = build_model(params)
     open_mode = dof_mode(model, "roll")["pole"]
     for actuator, gain, shift in (("blade_pitch", 0.8, 0.017), ("generator_torque", 1.5, 0.013)):

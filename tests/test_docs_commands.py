@@ -4,8 +4,8 @@ A shell block (```bash, ```sh, ```console) carries a marker on the line above it
 
 - `<!-- run -->`, or `<!-- run: OLD => NEW; ... -->` with the shortenings the test makes
   (durations, windows; `{port}` is a free TCP port, `{domain}` the test's ROS domain): this
-  test runs the page's run blocks in order, as one bash script, in a scratch copy of the
-  repository's root (`.venv` and `src` linked, `../shared` the reference folder beside it);
+  test runs the page's run blocks in order, each in a bash of its own, in a scratch copy of
+  the repository's root (`.venv` and `src` linked, `../shared` the reference folder beside it);
 - `<!-- file: NAME -->` on any block: its text is written to NAME there first (a tutorial's
   Python file, a study file);
 - `<!-- run-by: PATH::TEST -->`: that test runs the command (it must exist);
@@ -132,9 +132,11 @@ def free_port() -> int:
 
 
 def script(page: Path, workdir: Path, domain: int) -> str:
-    lines = ["set -euo pipefail"]
+    """The page's run blocks, each in a shell of its own as a reader would type it (its `%1` is its
+    own first background job), in order, stopping at the first that fails."""
+    lines = ["set -uo pipefail"]
     values = {"{port}": str(free_port()), "{domain}": str(domain)}
-    for b in blocks(page):
+    for n, b in enumerate(blocks(page)):
         if b.kind == "file":
             (workdir / b.value).write_text(b.body)
         elif b.kind == "run":
@@ -143,7 +145,8 @@ def script(page: Path, workdir: Path, domain: int) -> str:
                 for key, value in values.items():
                     new = new.replace(key, value)
                 body = body.replace(old, new)
-            lines += [f"echo '=== {b.where()}'", body.replace("\\\n", " \\\n")]
+            (workdir / f"block{n}.sh").write_text("set -euo pipefail\n" + body)
+            lines += [f"echo '=== {b.where()}'", f"bash block{n}.sh || exit $?"]
     return "\n".join(lines) + "\n"
 
 

@@ -1,5 +1,5 @@
 """The plant's verdicts, apart from ROS: the closing line's guarantees, the status level and
-the /diagnostics keys the ROS tests and the README name."""
+the /diagnostics keys the ROS tests and the docs name."""
 
 from __future__ import annotations
 

@@ -78,7 +78,7 @@ def test_same_seed_same_run_other_seed_other_run(params):
 
 def test_time_domain_std_ratio_matches_the_frequency_domain(params):
     """Section 6.2: 3600 s of SSN 6 waves alone, PD on vs off: within 0.01 of the frequency
-    domain's 0.437 (README; this seed gives 0.435), and of the paper's 0.43."""
+    domain's 0.437 (docs/guides/control-analysis.md; this seed gives 0.435), and of the paper's 0.43."""
     config = ScenarioConfig(sea_state=6, seed=11, duration=3600.0)
     inputs = Scenario(config, params).inputs(360_000, 0.01)
     open_std = simulate(params, inputs, outputs=("pitch",))["pitch"][20_000:].std()

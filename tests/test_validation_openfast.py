@@ -33,13 +33,13 @@ def res(ref):
 
 
 def test_oe_validation_fits(res):
-    # The README's table, to the one decimal it prints (the run and the windows are fixed).
+    # The table of docs/guides/identification.md, to the one decimal it prints (the run and the windows are fixed).
     oe = res.equations["oe"]
     fits = [oe[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
     assert fits == pytest.approx([85.2, 85.5, 84.7, 47.2], abs=0.05)
     assert (oe["pitch"].model.wave_lag, oe["roll"].model.wave_lag) == pytest.approx((0.75, 1.75))
     # The coupled model, re-simulated with the written parameters, holds the same fits (the
-    # README's "OE file, coupled" column: these equations are the shipped file's).
+    # docs' "OE file, coupled" column: these equations are the shipped file's).
     coupled = res.coupled["final"].fits
     assert [coupled[dof].fit for dof in ("pitch", "roll", "heave")] == pytest.approx([85.3, 85.8, 84.5],
                                                                                      abs=0.05)
@@ -59,7 +59,7 @@ def test_oe_recovers_the_papers_coefficients(res):
 def test_arx_reported_and_oe_never_worse(res):
     arx, oe = res.equations["arx"], res.equations["oe"]
     # The paper's plain ARX lands where plain scripts did (pitch 68%, roll 60%, heave 73%);
-    # the README prints this run's 67.3, 59.8, 73.1 and 32.0 (rotor).
+    # docs/guides/identification.md prints this run's 67.3, 59.8, 73.1 and 32.0 (rotor).
     fits = [arx[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
     assert fits == pytest.approx([67.3, 59.8, 73.1, 32.0], abs=0.05)
     for dof, chosen in res.chosen.items():
@@ -93,7 +93,7 @@ def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
     assert validate_main([str(ref), "--params", "nrel5mw_itibarge_openfast.yaml", "--from", "700",
                           "--plots", str(plots), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    # The README's "OE file, coupled" column, to its one decimal.
+    # The "OE file, coupled" column of docs/guides/identification.md, to its one decimal.
     fits = [out["fits"][k]["fit_percent"] for k in ("pitch", "roll", "heave", "rotor_speed", "surge")]
     assert fits == pytest.approx([85.3, 85.8, 84.5, 44.5, 12.3], abs=0.05)
     assert sorted(p.name for p in plots.iterdir()) == [

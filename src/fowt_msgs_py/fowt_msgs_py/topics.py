@@ -3,7 +3,7 @@ rate and QoS. Standard interfaces only; SI units and radians (REP 103), x downwi
 z up, y to port (left when looking downwind). Angles keep OpenFAST's sign convention,
 which is REP 103's: positive pitch tilts the tower top downwind.
 
-This module imports no rclpy so the recorder's reader, the README table and the
+This module imports no rclpy so the recorder's reader, the topic tables (README, docs) and the
 tests can use it anywhere; `qos_profile(topic)` builds the rclpy profile lazily.
 """
 
@@ -104,7 +104,7 @@ def qos_profile(topic: Topic):
 
 
 def markdown_table() -> str:
-    """The README's topic table."""
+    """The topic table of the README and of docs/reference/topics.md."""
     rows = ["| topic | type | fields and units | frame | rate | QoS | publisher |",
             "|---|---|---|---|---|---|---|"]
     for t in ALL_TOPICS:

@@ -10,7 +10,7 @@ process of one node (`--params-file` with a section per node name, `--log-level`
 Why: between nodes of one process a message takes Fast DDS's intra-process path, and a
 lockstep plant spins the shared executor itself, so the controller's callbacks run in the
 plant's thread: the round trip plant -> controller -> plant has no transport and no
-wake-up of another process (README, "Speed"). The nodes are the same classes as in
+wake-up of another process (docs/reference/speed.md). The nodes are the same classes as in
 their own processes and still talk to every other process over DDS. At most one node of
 a container may run its own loop (the plant; a realtime disturbance).
 """
