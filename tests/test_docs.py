@@ -36,8 +36,14 @@ def site(tmp_path_factory) -> Path:
     return out / "html"
 
 
+def plain(text: str) -> str:
+    """Text as a page shows it, compared with the code's: no markup, straight quotes, one space."""
+    text = text.replace("`", "").replace("\u2019", "'").replace("\u201c", '"').replace("\u201d", '"')
+    return " ".join(text.split())
+
+
 def text_of(page: Path) -> str:
-    return re.sub(r"<[^>]+>", "", html.unescape(page.read_text()))
+    return plain(re.sub(r"<[^>]+>", "", html.unescape(page.read_text())))
 
 
 def test_the_makefile_builds_as_this_test_does():
@@ -57,7 +63,7 @@ def test_generated_tables_hold_what_the_code_says(site):
     assert all(t.name in topics and t.type in topics for t in ALL_TOPICS)
     nodes = text_of(site / "reference" / "nodes.html")
     for specs in (PLANT_PARAMETERS, CONTROLLER_PARAMETERS):
-        assert all(name in nodes and spec.description in nodes for name, spec in specs.items())
+        assert all(name in nodes and plain(spec.description) in nodes for name, spec in specs.items())
     commands = text_of(site / "reference" / "commands.html")
     assert all(f"fowt {name}" in commands for name in COMMANDS)
     assert "--exchange-period" in commands and "--allow-prior" in commands     # options, from parsers
@@ -103,6 +109,7 @@ def broken(links: list[str]) -> list[str]:
         if url.scheme != "file":
             continue
         target = Path(unquote(url.path))
+        target = target.with_name(target.name.removeprefix("probe-"))     # the page itself
         if target.is_dir():
             target = target / "index.html"
         if not target.is_file():
