@@ -33,7 +33,8 @@ def res(ref):
 
 
 def test_oe_validation_fits(res):
-    # The table of docs/guides/identification.md, to the one decimal it prints (the run and the windows are fixed).
+    # The table of docs/guides/identification.md, to the one decimal it prints (the run and the
+    # windows are fixed).
     oe = res.equations["oe"]
     fits = [oe[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
     assert fits == pytest.approx([85.2, 85.5, 84.7, 47.2], abs=0.05)

@@ -102,10 +102,9 @@ class ParameterFile(Generated):
     """Every key of a parameter file, block by block, with the bundled files' values."""
 
     def markdown(self):
+        import fowt_sim.core.schema as schema
         from fowt_sim.core import params as P
         from fowt_sim.core.schema import DOFS, TERMS
-
-        import fowt_sim.core.schema as schema
 
         folder = Path(P.default_params_path()).parent
         for source in (P.__file__, schema.__file__, folder / P.DEFAULT_PARAMS):
@@ -185,8 +184,9 @@ class Commands(Generated):
     titles = True
 
     def markdown(self):
-        from fowt_control.cli import COMMANDS
         from fowt_parsers import analyses
+
+        from fowt_control.cli import COMMANDS
 
         out = []
         for name, (_, _, summary) in COMMANDS.items():
