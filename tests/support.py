@@ -6,9 +6,12 @@ from __future__ import annotations
 import atexit
 import contextlib
 import fcntl
+import html
 import io
+import json
 import os
 import platform
+import re
 import shutil
 import signal
 import subprocess
@@ -181,3 +184,29 @@ def browse(page: Path, profile: Path, *args: str) -> str:
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stderr[-2000:]
     return done.stdout
+
+
+# Written into a copy of a page: once it has loaded and `when` (a JS promise) resolved, the
+# value of `collect` (a JS expression) goes into the DOM as JSON, for --dump-dom to bring back.
+_PROBE = """<script>window.addEventListener("load", () => {{ ({when}).then(() => {{
+  const pre = document.createElement("pre");
+  pre.id = "fowt-probe";
+  pre.textContent = JSON.stringify({collect});
+  document.body.appendChild(pre);
+}}); }});</script>"""
+
+
+def probed(page: Path, profile: Path, collect: str, when: str = "Promise.resolve()") -> dict:
+    """What `collect` saw of `page` in the browser: run on a copy `probe-<name>` beside the page
+    (so its relative links and images resolve as the page's), removed after."""
+    probe = page.with_name("probe-" + page.name)
+    probe.write_text(page.read_text().replace("</body>", _PROBE.format(when=when, collect=collect)
+                                              + "</body>"))
+    try:
+        dom = browse(probe, profile, "--dump-dom")
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="fowt-probe">(.*?)</pre>', dom, re.S)
+    assert found, dom[-2000:]
+    return json.loads(html.unescape(found.group(1)))
+

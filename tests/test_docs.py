@@ -5,7 +5,6 @@ model's page show no broken image or link and their equations typeset."""
 from __future__ import annotations
 
 import html
-import json
 import os
 import re
 import subprocess
@@ -14,7 +13,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlparse
 
 import pytest
-from support import ROOT, browse
+from support import ROOT, probed
 
 DOCS = ROOT / "docs"
 
@@ -73,32 +72,12 @@ def test_generated_tables_hold_what_the_code_says(site):
     assert "fowt_sim.core.model" in api and "Apache-2.0" in api
 
 
-# Written into a copy of a page: what the browser loaded, once MathJax has typeset.
-PROBE = """<script>window.addEventListener("load", () => {
-  const typeset = window.MathJax && MathJax.startup ? MathJax.startup.promise : Promise.resolve();
-  typeset.then(() => {
-    const out = {images: [...document.images].map(i => [i.src, i.naturalWidth]),
-                 links: [...document.querySelectorAll("a[href]")].map(a => a.href),
-                 math: document.querySelectorAll("mjx-container").length,
-                 mathErrors: document.querySelectorAll("mjx-merror").length};
-    const pre = document.createElement("pre");
-    pre.id = "probe";
-    pre.textContent = JSON.stringify(out);
-    document.body.appendChild(pre);
-  });
-});</script>"""
-
-
-def seen(page: Path, profile: Path) -> dict:
-    probe = page.with_name("probe-" + page.name)
-    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
-    try:
-        dom = browse(probe, profile, "--dump-dom")
-    finally:
-        probe.unlink()
-    found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
-    assert found, dom[-2000:]
-    return json.loads(html.unescape(found.group(1)))
+# What the browser loaded, once MathJax has typeset.
+SEEN = """({images: [...document.images].map(i => [i.src, i.naturalWidth]),
+           links: [...document.querySelectorAll("a[href]")].map(a => a.href),
+           math: document.querySelectorAll("mjx-container").length,
+           mathErrors: document.querySelectorAll("mjx-merror").length})"""
+TYPESET = "window.MathJax && MathJax.startup ? MathJax.startup.promise : Promise.resolve()"
 
 
 def broken(links: list[str]) -> list[str]:
@@ -122,7 +101,7 @@ def broken(links: list[str]) -> list[str]:
 @pytest.mark.parametrize("name", ["index.html", "tutorials/controller-python.html", "design/model.html"])
 def test_page_in_chromium(site, name, tmp_path):
     page = site / name
-    info = seen(page, tmp_path / "profile")
+    info = probed(page, tmp_path / "profile", SEEN, TYPESET)
     assert all(width > 0 for _, width in info["images"]), info["images"]
     internal = [link for link in info["links"] if link.startswith("file:")]
     assert len(internal) >= 10, info["links"]              # the navigation, at least

@@ -2,7 +2,6 @@
 that can be moved, checked in headless Chromium (images loaded, no horizontal scroll, the
 headline holding the run's numbers)."""
 
-import html
 import json
 import math
 import re
@@ -11,6 +10,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+import support
 from support import browse, needs_rosco_wheel
 
 from fowt_control.identification.cli import identify_main
@@ -142,31 +142,19 @@ def test_report_folder_moves(report, tmp_path):
     assert report["size_bytes"] == sum(p.stat().st_size for p in tmp_path.rglob("*") if p.is_file())
 
 
-# Written into a copy of the page: what the browser loaded and laid out, put into the DOM.
-PROBE = """<script>window.addEventListener("load", () => {
+# What the browser loaded and laid out.
+SEEN = """(() => {
   const rows = id => [...document.querySelectorAll(`#${id} tbody tr`)].map(
     r => [...r.cells].map(c => c.textContent));
-  const out = {images: [...document.images].map(i => [i.getAttribute("src"), i.naturalWidth]),
-               scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth,
-               headline: rows("headline"), controllers: rows("controllers")};
-  const pre = document.createElement("pre");
-  pre.id = "probe";
-  pre.textContent = JSON.stringify(out);
-  document.body.appendChild(pre);
-});</script>"""
+  return {images: [...document.images].map(i => [i.getAttribute("src"), i.naturalWidth]),
+          scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth,
+          headline: rows("headline"), controllers: rows("controllers")};
+})()"""
 
 
 def probed(page: Path, profile: Path) -> dict:
-    """What PROBE saw of `page` in the browser (a copy with the probe beside the page)."""
-    probe = page.with_name("probe.html")
-    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
-    try:
-        dom = browse(probe, profile, "--dump-dom")
-    finally:
-        probe.unlink()
-    found = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
-    assert found, dom[-2000:]
-    return json.loads(html.unescape(found.group(1)))
+    """What SEEN saw of `page` in the browser."""
+    return support.probed(page, profile, SEEN)
 
 
 def test_report_in_chromium(report, experiment, tmp_path):
