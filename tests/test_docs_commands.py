@@ -151,10 +151,17 @@ def script(page: Path, workdir: Path, domain: int) -> str:
 
 
 RUN_PAGES = [p for p in pages() if any(b.kind == "run" for b in blocks(p))]
+TUTORIALS = ROOT / "docs" / "tutorials"     # run by test_docs_tutorials.py (another xdist worker)
 
 
-@pytest.mark.parametrize("page", RUN_PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+@pytest.mark.parametrize("page", [p for p in RUN_PAGES if TUTORIALS not in p.parents],
+                         ids=lambda p: str(p.relative_to(ROOT)))
 def test_page_commands_run(page, tmp_path):
+    run_page(page, tmp_path)
+
+
+def run_page(page: Path, tmp_path: Path) -> None:
+    """Run the page's commands in a scratch copy of the repository root; fail with their output."""
     text = page.read_text()
     if "../shared/" in text and not HAVE_REFERENCE:
         pytest.skip(f"the page reads the reference run, not found at {REFERENCE_DIR}")
