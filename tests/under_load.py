@@ -3,7 +3,7 @@
     python tests/under_load.py [--domain-id 42] [--cycle S] [PYTEST ARGS...]   (default: -q tests)
 
 Beside pytest it runs two busy CPU loops and a second ROS graph, `fowt launch --mode
-lockstep --record` on a domain no test claims (42; the tests use 43-101), started again
+lockstep --record` on a domain no test claims (42; the tests use 43-101 and 110-129), started again
 each time it has simulated --cycle seconds. Everything it started ends when the suite ends,
 whatever its outcome (and, through fowt_sim.child_process, if this script is killed).
 Exit status: pytest's; 1 if the suite passed but the load graph failed (the suite then

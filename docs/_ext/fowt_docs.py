@@ -82,9 +82,9 @@ class Parameters(Generated):
             allowed = (", ".join(f"`{c}`" for c in spec.choices) if spec.choices else
                        f"{spec.low:g} to {spec.high:g}" if spec.low is not None else "")
             rows.append([f"`{key}`", shown_default(spec.default), allowed,
-                         "at start" if spec.read_only else "at start and while running",
+                         "start" if spec.read_only else "any time",
                          spec.description])
-        return table(["parameter", "default", "allowed", "set", "meaning"], rows)
+        return table(["parameter", "default", "allowed", "set at", "meaning"], rows)
 
 
 def source_text(source: str, order: int) -> str:
