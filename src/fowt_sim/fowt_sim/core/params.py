@@ -15,7 +15,11 @@ from pathlib import Path
 
 import yaml
 
+from fowt_msgs_py.checks import InputError, check_number, user_file
+
+from .model import LinearModel, build_model, model_of
 from .schema import DOFS, TERMS, coefficient_names
+from .yaml_file import read_yaml
 
 DEFAULT_PARAMS = "nrel5mw_itibarge.yaml"
 GYRO_MODES = ("linear", "rotor_speed_scaled", "off")
@@ -35,7 +39,7 @@ OPTIONAL_TOP = ("name", "provenance", "validation")
 PAPER_DOFS = ("roll", "pitch", "yaw")
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file or value that cannot be used; the message names the key."""
 
 
@@ -134,29 +138,35 @@ def params_path(name_or_path: str | Path | None) -> Path:
 
 
 def load_params(name_or_path: str | Path | None = None, check_stability: bool = True) -> ModelParams:
+    """The parameter file, refused as a whole (the module docstring); load_model when the
+    model of it is needed too (built once, for the stability check and for the caller)."""
+    if check_stability:
+        return load_model(name_or_path).params
     path = params_path(name_or_path)
+    data = read_yaml(path, "parameter file", ParameterError)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    try:
-        params = params_from_dict(data, check_stability=check_stability)
+        params = params_from_dict(data, check_stability=False)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
     params.source = str(path)
     return params
 
 
-def _number(block: str, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{block}.{key}: expected a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(value):
-        raise ParameterError(f"{block}.{key}: must be finite, got {value}")
-    return float(value)
+def load_model(name_or_path: str | Path | None = None) -> LinearModel:
+    """The model of a parameter file (load_params), checked open-loop stable."""
+    params = load_params(name_or_path, check_stability=False)
+    model = build_model(params)
+    try:
+        check_open_loop_stable(model)
+    except ParameterError as exc:
+        raise ParameterError(f"{params.source}: {exc}") from None
+    return model
+
+
+def _number(block: str, key: str, value, low=-math.inf, high=math.inf, low_open=False,
+            unit="") -> float:
+    return check_number(f"{block}.{key}", value, low, high, low_open=low_open, unit=unit,
+                        error=ParameterError)
 
 
 def _block(data: dict, block: str, keys, optional=("units",)) -> dict:
@@ -208,16 +218,14 @@ def _numbers(data: dict, block: str, keys, positive: bool = False) -> dict[str, 
     values = _block(data, block, keys)
     out = {}
     for key in keys:
-        out[key] = _number(block, key, values[key])
-        if positive and out[key] <= 0:
-            raise ParameterError(f"{block}.{key}: must be > 0, got {out[key]}")
+        out[key] = _number(block, key, values[key], 0.0 if positive else -math.inf, low_open=positive)
     return out
 
 
 def _operating_point(data: dict) -> dict[str, float]:
     operating_point = _numbers(data, "operating_point", OPERATING_POINT_KEYS)
-    if operating_point["rotor_speed"] <= 0:
-        raise ParameterError("operating_point.rotor_speed: must be > 0 rpm")
+    _number("operating_point", "rotor_speed", operating_point["rotor_speed"], 0.0, low_open=True,
+            unit="rpm")
     return operating_point
 
 
@@ -227,9 +235,7 @@ def _gyroscopic(data: dict) -> dict:
     for key, kind in GYRO_KEYS.items():
         value = gyro_block[key]
         if kind is float:
-            value = _number("gyroscopic", key, value)
-            if value <= 0:
-                raise ParameterError(f"gyroscopic.{key}: must be > 0, got {value}")
+            value = _number("gyroscopic", key, value, 0.0, low_open=True)
         elif not isinstance(value, kind):
             raise ParameterError(f"gyroscopic.{key}: expected {kind.__name__}, got {value!r}")
         gyroscopic[key] = value
@@ -243,19 +249,14 @@ def _wave_lag(data: dict) -> dict[str, float]:
     lag_block = _block(data, "wave_lag", DOFS)
     wave_lag = {}
     for dof in DOFS:
-        value = wave_lag[dof] = _number("wave_lag", dof, lag_block[dof])
-        if value < 0:
-            raise ParameterError(
-                f"wave_lag.{dof}: {value} s is a lead; only delays (>= 0 s) can be realized causally")
-        if value > 60:
-            raise ParameterError(f"wave_lag.{dof}: {value} s is outside the allowed range 0..60 s")
+        # >= 0: a lead (negative lag) cannot be realized causally
+        wave_lag[dof] = _number("wave_lag", dof, lag_block[dof], 0.0, 60.0, unit="s")
     return wave_lag
 
 
-def check_open_loop_stable(params: ModelParams) -> None:
-    from .model import build_model  # late import: model depends on this module
-
-    model = build_model(params)
+def check_open_loop_stable(params: ModelParams | LinearModel) -> None:
+    """ParameterError naming the DoF of the model's least stable pole if it is unstable."""
+    model = model_of(params)
     poles = model.poles()
     worst = poles[poles.real.argmax()]
     if worst.real >= 0:
@@ -270,4 +271,5 @@ def save_params(params: ModelParams, path: str | Path, header: str = "") -> None
     text = yaml.safe_dump(params.to_dict(), sort_keys=False, width=100)
     if header:
         text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
-    Path(path).write_text(text)
+    with user_file(path):
+        Path(path).write_text(text)

@@ -9,7 +9,6 @@ in the model's (paper's) units, aligned on the plant's pose stamps (simulated ti
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 from collections.abc import Iterable, Iterator
@@ -18,14 +17,16 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from mcap.exceptions import McapError
 from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
+from ..core.io_tables import sample_step
+from ..core.yaml_file import read_yaml
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
@@ -34,7 +35,7 @@ __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError"
 log = logging.getLogger(__name__)
 
 
-class MissingTopicsError(ValueError):
+class MissingTopicsError(InputError):
     """The recording lacks topics needed for the requested data."""
 
 
@@ -47,7 +48,7 @@ def bag_files(path) -> list[Path]:
     if path.is_dir():
         meta = path / "metadata.yaml"
         if meta.is_file():
-            info = yaml.safe_load(meta.read_text()) or {}
+            info = read_yaml(meta, "recording's metadata", McapFileError) or {}
             rel = (info.get("rosbag2_bagfile_information") or {}).get("relative_file_paths") or []
             files = [path / r for r in rel if (path / r).is_file()]
             if files:
@@ -55,8 +56,8 @@ def bag_files(path) -> list[Path]:
         files = sorted(path.glob("*.mcap"), key=_split_index)
         if files:
             return files
-        raise FileNotFoundError(f"no .mcap files in directory {path}")
-    raise FileNotFoundError(f"no such recording: {path}")
+        raise McapFileError(f"{path}: no .mcap files in the directory")
+    raise McapFileError(f"{path}: no such recording")
 
 
 def _split_index(p: Path):
@@ -169,7 +170,7 @@ class Run:
 
     @property
     def dt(self) -> float:
-        return float(np.median(np.diff(self.time))) if self.time.size > 1 else float("nan")
+        return sample_step(self.time)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -186,15 +187,6 @@ class Run:
         sel = (self.time >= t0) & (self.time < t1)
         return Run(self.time[sel], {k: v[sel] for k, v in self.columns.items()}, dict(self.units),
                    self.source)
-
-    def to_csv(self, path) -> None:
-        """Header row `time [s]`, `name [unit]`, ...; one row per sample."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time [s]"] + [f"{k} [{self.units.get(k, '')}]" for k in self.columns])
-            data = np.column_stack([self.time] + list(self.columns.values()))
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
 
 
 def _stamp(msg) -> float:

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_non_negative, check_positive, check_real
+from fowt_msgs_py.checks import InputError, check_number
+
 from ._synthesis import (
     STREAM_WAVES,
     ComponentSum,
@@ -23,8 +24,6 @@ from ._synthesis import (
     sample_grid,
 )
 
-GRAVITY = 9.80665  # m/s^2, as in HydroDyn
-
 
 def jonswap_spectrum(omega, hs, tp, gamma=3.3):
     """One-sided JONSWAP spectrum S(omega) in m^2 s/rad, as HydroDyn writes it.
@@ -33,12 +32,12 @@ def jonswap_spectrum(omega, hs, tp, gamma=3.3):
     f = omega / 2pi, C = 1 - 0.287 ln(gamma), sigma 0.07 for f <= fp else 0.09. The 1/2pi turns the
     per-Hz density into per-rad/s, so the integral over omega is (Hs/4)^2.
     """
-    hs = check_non_negative("hs", hs)
-    tp = check_positive("tp", tp)
-    gamma = check_real("gamma", gamma, 1.0, 7.0)
+    hs = check_number("hs", hs, 0.0)
+    tp = check_number("tp", tp, 0.0, low_open=True)
+    gamma = check_number("gamma", gamma, 1.0, 7.0)
     omega = np.asarray(omega, dtype=float)
     if np.any(~np.isfinite(omega)) or np.any(omega < 0):
-        raise ValueError("omega must be finite and >= 0 rad/s")
+        raise InputError("omega must be finite and >= 0 rad/s")
     f = omega / (2.0 * math.pi)
     fp = 1.0 / tp
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -52,8 +51,8 @@ def jonswap_spectrum(omega, hs, tp, gamma=3.3):
 
 def iec_peak_shape(hs, tp) -> float:
     """IEC 61400-3 peak-shape parameter gamma from Hs (m) and Tp (s)."""
-    hs = check_non_negative("hs", hs)
-    tp = check_positive("tp", tp)
+    hs = check_number("hs", hs, 0.0)
+    tp = check_number("tp", tp, 0.0, low_open=True)
     if hs == 0.0:
         return 1.0
     ratio = tp / math.sqrt(hs)
@@ -108,9 +107,7 @@ SEA_STATES = {
 
 def sea_state(n) -> SeaState:
     """Preset of Douglas sea state number n (0..9)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n not in SEA_STATES:
-        raise ValueError(f"sea_state must be an integer Douglas sea state number in 0..9, got {n!r}")
-    return SEA_STATES[int(n)]
+    return SEA_STATES[check_number("sea_state", n, min(SEA_STATES), max(SEA_STATES), integer=True)]
 
 
 # -- generators -----------------------------------------------------------------------
@@ -132,19 +129,19 @@ class IrregularWaves:
 
     def __init__(self, hs, tp, gamma=3.3, heading_deg=30.0, seed=0, duration=3600.0,
                  omega_max=None, random_amplitudes=False):
-        self.hs = check_non_negative("hs", hs)
-        self.tp = check_positive("tp", tp)
+        self.hs = check_number("hs", hs, 0.0)
+        self.tp = check_number("tp", tp, 0.0, low_open=True)
         if isinstance(gamma, str):
             if gamma.lower() != "iec":
-                raise ValueError(f'gamma must be a number in [1, 7] or "iec", got {gamma!r}')
+                raise InputError(f'gamma must be a number in [1, 7] or "iec", got {gamma!r}')
             gamma = iec_peak_shape(self.hs, self.tp)
-        self.gamma = check_real("gamma", gamma, 1.0, 7.0)
-        self.heading_deg = check_real("heading_deg", heading_deg, -360.0, 360.0)
-        self.duration = check_real("duration", duration, 1.0, 1e7)
+        self.gamma = check_number("gamma", gamma, 1.0, 7.0)
+        self.heading_deg = check_number("heading_deg", heading_deg, -360.0, 360.0)
+        self.duration = check_number("duration", duration, 1.0, 1e7)
         omega_p = 2.0 * math.pi / self.tp
         if omega_max is None:
             omega_max = 5.0 * omega_p
-        self.omega_max = check_real("omega_max", omega_max, 0.0, 1e3, low_open=True)
+        self.omega_max = check_number("omega_max", omega_max, 0.0, 1e3, low_open=True)
         self.seed = seed
         self.random_amplitudes = bool(random_amplitudes)
         rng_for(seed, STREAM_WAVES)  # validate the seed now, not at first use
@@ -160,7 +157,6 @@ class IrregularWaves:
         self._mean_amplitude = np.sqrt(2.0 * density[keep] * self._dw)
         self._amplitude, self._phase = self._draw(seed)
         self._sum = ComponentSum(self._bins, self._dw, self._amplitude * np.exp(1j * self._phase))
-        self._k = self._sum.omega**2 / GRAVITY
 
     @property
     def omega(self) -> np.ndarray:
@@ -213,31 +209,8 @@ class IrregularWaves:
 
     def sample_many(self, seeds, dt, n):
         """(elevation, rate), each (len(seeds), n): the realizations of IrregularWaves(seed=s)."""
-        return self._sample_seeds(seeds, dt, n, with_rate=True)
-
-    def elevation_many(self, seeds, dt, n):
-        """sample_many()'s elevation alone, (len(seeds), n): half the transforms."""
-        return self._sample_seeds(seeds, dt, n, with_rate=False)
-
-    def _sample_seeds(self, seeds, dt, n, with_rate):
         coefficients = np.stack([self._coefficients(s) for s in check_seeds(seeds)])
-        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=with_rate)
-
-    def elevation_at(self, t, x, y):
-        """Elevation (m) at time t (s) and horizontal position (x, y) (m), deep-water
-        dispersion k = w^2/g; elevation_at(t, 0, 0) == elevation(t). t, x, y broadcast."""
-        heading = math.radians(self.heading_deg)
-        t, x, y = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t, x, y)))
-        along = x * math.cos(heading) + y * math.sin(heading)
-        c = self._sum.coefficients
-        out = np.empty(t.size)
-        rows = max(1, (1 << 20) // c.size)
-        tf, af = t.ravel(), along.ravel()
-        for i in range(0, t.size, rows):
-            ph = (np.multiply.outer(np.fmod(tf[i:i + rows], self._sum.period), self.omega)
-                  - np.multiply.outer(af[i:i + rows], self._k))
-            out[i:i + rows] = (np.exp(1j * ph) @ c).real
-        return float(out[0]) if t.ndim == 0 else out.reshape(t.shape)
+        return sample_grid(self._bins, self._dw, coefficients, dt, n, with_rate=True)
 
 
 class RegularWaves:
@@ -247,12 +220,11 @@ class RegularWaves:
     """
 
     def __init__(self, height, period, heading_deg=30.0, phase=0.0):
-        self.height = check_non_negative("height", height)
-        self.period = check_positive("period", period)
-        self.heading_deg = check_real("heading_deg", heading_deg, -360.0, 360.0)
-        self.phase = check_real("phase", phase)
+        self.height = check_number("height", height, 0.0)
+        self.period = check_number("period", period, 0.0, low_open=True)
+        self.heading_deg = check_number("heading_deg", heading_deg, -360.0, 360.0)
+        self.phase = check_number("phase", phase)
         self.omega = 2.0 * math.pi / self.period
-        self._k = self.omega**2 / GRAVITY
         self._amp = 0.5 * self.height
 
     def elevation(self, t):
@@ -278,12 +250,4 @@ class RegularWaves:
         count = len(check_seeds(seeds))
         value, rate = self.sample(dt, n)
         return np.tile(value, (count, 1)), np.tile(rate, (count, 1))
-
-    def elevation_at(self, t, x, y):
-        """Elevation (m) at time t (s) and position (x, y) (m), deep-water dispersion."""
-        heading = math.radians(self.heading_deg)
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        along = x * math.cos(heading) + y * math.sin(heading)
-        out = self._amp * np.cos(self.omega * np.asarray(t, dtype=float) - self._k * along + self.phase)
-        return float(out) if np.ndim(out) == 0 else out
 
