@@ -161,6 +161,19 @@ class Terminal(io.StringIO):
         return True
 
 
+def openfast_library():
+    """The OpenFAST library `make openfast` builds (fowt_sim.core.openfast.library.find_library),
+    or skip saying so; in CI (`CI` set) a missing library fails: .ci/run builds it."""
+    from fowt_sim.core.openfast.library import LibraryMissing, find_library
+
+    try:
+        return find_library()
+    except LibraryMissing as exc:
+        if os.environ.get("CI"):
+            pytest.fail(f"{exc} (.ci/run runs `make openfast` before the tests)")
+        pytest.skip(str(exc))
+
+
 def assert_bulk_decodes_as_mcap_ros2(path) -> int:
     """Every message of every topic `mcap_io.cdr` decodes in a recording, decoded one by one by
     mcap_ros2 (the independent decoder): the same messages in the same order, every numeric

@@ -17,7 +17,8 @@ receives everything and closes its file. The run ends when the plant has simulat
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
 (a run without its controller is not the run asked for); every node then
 gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named, with
-the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments,
+the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments
+(also a configuration a node refused at start, such as a deck OpenFAST does not accept),
 130/143 interrupted. This module imports no rclpy: it runs anywhere
 the core does, and the nodes bring ROS in themselves.
 """
@@ -41,6 +42,7 @@ from fowt_control.laws import NODE_LAWS
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
+from fowt_sim.core.openfast.options import add_plant_arguments, resolve_plant_arguments
 from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
@@ -86,8 +88,10 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="S",
                    help="controller period [s] (default 0.05)")
     # (the plant refuses a step below 0.1 ms)
-    p.add_argument("--dt", type=number(1e-4, 1.0, unit="s"), default=0.01, metavar="S",
-                   help="plant step [s] (default 0.01)")
+    p.add_argument("--dt", type=number(1e-4, 1.0, unit="s"), default=None, metavar="S",
+                   help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
+                        "must divide it)")
+    add_plant_arguments(p)
     p.add_argument("--exchange-period", type=number(0, 10.0, unit="s"), default=0.0, metavar="S",
                    help="period of the messages between the nodes: plant outputs, /clock, wave and "
                         "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
@@ -183,8 +187,16 @@ def _domain_id(args) -> int:
     return check_number("ROS_DOMAIN_ID", value, 0, MAX_DOMAIN_ID, integer=True)
 
 
+def _openfast(args) -> None:
+    """--plant openfast: the deck, its step; the run folder beside --record by default."""
+    if args.plant == "openfast" and args.openfast_run_dir is None and args.record:
+        args.openfast_run_dir = str(Path(args.record).with_suffix(".openfast"))
+    resolve_plant_arguments(args)     # InputError naming the flag: a bad deck, step or library
+
+
 def validate(args) -> tuple[str, int]:
     """Check every value; return (absolute parameter file, domain id). Raises InputError."""
+    _openfast(args)
     grids = [("--control-period", args.control_period, args.dt, "--dt")]
     if args.exchange_period:
         grids += [("--exchange-period", args.exchange_period, args.dt, "--dt"),
@@ -195,10 +207,10 @@ def validate(args) -> tuple[str, int]:
             raise InputError(reason)
     if args.real_time_factor > 0 and args.mode != "fast":
         raise InputError("--real-time-factor applies to --mode fast only")
-    if args.excitation == "chirp":
+    if args.excitation != "none":
         if args.controller not in (None, "chirp"):
-            raise InputError(f"--excitation chirp drives the actuators open loop: it needs "
-                           f"--controller chirp, not {args.controller}")
+            raise InputError(f"--excitation {args.excitation} drives the actuators open loop: it "
+                             f"needs --controller chirp, not {args.controller}")
         args.controller = "chirp"
     args.controller = args.controller or "pd"
     if args.compose and args.controller == "none":
@@ -252,29 +264,44 @@ def recorded_topics(args):
     return graph
 
 
+def _scenario_parameters(args) -> dict:
+    """The scenario as the disturbance node (or an OpenFAST plant) takes it."""
+    sea_state = config_from_args(args, args.duration).sea_state
+    return {
+        # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
+        "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,
+        "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
+        "wind": float(args.wind), "wind_steps": args.wind_steps or None,
+        "turbulence": args.turbulence, "seed": args.seed,
+        "wave_file": args.wave_file, "wind_file": args.wind_file}
+
+
+def _openfast_parameters(args) -> dict:
+    if args.plant != "openfast":
+        return {}
+    return {"backend": "openfast", "openfast_deck": args.deck, "openfast_run_dir": args.openfast_run_dir,
+            "openfast_sea": args.openfast_sea, "openfast_wind": args.openfast_wind,
+            **_scenario_parameters(args)}
+
+
 def node_parameters(args, params_file: str) -> dict[str, dict]:
     """ROS parameters of each node (None: leave the node's default); shared with the launch file."""
     sim_time = args.mode != "realtime"      # fast/lockstep: the plant's /clock is the time
-    sea_state = config_from_args(args, args.duration).sea_state
     return {
         # not on sim time: its topic-discovery timer would wait for a /clock that the plant
         # only starts once the recorder has subscribed (wait_for_subscribers); its log_time
         # is the receive time anyway
         "recorder": {},
         "disturbance": {
-            # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
-            "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,
-            "tp": args.tp, "gamma": args.gamma, "heading": float(args.heading), "waves": args.waves,
-            "wind": float(args.wind), "wind_steps": args.wind_steps or None,
-            "turbulence": args.turbulence, "seed": args.seed,
+            **_scenario_parameters(args),
             # the span the random components repeat over: the run's, as in fowt simulate, so
             # the same seed gives the same waves and wind
             "duration": max(float(args.duration), 1.0),
-            "wave_file": args.wave_file, "wind_file": args.wind_file,
             "params_file": params_file, "dt": args.exchange_period or args.dt, "mode": args.mode,
             "lead": args.disturbance_lead, "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
+            "excitation": args.excitation if args.excitation != "none" else None,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
             "params_file": params_file, "use_sim_time": sim_time},
         "plant": {
@@ -290,7 +317,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "wait_for_recorder": "fowt_recorder" if args.record else None,
             # the disturbance and controller may still be starting: name their topics too
             "wait_for_topics": ",".join(t.name for t in recorded_topics(args)) if args.record else None,
-            "progress_period": None if args.quiet else PROGRESS_PERIOD},
+            "progress_period": None if args.quiet else PROGRESS_PERIOD,
+            **_openfast_parameters(args)},
     }
 
 
@@ -308,6 +336,8 @@ def build_children(args, params_file: str) -> list[Child]:
     names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
     if args.controller == "none":
         names.remove("controller")
+    if args.plant == "openfast":        # OpenFAST has its own sea and wind, the plant sends them
+        names.remove("disturbance")
     if args.compose:
         names[-2:] = ["plant+controller"]
     children = []
@@ -489,7 +519,9 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0,
         say(f"FAILED {c.name}: {c.failure}", sys.stderr)
     if failed:
         say(f"failed: {', '.join(c.name for c in failed)}", sys.stderr)
-        return 1
+        # status 2 from every failed node: each refused its configuration at start (e.g. an
+        # OpenFAST deck that OpenFAST does not accept, its message above): bad input, as ours
+        return 2 if all(c.proc is not None and c.proc.returncode == 2 for c in failed) else 1
     if interrupted["signal"]:
         return 128 + interrupted["signal"]
     say(f"done in {time.monotonic() - t0:.1f} s wall")
@@ -548,7 +580,7 @@ def launch_main(argv=None) -> int:
     if args.print_commands:
         print(format_commands(children, env))
         return 0
-    say(f"mode {args.mode}, {args.duration:g} s, controller {args.controller}, "
+    say(f"mode {args.mode}, {args.duration:g} s, plant {args.plant}, controller {args.controller}, "
         f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}"
         + (f", recording to {args.record}" if args.record else ""))
     return supervise(children, env, args.timeout, Progress(PROG, args.duration, "s simulated", args.quiet))

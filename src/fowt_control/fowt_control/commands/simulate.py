@@ -6,9 +6,11 @@ import time
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, command, number
+from fowt_sim.core.openfast import options as openfast
+from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
-from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, simulate
+from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, run_plant, simulate
 from fowt_sim.progress import Progress
 
 from ..laws import hub_wind, laws_for, make_law
@@ -19,8 +21,8 @@ def build_parser() -> Parser:
     p = Parser(prog="fowt simulate", description="Simulate the FOWT model headless (no ROS).")
     p.add_argument("--params", help="parameter file (default: the bundled NREL 5-MW ITI barge)")
     p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), default=600.0, help="[s]")
-    p.add_argument("--dt", type=number(0, 1.0, low_open=True, unit="s"), default=0.01,
-                   help="step [s] (default 0.01)")
+    p.add_argument("--dt", type=number(0, 1.0, low_open=True, unit="s"), default=None,
+                   help="step [s] (default 0.01; with --plant openfast the deck's DT)")
     # (the chirp commands are --excitation chirp: the scenario's, open loop)
     p.add_argument("--controller", choices=laws_for("period"), default="off",
                    help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 roll loops; "
@@ -34,6 +36,7 @@ def build_parser() -> Parser:
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     add_scenario_arguments(p)
+    openfast.add_plant_arguments(p)
     return p
 
 
@@ -54,9 +57,19 @@ class Reporting:
         return self._law.update(t, y)
 
 
+def _run(args, params, scenario, inputs, law):
+    """The linear model's batch simulator, or OpenFAST stepped through the same per-step API."""
+    if args.plant == "linear":
+        return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
+    config = openfast.config_from_args(args, scenario, args.duration)
+    with OpenFastPlant(params, config, args.dt, args.duration, not args.no_limits) as plant:
+        return run_plant(plant, inputs, law)
+
+
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
+    openfast.resolve_plant_arguments(args)
     params = load_params(args.params)
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:
@@ -69,7 +82,7 @@ def main(argv):
     with Progress("fowt simulate", args.duration, "s simulated", args.quiet) as progress:
         try:
             law = None if controller is None else Reporting(controller, progress, args.duration / 200)
-            result = simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
+            result = _run(args, params, scenario, inputs, law)
         finally:
             getattr(controller, "close", lambda: None)()
         progress.update(args.duration)
@@ -79,7 +92,7 @@ def main(argv):
     if args.json:
         summary = result.summary(DOF_COLUMNS + CSV_COLUMNS[8:])
         print_json({
-            "params": params.source, "duration_s": args.duration, "dt_s": args.dt,
+            "params": params.source, "plant": args.plant, "duration_s": args.duration, "dt_s": args.dt,
             "controller": args.controller, "seed": args.seed, "sea_state": scenario.sea()
             if scenario.config.wave != "none" else None,
             "wall_time_s": wall, "real_time_factor": args.duration / wall if wall > 0 else None,

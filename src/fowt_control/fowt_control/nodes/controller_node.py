@@ -72,6 +72,8 @@ CONTROLLER_PARAMETERS = {
     "roll_margin": Spec(8.0, "roll: actuator range around nominal (deg or kN*m)", 0.0, 1000.0),
     "roll_rate": Spec(8.0, "roll: actuator rate limit per s", 0.0, 10000.0),
     "seed": Spec(0, "chirp: random seed (the scenario's seed)", 0, 2**31 - 1),
+    "excitation": Spec("chirp", "chirp: the Fig. 4 segments (seeded) | reference: the chirps of the "
+                       "OpenFAST reference run", choices=("chirp", "reference")),
     "duration": Spec(1200.0, "chirp: span of the excitation [s] (the scenario's duration)", 1.0, 1e6),
     "discon_library": Spec("", "rosco: Bladed-style controller library (empty: the rosco wheel's "
                            "libdiscon.so)", read_only=True),
@@ -90,9 +92,10 @@ FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_r
              "beta_range": "beta_range", "beta_rate": "beta_rate"}
 
 
-def build_law(p: dict, wind=None):
-    """The control law of the parameters (ValueError with the reason if they don't fit); `wind(t)`:
-    the hub wind a rosco law reads (m/s; None: the parameter file's)."""
+def build_law(p: dict, wind=None, say=None):
+    """The control law of the parameters (InputError with the reason if they don't fit); `wind(t)`:
+    the hub wind a rosco law reads (m/s; None: the parameter file's), `say(text)` where its
+    library's console output goes (the node's log)."""
     period, params = p["period"] or None, load_params(p["params_file"])
     name = p["law"]
     if name == "roll":
@@ -104,9 +107,9 @@ def build_law(p: dict, wind=None):
             **nominal}
     fields = {"pd": {**pd, **nominal, "beta_range": p["beta_range"], "beta_rate": p["beta_rate"]},
               "roll-pitch": roll, "roll-torque": roll, "nominal": nominal, "rosco+pd": pd,
-              "chirp": {"seed": p["seed"], "duration": p["duration"]}}
+              "chirp": {"seed": p["seed"], "duration": p["duration"], "excitation": p["excitation"]}}
     return make_law(name, params, period, discon=(p["discon_library"] or None, p["discon_infile"] or None),
-                    wind=wind, **fields.get(name, {}))
+                    wind=wind, say=say, **fields.get(name, {}))
 
 
 class ControllerNode(Node):
@@ -164,7 +167,7 @@ class ControllerNode(Node):
         self.get_logger().info(f"law {self.values['law']}, period {self.values['period']:g} s")
 
     def _configure(self, values: dict) -> None:
-        law = build_law(values, self._law_wind)
+        law = build_law(values, self._law_wind, self._library_said)
         getattr(getattr(self, "law", None), "close", lambda: None)()
         self.law = law
         self.rows = [STATE_NAMES.index(n) for n in self.law.measured]
@@ -172,11 +175,15 @@ class ControllerNode(Node):
         self.needs_wind = isinstance(self.law, Rosco)
         self.period_ns = int(round(values["period"] * NS))
 
+    def _library_said(self, text: str) -> None:
+        """A DISCON library's console output: into this node's log, once per kind (ConsoleLog)."""
+        self.get_logger().warning(f"controller library: {text}")
+
     def _on_set(self, params):
         def rebuild(new: dict) -> str | None:
             values = dict(self.values, **new)
             try:
-                law = build_law(values, self._law_wind)
+                law = build_law(values, self._law_wind, self._library_said)
             except InputError as exc:
                 return str(exc)
             if any(n.startswith("rotor") for n in law.measured) and not self.needs_joints:
