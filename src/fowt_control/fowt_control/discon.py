@@ -16,14 +16,17 @@ from __future__ import annotations
 
 import _ctypes
 import ctypes
+import functools
 import importlib.util
 import math
 import os
 import platform
+import re
 import shutil
 import sys
 import tempfile
 import weakref
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -136,14 +139,61 @@ class _Console:
         os.close(self.saved)
 
 
+class ConsoleLog:
+    """What a library prints during its calls, one block a call: each kind of block (its
+    numbers blanked) goes to `say` the first time in the process (for that `say`), later ones
+    are counted, and `close()` says how often each kind came in this controller's run (ROSCO's
+    wind-speed estimator repeats one 6-line warning every few seconds of a run far from its
+    operating point; a comparison of controllers over seeds runs it again and again)."""
+
+    NUMBER = re.compile(r"[-+]?\d[\d.]*(?:[eE][-+]?\d+)?")
+    told: set = set()          # (say, kind) already said in this process
+
+    def __init__(self, path: str, say):
+        self.fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
+        self.say, self.counts, self.first = say, Counter(), {}
+
+    def collect(self) -> None:
+        """The block written since the last collect()."""
+        size = os.lseek(self.fd, 0, os.SEEK_END)
+        if not size:
+            return
+        os.lseek(self.fd, 0, os.SEEK_SET)
+        block = os.read(self.fd, size).decode(errors="replace").strip()
+        os.ftruncate(self.fd, 0)
+        os.lseek(self.fd, 0, os.SEEK_SET)
+        if not block:
+            return
+        kind = self.NUMBER.sub("#", block)
+        self.first.setdefault(kind, block)
+        if (self.say, kind) not in self.told:
+            self.told.add((self.say, kind))
+            self.say(block)
+        self.counts[kind] += 1
+
+    def close(self) -> None:
+        for kind, count in self.counts.items():
+            line = next((ln for ln in self.first[kind].splitlines() if ln.strip("*= -")), "")
+            self.say(f"said {count} time{'s' if count > 1 else ''} in this run: {line[:100]!r}")
+        os.close(self.fd)
+
+
+@functools.cache
+def _to_stderr(library: str):
+    """One `say` a library name (ConsoleLog tells each kind once per `say`)."""
+    return lambda text: print(f"{library}: {text}", file=sys.stderr, flush=True)
+
+
 class Discon:
     """One controller of a Bladed-style library, called once per control period `dt`.
 
-    The first call initializes it (status 0; ROSCO reads `infile` then, and its banner and
-    warnings are discarded, its errors come back as DisconError with the library's message);
-    the library's console output during the run goes to stderr."""
+    The first step initializes it as ServoDyn does (a status-0 call: ROSCO reads `infile` then,
+    its banner and warnings are discarded, its errors come back as DisconError with the
+    library's message), then makes the step's own call (status 1) at the same time;
+    what the library prints during the run goes to `say` (default: stderr), once per kind
+    with a count at `close()` (ConsoleLog), never to the process's stdout."""
 
-    def __init__(self, library: str | Path | None, infile: str | Path | None, dt: float):
+    def __init__(self, library: str | Path | None, infile: str | Path | None, dt: float, say=None):
         self.library = Path(library) if library else default_library()
         self.infile = Path(infile) if infile else DEFAULT_INFILE
         if not self.infile.is_file():
@@ -174,6 +224,7 @@ class Discon:
         self._status = 0
         self._devnull = os.open(os.devnull, os.O_WRONLY)
         self._finalizer_fd = weakref.finalize(self, os.close, self._devnull)
+        self.console = ConsoleLog(os.path.join(self._dir, "console"), say or _to_stderr(self.library.name))
 
     def step(self, m: Measurements) -> tuple[float, float]:
         """(collective blade pitch rad, generator torque N*m) for the measurements at m.time."""
@@ -189,8 +240,13 @@ class Discon:
         s[PLATFORM_PITCH - 1], s[PLATFORM_PITCH_RATE - 1] = m.platform_pitch, m.platform_pitch_rate
         s[PLATFORM_PITCH_ACCELERATION - 1] = m.platform_pitch_acceleration
         s[NACELLE_NODDING_ACCELERATION - 1] = m.platform_pitch_acceleration
-        self._call(self._devnull if self._status == 0 else 2)
-        self._status = 1
+        if self._status == 0:
+            # ServoDyn's order: an initialising call (status 0, its output unused), then the
+            # first step's own call (status 1) at the same time, whose command acts from t = 0
+            self._call(self._devnull)
+            self._status = s[STATUS - 1] = 1
+        self._call(self.console.fd)
+        self.console.collect()
         pitch, torque = s[PITCH_COMMAND - 1], s[TORQUE_COMMAND - 1]
         if not (math.isfinite(pitch) and math.isfinite(torque)):
             raise DisconError(f"{self.library.name} at t={m.time:g} s: non-finite command "
@@ -220,5 +276,6 @@ class Discon:
         if self._handle is not None:
             _ctypes.dlclose(self._handle._handle)
             self._handle = self._entry = self._flush = None
+            self.console.close()
         self._finalizer()
         self._finalizer_fd()

@@ -195,19 +195,21 @@ class Rosco:
     measured = ("pitch_rate", "pitch", "rotor")
 
     def __init__(self, period: float, limits: ActuatorLimits | None, settings: dict, library=None,
-                 infile=None, pd: PitchPD | None = None, wind=None):
+                 infile=None, pd: PitchPD | None = None, wind=None, say=None):
         if not period or period <= 0:
             raise InputError("law rosco: needs a control period > 0 s")
-        self.period, self.limits, self.pd, self.wind = period, limits, pd, wind
+        self.period, self.limits, self.pd, self.wind, self.say = period, limits, pd, wind, say
         self.library, self.infile = library, infile
         n = settings
         self._initial = (n["beta_nom"], n["tau_nom"])
         self._wind_nom, self._gearbox = n["wind_nom"], n["gearbox"]
         self._discon, self._applied, self._last_rate = None, self._initial, None
+        self.say = lambda text: None        # (the check of the library and its input is no run)
         try:
             self.update(0.0, (0.0, n["pitch_ref"], n["rotor_nom"]))
         finally:
             self.reset()
+            self.say = say
 
     def reset(self):
         """The next update starts a fresh controller (a new copy of the library)."""
@@ -236,7 +238,7 @@ class Rosco:
                          self._wind_nom if self.wind is None else float(self.wind(t)), pitch * DEG_TO_RAD,
                          rate * DEG_TO_RAD, accel * DEG_TO_RAD)
         if self._discon is None:
-            self._discon = Discon(self.library, self.infile, self.period)
+            self._discon = Discon(self.library, self.infile, self.period, self.say)
         pitch_cmd, torque_cmd = self._discon.step(m)
         beta, tau = pitch_cmd / DEG_TO_RAD, torque_cmd / KNM_TO_NM
         if self.pd is not None:
@@ -272,6 +274,7 @@ class _Request(NamedTuple):
     dt: float | None
     discon: tuple
     wind: object
+    say: object             # where a DISCON library's console output goes (None: stderr)
     fields: dict
 
 
@@ -302,12 +305,12 @@ def _rosco(with_pd: bool):
         name = "rosco+pd" if with_pd else "rosco"
         pd = _replaced(_pitch_pd(r) if with_pd else None, name, r.fields)
         return Rosco(r.period or r.dt, ActuatorLimits.from_params(r.params), r.settings, *r.discon,
-                     pd=pd, wind=r.wind)
+                     pd=pd, wind=r.wind, say=r.say)
     return build
 
 
 def _chirp(r: _Request) -> Scheduled:
-    config = ScenarioConfig(wave="none", excitation="chirp", **r.fields)
+    config = ScenarioConfig(**{"wave": "none", "excitation": "chirp", **r.fields})
     return Scheduled(Scenario(config, r.params).commands, period=r.period)
 
 
@@ -345,17 +348,19 @@ def laws_for(*given: str) -> tuple[str, ...]:
     return tuple(name for name, entry in _FACTORY.items() if entry.needs <= set(given))
 
 
-def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, **fields):
+def make_law(name: str, params, period, dt=None, discon=(None, None), wind=None, say=None, **fields):
     """The law called `name` (one of LAWS) on a parameter file's operating point and actuator
     limits, its fields (gains, ranges) replaced by `fields`: for rosco+pd those of its PD, for
     chirp the scenario's `seed` and `duration`. "off" is None (the plant holds the nominal
     actuators), "nominal" a law that commands them. For the rosco laws `discon` = (library,
     input file), `wind(t)` the hub wind (m/s) and the period at least the step `dt` (which
-    only they need). InputError with the reason if the arguments don't fit."""
+    only they need), `say(text)` where the library's console output goes (default stderr, once
+    per kind). For chirp also `excitation` (chirp: Fig. 4's; reference: the OpenFAST reference
+    run's). InputError with the reason if the arguments don't fit."""
     if name not in _FACTORY:
         raise InputError(f"law: {name!r} is not one of {', '.join(LAWS)}")
     entry = _FACTORY[name]
-    law = entry.build(_Request(params, nominal_settings(params), period, dt, discon, wind, fields))
+    law = entry.build(_Request(params, nominal_settings(params), period, dt, discon, wind, say, fields))
     return law if entry.own_fields else _replaced(law, name, fields)
 
 

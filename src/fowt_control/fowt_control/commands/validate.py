@@ -29,9 +29,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 @command("fowt validate")
-def validate_main(argv=None) -> int:
+def validate_main(argv=None, run=None) -> int:
+    """`run`: the run already read (a Series of `args.run`; fowt experiment reads it once)."""
     args = _parser().parse_args(argv)
-    res = validate(args.params, args.run, args.t_from, args.t_to, heading=args.heading)
+    res = validate(args.params, args.run if run is None else run, args.t_from, args.t_to,
+                   heading=args.heading)
     plots = res.plot(args.plots) if args.plots else []
     if args.summary:
         write_summary(args.summary, res.to_dict())
