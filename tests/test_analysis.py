@@ -4,7 +4,8 @@ Two kinds of expectation, kept apart:
 - PAPER: the numbers section 6.2 prints, each held with the paper's own tolerance, the
   rounding of the digits it prints (0.27 means 0.265 to 0.275). One of them does not hold at
   that precision and is marked so (an xfail that must keep failing), with how far it is off.
-- REGRESSION: this code's own outputs, to the digits README.md's "here" column prints; they
+- REGRESSION: this code's own outputs, to the digits the "here" column of
+  docs/guides/control-analysis.md prints; they
   catch a change, they are not the paper's.
 Every figure command writes a PNG whose axes carry units.
 """
@@ -105,7 +106,7 @@ def test_blade_pitch_rarely_saturates_against_waves(pitch):
     assert pitch["blade_pitch_saturation_fraction_gaussian"] < 0.01
 
 
-# -- this code's own numbers (README "here" column): regressions, not the paper's --------------
+# -- this code's own numbers (the docs' "here" column): regressions, not the paper's ---------
 REGRESSION = {
     "open-loop pitch damping": 0.101, "open-loop pitch natural frequency": 0.517,
     "PD closed-loop damping": 0.269, "PD closed-loop natural frequency": 0.445,

@@ -60,7 +60,7 @@ def direct_rate(waves, t):
 @pytest.mark.parametrize("gamma", [1.0, 2.0, 3.3, 5.0])
 def test_jonswap_zeroth_moment_is_hs_squared_over_16(gamma):
     """The normalising factor 1 - 0.287 ln(gamma) keeps m0 = Hs^2/16 within 0.3% for gamma in
-    1..5 (README; the factor is an approximation: 1.8% off at gamma 7)."""
+    1..5 (docs/design/disturbances.md; the factor is an approximation: 1.8% off at gamma 7)."""
     for hs, tp in ((5.0, 10.0), (2.0, 7.0)):
         assert m0(hs, tp, gamma) == pytest.approx(hs**2 / 16, rel=3e-3)
 
