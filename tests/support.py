@@ -6,9 +6,13 @@ from __future__ import annotations
 import atexit
 import contextlib
 import fcntl
+import html
 import io
+import json
 import os
 import platform
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -159,6 +163,52 @@ class Terminal(io.StringIO):
 
     def isatty(self):
         return True
+
+
+# ----------------------------------------------------------------------------- the browser
+def chromium() -> str:
+    """Debian's chromium: skipped without it, failed in CI (`.ci/run` installs it)."""
+    exe = shutil.which("chromium")
+    if exe is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
+    return exe
+
+
+def browse(page: Path, profile: Path, *args: str) -> str:
+    """Headless Chromium on a page from disk (1280 x 900); its stdout (e.g. with --dump-dom)."""
+    cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
+           "--window-size=1280,900", "--virtual-time-budget=10000", *args, page.as_uri()]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout
+
+
+# Written into a copy of a page: once it has loaded and `when` (a JS promise) resolved, the
+# value of `collect` (a JS expression) goes into the DOM as JSON, for --dump-dom to bring back.
+_PROBE = """<script>window.addEventListener("load", () => {{ ({when}).then(() => {{
+  const pre = document.createElement("pre");
+  pre.id = "fowt-probe";
+  pre.textContent = JSON.stringify({collect});
+  document.body.appendChild(pre);
+}}); }});</script>"""
+
+
+def probed(page: Path, profile: Path, collect: str, when: str = "Promise.resolve()") -> dict:
+    """What `collect` saw of `page` in the browser: run on a copy `probe-<name>` beside the page
+    (so its relative links and images resolve as the page's), removed after."""
+    probe = page.with_name("probe-" + page.name)
+    probe.write_text(page.read_text().replace("</body>", _PROBE.format(when=when, collect=collect)
+                                              + "</body>"))
+    try:
+        dom = browse(probe, profile, "--dump-dom")
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="fowt-probe">(.*?)</pre>', dom, re.S)
+    assert found, dom[-2000:]
+    return json.loads(html.unescape(found.group(1)))
 
 
 def openfast_library():
