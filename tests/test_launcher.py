@@ -728,3 +728,21 @@ def test_a_node_still_starting_gets_the_time_to_come_up_and_stop(tmp_path):
         time.sleep(0.05)
     launcher.stop([child], sigint_grace=0.2, sigterm_grace=0.2)
     assert child.proc.returncode == 0 and not child.killed and not child.failure, child
+
+
+def test_launch_file_runs_openfast_without_a_disturbance_node(monkeypatch, tmp_path):
+    """plant:=openfast: the plant node's backend, the deck's step, no disturbance node (OpenFAST
+    has its own sea and wind; the plant sends them). The library need only be there."""
+    library = tmp_path / "libopenfastlib.so"
+    library.write_bytes(b"")
+    monkeypatch.setenv("FOWT_OPENFAST_LIB", str(library))
+    monkeypatch.chdir(tmp_path)
+    _, actions = _launch_graph(monkeypatch, mode="lockstep", duration="60", plant="openfast",
+                               record="run.mcap", openfast_sea="jonswap", seed="4")
+    nodes = {a.kwargs["executable"]: a.kwargs for a in actions if type(a).__name__ == "Node"}
+    assert set(nodes) == {"recorder", "controller", "plant"}
+    plant = nodes["plant"]["parameters"][0]
+    assert (plant["backend"], plant["dt"], plant["openfast_sea"], plant["seed"]) == ("openfast", 0.0125,
+                                                                                     "jonswap", 4)
+    assert plant["openfast_run_dir"] == str(tmp_path / "run.openfast")     # beside the recording
+    assert plant["openfast_deck"].endswith("ITIBarge_dll.fst")

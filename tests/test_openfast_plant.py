@@ -158,3 +158,19 @@ def test_the_commands_refuse_in_one_line(tmp_path, capsys, monkeypatch):
         err = capsys.readouterr().err
         assert code == 2 and "build it once with `make openfast`" in err, err
         assert len(err.strip().splitlines()) == 1, err
+
+
+@support.needs_rosco_wheel
+def test_fowt_simulate_steps_openfast_without_ros(tmp_path, capsys):
+    """`fowt simulate --plant openfast`: the deck's step by default, ROSCO stepping OpenFAST, the
+    run's OpenFAST files in the folder asked for."""
+    import json
+
+    from fowt_control.commands.simulate import main as simulate_main
+
+    code = simulate_main(["--plant", "openfast", "--duration", "2", "--controller", "rosco", "--json",
+                          "--openfast-run-dir", str(tmp_path / "of"), "--quiet"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and (out["plant"], out["dt_s"], out["controller"]) == ("openfast", 0.0125, "rosco")
+    assert out["summary"]["rotor_speed"]["mean"] == pytest.approx(12.1, abs=0.5)
+    assert read_out(tmp_path / "of" / "chirp" / "ITIBarge_dll.out").time[-1] == pytest.approx(2.0)

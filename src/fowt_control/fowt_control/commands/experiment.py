@@ -68,7 +68,7 @@ def _steps(args, out: Path) -> list:
     bag, quiet = out / "run.mcap", (["--quiet"] if args.quiet else [])
     openfast = args.plant == "openfast"
     method = args.method or ("both" if openfast else "arx")
-    first = TRANSIENT if openfast and args.duration >= 2 * TRANSIENT else 0.0
+    first = min(TRANSIENT, args.duration / 4) if openfast else 0.0      # OpenFAST's start left out
     half = first + (args.duration - first) / 2
     launch = ["--mode", "lockstep", "--duration", str(args.duration), "--controller", "chirp",
               "--dt", str(args.dt), "--control-period", str(args.dt),
