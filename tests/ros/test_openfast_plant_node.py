@@ -158,3 +158,24 @@ def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
     assert int(diag["step_count"]) == steps and float(diag["openfast_step_p50_ms"]) > 0, diag
     if mode == "realtime":
         assert "overruns" in diag and "latency_p99_ms" in diag
+
+
+def test_the_experiment_runs_on_openfast(tmp_path, node_domain):
+    """`fowt experiment --plant openfast`, shortened to 240 s and ARX (the 1200 s run with OE is
+    the docs' measured one): recorded, identified after OpenFAST's start (train 60-150 s), the
+    identified and the bundled file re-simulated against the run, the report says the plant."""
+    import json
+
+    out = tmp_path / "exp"
+    done = subprocess.run([sys.executable, "-m", "fowt_control.cli", "experiment", "--plant", "openfast",
+                           "--duration", "240", "--method", "arx", "--out", str(out),
+                           "--domain-id", str(node_domain[0]), "--quiet"],
+                          env=node_domain[1], capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "identify Eqs. (26)-(32) by ARX (train 60-150 s, validate 150-240 s)" in done.stdout
+    summary = json.loads((out / "identification.json").read_text())
+    assert summary["train"] == [60.0, 150.0]
+    bundled = json.loads((out / "validation_bundled.json").read_text())
+    assert set(bundled["fits"]) >= {"pitch", "roll", "rotor_speed"}
+    assert "OpenFAST itself behind the topics" in (out / "report.html").read_text()
+    assert next((out / "openfast").rglob("*.out")).stat().st_size > 0

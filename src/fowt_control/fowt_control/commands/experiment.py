@@ -9,7 +9,8 @@
 With `--plant openfast` the plant is OpenFAST itself (the reference model the paper
 identified its Eqs. (33)-(35) from) behind the same topics: the same excitation and sea,
 identified by ARX and OE after OpenFAST's start-up transient (surge settles over the first
-TRANSIENT seconds), the bundled parameter file (the paper's coefficients) validated against
+TRANSIENT seconds; a quarter of a shorter run), surge, sway and yaw from the prior where the
+run cannot identify them, the bundled parameter file (the paper's coefficients) validated against
 the run as well, and OpenFAST's own .out beside the recording.
 """
 
@@ -69,6 +70,9 @@ def _steps(args, out: Path) -> list:
     openfast = args.plant == "openfast"
     method = args.method or ("both" if openfast else "arx")
     first = min(TRANSIENT, args.duration / 4) if openfast else 0.0      # OpenFAST's start left out
+    # OpenFAST's surge, sway and yaw are beyond the linear model (a 24 m mean drift, yaw to 16
+    # deg): where they cannot be identified the prior's equation is kept, and the report says so
+    allow_prior = ["--allow-prior", "surge,sway,yaw"] if openfast else []
     half = first + (args.duration - first) / 2
     launch = ["--mode", "lockstep", "--duration", str(args.duration), "--controller", "chirp",
               "--dt", str(args.dt), "--control-period", str(args.dt),
@@ -93,7 +97,7 @@ def _steps(args, out: Path) -> list:
          f"{first:g}-{half:g} s, validate {half:g}-{args.duration:g} s)",
          lambda argv: identify_main(argv, run=read_once(), coupled_plots=False),
          [str(bag), "--train", f"{first:g}:{half:g}", "--validate", f"{half:g}:{args.duration:g}",
-          "--method", method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"),
+          "--method", method, "--dt-id", "0.1", "--out", str(out / "identified.yaml"), *allow_prior,
           "--plots", str(out / "plots"), "--summary", str(out / "identification.json"), *quiet]),
         ("validate", "validation", "re-simulate the identified model against the recording",
          lambda argv: validate_main(argv, run=read_once()),

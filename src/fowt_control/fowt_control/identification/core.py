@@ -274,7 +274,7 @@ def _arx_equation(eq: _Equation, dt_id: float, max_rel_stderr: float) -> Equatio
                 f"{dof}: too little excitation to identify {name} (relative standard error "
                 f"{max(worst.values()):.0%} > {max_rel_stderr:.0%}); use a longer or richer "
                 "training window")
-    except IdentificationError as exc:
+    except (IdentificationError, DataError) as exc:     # (too little excitation in this window)
         # a prior equation has no offset
         return eq.result("prior", eq.prior_model(), [], dt_id, t0,
                          [f"ARX failed ({str(exc).removeprefix(f'{dof}: ')})"])
