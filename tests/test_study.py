@@ -3,10 +3,14 @@ LocalCluster of processes, resumable, a failed run as an error row, bad files re
 
 from __future__ import annotations
 
+import os
+
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import yaml
 from support import Terminal
+from threadpoolctl import threadpool_limits
 
 from fowt_control.commands import study as study_cmd
 from fowt_control.study import (
@@ -87,6 +91,19 @@ def test_local_cluster_and_pool_equal_in_process(tiny, tmp_path):
     run_study(tiny, tmp_path / "pool", process_pool(2))
     assert _rows(tmp_path / "dask") == _rows(tmp_path / "inproc")
     assert _rows(tmp_path / "pool") == _rows(tmp_path / "inproc")
+
+
+def test_rows_are_bit_identical_whatever_blas_threads_the_caller_allows(tiny):
+    """A multi-threaded BLAS splits its sums by thread count: the rows must not follow the
+    caller's pool (Dask's nanny gives a worker one thread, a process here has every core)."""
+    runs = expand(tiny)
+    with threadpool_limits(limits=1):
+        single = run_module.run_chunk(tiny, runs)
+    with threadpool_limits(limits=max(2, os.cpu_count() or 2)):
+        many = run_module.run_chunk(tiny, runs)
+    for a, b in zip(single, many, strict=True):
+        numbers = [k for k, v in a.items() if isinstance(v, float) and k != "wall_s"]
+        assert np.array_equal([a[k] for k in numbers], [b[k] for k in numbers]), a["run_id"]
 
 
 def test_resume_runs_only_what_is_missing(tiny, tmp_path):

@@ -119,7 +119,8 @@ def run_row(study: dict, run: dict) -> dict:
 
 
 def run_chunk(study: dict, runs: list[dict]) -> list[dict]:
-    """The unit of work of every executor (in-process, process pool, Dask task)."""
+    """The unit of work of every executor (in-process, process pool, Dask task); the same
+    rows on each, whatever its BLAS threads (core.simulate pins them)."""
     return [run_row(study, run) for run in runs]
 
 

@@ -13,10 +13,12 @@ carried through every stage.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from fowt_msgs_py.checks import InputError
 
@@ -348,10 +350,26 @@ def _outputs(disc: DiscreteModel, V: np.ndarray, x0, rows) -> np.ndarray:
     return lsim_lifted(_Reduced(Ar, Br, Cr, disc.D[rows]), V, z0)
 
 
+@functools.cache
+def _blas() -> ThreadpoolController:
+    """The BLAS libraries loaded (numpy's, scipy's), found once: 0.14 ms a limit, not 5 ms."""
+    return ThreadpoolController()
+
+
 def simulate(params: ModelParams | LinearModel, inputs: RunInputs, controller: Controller | None = None,
              apply_limits: bool = True, x0: np.ndarray | None = None, outputs=None) -> SimResult:
     """Run the model of `params` (a parameter set or its built model) on `inputs`; `outputs`
-    selects result names (default all)."""
+    selects result names (default all).
+
+    BLAS runs on one thread here: a multi-threaded BLAS splits its sums by its thread count,
+    so a result would differ in the last bits between hosts and executors (Dask's nanny starts
+    workers with one thread, a process here has every core). Studies run in parallel across
+    runs, not inside one."""
+    with _blas().limit(limits=1):
+        return _simulate(params, inputs, controller, apply_limits, x0, outputs)
+
+
+def _simulate(params, inputs, controller, apply_limits, x0, outputs) -> SimResult:
     model = model_of(params)
     params = model.params
     if not model.is_linear:
