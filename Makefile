@@ -12,8 +12,12 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
+# A shell with a ROS 2 install sourced (/opt/ros/<distro>/setup.bash) would put that install's
+# Python packages and libraries before the venv's in every recipe: the venv's own are the ones
+# the project declares. (tests/test_any_shell.py checks what a recipe sees.)
+unexport PYTHONPATH LD_LIBRARY_PATH PYTHONHOME COLCON_PREFIX_PATH CMAKE_PREFIX_PATH ROS_LOCALHOST_ONLY
 
-.PHONY: run test test-under-load lint bench clean venv docs openfast
+.PHONY: run test test-under-load test-min-deps lint bench clean venv docs openfast
 
 venv: $(STAMP)
 
@@ -38,9 +42,26 @@ run: $(STAMP)
 # Two workers (pytest-xdist), one test file each at a time: module fixtures are built once, and
 # every ROS test claims its own free domain (tests/support.claim_domain_id), so files run side by side.
 PYTEST_ARGS ?= -n 2 --dist loadfile
+TESTS ?= tests
 
 test: $(STAMP)
-	$(PY) -m pytest -q $(PYTEST_ARGS) tests
+	$(PY) -m pytest -q $(PYTEST_ARGS) $(TESTS)
+
+# The oldest versions requirements.txt allows (each `>=` as `==`), in a venv of their own, on
+# the tests of the core (no ROS graph): what the code needs is what it declares.
+MIN_VENV ?= .venv-min
+MIN_TESTS ?= tests/test_model.py tests/test_simulate.py tests/test_analysis.py tests/test_control.py \
+	tests/test_identification.py tests/test_disturbances.py tests/test_sweep.py tests/test_params.py \
+	tests/test_paper_equations.py tests/test_mcap_core.py tests/test_mcap_bulk.py tests/test_convert.py \
+	tests/test_study.py tests/test_realtime.py tests/test_serialized.py
+test-min-deps:
+	$(PYTHON) -m venv $(MIN_VENV)
+	$(MIN_VENV)/bin/python -m pip install -q --upgrade pip
+	sed -E 's/>=/==/; s/,<[^ ;#]*//' requirements.txt > $(MIN_VENV)/min-pins.txt
+	$(MIN_VENV)/bin/python -m pip install -q -r $(MIN_VENV)/min-pins.txt 'pytest>=8' 'pytest-xdist>=3.5' 'rosbags>=0.10'
+	$(MIN_VENV)/bin/python -m pip install -q --no-deps -e src/fowt_msgs_py -e src/fowt_sim -e src/fowt_control
+	$(MIN_VENV)/bin/python -m pip list --format=freeze | grep -iE '^(numpy|scipy|control|matplotlib|pyarrow|dask|mcap)'
+	AMENT_PREFIX_PATH=$(abspath $(MIN_VENV)) $(MIN_VENV)/bin/python -m pytest -q $(PYTEST_ARGS) $(MIN_TESTS)
 
 # The same suite beside two busy CPU loops and a second `fowt launch --mode lockstep --record`
 # graph on domain 42 (tests/under_load.py), all ended when the suite ends.
@@ -60,4 +81,4 @@ bench: $(STAMP)
 	for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) out ros2_ws/build ros2_ws/install ros2_ws/log docs/_build
+	rm -rf $(VENV) $(MIN_VENV) out ros2_ws/build ros2_ws/install ros2_ws/log docs/_build

@@ -179,3 +179,138 @@ def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace(script):
         if parent.poll() is None:
             parent.kill()
         parent.stdout.close()
+
+
+# ----------------------------------------------------------------------- bursts of stop signals
+# A node in each phase of its life gets a burst of SIGINT and SIGTERM (the kernel sends a dying
+# launcher's death signal once per thread that hands its children on; a user presses Ctrl-C
+# again): it must end with status 0 every time, without a traceback. A handler that takes a
+# lock (threading.Event.set) deadlocked when re-entered inside that lock.
+BURST_NODES = {
+    "disturbance": ([PYTHON, "-m", "fowt_sim.nodes.disturbance_node", "--ros-args", "-p", "mode:=realtime"],
+                    r"realtime mode"),
+    "controller": ([PYTHON, "-m", "fowt_control.nodes.controller_node"], r"law pd"),
+    "recorder": ([PYTHON, "-m", "fowt_sim.nodes.recorder_node", "-o", "run.mcap"], r"recording to"),
+}
+SIGTERM_CAUGHT = 1 << (signal.SIGTERM - 1)
+
+
+def _burst(pid: int, n: int = 30) -> None:
+    """SIGINT and SIGTERM in turn, some back to back, some while the last is being handled."""
+    for i in range(n):
+        try:
+            os.kill(pid, signal.SIGINT if i % 2 else signal.SIGTERM)
+        except ProcessLookupError:
+            return
+        time.sleep(0.002 * (i % 3))
+
+
+def _catches_sigterm(pid: int) -> bool:
+    """The process has a SIGTERM handler (Python installs none of its own: early_stop's is up)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return bool(int(re.search(r"^SigCgt:\s*(\w+)", status, re.M)[1], 16) & SIGTERM_CAUGHT)
+
+
+def _start_node(name: str, tmp_path: Path, domain_id: int):
+    argv, up = BURST_NODES[name]
+    log = tmp_path / f"{name}.txt"
+    with open(log, "wb") as fh:
+        proc = spawn(argv, env=child_env(domain_id, "LOCALHOST"), stdout=fh, stderr=subprocess.STDOUT,
+                     cwd=tmp_path)
+    return proc, log, up
+
+
+def _ended(proc, log: Path, timeout: float = 120) -> tuple[int, str]:
+    try:
+        rc = proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        rc = f"still running after {timeout:g} s"
+    return rc, log.read_text(errors="replace")
+
+
+@pytest.mark.parametrize("name", sorted(BURST_NODES))
+def test_a_burst_of_stop_signals_while_a_node_starts_ends_it_cleanly(name, tmp_path, domain_id):
+    proc, log, up = _start_node(name, tmp_path, domain_id)
+    deadline = time.monotonic() + 60
+    while not _catches_sigterm(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.001)
+    assert not re.search(up, log.read_text()), "the node was up already: not the starting phase"
+    _burst(proc.pid)
+    rc, text = _ended(proc, log)
+    assert rc == 0 and "Traceback" not in text, (rc, text[-3000:])
+
+
+@pytest.mark.parametrize("name", sorted(BURST_NODES))
+@pytest.mark.parametrize("phase", ["running", "stopping"])
+def test_a_burst_of_stop_signals_while_a_node_runs_or_stops_ends_it_cleanly(name, phase, tmp_path,
+                                                                            domain_id):
+    proc, log, up = _start_node(name, tmp_path, domain_id)
+    text = _wait_output(log, up, proc, 120)
+    assert re.search(up, text), text[-3000:]
+    if phase == "stopping":             # one stop, then signals all through its shutdown
+        os.kill(proc.pid, signal.SIGINT)
+        while proc.poll() is None:
+            _burst(proc.pid, 6)
+    else:
+        _burst(proc.pid)
+    rc, text = _ended(proc, log)
+    assert rc == 0 and "Traceback" not in text, (rc, text[-3000:])
+
+
+# The node's parent: pumps its stdout and stderr into a file from two threads (as fowt launch
+# does; with six more idle threads, each exit of one hands the node on again: one more death
+# signal), prints its pid, waits to be killed.
+PUMPING_PARENT = """
+import sys, threading, time
+from fowt_sim import child_process
+log = open(sys.argv[1], "ab", buffering=0)
+node = child_process.popen(sys.argv[2:], stdout=-1, stderr=-1)
+for pipe in (node.stdout, node.stderr):
+    threading.Thread(target=lambda p=pipe: [log.write(line) for line in iter(p.readline, b"")],
+                     daemon=True).start()
+for _ in range(6):
+    threading.Thread(target=time.sleep, args=(600,), daemon=True).start()
+print(node.pid, flush=True)
+time.sleep(600)
+"""
+# The test's stand-in for init: adopts the orphan (PR_SET_CHILD_SUBREAPER) so that its exit
+# status can be read; kills the parent once the node is up; prints the node's status.
+SUBREAPER = """
+import ctypes, os, re, signal, subprocess, sys, time
+ctypes.CDLL(None).prctl(36, 1, 0, 0, 0)           # PR_SET_CHILD_SUBREAPER
+log, up = sys.argv[1], sys.argv[2]
+parent = subprocess.Popen([sys.executable, "-c", sys.argv[3], log, *sys.argv[4:]], stdout=-1)
+node = int(parent.stdout.readline())
+deadline = time.monotonic() + 120
+while not re.search(up, open(log, errors="replace").read()) and time.monotonic() < deadline:
+    time.sleep(0.05)
+parent.kill()
+parent.wait()
+deadline = time.monotonic() + 120
+while time.monotonic() < deadline:
+    pid, status = os.waitpid(node, os.WNOHANG)
+    if pid:
+        print(os.waitstatus_to_exitcode(status), flush=True)
+        break
+    time.sleep(0.05)
+else:
+    os.killpg(node, signal.SIGKILL)
+    print("still running", flush=True)
+"""
+
+
+@pytest.mark.parametrize("name", sorted(BURST_NODES))
+def test_a_node_whose_parent_dies_ends_cleanly(name, tmp_path, domain_id):
+    """SIGKILL of the parent: the death signals in a burst, the node's output pipes dead."""
+    argv, up = BURST_NODES[name]
+    log = tmp_path / f"{name}.txt"
+    done = subprocess.run([PYTHON, "-c", SUBREAPER, str(log), up, PUMPING_PARENT, *argv], cwd=tmp_path,
+                          env=child_env(domain_id, "LOCALHOST"), capture_output=True, text=True,
+                          timeout=400)
+    text = log.read_text(errors="replace")
+    assert re.search(up, text), text[-3000:]
+    assert done.stdout.split() == ["0"], (done, text[-3000:])

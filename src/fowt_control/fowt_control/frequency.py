@@ -9,6 +9,7 @@ the time domain (simulate) keeps it.
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import trapezoid  # np.trapezoid needs NumPy >= 2; requirements allow 1.26
 from scipy.special import erfc
 
 from fowt_sim.core.model import N_INPUTS, N_STATES, LinearModel, input_index, output_index
@@ -51,12 +52,12 @@ def dof_mode(model: LinearModel, dof: str) -> dict:
 
 def spectral_std(S: np.ndarray, H: np.ndarray, omega: np.ndarray = OMEGA) -> float:
     """Standard deviation of the response: sqrt(integral S |H|^2 domega)."""
-    return float(np.sqrt(np.trapezoid(S * np.abs(H) ** 2, omega)))
+    return float(np.sqrt(trapezoid(S * np.abs(H) ** 2, omega)))
 
 
 def energy_index(S: np.ndarray, H: np.ndarray, omega: np.ndarray = OMEGA) -> float:
     """The paper's propagated wave energy (Fig. 12): integral S |H| domega."""
-    return float(np.trapezoid(S * np.abs(H), omega))
+    return float(trapezoid(S * np.abs(H), omega))
 
 
 def sea_spectrum(hs: float, tp: float, gamma: float, omega: np.ndarray = OMEGA) -> np.ndarray:

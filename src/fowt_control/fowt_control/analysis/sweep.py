@@ -25,6 +25,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.integrate import trapezoid  # np.trapezoid needs NumPy >= 2
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.core.model import build_model, input_index, output_index
@@ -113,9 +114,9 @@ def _variant(params: ModelParams, values: dict, omega, S, Sw, heading) -> _Varia
     moments = np.ascontiguousarray(np.vstack([basis["pitch"], basis["beta"], basis["yaw"]]).T * Sw[:, None])
     return _Variant(values, m.A, m.B[:, ib], m.C[ip], m.C[ir], m.D[ip, ib], m.D[ir, ib], basis,
                     moments, Hpw, Hpw * Hrb - Hpb * Hrw,
-                    open_energy=float(np.trapezoid(S * np.abs(Hpw), omega)),
-                    open_std=float(np.sqrt(np.trapezoid(S * np.abs(Hpw) ** 2, omega))),
-                    open_std_yaw=float(np.sqrt(np.trapezoid(S * np.abs(Hyw) ** 2, omega))))
+                    open_energy=float(trapezoid(S * np.abs(Hpw), omega)),
+                    open_std=float(np.sqrt(trapezoid(S * np.abs(Hpw) ** 2, omega))),
+                    open_std_yaw=float(np.sqrt(trapezoid(S * np.abs(Hyw) ** 2, omega))))
 
 
 def _closed_pitch_modes(v: _Variant, kp, kd):

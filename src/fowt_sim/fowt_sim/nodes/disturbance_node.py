@@ -122,7 +122,7 @@ class DisturbanceNode(Node):
         scheduler.start(time.monotonic() + (t0_ns - now_ns) / NS)
         while not self.stop:
             k = scheduler.k
-            scheduler.wait(idle=lambda left: self.stop.event.wait(min(left, 0.1)))
+            scheduler.wait(idle=lambda left: self.stop.wait(min(left, 0.1)))
             if self.stop:
                 break
             self.publish_sample(k, t0_ns + k * self.dt_ns)

@@ -237,6 +237,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     stop: dict = {}
 
     def on_signal(signum, frame):       # the first signal counts; a second changes nothing
+        early_stop.orphaned()           # (a plain dict and system calls: safe in a handler)
         stop.setdefault("signal", signal.Signals(signum).name)
         stop.setdefault("wall_ns", time.time_ns())
         stop.setdefault("at", time.monotonic())
@@ -245,8 +246,7 @@ def record_main(argv=None, prog: str = "fowt record") -> int:
     try:
         node, cut = _record(writer, args, ros_args, stop, prog)
     finally:
-        for s, h in old.items():
-            signal.signal(s, h)
+        early_stop.finished(old)
     counts = node.counts if node is not None else {}
     print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}"
           + (f"; {node.rejections.summary()}" if node is not None else ""), flush=True)

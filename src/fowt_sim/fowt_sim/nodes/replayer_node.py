@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 import time
 
@@ -210,7 +209,8 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
         return fail(prog, exc)
     holder: dict = {}
 
-    def on_signal(signum, frame):
+    def on_signal(signum, frame):       # plain values and system calls: safe in a handler
+        early_stop.orphaned()
         holder["stop"] = True
         if "node" in holder:
             holder["node"].stop_requested = True
@@ -249,8 +249,7 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
             node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
-        for s, h in old.items():
-            signal.signal(s, h)
+        early_stop.finished(old)
     return 0
 
 

@@ -14,7 +14,9 @@ the standard library here.
 from __future__ import annotations
 
 import os
+import select
 import signal
+import stat
 import sys
 from pathlib import Path
 
@@ -75,7 +77,48 @@ def release() -> None:
         os.kill(os.getpid(), _pending[0])
 
 
+def finished(restore: dict) -> None:
+    """The stop handler's work is done. In a node process (install ran), stop signals are
+    ignored from here on: Python's finalization restores their default action, and the tail
+    of a burst would kill the process as it exits (status -15, not its own). Elsewhere (`fowt
+    record` in the fowt command's process) the handlers in `restore` come back."""
+    if _parent is None:
+        for sig, old in restore.items():
+            signal.signal(sig, old)
+        return
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+
+
 def parent() -> int:
     """The process's parent at its start: one that died during the imports is not mistaken
     for the parent (the orphan guard compares with it)."""
     return os.getppid() if _parent is None else _parent
+
+
+def orphaned() -> bool:
+    """Whether the parent this process started with is gone; then also `leave_dead_pipes`.
+    Safe in a signal handler."""
+    gone = os.getppid() != parent()
+    if gone:
+        leave_dead_pipes()
+    return gone
+
+
+def leave_dead_pipes() -> None:
+    """stdout and stderr, where each is a pipe whose reader has gone (a killed launcher's), to
+    /dev/null: a print must not end a shutdown nobody watches with BrokenPipeError. A file or
+    a live reader keeps its output. System calls only, no lock: safe in a signal handler."""
+    for fd in (1, 2):
+        try:
+            if not stat.S_ISFIFO(os.fstat(fd).st_mode):
+                continue
+            poller = select.poll()
+            poller.register(fd, select.POLLOUT)
+            if not any(events & select.POLLERR for _, events in poller.poll(0)):
+                continue
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, fd)
+            os.close(null)
+        except OSError:
+            pass

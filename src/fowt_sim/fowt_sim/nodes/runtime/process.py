@@ -9,6 +9,7 @@ transport, no thread hand-off when the receiving node spins in the sending threa
 from __future__ import annotations
 
 import os
+import select
 import signal
 import threading
 import time
@@ -25,46 +26,72 @@ ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files b
 
 
 class StopFlag:
-    """SIGINT/SIGTERM set it; loops poll it (rclpy's own handlers are not installed). A second
-    signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting for readers.
-    Signals that came while the process was importing (early_stop) count as if they came now."""
+    """SIGINT/SIGTERM set it; loops poll it or `wait` on it (rclpy's own handlers are not
+    installed). A second signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting
+    for readers. Signals that came while the process was importing (early_stop) count as if
+    they came now.
+
+    The handler only counts, sets a plain flag and writes a byte to a pipe that `wait` selects
+    on: a Python handler runs in the main thread between two bytecodes, possibly inside a lock
+    that thread holds, and signals come in bursts (the kernel sends the death signal again each
+    time a dying launcher's thread hands its children on). `threading.Event.set` in the handler
+    deadlocked so (the handler re-entered inside the Event's own lock); so no lock, no logging,
+    no print there. The pipe is never read: once set, every wait returns at once."""
 
     def __init__(self):
-        self.event = threading.Event()
         self.signals = 0
+        self._set = False
+        self._wake_r, self._wake_w = os.pipe2(os.O_NONBLOCK | os.O_CLOEXEC)
         self._parent, self._alarm_armed = early_stop.parent(), False
-        early_stop.hand_over(self._on_signal)
+        self.replaced = early_stop.hand_over(self._on_signal)     # what a stop handler replaced
         threading.Thread(target=self._watch_parent, name="orphan-watch", daemon=True).start()
 
     def _on_signal(self, *_):
         self.signals += 1
         if os.getppid() != self._parent:
             self._orphaned()
-        self.event.set()
+        self.set()
+
+    def set(self) -> None:
+        """Stop (from the handler or any thread): the flag, then the byte that ends each wait."""
+        if not self._set:
+            self._set = True
+            try:
+                os.write(self._wake_w, b"\0")
+            except BlockingIOError:       # a full pipe wakes every wait already
+                pass
+
+    def wait(self, timeout: float) -> bool:
+        """Until stopped or `timeout` s passed; whether stopped."""
+        if not self._set:
+            select.select([self._wake_r], [], [], timeout)
+        return self._set
 
     def _watch_parent(self) -> None:
         while os.getppid() == self._parent:
             time.sleep(0.5)
         self._orphaned()
-        self.event.set()
+        self.set()
 
     def _orphaned(self) -> None:
         """A node whose parent died (`fowt launch` killed with SIGKILL) gets the death signal
         (fowt_sim.child_process) but never the second signal or the SIGKILL a live parent
-        escalates to: its waits end at once (forced), and SIGALRM, whose default action the
-        kernel carries out without Python, ends it should its shutdown hang (seen under load:
-        every thread of a plant on a futex, likely the interpreter's lock held in a C call)."""
+        escalates to: its waits end at once (forced), its output to a reader that died goes
+        to /dev/null (a print must not fail its shutdown), and SIGALRM, whose default action
+        the kernel carries out without Python, ends it should its shutdown hang (seen under
+        load: every thread of a plant on a futex, likely the interpreter's lock held in a C call)."""
         self.signals = max(self.signals, 2)
         if not self._alarm_armed:
             self._alarm_armed = True
             signal.alarm(max(1, round(ORPHAN_GRACE_S)))
+            early_stop.leave_dead_pipes()
 
     @property
     def forced(self) -> bool:
         return self.signals >= 2
 
     def __bool__(self):
-        return self.event.is_set()
+        return self._set
 
 
 def make_executor():
@@ -103,6 +130,14 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
     The exit status is the highest of the driver's run() and every node's finish()."""
     rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
+    try:
+        return _run_built(factories, prog, stop, node_args)
+    finally:
+        early_stop.finished(stop.replaced)
+
+
+def _run_built(factories: dict, prog: str, stop: StopFlag, node_args: dict | None) -> int:
+    """run_nodes once ROS and the stop flag are up: build, run, finish, shut down."""
     built = []
     try:
         try:
@@ -130,7 +165,7 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
         finally:
             # Also on an exception: stop the executor thread before the nodes are destroyed, or
             # the process hangs instead of exiting non-zero.
-            stop.event.set()
+            stop.set()
             if spinner is not None:
                 spinner.join(timeout=2.0)
             executor.shutdown(timeout_sec=1.0)
