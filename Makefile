@@ -14,8 +14,10 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export MPLBACKEND := Agg
 # A shell with a ROS 2 install sourced (/opt/ros/<distro>/setup.bash) would put that install's
 # Python packages and libraries before the venv's in every recipe: the venv's own are the ones
-# the project declares. (tests/test_any_shell.py checks what a recipe sees.)
-unexport PYTHONPATH LD_LIBRARY_PATH PYTHONHOME COLCON_PREFIX_PATH CMAKE_PREFIX_PATH ROS_LOCALHOST_ONLY
+# the project declares. The ROS wheels' bootstrap then sets LD_LIBRARY_PATH afresh (its guard
+# variable goes too). tests/test_any_shell.py checks what a recipe sees.
+unexport PYTHONPATH LD_LIBRARY_PATH _ROS_WHEELS_BOOTSTRAP_COMPLETE PYTHONHOME COLCON_PREFIX_PATH \
+	CMAKE_PREFIX_PATH ROS_LOCALHOST_ONLY
 
 .PHONY: run test test-under-load test-min-deps lint bench clean venv docs openfast
 

@@ -7,6 +7,7 @@ import atexit
 import contextlib
 import fcntl
 import html
+import importlib
 import io
 import json
 import os
@@ -16,6 +17,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -69,33 +71,86 @@ def domain_in_use(did: int) -> bool:
     return False
 
 
+def _open_lock(did: int) -> int | None:
+    """The domain's lock file in the temporary folder, opened (created shared by every user),
+    or None where it cannot be: one of another user's we may not even read."""
+    path = Path(tempfile.gettempdir()) / f"fowt_ros_domain_{did}.lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:
+        try:
+            return os.open(path, os.O_RDONLY)   # flock needs no write access
+        except OSError:
+            return None
+    with contextlib.suppress(OSError):        # ours: let other users' suites take it too
+        os.fchmod(fd, 0o666)
+    return fd
+
+
 @contextlib.contextmanager
 def claim_domain_id(ids):
-    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id) and no
-    participant is on (domain_in_use), or skip."""
+    """A ROS_DOMAIN_ID of `ids` that no other test process holds (an flock per id; a lock
+    file we cannot open counts as held) and no participant is on (domain_in_use), or skip."""
     held = busy = 0
     for did in ids:
-        fh = open(f"/tmp/fowt_ros_domain_{did}.lock", "w")
+        fd = _open_lock(did)
         try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if fd is None:
+                raise OSError
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            fh.close()
+            if fd is not None:
+                os.close(fd)
             held += 1
             continue
         if domain_in_use(did):
-            fcntl.flock(fh, fcntl.LOCK_UN)
-            fh.close()
+            os.close(fd)            # closing the last descriptor releases the flock
             busy += 1
             continue
         try:
             yield did
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-            fh.close()
+            os.close(fd)
         return
     pytest.skip(f"no free ROS_DOMAIN_ID in {ids.start}-{ids.stop - 1} ({held} held by other test "
-                f"processes, {busy} with a DDS participant on them)")
+                f"processes or not ours to open, {busy} with a DDS participant on them)")
 
+
+
+IN_CI = os.environ.get("CI", "").lower() in ("true", "1")
+
+
+def import_ros(module: str):
+    """A module that needs the ROS wheels: skipped where they are missing, but in CI (`CI`
+    true) a broken or missing ROS install fails, as it would break the nodes."""
+    if IN_CI:
+        return importlib.import_module(module)
+    return pytest.importorskip(module)
+
+
+# What sourcing a ROS 2 install (/opt/ros/<distro>/setup.bash) or a workspace adds that would
+# put its Python packages and libraries before the venv's (the Makefile unexports the same),
+# and the user's domain: every ROS test claims its own (claim_domain_id), whatever was set.
+SOURCED_ROS = ("PYTHONPATH", "PYTHONHOME", "COLCON_PREFIX_PATH", "CMAKE_PREFIX_PATH", "ROS_LOCALHOST_ONLY",
+               "ROS_DOMAIN_ID")
+
+
+def leave_the_shell_behind() -> None:
+    """Every child of this test process as from a plain shell, and this process's imports:
+    PYTHONPATH's entries off sys.path, SOURCED_ROS out of the environment, LD_LIBRARY_PATH
+    only the venv's (what the ROS wheels' bootstrap put there), the venv the ament prefix
+    (its message types). Called by conftest before any test module imports numpy or rclpy;
+    `make test` starts pytest clean already (Makefile)."""
+    for entry in os.environ.get("PYTHONPATH", "").split(os.pathsep):
+        while entry and entry in sys.path:
+            sys.path.remove(entry)
+    for key in SOURCED_ROS:
+        os.environ.pop(key, None)
+    libraries = [p for p in os.environ.get("LD_LIBRARY_PATH", "").split(os.pathsep)
+                 if p and Path(p).resolve().is_relative_to(Path(sys.prefix).resolve())]
+    os.environ["LD_LIBRARY_PATH"] = os.pathsep.join(libraries)
+    if (Path(sys.prefix) / "share" / "ament_index").is_dir():
+        os.environ["AMENT_PREFIX_PATH"] = sys.prefix
 
 # The rosco wheel (law rosco) exists for Linux x86_64 and Python >= 3.11, where the Makefile
 # installs it; there a missing wheel fails the tests instead of skipping them.
@@ -170,7 +225,7 @@ def chromium() -> str:
     """Debian's chromium: skipped without it, failed in CI (`.ci/run` installs it)."""
     exe = shutil.which("chromium")
     if exe is None:
-        if os.environ.get("CI") == "true":
+        if IN_CI:
             pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
         pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
     return exe
@@ -219,7 +274,7 @@ def openfast_library():
     try:
         return find_library()
     except LibraryMissing as exc:
-        if os.environ.get("CI"):
+        if IN_CI:
             pytest.fail(f"{exc} (.ci/run runs `make openfast` before the tests)")
         pytest.skip(str(exc))
 

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from support import claim_domain_id
 
 REPO = Path(__file__).resolve().parent.parent
 WS_SRC = REPO / "ros2_ws" / "src"
@@ -45,7 +46,7 @@ def install(tmp_path_factory):
     return tmp / "install"
 
 
-def _env(install: Path) -> dict:
+def _env(install: Path, domain_id: int) -> dict:
     """What `source install/setup.sh` gives a Python package: its site-packages and prefixes."""
     env = dict(os.environ)
     site = [str(p) for p in sorted(install.glob("*/lib/python3*/site-packages"))]
@@ -53,7 +54,7 @@ def _env(install: Path) -> dict:
     prefixes = [str(install / pkg) for pkg in PACKAGES] + [sys.prefix]
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = "99"
+    env["ROS_DOMAIN_ID"] = str(domain_id)
     return env
 
 
@@ -88,11 +89,17 @@ def test_executables_launch_file_params_and_index(install):
             assert not (REPO / "src" / pkg / build_dir).exists()
 
 
-def test_installed_code_is_the_one_imported(install):
+@pytest.fixture
+def domain_id():
+    with claim_domain_id(range(102, 110)) as did:
+        yield did
+
+
+def test_installed_code_is_the_one_imported(install, domain_id):
     code = ("import fowt_sim, fowt_control, fowt_msgs_py; "
             "from ament_index_python.packages import get_package_share_directory as d; "
             "print(fowt_sim.__file__); print(fowt_control.__file__); print(d('fowt_sim'))")
-    out = subprocess.run([sys.executable, "-c", code], env=_env(install), capture_output=True,
+    out = subprocess.run([sys.executable, "-c", code], env=_env(install, domain_id), capture_output=True,
                          text=True, timeout=30)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.split()
@@ -100,10 +107,10 @@ def test_installed_code_is_the_one_imported(install):
     assert lines[2] == str(install / "fowt_sim" / "share" / "fowt_sim")
 
 
-def test_installed_executables_start(install, tmp_path):
+def test_installed_executables_start(install, tmp_path, domain_id):
     bad = tmp_path / "bad.yaml"
     bad.write_text("coefficients: {}\n")
-    env = _env(install)
+    env = _env(install, domain_id)
     fowt = install / "fowt_control" / "lib" / "fowt_control" / "fowt"
     run = subprocess.run([str(fowt), "launch", "--mode", "fast", "--duration", "1", "--params",
                           str(bad)], env=env, capture_output=True, text=True, timeout=30)

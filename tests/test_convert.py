@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from support import import_ros
 
-convert = pytest.importorskip("fowt_msgs_py.convert")
+convert = import_ros("fowt_msgs_py.convert")
 
 
 def test_quaternion_round_trip_and_convention():

@@ -692,12 +692,14 @@ def test_a_node_script_path_that_runs_no_node_gets_its_stop_back(sig):
 
 
 def test_the_handlers_a_node_restores_after_its_stop_handler_are_python_s_own():
-    """What hand_over returns (the recorder and replayer restore it) is what was there before
-    install(): a later SIGTERM ends the process instead of being recorded for no one."""
-    code = ("import os, signal\nfrom fowt_sim.nodes.runtime import early_stop\nearly_stop.install()\n"
+    """What hand_over returns (what `fowt record` restores) is what was there before install():
+    a later SIGTERM ends the process instead of being recorded for no one. (Compared with what
+    the process had at its start: SIGINT is inherited as ignored under nohup.)"""
+    code = ("import os, signal\nfrom fowt_sim.nodes.runtime import early_stop\n"
+            "inherited = signal.getsignal(signal.SIGINT)\nearly_stop.install()\n"
             "old = early_stop.hand_over(lambda *_: print('stop', flush=True))\n"
             "[signal.signal(s, h) for s, h in old.items()]\n"
-            "print(old[signal.SIGINT] is signal.default_int_handler, flush=True)\n"
+            "print(old[signal.SIGINT] is inherited is signal.getsignal(signal.SIGINT), flush=True)\n"
             "os.kill(os.getpid(), signal.SIGTERM)\nprint('not reached')\n")
     proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == -signal.SIGTERM, proc

@@ -3,9 +3,9 @@ new disturbance sample, shows markers, ends the run."""
 
 from __future__ import annotations
 
-import pytest
+from support import import_ros
 
-stepping = pytest.importorskip("fowt_sim.nodes.plant.stepping")
+stepping = import_ros("fowt_sim.nodes.plant.stepping")
 
 
 def _steps(predicate, n=25):

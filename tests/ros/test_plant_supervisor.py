@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import pytest
+from support import import_ros
 
-supervision = pytest.importorskip("fowt_sim.nodes.plant.supervision")
+supervision = import_ros("fowt_sim.nodes.plant.supervision")
 
 
 def test_watchdog_falls_back_and_resumes():
