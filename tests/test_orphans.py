@@ -303,10 +303,24 @@ else:
 """
 
 
-@pytest.mark.parametrize("name", sorted(BURST_NODES))
+# A node process whose build takes long (a node's imports under load): its parent dies
+# meanwhile, and nobody waits for it to come up: it ends there (runtime.process.StopWhileStarting),
+# not after the build nor at its 15 s SIGALRM (status -14).
+SLOW_BUILD = """
+import time
+from fowt_sim.nodes.runtime import process
+def slow(stop):
+    print("building", flush=True)
+    time.sleep(600)
+raise SystemExit(process.run_nodes({"slow": slow}, "slow"))
+"""
+ORPHANS = {**BURST_NODES, "building": ([PYTHON, "-c", SLOW_BUILD], r"building")}
+
+
+@pytest.mark.parametrize("name", sorted(ORPHANS))
 def test_a_node_whose_parent_dies_ends_cleanly(name, tmp_path, domain_id):
     """SIGKILL of the parent: the death signals in a burst, the node's output pipes dead."""
-    argv, up = BURST_NODES[name]
+    argv, up = ORPHANS[name]
     log = tmp_path / f"{name}.txt"
     done = subprocess.run([PYTHON, "-c", SUBREAPER, str(log), up, PUMPING_PARENT, *argv], cwd=tmp_path,
                           env=child_env(domain_id, "LOCALHOST"), capture_output=True, text=True,

@@ -25,6 +25,12 @@ from . import early_stop
 ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files before it exits
 
 
+class StopWhileStarting(BaseException):
+    """Raised once by the stop handler into an orphan still building its nodes (their imports
+    take seconds under load): nothing is running or written yet, and nobody waits for it to
+    come up, so the build ends there and the process shuts down (exit 0)."""
+
+
 class StopFlag:
     """SIGINT/SIGTERM set it; loops poll it or `wait` on it (rclpy's own handlers are not
     installed). A second signal (the launcher's SIGTERM after SIGINT) is `forced`: stop waiting
@@ -41,6 +47,7 @@ class StopFlag:
     def __init__(self):
         self.signals = 0
         self._set = False
+        self.building = False           # run_nodes building the nodes: an orphan's stop ends it
         self._wake_r, self._wake_w = os.pipe2(os.O_NONBLOCK | os.O_CLOEXEC)
         self._parent, self._alarm_armed = early_stop.parent(), False
         self.replaced = early_stop.hand_over(self._on_signal)     # what a stop handler replaced
@@ -51,6 +58,9 @@ class StopFlag:
         if os.getppid() != self._parent:
             self._orphaned()
         self.set()
+        if self.building and self._alarm_armed:
+            self.building = False
+            raise StopWhileStarting
 
     def set(self) -> None:
         """Stop (from the handler or any thread): the flag, then the byte that ends each wait."""
@@ -132,6 +142,8 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
     stop = StopFlag()
     try:
         return _run_built(factories, prog, stop, node_args)
+    except StopWhileStarting:
+        return 0
     finally:
         early_stop.finished(stop.replaced)
 
@@ -141,10 +153,13 @@ def _run_built(factories: dict, prog: str, stop: StopFlag, node_args: dict | Non
     built = []
     try:
         try:
+            stop.building = True
             for name, factory in factories.items():
                 cli_args = (node_args or {}).get(name)
                 built.append(factory(stop, **({"cli_args": cli_args} if cli_args else {})))
+            stop.building = False
         except InputError as exc:
+            stop.building = False
             return fail(prog, exc)
         drivers = [node for node in built if getattr(node, "drives", False)]
         if len(drivers) > 1:
