@@ -221,14 +221,17 @@ class Terminal(io.StringIO):
 
 
 # ----------------------------------------------------------------------------- the browser
-def chromium() -> str:
-    """Debian's chromium: skipped without it, failed in CI (`.ci/run` installs it)."""
-    exe = shutil.which("chromium")
+def tool(name: str, hint: str) -> str:
+    """The executable `name` on PATH: skipped without it, failed in CI; `hint` says where from."""
+    exe = shutil.which(name)
     if exe is None:
-        if IN_CI:
-            pytest.fail("chromium is not installed; CI installs it in .ci/run (apt-get install chromium)")
-        pytest.skip("chromium is not installed (Debian: apt-get install chromium); the browser test needs it")
+        (pytest.fail if IN_CI else pytest.skip)(f"{name} is not installed ({hint})")
     return exe
+
+
+def chromium() -> str:
+    """Debian's chromium (`.ci/run` installs it)."""
+    return tool("chromium", "Debian: apt-get install chromium; CI installs it in .ci/run")
 
 
 def browse(page: Path, profile: Path, *args: str) -> str:

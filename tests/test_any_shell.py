@@ -6,14 +6,13 @@ and a representative part of the suite (or the piece that broke) run under it.""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from support import IN_CI
+from support import tool
 
 PYTHON = sys.executable
 HERE = Path(__file__).resolve().parent
@@ -35,15 +34,6 @@ def test_the_signal_tests_pass_with_sigint_inherited_as_ignored():
                    "or (burst and disturbance)", preexec_fn=_ignore_sigint)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert " passed" in done.stdout and " failed" not in done.stdout, done.stdout[-3000:]
-
-
-def _make() -> str:
-    exe = shutil.which("make")
-    if exe is None:
-        if IN_CI:
-            pytest.fail("make is not installed")
-        pytest.skip("make is not installed")
-    return exe
 
 
 def _sourced_ros(tmp_path: Path, broken_library: bool = True) -> dict:
@@ -68,11 +58,12 @@ def test_make_test_runs_on_the_venv_from_a_shell_with_ros_sourced(tmp_path):
     env = _sourced_ros(tmp_path)
     probe = ("ros-env-probe: ; @echo PYTHONPATH=$$PYTHONPATH; echo LD_LIBRARY_PATH=$$LD_LIBRARY_PATH; "
              "echo AMENT_PREFIX_PATH=$$AMENT_PREFIX_PATH")
-    seen = subprocess.run([_make(), "-s", f"VENV={sys.prefix}", f"--eval={probe}", "ros-env-probe"], cwd=ROOT,
+    make = tool("make", "Debian: apt-get install make")
+    seen = subprocess.run([make, "-s", f"VENV={sys.prefix}", f"--eval={probe}", "ros-env-probe"], cwd=ROOT,
                           env=env, capture_output=True, text=True, timeout=60)
     assert seen.stdout.split() == ["PYTHONPATH=", "LD_LIBRARY_PATH=", f"AMENT_PREFIX_PATH={sys.prefix}"], seen
     stamp = Path(sys.prefix) / ".installed"         # not rebuilt here, whatever changed since
-    done = subprocess.run([_make(), f"VENV={sys.prefix}", "-o", str(stamp), "test",
+    done = subprocess.run([make, f"VENV={sys.prefix}", "-o", str(stamp), "test",
                            "PYTEST_ARGS=-p no:cacheprovider", "TESTS=tests/test_convert.py"], cwd=ROOT,
                           env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and " passed" in done.stdout, done.stdout[-3000:] + done.stderr[-3000:]
@@ -117,7 +108,7 @@ def test_a_lock_file_of_another_user_is_passed_over_or_shared(tmp_path, mode, cl
         os.chown(lock, 65534, 65534)            # nobody's
         lock.chmod(mode)
         caps = "-dac_override,-dac_read_search"
-        prefix = [shutil.which("setpriv") or pytest.skip("setpriv (util-linux) is not installed"),
+        prefix = [tool("setpriv", "Debian: util-linux"),
                   f"--bounding-set={caps}", f"--inh-caps={caps}", "--"]
     else:
         lock.chmod(0 if mode == 0o600 else 0o444)   # ours, but as closed to us as another user's
