@@ -314,7 +314,22 @@ def slow(stop):
     time.sleep(600)
 raise SystemExit(process.run_nodes({"slow": slow}, "slow"))
 """
-ORPHANS = {**BURST_NODES, "building": ([PYTHON, "-c", SLOW_BUILD], r"building")}
+# The same, its parent dead while it still imports (the death signal kept by early_stop): it
+# does not start building.
+SLOW_BUILD_ORPHANED = """
+import os, time
+from fowt_sim.nodes.runtime import early_stop, process
+early_stop.install()
+parent = os.getppid()
+print("importing", flush=True)
+while os.getppid() == parent:
+    time.sleep(0.05)
+def slow(stop):
+    time.sleep(600)
+raise SystemExit(process.run_nodes({"slow": slow}, "slow"))
+"""
+ORPHANS = {**BURST_NODES, "building": ([PYTHON, "-c", SLOW_BUILD], r"building"),
+           "orphaned-importing": ([PYTHON, "-c", SLOW_BUILD_ORPHANED], r"importing")}
 
 
 @pytest.mark.parametrize("name", sorted(ORPHANS))

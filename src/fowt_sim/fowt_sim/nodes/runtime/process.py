@@ -26,7 +26,7 @@ ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files b
 
 
 class StopWhileStarting(BaseException):
-    """Raised once by the stop handler into an orphan still building its nodes (their imports
+    """Raised once (the stop handler, start_building) into an orphan building its nodes (imports
     take seconds under load): nothing is running or written yet, and nobody waits for it to
     come up, so the build ends there and the process shuts down (exit 0)."""
 
@@ -76,6 +76,14 @@ class StopFlag:
         if not self._set:
             select.select([self._wake_r], [], [], timeout)
         return self._set
+
+    def start_building(self) -> None:
+        """run_nodes builds the nodes from here: an orphan's stop ends the build, at once if the
+        parent died before (its signal kept by early_stop, or seen by the watch)."""
+        self.building = True
+        if self._alarm_armed:
+            self.building = False
+            raise StopWhileStarting
 
     def _watch_parent(self) -> None:
         while os.getppid() == self._parent:
@@ -153,7 +161,7 @@ def _run_built(factories: dict, prog: str, stop: StopFlag, node_args: dict | Non
     built = []
     try:
         try:
-            stop.building = True
+            stop.start_building()
             for name, factory in factories.items():
                 cli_args = (node_args or {}).get(name)
                 built.append(factory(stop, **({"cli_args": cli_args} if cli_args else {})))
