@@ -10,8 +10,8 @@ orphans, PR_SET_CHILD_SUBREAPER, to read it): 0 a clean stop, -14 its SIGALRM gr
 (runtime.process.ORPHAN_GRACE_S) ended a hung shutdown. Trials follow each other at once
 ("right after other launches" on the same domain).
 
-Two conditions, in one run: a baseline (no busy loops of its own, no recorder killed before) and the loaded one
-(two busy CPU loops beside it, the recorder SIGKILL before each launch).
+Two conditions, in one run: a baseline (no busy loops of its own, no recorder killed before)
+and the loaded one (two busy CPU loops beside it, the recorder SIGKILL before each launch).
 
     .venv/bin/python bench/bench_orphans.py [--trials 50] [--baseline 10] [--domains 60-99]
 """
