@@ -29,7 +29,7 @@ extensions = [
     "fowt_docs",
 ]
 source_suffix = {".md": "markdown"}
-exclude_patterns = ["_build", "drafts", "README.md"]
+exclude_patterns = ["_build", "README.md"]
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 

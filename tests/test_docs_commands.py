@@ -69,7 +69,7 @@ class Block:
 
 def pages() -> list[Path]:
     docs = ROOT / "docs"
-    found = [p for p in docs.rglob("*.md") if not {"_build", "drafts"} & set(p.relative_to(docs).parts)]
+    found = [p for p in docs.rglob("*.md") if "_build" not in p.relative_to(docs).parts]
     return sorted(found) + [ROOT / "README.md"]
 
 

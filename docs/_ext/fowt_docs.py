@@ -3,6 +3,7 @@ say something the code does not do:
 
 - ``{fowt-topics}``: the topic table of ``fowt_msgs_py.topics`` (the same the README carries);
 - ``{fowt-parameters} module:NAME``: a node's ``Spec`` dict (``nodes/runtime/parameters.py``);
+- ``{fowt-laws}``: the control laws and the ones each interface offers (``fowt_control.laws``);
 - ``{fowt-parameter-file}``: the keys the parameter-file loader accepts (``core/params.py``,
   ``core/schema.py``) with the values of the two bundled files;
 - ``{fowt-api} package``: autodoc of every module of a package, found by walking it (a new
@@ -85,6 +86,33 @@ class Parameters(Generated):
                          "start" if spec.read_only else "any time",
                          spec.description])
         return table(["parameter", "default", "allowed", "set at", "meaning"], rows)
+
+
+class Laws(Generated):
+    """The control laws (``fowt_control.laws.LAWS``, the one list) and the ones each interface
+    offers, read from what the interface itself accepts."""
+
+    def markdown(self):
+        from fowt_parsers import parser_of
+
+        from fowt_control import laws
+        from fowt_control.nodes.controller_node import CONTROLLER_PARAMETERS
+        from fowt_control.study.spec import LAWS as STUDY_LAWS
+
+        self.env.note_dependency(laws.__file__)
+
+        def flag(command):
+            return next(a.choices for a in parser_of(command)._actions if "--controller" in a.option_strings)
+
+        def names(offered):
+            return ", ".join(f"`{n}`" for n in offered)
+
+        rows = [["study files (`controllers[].law`)", names(STUDY_LAWS)],
+                ["`fowt simulate --controller`", names(flag("simulate"))],
+                ["controller node `law`", names(CONTROLLER_PARAMETERS["law"].choices)],
+                ["`fowt launch --controller`", names(flag("launch"))]]
+        return [f"The laws, in `fowt_control.laws.LAWS`: {names(laws.LAWS)}.", ""] + \
+            table(["where", "the laws it offers"], rows)
 
 
 def source_text(source: str, order: int) -> str:
@@ -273,5 +301,6 @@ def setup(app):
     app.add_directive("fowt-topics", Topics)
     app.add_directive("fowt-parameters", Parameters)
     app.add_directive("fowt-parameter-file", ParameterFile)
+    app.add_directive("fowt-laws", Laws)
     app.add_directive("fowt-api", Api)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
