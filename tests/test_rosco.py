@@ -156,6 +156,20 @@ def test_bad_library_and_input_are_refused_in_one_line(tmp_path, capsys):
 
 
 @needs_rosco_wheel
+def test_a_library_named_relative_to_the_working_directory_is_that_file(tmp_path, monkeypatch, capsys):
+    """`--discon-library libdiscon.so` in the folder that holds it loads that file: dlopen searches
+    the library path for a name without a slash, so a relative name must not reach it bare."""
+    from fowt_control.discon import default_library
+    shutil.copy(default_library(), tmp_path / "libmine.so")
+    (tmp_path / "libempty.so").write_text("")
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli(capsys, "--discon-library", "libmine.so", "--json")
+    assert code == 0 and err == "", err
+    code, out, err = cli(capsys, "--discon-library", "libempty.so")
+    assert code == 2 and "libempty.so: file too short" in err, err
+
+
+@needs_rosco_wheel
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build a fake library")
 def test_a_non_finite_command_is_refused(tmp_path, capsys):
     source = tmp_path / "nan.c"

@@ -100,7 +100,7 @@ def _load(library: Path, workdir: str):
     # because the original is loaded first; it is never called.
     copy = Path(workdir) / library.name
     try:
-        ctypes.CDLL(str(library))
+        ctypes.CDLL(str(library.absolute()))     # a name without a slash, dlopen looks up elsewhere
         shutil.copyfile(library, copy)
         handle = ctypes.CDLL(str(copy))
     except OSError as exc:
