@@ -17,6 +17,7 @@ import tempfile
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.openfast import options as openfast
@@ -119,8 +120,12 @@ def run_row(study: dict, run: dict) -> dict:
 
 
 def run_chunk(study: dict, runs: list[dict]) -> list[dict]:
-    """The unit of work of every executor (in-process, process pool, Dask task)."""
-    return [run_row(study, run) for run in runs]
+    """The unit of work of every executor (in-process, process pool, Dask task). BLAS on one
+    thread in all of them: a Dask worker has it so (its nanny sets OMP_NUM_THREADS=1), and a
+    threaded BLAS sums in another order, so the rows would differ in the last bits by executor;
+    the executors parallelise over runs instead."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return [run_row(study, run) for run in runs]
 
 
 def runs_per_task(study: dict, target_steps: float = 600_000) -> int:
