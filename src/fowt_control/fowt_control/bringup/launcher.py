@@ -5,6 +5,7 @@
                 [--params FILE] [--dt S]
                 [--real-time-factor X] [--command-timeout S] [--allow-fallback] [--domain-id N]
                 [--discovery-range LOCALHOST|SUBNET|OFF|SYSTEM_DEFAULT] [--timeout S]
+                [--nodes plant,disturbance,controller,recorder] [--transport default|udp]
                 [--print-commands] + the disturbance flags of fowt simulate
 
 Everything is validated before anything starts (a bad flag or parameter file: one line,
@@ -16,7 +17,9 @@ this supervisor and the nodes stop in the order chosen here: the recorder last, 
 receives everything and closes its file. The run ends when the plant has simulated the
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
 (a run without its controller is not the run asked for); every node then
-gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named, with
+gets SIGINT, SIGTERM, SIGKILL in turn. With --nodes only those nodes start (the graph split
+over hosts, each host launching its part with the same flags); a part without the plant
+runs until a signal (exit 130/143 then) or until one of its nodes ends. Exit status: 0 done, 1 a node failed (named, with
 the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments
 (also a configuration a node refused at start, such as a deck OpenFAST does not accept),
 130/143 interrupted. This module imports no rclpy: it runs anywhere
@@ -39,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fowt_control.laws import NODE_LAWS
+from fowt_msgs_py import transport
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
@@ -72,6 +76,7 @@ MODULES = {
     "plant": "fowt_sim.nodes.plant_node",
     "plant+controller": "fowt_control.nodes.container",
 }
+NODES = ("plant", "disturbance", "controller", "recorder")     # what --nodes selects from
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,6 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery-range", choices=DISCOVERY_RANGES, default="LOCALHOST",
                    help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this host only; "
                         "SUBNET to reach a hardware-in-the-loop rig)")
+    p.add_argument("--nodes", type=_node_list, default=None, metavar="A,B",
+                   help="start only these of plant, disturbance, controller, recorder (default: "
+                        "all the run needs); the rest run on another host with the same flags")
+    p.add_argument("--transport", choices=transport.TRANSPORTS, default="default",
+                   help="udp: Fast DDS over UDPv4 only, with the bundled profile that repairs a lost "
+                        "sample in milliseconds (fowt_msgs_py/fastdds_udp.xml), for a graph split "
+                        "over hosts; default: Fast DDS's own (shared memory on one host)")
     p.add_argument("--timeout", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wall-clock limit [s]: stop and fail if the run takes longer (0: none)")
     p.add_argument("--quiet", action="store_true",
@@ -147,6 +159,15 @@ class Child:
 
 
 # ---------------------------------------------------------------------------- validation
+
+
+def _node_list(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in NODES]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(f"{','.join(unknown) or repr(text)}: a comma-separated list "
+                                         f"of {', '.join(NODES)}")
+    return names
 
 
 def _ros_value(value) -> str:
@@ -194,6 +215,22 @@ def _openfast(args) -> None:
     resolve_plant_arguments(args)     # InputError naming the flag: a bad deck, step or library
 
 
+def _check_selection(args) -> None:
+    """--nodes against the run: a node the run has, the recorder exactly with --record."""
+    if args.nodes is None:
+        return
+    if ("recorder" in args.nodes) != bool(args.record):
+        raise InputError("--nodes: the recorder runs where --record is given: name both or neither")
+    absent = {"controller": args.controller == "none",
+              "disturbance": args.plant == "openfast"}
+    for name in args.nodes:
+        if absent.get(name):
+            raise InputError(f"--nodes {name}: this run has no {name} "
+                             f"({'--controller none' if name == 'controller' else '--plant openfast'})")
+    if args.compose and not {"plant", "controller"} <= set(args.nodes):
+        raise InputError("--compose runs plant and controller in one process: --nodes needs both")
+
+
 def validate(args) -> tuple[str, int]:
     """Check every value; return (absolute parameter file, domain id). Raises InputError."""
     _openfast(args)
@@ -216,6 +253,7 @@ def validate(args) -> tuple[str, int]:
     if args.compose and args.controller == "none":
         raise InputError("--compose puts the controller in the plant's process: it needs a "
                        "controller, not --controller none")
+    _check_selection(args)
     for flag in ("wave_file", "wind_file"):
         if getattr(args, flag):
             path = Path(getattr(args, flag))
@@ -235,8 +273,10 @@ def validate(args) -> tuple[str, int]:
 # ---------------------------------------------------------------------------- the graph
 
 
-def child_env(domain_id: int, discovery_range: str, base: dict | None = None) -> dict:
+def child_env(domain_id: int, discovery_range: str, base: dict | None = None,
+              transport_name: str = "default") -> dict:
     env = dict(os.environ if base is None else base)
+    env.update(transport.environment(transport_name))
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery_range
     # the deprecated variable would override the range with a warning in every node
@@ -338,6 +378,8 @@ def build_children(args, params_file: str) -> list[Child]:
         names.remove("controller")
     if args.plant == "openfast":        # OpenFAST has its own sea and wind, the plant sends them
         names.remove("disturbance")
+    if args.nodes is not None:
+        names = [n for n in names if n in args.nodes]
     if args.compose:
         names[-2:] = ["plant+controller"]
     children = []
@@ -354,7 +396,8 @@ def build_children(args, params_file: str) -> list[Child]:
 
 
 def format_commands(children: list[Child], env: dict) -> str:
-    keys = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "AMENT_PREFIX_PATH")
+    keys = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS", "AMENT_PREFIX_PATH",
+            *transport.PROFILE_VARIABLES)
     lines = [f"export {k}={shlex.quote(env[k])}" for k in keys if env.get(k)]
     lines += [f"{shlex.join(c.argv)} &  # {c.name}" for c in children]
     return "\n".join(lines)
@@ -546,10 +589,11 @@ def _start_all(children: list[Child], env: dict, interrupted: dict) -> None:
 
 
 def _watch_plant(children: list[Child], timeout: float, t0: float, interrupted: dict) -> None:
-    """Until the plant exits, a child fails, --timeout passes or a signal comes."""
-    plant = next(c for c in children if "plant" in c.name.split("+"))
+    """Until the plant exits (where it runs here), a child fails, --timeout passes or a signal
+    comes."""
+    plant = next((c for c in children if "plant" in c.name.split("+")), None)
     while not interrupted["signal"] and not any(c.failure for c in children):
-        if plant.proc is not None and plant.proc.poll() is not None:
+        if plant is not None and plant.proc is not None and plant.proc.poll() is not None:
             rc = plant.proc.returncode
             if rc == 0:
                 say("plant finished the duration")
@@ -560,7 +604,7 @@ def _watch_plant(children: list[Child], timeout: float, t0: float, interrupted: 
             if c is not plant and c.proc is not None and c.proc.poll() is not None:
                 c.failure = f"exited with status {c.proc.returncode} before the plant finished"
         if timeout and time.monotonic() - t0 > timeout:
-            plant.failure = f"did not finish within --timeout {timeout:g} s"
+            (plant or children[0]).failure = f"did not finish within --timeout {timeout:g} s"
             return
         time.sleep(0.05)
 
@@ -575,13 +619,14 @@ def launch_main(argv=None) -> int:
         return fail(PROG, exc)
     except SystemExit as exc:       # --help
         return int(exc.code or 0)
-    env = child_env(domain_id, args.discovery_range)
+    env = child_env(domain_id, args.discovery_range, transport_name=args.transport)
     children = build_children(args, params_file)
     if args.print_commands:
         print(format_commands(children, env))
         return 0
     say(f"mode {args.mode}, {args.duration:g} s, plant {args.plant}, controller {args.controller}, "
-        f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}"
+        f"ROS_DOMAIN_ID={domain_id}, discovery {args.discovery_range}, transport {args.transport}"
+        + (f", nodes {','.join(c.name for c in children)}" if args.nodes else "")
         + (f", recording to {args.record}" if args.record else ""))
     return supervise(children, env, args.timeout, Progress(PROG, args.duration, "s simulated", args.quiet))
 
