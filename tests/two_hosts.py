@@ -22,6 +22,8 @@ import signal
 import subprocess
 import time
 
+import numpy as np
+
 from fowt_sim import child_process
 
 _COUNTER = itertools.count()
@@ -150,3 +152,97 @@ class TwoHosts:
 def _close_all() -> None:
     for hosts in list(_LIVE):
         hosts.close()
+
+
+# ----------------------------------------------------------------------------- the graph split
+PLANT_SIDE = "plant,disturbance,recorder"     # host A; the controller on host B
+LAUNCHER = ["-m", "fowt_control.bringup.launcher", "--quiet"]
+
+
+def rig_env(domain_id: int, base: dict | None = None) -> dict:
+    """What a rig's host sets (docs/guides/hil.md, "Two computers"): the domain, discovery
+    over the subnet; the transport profile comes with `fowt launch --transport udp`."""
+    env = dict(os.environ if base is None else base)
+    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
+               PYTHONUNBUFFERED="1")
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    return env
+
+
+class Launch:
+    """`fowt launch` (the launcher module under `python`) in the background, output to `log`;
+    inside `host` when given, on this host otherwise."""
+
+    def __init__(self, python: str, args, log, env: dict, host: Host | None = None, cwd=None):
+        self.log = log
+        argv = [python, *LAUNCHER, *args]
+        with open(log, "wb") as fh:
+            kwargs = dict(env=env, stdout=fh, stderr=subprocess.STDOUT, cwd=cwd)
+            self.proc = host.popen(argv, **kwargs) if host else child_process.popen(argv, **kwargs)
+        self.t0 = time.monotonic()
+        self.wall = None
+
+    def text(self) -> str:
+        return open(self.log, errors="replace").read()
+
+    def wait(self, timeout: float) -> int:
+        try:
+            rc = self.proc.wait(timeout=timeout)
+        finally:
+            self.wall = time.monotonic() - self.t0
+            if self.proc.poll() is None:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        return rc
+
+    def interrupt(self, timeout: float = 30.0) -> int:
+        """SIGINT, as a user's Ctrl-C, and its exit status."""
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+        return self.wait(timeout)
+
+
+def split_run(hosts: TwoHosts, python: str, args, record, folder, domain_id: int,
+              transport: str = "udp", timeout: float = 900.0, env: dict | None = None):
+    """The graph over both hosts: plant side (recording to `record`) on A, the controller on B.
+    Returns (A's Launch, B's Launch) once A has ended (B interrupted then)."""
+    base = rig_env(domain_id, env)
+    common = [*args, "--domain-id", str(domain_id), "--discovery-range", "SUBNET",
+              "--transport", transport]
+    a = Launch(python, [*common, "--nodes", PLANT_SIDE, "--record", str(record)],
+               os.path.join(folder, "host_a.log"), base, hosts.a, cwd=folder)
+    b = Launch(python, [*common, "--nodes", "controller"], os.path.join(folder, "host_b.log"), base,
+               hosts.b, cwd=folder)
+    try:
+        a.wait(timeout)
+    finally:
+        b.interrupt()
+    return a, b
+
+
+def pose_samples(path) -> dict[int, bytes]:
+    """Stamp [ns] -> the exact bytes of the platform pose recorded at that step (the first of a
+    stamp sent again: a resend carries the same values)."""
+    from fowt_sim.mcap_io.bulk import read_tables
+
+    table = read_tables(path, ["/fowt/platform/pose"])["/fowt/platform/pose"]
+    fields = [f"pose.{part}.{axis}" for part, axes in (("position", "xyz"), ("orientation", "xyzw"))
+              for axis in axes]
+    values = np.column_stack([table.column(f) for f in fields])
+    out: dict[int, bytes] = {}
+    for stamp, row in zip(table.stamp_ns().tolist(), values):
+        out.setdefault(stamp, row.tobytes())
+    return out
+
+
+def plant_diagnostics(path) -> list[dict[str, str]]:
+    """The plant's /diagnostics values recorded, in order."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = []
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, _, _, msg in reader.iter_decoded_messages(topics=["/diagnostics"]):
+            out += [{kv.key: kv.value for kv in s.values} for s in msg.status if s.name == "fowt plant"]
+    return out

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- fowt_msgs_py's transport profile for a graph split over hosts (`fowt launch --transport udp`,
+<!-- fowt_msgs_py's transport profile for a graph split over hosts (fowt launch with transport udp,
      fowt_msgs_py.transport). Loaded by every node through FASTRTPS_DEFAULT_PROFILES_FILE.
      UDPv4 only: shared memory does not cross hosts, and a participant that offers it to a
      peer on its own host would take that path instead of the link under test.

@@ -17,13 +17,15 @@ this supervisor and the nodes stop in the order chosen here: the recorder last, 
 receives everything and closes its file. The run ends when the plant has simulated the
 duration (it exits 0 by itself), on SIGINT/SIGTERM, or when any node fails or exits early
 (a run without its controller is not the run asked for); every node then
-gets SIGINT, SIGTERM, SIGKILL in turn. With --nodes only those nodes start (the graph split
-over hosts, each host launching its part with the same flags); a part without the plant
-runs until a signal (exit 130/143 then) or until one of its nodes ends. Exit status: 0 done, 1 a node failed (named, with
+gets SIGINT, SIGTERM, SIGKILL in turn. Exit status: 0 done, 1 a node failed (named, with
 the reason a node gave, e.g. "not deterministic: N steps on fallback"), 2 bad arguments
 (also a configuration a node refused at start, such as a deck OpenFAST does not accept),
 130/143 interrupted. This module imports no rclpy: it runs anywhere
 the core does, and the nodes bring ROS in themselves.
+
+With --nodes only those nodes start: the graph split over hosts, each host launching its part
+with the same flags (docs/guides/hil.md, "Two computers"); a part without the plant runs
+until a signal (exit 130/143 then) or until one of its nodes ends.
 """
 
 from __future__ import annotations
