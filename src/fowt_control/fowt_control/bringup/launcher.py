@@ -130,13 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery-range", choices=DISCOVERY_RANGES, default="LOCALHOST",
                    help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this host only; "
                         "SUBNET to reach a hardware-in-the-loop rig)")
-    p.add_argument("--nodes", type=_node_list, default=None, metavar="A,B",
-                   help="start only these of plant, disturbance, controller, recorder (default: "
-                        "all the run needs); the rest run on another host with the same flags")
-    p.add_argument("--transport", choices=transport.TRANSPORTS, default="default",
-                   help="udp: Fast DDS over UDPv4 only, with the bundled profile that repairs a lost "
-                        "sample in milliseconds (fowt_msgs_py/fastdds_udp.xml), for a graph split "
-                        "over hosts; default: Fast DDS's own (shared memory on one host)")
+    add_host_arguments(p)
     p.add_argument("--timeout", type=number(0, unit="s"), default=0.0, metavar="S",
                    help="wall-clock limit [s]: stop and fail if the run takes longer (0: none)")
     p.add_argument("--quiet", action="store_true",
@@ -145,6 +139,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="validate, print the environment and the node commands, start nothing")
     add_scenario_arguments(p)
     return p
+
+
+def add_host_arguments(p) -> None:
+    """--nodes and --transport: a graph split over hosts (docs/guides/hil.md)."""
+    p.add_argument("--nodes", type=_node_list, default=None, metavar="A,B",
+                   help="start only these of plant, disturbance, controller, recorder (default: "
+                        "all the run needs); the rest run on another host with the same flags")
+    p.add_argument("--transport", choices=transport.TRANSPORTS, default="default",
+                   help="udp: Fast DDS over UDPv4 only, with the bundled profile that repairs a lost "
+                        "sample in milliseconds (fowt_msgs_py/fastdds_udp.xml), for a graph split "
+                        "over hosts; default: Fast DDS's own (shared memory on one host)")
 
 
 @dataclass
