@@ -18,7 +18,8 @@ subnet. Prints one markdown table:
 
     .venv/bin/python bench/bench_two_hosts.py [--duration 600] [--realtime 30] [--cap 900]
 
-A run that takes longer than `--cap` wall seconds is stopped and reported as such. Load
+A run that takes longer than `--cap` wall seconds is stopped; its row gives the simulated
+time it reached and its wall time projected to the whole duration (and that ratio). Load
 average before and after is printed with the table: quote ratios, not absolute times.
 """
 
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -101,8 +103,13 @@ def lockstep(folder: Path, duration: float, cap: float, loss: float | None, tran
             rc = run.proc.returncode
     diag = two_hosts.plant_diagnostics(record)[-1:] if record.exists() else []
     last = diag[0] if diag else {}
-    return {"rc": rc, "wall": run.wall, "rt": (last.get("round_trip_p50_ms"), last.get("round_trip_p99_ms")),
-            "timed out": "did not finish within --timeout" in run.text()}
+    text = run.text()
+    reached = re.findall(r"after \d+ steps \(([\d.]+) s simulated", text)
+    simulated = float(reached[-1]) if reached else duration
+    # a run stopped at --timeout: its wall time projected to the whole duration
+    wall = run.wall * duration / simulated if simulated else float("inf")
+    return {"rc": rc, "wall": wall, "rt": (last.get("round_trip_p50_ms"), last.get("round_trip_p99_ms")),
+            "timed out": "did not finish within --timeout" in text, "simulated": simulated}
 
 
 def realtime(folder: Path, seconds: float, rate: int, across: bool) -> dict:
@@ -135,7 +142,10 @@ def _lockstep_rows(tmp: Path, args) -> list[tuple[str, str, str]]:
             r = lockstep(tmp / f"ls_{transport}_{loss}", args.duration, args.cap, loss, transport)
             clean = clean or r["wall"]
             name = "tuned profile" if transport == "udp" else "Fast DDS default times"
-            wall = f"> {args.cap:g} s (stopped)" if r["timed out"] else f"{r['wall']:.1f} s wall"
+            wall = f"{r['wall']:.1f} s wall"
+            if r["timed out"]:
+                wall = (f"stopped at {args.cap:g} s wall, {r['simulated']:g} s simulated: "
+                        f"projected {r['wall']:.0f} s wall")
             rows.append((f"lockstep {args.duration:g} s across the link, {loss:.0%} loss, {name}",
                          f"{wall}, {r['wall'] / clean:.2f}x clean, exit {r['rc']}",
                          f"round trip p50/p99 {r['rt'][0]} / {r['rt'][1]} ms"))

@@ -107,8 +107,8 @@ def test_realtime_over_the_link_survives_the_controller_host_dying(netns, domain
     its node) mid-run and comes back: the plant holds its watchdog's safe command meanwhile
     (/diagnostics `watchdog: fallback`), counts those steps, and takes the commands again once
     the controller is back; deadline misses and fallbacks are counted, the run does not fail."""
-    args = ["--mode", "realtime", "--duration", "40", "--dt", "0.05", "--control-period", "0.05",
-            "--command-timeout", "0.5", "--timeout", "120", "--domain-id", str(domain_id),
+    args = ["--mode", "realtime", "--duration", "90", "--dt", "0.05", "--control-period", "0.05",
+            "--command-timeout", "0.5", "--timeout", "200", "--domain-id", str(domain_id),
             "--discovery-range", "SUBNET", "--transport", "udp"]
     env = two_hosts.rig_env(domain_id)
     with two_hosts.TwoHosts(loss=0.01) as hosts:
@@ -116,8 +116,8 @@ def test_realtime_over_the_link_survives_the_controller_host_dying(netns, domain
                              tmp_path / "host_a.log", env, hosts.a, cwd=tmp_path)
         b = two_hosts.Launch(PYTHON, [*args, "--nodes", "controller"], tmp_path / "host_b.log", env,
                              hosts.b, cwd=tmp_path)
-        assert _wait_for(b, r"\[controller\] .*law pd", 60), b.text()
-        time.sleep(5.0)                                     # the loop closed across the link
+        assert _wait_for(a, r"first command: closed loop", 60), a.text()    # across the link
+        time.sleep(2.0)
         _no_shared_memory(a.text() + b.text())
         controller = _started_pid(b, "controller")
         os.killpg(b.proc.pid, signal.SIGKILL)               # the host's power goes
@@ -126,7 +126,7 @@ def test_realtime_over_the_link_survives_the_controller_host_dying(netns, domain
         time.sleep(3.0)                                     # 6x the command timeout without it
         back = two_hosts.Launch(PYTHON, [*args, "--nodes", "controller"], tmp_path / "host_b2.log", env,
                                 hosts.b, cwd=tmp_path)
-        rc = a.wait(timeout=150)
+        rc = a.wait(timeout=240)
         back.interrupt()
     log = a.text()
     assert rc == 0, log[-3000:]
@@ -136,6 +136,7 @@ def test_realtime_over_the_link_survives_the_controller_host_dying(netns, domain
     states = [d["watchdog"] for d in diagnostics]
     outage = states.index("fallback", states.index("ok"))            # the loop closed, then lost
     assert "ok" in states[outage:], states                           # and closed again
+    assert "commands resumed: closed loop" in log
     assert {"overruns", "fallback steps", "latency_p99_ms"} <= set(diagnostics[-1]), diagnostics[-1]
 
 

@@ -55,7 +55,9 @@ class CommandSupervisor:
     def current(self, now: float) -> tuple[tuple[float, float], str | None]:
         """The command to hold now and, when the watchdog state changes, what to say."""
         if self.last is not None and now - self.last_time <= self.timeout:
-            said = "commands resumed: closed loop" if self.state == "fallback" else None
+            # the first command said too: a rig's builder sees when its controller is in the loop
+            said = {"fallback": "commands resumed: closed loop",
+                    "waiting": "first command: closed loop"}.get(self.state)
             self.state = "ok"
             return self.last, said
         said = None
