@@ -11,7 +11,8 @@ def test_watchdog_falls_back_and_resumes():
     sup = supervision.CommandSupervisor((8.0, 43.09), timeout=0.5)
     assert sup.current(0.0) == ((8.0, 43.09), None) and sup.state == "waiting"
     assert sup.offer(0, (9.0, 44.0), now=0.0)
-    assert sup.current(0.4) == ((9.0, 44.0), None) and sup.state == "ok"
+    assert sup.current(0.3) == ((9.0, 44.0), "first command: closed loop") and sup.state == "ok"
+    assert sup.current(0.4) == ((9.0, 44.0), None)            # said once
     value, said = sup.current(0.51)
     assert value == (8.0, 43.09) and "falling back" in said and sup.fallbacks == 1
     assert sup.current(0.6)[1] is None                       # said once

@@ -20,6 +20,11 @@ from ..runtime.samples import StampBuffer
 RESEND_PERIOD = 0.2        # s wall: how often a waiting lockstep plant re-announces its step
 
 
+# What the plant says when a command arrives in each watchdog state; the first command too,
+# so a rig's builder sees when a remote controller is in the loop.
+CLOSED_LOOP = {"fallback": "commands resumed: closed loop", "waiting": "first command: closed loop"}
+
+
 class CommandSupervisor:
     """Validated commands by stamp, the last good one, the watchdog (no ROS here).
 
@@ -55,9 +60,7 @@ class CommandSupervisor:
     def current(self, now: float) -> tuple[tuple[float, float], str | None]:
         """The command to hold now and, when the watchdog state changes, what to say."""
         if self.last is not None and now - self.last_time <= self.timeout:
-            # the first command said too: a rig's builder sees when its controller is in the loop
-            said = {"fallback": "commands resumed: closed loop",
-                    "waiting": "first command: closed loop"}.get(self.state)
+            said = CLOSED_LOOP.get(self.state)
             self.state = "ok"
             return self.last, said
         said = None
@@ -170,8 +173,8 @@ class InputSupervisor:
         if value is None and self.stop:
             return None
         if value is not None:
-            if sup.state == "fallback":
-                self.logger.info("commands resumed: closed loop")
+            if sup.state in CLOSED_LOOP:
+                self.logger.info(CLOSED_LOOP[sup.state])
             sup.state = "ok"
             self.held = value
         else:
