@@ -80,6 +80,8 @@ def test_grid_parsing():
     assert np.allclose(parse_grid("1,2.5"), [1, 2.5])
     with pytest.raises(ValueError):
         parse_grid("0:1")
+    with pytest.raises(ValueError, match=r"grid '1,nan'\[1\]: nan, need a finite number$"):
+        parse_grid("1,nan")
 
 
 def test_ten_thousand_designs_in_one_call(params):

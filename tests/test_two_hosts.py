@@ -18,8 +18,12 @@ from support import claim_domain_id
 
 PYTHON = sys.executable
 DT = 0.01                       # the plant's default step [s]
-LOCKSTEP = 60.0                 # s simulated
-LOCKSTEP_ARGS = ["--mode", "lockstep", "--duration", f"{LOCKSTEP:g}", "--seed", "5", "--timeout", "600"]
+# s simulated; the issue's 600 s at 0, 1 and 5 % loss by hand:
+#   FOWT_TWO_HOSTS_LOCKSTEP=600 FOWT_TWO_HOSTS_LOSS=0,0.01,0.05 pytest tests/test_two_hosts.py -k lockstep
+LOCKSTEP = float(os.environ.get("FOWT_TWO_HOSTS_LOCKSTEP", "60"))
+LOSSES = [float(x) for x in os.environ.get("FOWT_TWO_HOSTS_LOSS", "0,0.05").split(",")]
+WAIT = 600 + 20 * LOCKSTEP      # s wall: room for a slow host, never the measure of a pass
+LOCKSTEP_ARGS = ["--mode", "lockstep", "--duration", f"{LOCKSTEP:g}", "--seed", "5", "--timeout", f"{WAIT:g}"]
 
 
 def _why_not() -> str:
@@ -62,11 +66,11 @@ def one_host(tmp_path_factory):
         env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         run = two_hosts.Launch(PYTHON, [*LOCKSTEP_ARGS, "--domain-id", str(did), "--record", "run.mcap"],
                                folder / "one_host.log", env, cwd=folder)
-        assert run.wait(timeout=700) == 0, run.text()[-3000:]
+        assert run.wait(timeout=WAIT + 100) == 0, run.text()[-3000:]
     return two_hosts.pose_samples(folder / "run.mcap")
 
 
-@pytest.mark.parametrize("loss", [0.0, 0.05])
+@pytest.mark.parametrize("loss", LOSSES)
 def test_lockstep_over_the_link_is_the_one_host_run(netns, one_host, domain_id, tmp_path, loss):
     """Every pose of the split run, with `loss` of the packets dropped at random on both
     sides, equals the one-host run's bit for bit; reliable delivery repairs every loss, so the
@@ -75,7 +79,7 @@ def test_lockstep_over_the_link_is_the_one_host_run(netns, one_host, domain_id, 
     assert set(range(0, steps * 10_000_000, 10_000_000)) <= set(one_host)      # the reference is whole
     with two_hosts.TwoHosts(loss=loss) as hosts:
         a, b = two_hosts.split_run(hosts, PYTHON, LOCKSTEP_ARGS, tmp_path / "run.mcap", tmp_path,
-                                   domain_id, timeout=700)
+                                   domain_id, timeout=WAIT + 100)
         dropped = hosts.dropped()
     log = a.text()
     assert a.proc.returncode == 0, log[-3000:] + b.text()[-2000:]

@@ -148,7 +148,9 @@ def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
     dt = 0.0125 if mode == "realtime" else DT
     controller = nodes.start("controller", law="pd", period=PERIOD, use_sim_time=mode == "fast")
     plant = nodes.start("plant", backend="openfast", mode=mode, dt=dt, duration=3.0, control_period=PERIOD,
-                        openfast_run_dir=str(tmp_path / "of"), wait_for_subscribers=1)
+                        openfast_run_dir=str(tmp_path / "of"), wait_for_subscribers=2)
+    # (2: the controller and the probe; a fast run of 3 s can end before the probe has found
+    # the plant, and with it its last /diagnostics)
     assert plant.wait(timeout=300) == 0, nodes.output(plant)
     assert nodes.stop(controller) == 0, nodes.output(controller)
     steps = int(round(3.0 / dt))

@@ -64,6 +64,20 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
     return int(value) if integer else float(value)
 
 
+def check_numbers(name: str, values, low: float = -math.inf, high: float = math.inf, *,
+                  low_open: bool = False, high_open: bool = False, unit: str = ""):
+    """`values` (a numpy array: numpy is the caller's, this package has none) if every element
+    is a finite number in the range; else InputError for the first one refused, in the one
+    message form with its index: 'NAME[I]: VALUE, need ...'."""
+    inside = ((values > low) if low_open else (values >= low)) & \
+             ((values < high) if high_open else (values <= high)) & (abs(values) < math.inf)
+    if not inside.all():
+        i = int((~inside).argmax())
+        check_number(f"{name}[{i}]", float(values.flat[i]), low, high, low_open=low_open,
+                     high_open=high_open, unit=unit)
+    return values
+
+
 @contextlib.contextmanager
 def user_file(path, action: str = "write"):
     """An OSError on a file the user named (`--out`, a recording, a summary) as InputError:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import trapezoid  # np.trapezoid needs NumPy >= 2
 
-from fowt_msgs_py.checks import InputError
+from fowt_msgs_py.checks import InputError, check_numbers
 from fowt_sim.core.model import build_model, input_index, output_index
 from fowt_sim.core.params import ModelParams, ParameterError
 from fowt_sim.core.schema import DOFS
@@ -50,9 +50,7 @@ def parse_grid(text: str) -> np.ndarray:
         values = np.array([float(v) for v in text.split(",")])
     except ValueError:
         raise InputError(f"grid {text!r}: use start:stop:count or a comma list of numbers") from None
-    if not np.all(np.isfinite(values)):
-        raise InputError(f"grid {text!r}: values must be finite")
-    return values
+    return check_numbers(f"grid {text!r}", values)
 
 
 def trapezoid_weights(x: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fowt_msgs_py.checks import InputError, check_number
+from fowt_msgs_py.checks import InputError, check_number, check_numbers
 
 from ._synthesis import (
     STREAM_WAVES,
@@ -35,9 +35,7 @@ def jonswap_spectrum(omega, hs, tp, gamma=3.3):
     hs = check_number("hs", hs, 0.0)
     tp = check_number("tp", tp, 0.0, low_open=True)
     gamma = check_number("gamma", gamma, 1.0, 7.0)
-    omega = np.asarray(omega, dtype=float)
-    if np.any(~np.isfinite(omega)) or np.any(omega < 0):
-        raise InputError("omega must be finite and >= 0 rad/s")
+    omega = check_numbers("omega", np.asarray(omega, dtype=float), 0.0, unit="rad/s")
     f = omega / (2.0 * math.pi)
     fp = 1.0 / tp
     with np.errstate(divide="ignore", invalid="ignore"):

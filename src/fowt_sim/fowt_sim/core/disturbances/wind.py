@@ -10,7 +10,7 @@ from numbers import Real
 
 import numpy as np
 
-from fowt_msgs_py.checks import InputError, check_number
+from fowt_msgs_py.checks import InputError, check_number, check_numbers
 
 from ._synthesis import (
     SCALAR_TYPES,
@@ -55,9 +55,7 @@ def kaimal_spectrum(f, mean_speed, sigma, length_scale=KAIMAL_LENGTH_SCALE):
     mean_speed = check_number("mean_speed", mean_speed, 0.0, low_open=True)
     sigma = check_number("sigma", sigma, 0.0)
     length_scale = check_number("length_scale", length_scale, 0.0, low_open=True)
-    f = np.asarray(f, dtype=float)
-    if np.any(~np.isfinite(f)) or np.any(f < 0):
-        raise InputError("f must be finite and >= 0 Hz")
+    f = check_numbers("f", np.asarray(f, dtype=float), 0.0, unit="Hz")
     tau = length_scale / mean_speed
     s = 4.0 * sigma**2 * tau / (1.0 + 6.0 * f * tau) ** (5.0 / 3.0)
     return float(s) if s.ndim == 0 else s
