@@ -228,12 +228,9 @@ def _check_selection(args) -> None:
         return
     if ("recorder" in args.nodes) != bool(args.record):
         raise InputError("--nodes: the recorder runs where --record is given: name both or neither")
-    absent = {"controller": args.controller == "none",
-              "disturbance": args.plant == "openfast"}
-    for name in args.nodes:
-        if absent.get(name):
-            raise InputError(f"--nodes {name}: this run has no {name} "
-                             f"({'--controller none' if name == 'controller' else '--plant openfast'})")
+    why_absent = {"controller": "--controller none", "disturbance": "--plant openfast"}
+    for name in sorted(set(args.nodes) - set(run_nodes(args))):
+        raise InputError(f"--nodes {name}: this run has no {name} ({why_absent[name]})")
     if args.compose and not {"plant", "controller"} <= set(args.nodes):
         raise InputError("--compose runs plant and controller in one process: --nodes needs both")
 
@@ -377,16 +374,20 @@ def container_arguments(nodes: dict[str, dict]) -> list[str]:
     return out
 
 
-def build_children(args, params_file: str) -> list[Child]:
-    """The node commands, in start order (the plant last: the others are listening)."""
-    params = node_parameters(args, params_file)
+def run_nodes(args) -> list[str]:
+    """The nodes the run has, in start order (the plant last: the others are listening)."""
     names = (["recorder"] if args.record else []) + ["disturbance", "controller", "plant"]
     if args.controller == "none":
         names.remove("controller")
     if args.plant == "openfast":        # OpenFAST has its own sea and wind, the plant sends them
         names.remove("disturbance")
-    if args.nodes is not None:
-        names = [n for n in names if n in args.nodes]
+    return names
+
+
+def build_children(args, params_file: str) -> list[Child]:
+    """The node commands of this host (--nodes), in run_nodes' order."""
+    params = node_parameters(args, params_file)
+    names = [n for n in run_nodes(args) if args.nodes is None or n in args.nodes]
     if args.compose:
         names[-2:] = ["plant+controller"]
     children = []
