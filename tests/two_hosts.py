@@ -237,12 +237,7 @@ def pose_samples(path) -> dict[int, bytes]:
 
 def plant_diagnostics(path) -> list[dict[str, str]]:
     """The plant's /diagnostics values recorded, in order."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
+    from fowt_sim.mcap_io.reader import read_messages
 
-    out = []
-    with open(path, "rb") as fh:
-        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-        for _, _, _, msg in reader.iter_decoded_messages(topics=["/diagnostics"]):
-            out += [{kv.key: kv.value for kv in s.values} for s in msg.status if s.name == "fowt plant"]
-    return out
+    return [{kv.key: kv.value for kv in s.values} for d in read_messages(path, ["/diagnostics"])
+            for s in d.msg.status if s.name == "fowt plant"]
