@@ -36,7 +36,8 @@ TRACED = {
     "fowt_sim.nodes.plant.inputs": ["Inputs._on_wave", "Inputs._on_wind", "Inputs._on_command"],
     "fowt_sim.core.plant": ["Plant.step"],
     "fowt_control.nodes.controller_node": ["ControllerNode._on_pose", "ControllerNode._on_twist",
-                                           "ControllerNode._on_joints", "ControllerNode._try"],
+                                           "ControllerNode._on_joints", "ControllerNode._try",
+                                           "ControllerNode._answer_ahead"],
     "fowt_sim.nodes.disturbance_node": ["DisturbanceNode._on_clock", "DisturbanceNode.publish_sample"],
     "fowt_sim.nodes.recorder_node": ["Recorder.take_queued"],
     "fowt_sim.nodes.runtime.outbox": ["Outbox.publish"],
@@ -193,13 +194,15 @@ def report(procs: dict, skip_s: float, dt: float) -> list[str]:
     part("Plant.step", pstep[:, 0], pstep[:, 1])
     part("step end -> next step start (loop, diagnostics, progress)", end, nxt)
     lines.append("the round trip, hop by hop:")
-    pose, _ = inside("ControllerNode._on_pose", meas[:, 0], cmd[:, 1])
-    twist, _ = inside("ControllerNode._on_twist", meas[:, 0], cmd[:, 1])
+    pose, _ = inside("ControllerNode._on_pose", meas[:, 0], cmd[:, 1]) or (None, None)
+    twist, _ = inside("ControllerNode._on_twist", meas[:, 0], cmd[:, 1]) or (None, None)
     tried = ev.get("ControllerNode._try")
     on_cmd, _ = inside("Inputs._on_command", meas[:, 0], nxt)
     if pose is not None:
         part("plant publishes pose -> controller's pose callback starts", meas[:, 0], pose[:, 0])
+    if twist is not None:         # (an open-loop law ahead of the plant reads the pose only)
         part("plant publishes twist -> controller's twist callback starts (approx.)", meas[:, 0], twist[:, 0])
+    if tried is not None and len(tried):
         # the _try that answered: the last one ending before the command arrived
         j = np.searchsorted(tried[:, 1], on_cmd[:, 0]) - 1
         answered = tried[np.maximum(j, 0), 1]

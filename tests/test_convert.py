@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from support import import_ros
 
+from fowt_msgs_py import topics
+
 convert = import_ros("fowt_msgs_py.convert")
 
 
@@ -47,7 +49,7 @@ def test_outputs_round_trip_in_paper_units():
     assert joints.name == ["rotor", "blade_pitch", "generator"]
     assert joints.velocity[0] == pytest.approx(12.3 * 2 * math.pi / 60)
     assert joints.position[1] == pytest.approx(math.radians(9.0)) and joints.effort[2] == 45000.0
-    window = convert.StampWindow.around(convert.ns_from_seconds(3.0), convert.SAMPLE_AHEAD_S)
+    window = convert.StampWindow.around(convert.ns_from_seconds(3.0), topics.SAMPLE_AHEAD_S)
     back = convert.outputs_from_values(convert.pose_from_msg(pose, window),
                                        convert.twist_from_msg(twist, window),
                                        convert.rotor_speed_from_msg(joints, window))
@@ -157,7 +159,7 @@ def test_frames_are_the_topic_tables():
 
 def test_stamps_checked_against_the_receivers_window():
     s = convert.NS
-    sim = convert.StampWindow.around(10 * s, convert.COMMAND_AHEAD_S)         # simulated time: from 0
+    sim = convert.StampWindow.around(10 * s, topics.COMMAND_AHEAD_S)         # simulated time: from 0
     assert (sim.earliest_ns, sim.latest_ns) == (0, 11 * s)
     cmd = convert.command_msg(9.0, 43.0, convert.stamp_from_ns(11 * s))
     assert convert.command_from_msg(cmd, sim) == pytest.approx((9.0, 43.0))  # the bounds are allowed
@@ -166,7 +168,7 @@ def test_stamps_checked_against_the_receivers_window():
     with pytest.raises(convert.MalformedMessage, match=why):
         convert.command_from_msg(cmd, sim)
     wall = 1_797_223_827 * s
-    realtime = convert.StampWindow.around(wall, convert.SAMPLE_AHEAD_S, convert.REALTIME_BEHIND_S)
+    realtime = convert.StampWindow.around(wall, topics.SAMPLE_AHEAD_S, convert.REALTIME_BEHIND_S)
     wave = convert.wave_msg(1.0, 0.0, 30.0, convert.stamp_from_ns(wall - 5 * s))
     assert convert.wave_from_msg(wave, realtime) == pytest.approx((1.0, 0.0, 30.0))
     wave.header.stamp = convert.stamp_from_ns(5 * s)                          # simulated time, realtime plant

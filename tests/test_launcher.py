@@ -445,26 +445,31 @@ def _stamped_samples(path: Path) -> dict:
     return out
 
 
-def test_disturbance_ahead_of_the_clock_changes_no_sample(tmp_path, domain_id):
-    """Lockstep with the disturbance publishing up to its default lead ahead of the plant, and
-    with lead 0 (each sample only once the plant is at its step): every stamped sample of the
+def test_inputs_ahead_of_the_clock_change_no_sample(tmp_path, domain_id):
+    """Lockstep with the disturbance and the open-loop controller (the experiment's chirp)
+    publishing up to their default leads ahead of the plant, and with both leads 0 (each
+    sample and command only once the plant is at its step): every stamped sample of the
     run's own topics is the same, bit for bit."""
     runs = {}
     for lead in ("0", None):
         folder = tmp_path / f"lead_{lead}"
         folder.mkdir()
-        run = Run(folder, domain_id, "--mode", "lockstep", "--duration", "4", "--dt", "0.05",
-                  "--control-period", "0.05", "--seed", "3", "--record", "run.mcap", "--timeout", "90",
-                  *(["--disturbance-lead", lead] if lead is not None else []))
+        run = Run(folder, domain_id, "--mode", "lockstep", "--duration", "10", "--dt", "0.05",
+                  "--control-period", "0.05", "--seed", "3", "--excitation", "chirp", "--record", "run.mcap",
+                  "--timeout", "90",
+                  *(["--disturbance-lead", lead, "--controller-lead", lead] if lead is not None else []))
         assert run.finish(timeout=120) == 0, run.stdout()[-3000:] + run.stderr()[-3000:]
         runs[lead] = _stamped_samples(folder / "run.mcap")
     zero, default = runs["0"], runs[None]
-    steps = set(range(0, 80 * 50_000_000, 50_000_000))          # 4 s at 0.05 s
+    steps = set(range(0, 200 * 50_000_000, 50_000_000))         # 10 s at 0.05 s
     for topic in RUN_TOPICS:
         common = set(zero[topic]) & set(default[topic])
         assert steps <= common, (topic, sorted(steps - common)[:5])
         assert all(zero[topic][s] == default[topic][s] for s in common), topic
-    assert len(default["/fowt/wave"]) > len(zero["/fowt/wave"])       # it did run ahead
+    for topic in ("/fowt/wave", "/fowt/cmd/actuators"):             # they did run ahead
+        assert len(default[topic]) > len(zero[topic]), topic
+    pitch = {dict(zero["/fowt/cmd/actuators"][s][1])["position"] for s in steps}
+    assert len(pitch) > len(steps) / 3                 # the chirps (from 5 s of 10): a new pitch each tick
 
 
 def _pose_values(pose) -> tuple:

@@ -10,7 +10,8 @@ closed loop (damping 0.27, 0.45 rad/s) is
 the paper's Eq. (36) printed with "+" in its own sign convention.
 Every law has `measured` (the outputs it reads), `period` and `update(t, y)`, which
 returns absolute (blade_pitch deg, generator_torque kN*m); it works on floats and,
-for batches of runs, on numpy arrays alike.
+for batches of runs, on numpy arrays alike. A law with `open_loop` True (Nominal,
+Scheduled) ignores `y` and holds no state: its command at t can be computed ahead of t.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -150,6 +151,7 @@ class Nominal:
     tau_nom: float = 43.09
     period: float | None = None
     measured: tuple = ("pitch",)
+    open_loop: ClassVar[bool] = True
 
     def reset(self):
         pass
@@ -169,6 +171,7 @@ class Scheduled:
     commands: object
     period: float | None = None
     measured: tuple = ("pitch",)
+    open_loop: ClassVar[bool] = True
 
     def reset(self):
         pass

@@ -44,6 +44,8 @@ ARGUMENTS = (
     ("openfast_run_dir", "", "plant:=openfast: folder for the run's deck and OpenFAST's output"),
     ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
     ("disturbance_lead", "", "how far ahead of /clock the disturbance publishes [s] ('' : 0.5)"),
+    ("controller_lead", "", "lockstep, open-loop controllers: how far ahead of the plant's stamp "
+     "the controller publishes [s] ('' : 0.5)"),
     ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
     ("command_timeout", "0.5", "plant watchdog [s]"),
     ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "

@@ -60,13 +60,6 @@ class MalformedMessage(InputError):
     node counts it (`rejected <topic>` on /diagnostics), logs it and keeps its last good value."""
 
 
-# How far ahead of the receiver's time a stamp may be. A command answers a step the plant has
-# published (1 s: clock offsets between machines in realtime). A wave or wind sample: the
-# disturbance node publishes up to its `lead` (at most 10 s) ahead of /clock, + 1 s. The
-# controller allows this plus its control period: the /clock it runs on lags the stamps of
-# the pose and twist by up to a publish period.
-COMMAND_AHEAD_S = 1.0
-SAMPLE_AHEAD_S = 11.0
 # Realtime (system-time stamps): a stamp older than this is not a late sample but a wrong
 # clock (e.g. simulated time sent to a realtime plant). On simulated time the window starts at 0.
 REALTIME_BEHIND_S = 10.0

@@ -18,6 +18,14 @@ FRAME_PLATFORM = "platform"
 # waits for a command or a disturbance sample as long as its sender is alive; a SIGKILLed
 # sender is noticed after this lease (its participant's lease, 20 s in Fast DDS, is too long).
 LIVELINESS_LEASE = 1.0
+# s: how far ahead of the receiver's time a stamp may be. A command answers a step the plant
+# has published, or, from an open-loop law in lockstep, a step up to the controller's `lead`
+# (at most this) ahead of it (1 s: also clock offsets between machines in realtime). A wave or
+# wind sample: the disturbance node publishes up to its `lead` (at most 10 s) ahead of
+# /clock, + 1 s. The controller allows this plus its control period: the /clock it runs on
+# lags the stamps of the pose and twist by up to a publish period.
+COMMAND_AHEAD_S = 1.0
+SAMPLE_AHEAD_S = 11.0
 
 
 @dataclass(frozen=True)

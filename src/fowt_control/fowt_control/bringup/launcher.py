@@ -46,6 +46,7 @@ from pathlib import Path
 from fowt_control.laws import NODE_LAWS
 from fowt_msgs_py import transport
 from fowt_msgs_py.checks import InputError, check_number
+from fowt_msgs_py.topics import COMMAND_AHEAD_S
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
 from fowt_sim.core.openfast.options import add_plant_arguments, resolve_plant_arguments
@@ -56,6 +57,7 @@ from fowt_sim.progress import Progress
 
 PROG = "fowt launch"
 DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
+LOCKSTEP_LEAD = 0.5            # s: an open-loop controller's lead in lockstep (10 ticks at 0.05 s)
 MAX_DOMAIN_ID = 232            # Fast DDS maps domain ids to UDP ports; above 232 they overflow
 DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
@@ -81,6 +83,27 @@ MODULES = {
 NODES = ("plant", "disturbance", "controller", "recorder")     # what --nodes selects from
 
 
+def add_exchange_arguments(p) -> None:
+    """How often the nodes exchange messages, and how far ahead the open-loop inputs go."""
+    p.add_argument("--exchange-period", type=number(0, 10.0, unit="s"), default=0.0, metavar="S",
+                   help="period of the messages between the nodes: plant outputs, /clock, wave and "
+                        "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
+                        "that divides --control-period; the plant still steps at --dt "
+                        "(default: --dt, every step)")
+    p.add_argument("--disturbance-lead", type=number(0, 10.0, unit="s"), default=None, metavar="S",
+                   help="fast/lockstep: how far ahead of the plant's /clock the disturbance node "
+                        "publishes wave and wind [s] (the node's `lead`, default 0.5; the plant files "
+                        "them by stamp, so the run is the same for any lead; 0: each sample only when "
+                        "the plant reaches its step, a round trip through the disturbance every step)")
+    p.add_argument("--controller-lead", type=number(0, COMMAND_AHEAD_S, unit="s"), default=None,
+                   metavar="S",
+                   help="lockstep, open-loop controllers (chirp, nominal, off): how far ahead of the "
+                        "plant's stamp the controller publishes its commands [s] (default "
+                        f"{LOCKSTEP_LEAD:g}; the plant files them by stamp, so the run is the same for "
+                        "any lead; 0: each command only once the plant published its step, a round "
+                        "trip every tick)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
                 "as separate processes and stop them cleanly.")
@@ -99,16 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
                         "must divide it)")
     add_plant_arguments(p)
-    p.add_argument("--exchange-period", type=number(0, 10.0, unit="s"), default=0.0, metavar="S",
-                   help="period of the messages between the nodes: plant outputs, /clock, wave and "
-                        "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
-                        "that divides --control-period; the plant still steps at --dt "
-                        "(default: --dt, every step)")
-    p.add_argument("--disturbance-lead", type=number(0, 10.0, unit="s"), default=None, metavar="S",
-                   help="fast/lockstep: how far ahead of the plant's /clock the disturbance node "
-                        "publishes wave and wind [s] (the node's `lead`, default 0.5; the plant files "
-                        "them by stamp, so the run is the same for any lead; 0: each sample only when "
-                        "the plant reaches its step, a round trip through the disturbance every step)")
+    add_exchange_arguments(p)
     p.add_argument("--real-time-factor", type=number(0), default=0.0, metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
     p.add_argument("--command-timeout", type=number(0, 3600.0, low_open=True, unit="s"), default=0.5,
@@ -248,6 +262,9 @@ def validate(args) -> tuple[str, int]:
             raise InputError(reason)
     if args.real_time_factor > 0 and args.mode != "fast":
         raise InputError("--real-time-factor applies to --mode fast only")
+    if args.controller_lead is not None and args.mode != "lockstep":
+        raise InputError("--controller-lead applies to --mode lockstep only (a fast or realtime plant "
+                         "holds the newest command it has)")
     if args.excitation != "none":
         if args.controller not in (None, "chirp"):
             raise InputError(f"--excitation {args.excitation} drives the actuators open loop: it "
@@ -345,6 +362,8 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "lead": args.disturbance_lead, "use_sim_time": sim_time},
         "controller": {
             "law": args.controller, "period": args.control_period, "seed": args.seed,
+            "lead": ((LOCKSTEP_LEAD if args.controller_lead is None else args.controller_lead)
+                     if args.mode == "lockstep" else None),
             "excitation": args.excitation if args.excitation != "none" else None,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
             "params_file": params_file, "use_sim_time": sim_time},

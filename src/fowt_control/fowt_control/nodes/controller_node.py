@@ -7,6 +7,15 @@ what a lockstep plant waits for. A stamp seen again (a waiting plant re-announci
 step) gets the cached answer: the law is called once per tick, so runs stay
 deterministic.
 
+An open-loop law (chirp, nominal, off: laws' `open_loop`) reads nothing of the plant, so
+with a lockstep plant its commands need not wait for the outputs they would answer: with
+`lead` > 0, on a pose of stamp s the node publishes every tick up to s + `lead` not yet
+sent (the plant files commands by stamp, so the command round trip leaves the step's
+critical path and any lead gives the same run), and it subscribes to the pose only. A pose
+stamp that does not advance (a waiting plant) sends the ticks from there again. `lead` 0
+(the default; fowt launch --mode lockstep gives 0.5 s) answers each tick on its pose, as a
+closed-loop law does.
+
 Laws (`law`): every law of laws.LAWS, the factory's list: pd (Eq. 36, PitchPD), roll-pitch
 and roll-torque (RollLoop; `roll` picks one by `actuator`), off and nominal (Nominal: the
 node commands the nominal actuators), chirp (the Fig. 4 excitation, Scenario.commands with
@@ -71,6 +80,12 @@ CONTROLLER_PARAMETERS = {
     "roll_kd": Spec(0.0, "roll: actuator unit per deg/s roll rate", -100.0, 100.0),
     "roll_margin": Spec(8.0, "roll: actuator range around nominal (deg or kN*m)", 0.0, 1000.0),
     "roll_rate": Spec(8.0, "roll: actuator rate limit per s", 0.0, 10000.0),
+    # At most the plant's command window (topics.COMMAND_AHEAD_S). A fast plant holds the
+    # newest command it has, so only a lockstep plant (which takes each by its stamp) may get
+    # them ahead: fowt launch --mode lockstep sets 0.5 s (LOCKSTEP_LEAD).
+    "lead": Spec(0.0, "lockstep only, open-loop laws (chirp, nominal, off): how far ahead of the "
+                 "plant's stamp to publish the commands [s] (any lead gives the same run; 0: each "
+                 "tick on its pose)", 0.0, topics.COMMAND_AHEAD_S),
     "seed": Spec(0, "chirp: random seed (the scenario's seed)", 0, 2**31 - 1),
     "excitation": Spec("chirp", "chirp: the Fig. 4 segments (seeded) | reference: the chirps of the "
                        "OpenFAST reference run", choices=("chirp", "reference")),
@@ -129,12 +144,12 @@ class ControllerNode(Node):
             specs[name] = Spec(float(settings[key]), old.description + " (default: the parameter file's)",
                                old.low, old.high)
         self.values = dict(declare_all(self, specs), params_file=params_file)
-        self._configure(self.values)
-        self.add_on_set_parameters_callback(self._on_set)
-        qos = topics.qos_profile
         # On sim time (fast, lockstep) the command writer keeps every sample (see deep_qos);
         # in realtime a slow reader must not block the controller.
         self.mode = "fast" if self.get_parameter("use_sim_time").value else "realtime"
+        self._configure(self.values)
+        self.add_on_set_parameters_callback(self._on_set)
+        qos = topics.qos_profile
         self.pub_cmd = self.create_publisher(JointState, topics.ACTUATOR_CMD.name,
                                              deep_qos(topics.ACTUATOR_CMD, self.mode))
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
@@ -142,7 +157,9 @@ class ControllerNode(Node):
         self.outbox = Outbox(self.get_logger(), stop)
         self.rejections = Rejections(self)
         self.rejections.subscribe(PoseStamped, topics.PLATFORM_POSE, self._on_pose)
-        self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
+        self.needs_twist = not self.ahead
+        if self.needs_twist:
+            self.rejections.subscribe(TwistStamped, topics.PLATFORM_TWIST, self._on_twist)
         if self.needs_joints:
             self.rejections.subscribe(JointState, topics.ROTOR_JOINTS, self._on_joints)
         self.wind = HubWind(self.wind_nom, self.values["wind_startup_wait"])
@@ -161,6 +178,8 @@ class ControllerNode(Node):
         self.pending = (self.pose, self.twist) + ((self.rotor,) if self.needs_joints else ())
         self.answered_stamp = -1
         self.answer = None
+        self.sent_ahead: dict[int, tuple] = {}    # open-loop ticks published ahead, by stamp
+        self.next_tick, self.pose_stamp = 0, -1
         self.ticks = self.repeats = self.discon_failures = 0
         self.origin_ns = None
         self.create_timer(1.0, self._publish_diagnostics)
@@ -174,6 +193,9 @@ class ControllerNode(Node):
         self.needs_joints = any(n.startswith("rotor") for n in self.law.measured)
         self.needs_wind = isinstance(self.law, Rosco)
         self.period_ns = int(round(values["period"] * NS))
+        self.lead_ns = int(round(values["lead"] * NS))
+        self.ahead = (getattr(self.law, "open_loop", False) and self.mode != "realtime" and self.period_ns > 0
+                      and self.lead_ns > 0)
 
     def _library_said(self, text: str) -> None:
         """A DISCON library's console output: into this node's log, once per kind (ConsoleLog)."""
@@ -190,6 +212,8 @@ class ControllerNode(Node):
                 return f"law {values['law']}: reads the rotor, restart the node to subscribe to it"
             if isinstance(law, Rosco) and not self.needs_wind:
                 return f"law {values['law']}: reads the hub wind, restart the node to subscribe to it"
+            if not getattr(law, "open_loop", False) and not self.needs_twist:
+                return f"law {values['law']}: reads the twist, restart the node to subscribe to it"
             self.values = values
             self._configure(values)
             return None
@@ -202,15 +226,37 @@ class ControllerNode(Node):
         """Stamps from 0 (simulated or system time: see WALL_STAMP) to a little ahead of the
         node's clock; a stamp beyond it would make every later tick look stale."""
         return convert.StampWindow.around(self.get_clock().now().nanoseconds,
-                                          convert.SAMPLE_AHEAD_S + self.values["period"])
+                                          topics.SAMPLE_AHEAD_S + self.values["period"])
 
     # (A MalformedMessage from these is counted and logged by the guard; nothing is stored.)
     def _on_pose(self, msg):
         values = convert.pose_from_msg(msg, self._window())
         stamp = convert.ns_from_stamp(msg.header.stamp)
-        if self._is_tick(stamp):
+        if self.ahead:
+            self._answer_ahead(stamp)
+        elif self._is_tick(stamp):
             self.pose[stamp] = values
             self._try(stamp)
+
+    def _answer_ahead(self, stamp: int) -> None:
+        """An open-loop law on the plant's pose of `stamp`: every tick up to stamp + lead."""
+        first = -(-stamp // self.period_ns) * self.period_ns       # the first tick at or after it
+        # Not advancing: the plant is waiting, send again from there (as the disturbance does).
+        self.next_tick = first if stamp <= self.pose_stamp else max(self.next_tick, first)
+        self.pose_stamp = stamp
+        for old in [s for s in self.sent_ahead if s < first]:
+            del self.sent_ahead[old]
+        while self.next_tick <= stamp + self.lead_ns:
+            tick = self.next_tick
+            answer = self.sent_ahead.get(tick)
+            if answer is None:
+                self.ticks += 1
+                answer = self.sent_ahead[tick] = self.law.update(tick / NS, ())
+            else:
+                self.repeats += 1
+            self.answered_stamp = max(self.answered_stamp, tick)
+            self.outbox.publish(self.pub_cmd, serialized.command(*answer, tick))
+            self.next_tick += self.period_ns
 
     def _on_twist(self, msg):
         values = convert.twist_from_msg(msg, self._window())

@@ -65,11 +65,11 @@ class Inputs:
         return convert.StampWindow.around(self._step_stamp_ns(), ahead_s)
 
     def _on_wave(self, msg):
-        value = convert.wave_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
+        value = convert.wave_from_msg(msg, self._window(topics.SAMPLE_AHEAD_S))
         self.supervision.wave_arrived(convert.ns_from_stamp(msg.header.stamp), value)
 
     def _on_wind(self, msg):
-        value = convert.wind_from_msg(msg, self._window(convert.SAMPLE_AHEAD_S))
+        value = convert.wind_from_msg(msg, self._window(topics.SAMPLE_AHEAD_S))
         self.supervision.wind_arrived(convert.ns_from_stamp(msg.header.stamp), value)
 
     def _on_command(self, msg):
@@ -77,7 +77,7 @@ class Inputs:
         counts it (`commands_rejected`, `last_rejection`) before the guard does."""
         stamp = convert.ns_from_stamp(msg.header.stamp)
         try:
-            value, reason = convert.command_from_msg(msg, self._window(convert.COMMAND_AHEAD_S)), ""
+            value, reason = convert.command_from_msg(msg, self._window(topics.COMMAND_AHEAD_S)), ""
         except convert.MalformedMessage as exc:
             value, reason = None, str(exc)
         self.round_trip.answered(stamp)
