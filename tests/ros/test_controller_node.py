@@ -74,7 +74,8 @@ def test_open_loop_law_publishes_its_ticks_ahead_and_again_for_a_waiting_plant(n
     ms = 1_000_000
     base = 6000 * ms                                    # inside the chirps (they start at 5.05 s)
     for offset in (0, 10, 60, 60):                      # ms after base; the last one: a waiting plant
-        pub_pose.publish(convert.pose_from_outputs(outputs(0.0, 0.0), convert.stamp_from_ns(base + offset * ms)))
+        stamp = convert.stamp_from_ns(base + offset * ms)
+        pub_pose.publish(convert.pose_from_outputs(outputs(0.0, 0.0), stamp))
         time.sleep(0.05)
     assert probe.wait_for(lambda: len(probe.commands) >= 10, timeout=5)
     time.sleep(0.3)
