@@ -158,15 +158,35 @@ def test_the_udp_transport_points_every_node_at_the_bundled_profile(capsys):
     assert launcher.launch_main(["--mode", "lockstep", "--duration", "5", "--transport", "udp",
                                  "--nodes", "controller", "--print-commands"]) == 0
     out = capsys.readouterr().out
-    assert f"export FASTRTPS_DEFAULT_PROFILES_FILE={transport.PROFILE}" in out, out
+    assert f"export FASTRTPS_DEFAULT_PROFILES_FILE={transport.PROFILES['udp']}" in out, out
     assert [line.split("# ")[-1] for line in out.splitlines() if "-m fowt_" in line] == ["controller"]
     ns = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
-    root = ET.parse(transport.PROFILE).getroot()
+    root = ET.parse(transport.PROFILES["udp"]).getroot()
     assert [t.text for t in root.iterfind(".//d:transport_descriptor/d:type", ns)] == ["UDPv4"]
     assert root.find(".//d:participant/d:rtps/d:useBuiltinTransports", ns).text == "false"
     period = root.find(".//d:data_writer/d:times/d:heartbeatPeriod", ns)
     assert (int(period.find("d:sec", ns).text), int(period.find("d:nanosec", ns).text)) == (0, 10_000_000)
-    assert launcher.child_env(42, "SUBNET", {}).get("FASTRTPS_DEFAULT_PROFILES_FILE") is None
+    local = transport.PROFILES["default"]
+    assert launcher.child_env(42, "SUBNET", {})["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(local)
+    mine = {"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profile.xml"}     # a user's own is kept
+    assert launcher.child_env(42, "SUBNET", mine)["FASTRTPS_DEFAULT_PROFILES_FILE"] == mine[
+        "FASTRTPS_DEFAULT_PROFILES_FILE"]
+    udp = launcher.child_env(42, "SUBNET", mine, "udp")
+    assert udp["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(transport.PROFILES["udp"])
+
+
+def test_one_host_runs_load_the_local_profile_fast_dds_transports_and_a_50_ms_heartbeat():
+    """The default transport's profile keeps Fast DDS's own transports (no transport of its
+    own) and heartbeats every 50 ms, so a node's exit drain waits at most that (Fast DDS: 3 s)."""
+    import xml.etree.ElementTree as ET
+
+    from fowt_msgs_py import transport
+
+    ns = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    root = ET.parse(transport.PROFILES["default"]).getroot()
+    assert root.find(".//d:participant", ns) is None and root.find(".//d:transport_descriptor", ns) is None
+    period = root.find(".//d:data_writer/d:times/d:heartbeatPeriod", ns)
+    assert (int(period.find("d:sec", ns).text), int(period.find("d:nanosec", ns).text)) == (0, 50_000_000)
 
 
 @pytest.mark.parametrize("flags, named", [

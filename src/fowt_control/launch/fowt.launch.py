@@ -14,6 +14,7 @@ Discovery follows the shell's ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE unle
 domain_id:=N / discovery_range:=R are given.
 """
 
+import os
 from pathlib import Path
 
 from launch import LaunchDescription
@@ -92,6 +93,7 @@ def _flags(context) -> list[str]:
 
 def _graph(context, *args, **kwargs):
     from fowt_control.bringup import launcher
+    from fowt_msgs_py import transport
     from fowt_msgs_py.checks import InputError
 
     try:
@@ -112,6 +114,8 @@ def _graph(context, *args, **kwargs):
     discovery = context.launch_configurations.get("discovery_range", "")
     if discovery:
         actions.append(SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", discovery))
+    # as fowt launch: the one-host Fast DDS profile, unless the environment names one
+    actions += [SetEnvironmentVariable(k, v) for k, v in transport.environment("default", os.environ).items()]
     nodes = []
     if parsed.record:
         rec_args = ["-o", str(Path(parsed.record).resolve())] + (["--overwrite"] if parsed.overwrite else [])

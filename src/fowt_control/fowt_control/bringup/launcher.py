@@ -163,7 +163,9 @@ def add_host_arguments(p) -> None:
     p.add_argument("--transport", choices=transport.TRANSPORTS, default="default",
                    help="udp: Fast DDS over UDPv4 only, with the bundled profile that repairs a lost "
                         "sample in milliseconds (fowt_msgs_py/fastdds_udp.xml), for a graph split "
-                        "over hosts; default: Fast DDS's own (shared memory on one host)")
+                        "over hosts; default: Fast DDS's own (shared memory on one host) with a 50 ms "
+                        "heartbeat (fowt_msgs_py/fastdds_local.xml; a profile file your environment "
+                        "names is kept)")
 
 
 @dataclass
@@ -297,7 +299,7 @@ def validate(args) -> tuple[str, int]:
 def child_env(domain_id: int, discovery_range: str, base: dict | None = None,
               transport_name: str = "default") -> dict:
     env = dict(os.environ if base is None else base)
-    env.update(transport.environment(transport_name))
+    env.update(transport.environment(transport_name, env))
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery_range
     # the deprecated variable would override the range with a warning in every node
