@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from fowt_msgs_py import transport
 from fowt_sim.child_process import shm_files
 
 DOMAIN_IDS = range(43, 60)     # 42 is the Makefile's default for `make run`
@@ -119,6 +120,7 @@ def node_domain():
         env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    AMENT_PREFIX_PATH=os.environ.get("AMENT_PREFIX_PATH") or str(Path(PYTHON).parent.parent),
                    PYTHONUNBUFFERED="1")
+        env.update(transport.environment("default", env))      # the nodes as fowt launch starts them
         saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # for rclpy in this process
         try:
