@@ -133,6 +133,8 @@ def _bad_params(tmp_path: Path) -> str:
     (["--mode", "fast", "--duration", "10", "--controller", "pid"], "--controller"),
     (["--mode", "fast", "--duration", "10", "--control-period", "0.001"], "--control-period"),
     (["--mode", "lockstep", "--duration", "10", "--real-time-factor", "2"], "--real-time-factor"),
+    (["--mode", "fast", "--duration", "10", "--controller-lead", "0.2"], "--controller-lead"),
+    (["--mode", "lockstep", "--duration", "10", "--controller-lead", "2"], "--controller-lead"),
     (["--mode", "lockstep", "--duration", "10", "--exchange-period", "0.015"],
      "--exchange-period: 0.015 s is not a multiple of --dt"),
     (["--mode", "lockstep", "--duration", "10", "--exchange-period", "0.02"],
