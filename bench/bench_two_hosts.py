@@ -9,7 +9,8 @@ subnet. Prints one markdown table:
 - lockstep, `--duration` s at 100 Hz, control at 20 Hz: wall time with 0, 1 and 5 % of the
   packets dropped at random on both sides (iptables statistic), with the tuned profile
   (`--transport udp`) and with Fast DDS's default times (UDPv4 only through
-  FASTDDS_BUILTIN_TRANSPORTS, no profile), the ratio to the clean link of the same profile,
+  FASTDDS_BUILTIN_TRANSPORTS and a profile file
+  that sets no time), the ratio to the clean link of the same profile,
   and the plant's command round trip p50/p99 (its /diagnostics), against the same run on
   one host (default transport);
 - realtime, `--realtime` s at 20 Hz and 100 Hz (plant step = control period), across the
@@ -34,6 +35,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from fowt_msgs_py.transport import PROFILE_VARIABLES
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
@@ -82,21 +85,35 @@ def _free_domain() -> int:
     return next(d for d in range(120, 160) if not domain_in_use(d))
 
 
+def one_host(folder: Path, args: list[str], record: Path, timeout: float) -> two_hosts.Launch:
+    """The same run on this host alone (a free domain, the default transport), waited for."""
+    did = _free_domain()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    run = two_hosts.Launch(PYTHON, [*args, "--domain-id", str(did), "--record", str(record)],
+                           folder / "one_host.log", env, cwd=folder)
+    run.wait(timeout)
+    return run
+
+
 def lockstep(folder: Path, duration: float, cap: float, loss: float | None, transport: str) -> dict:
     """One lockstep run; `loss` None: on one host. Wall time, rc, the plant's round trip."""
     args = ["--mode", "lockstep", "--duration", f"{duration:g}", "--seed", "5", "--timeout", f"{cap:g}"]
     folder.mkdir(parents=True, exist_ok=True)
     record = folder / "run.mcap"
     if loss is None:
-        did = _free_domain()
-        env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        run = two_hosts.Launch(PYTHON, [*args, "--domain-id", str(did), "--record", str(record)],
-                               folder / "one_host.log", env, cwd=folder)
-        rc = run.wait(cap + 60)
+        run = one_host(folder, args, record, cap + 60)
+        rc = run.proc.returncode
     else:
         env = dict(os.environ)
         if transport == "default":
-            env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"     # UDP only, Fast DDS's own times
+            # UDP only with Fast DDS's own times: a profile file that sets none (fowt launch
+            # keeps it instead of its one-host profile, fastdds_local.xml: 50 ms heartbeat)
+            empty = folder / "fastdds_defaults.xml"
+            empty.write_text('<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>'
+                             '<data_writer profile_name="defaults" is_default_profile="true"/>'
+                             '</profiles></dds>\n')
+            env.update(dict.fromkeys(PROFILE_VARIABLES, str(empty)),
+                       FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
         with two_hosts.TwoHosts(loss=loss) as hosts:
             run, _ = two_hosts.split_run(hosts, PYTHON, args, record, folder, 7, transport=transport,
                                          timeout=cap + 60, env=env)
@@ -122,11 +139,7 @@ def realtime(folder: Path, seconds: float, rate: int, across: bool) -> dict:
         with two_hosts.TwoHosts() as hosts:
             run, _ = two_hosts.split_run(hosts, PYTHON, args, record, folder, 7, timeout=seconds + 180)
     else:
-        did = _free_domain()
-        env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        run = two_hosts.Launch(PYTHON, [*args, "--domain-id", str(did), "--record", str(record)],
-                               folder / "one_host.log", env, cwd=folder)
-        run.wait(seconds + 180)
+        run = one_host(folder, args, record, seconds + 180)
     diag = two_hosts.plant_diagnostics(record) if record.exists() else [{}]
     return {"rc": run.proc.returncode, **diag[-1]}
 

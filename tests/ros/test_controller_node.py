@@ -87,4 +87,7 @@ def test_open_loop_law_publishes_its_ticks_ahead_and_again_for_a_waiting_plant(n
     for stamp_ns, value in commands:
         assert value == pytest.approx(law.update(stamp_ns * 1e-9, ()), abs=1e-9)
     assert len({value for _, value in commands}) == 6   # a new command at each of the six ticks
+    # lead 0 would answer each tick on pose and twist: the node, reading no twist, refuses it
+    (refused,) = probe.set_parameters("controller", lead=0.0)
+    assert not refused.successful and "twist" in refused.reason, refused.reason
     assert nodes.stop(proc) == 0

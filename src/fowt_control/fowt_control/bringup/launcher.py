@@ -245,8 +245,9 @@ def _check_selection(args) -> None:
     if ("recorder" in args.nodes) != bool(args.record):
         raise InputError("--nodes: the recorder runs where --record is given: name both or neither")
     why_absent = {"controller": "--controller none", "disturbance": "--plant openfast"}
-    for name in sorted(set(args.nodes) - set(run_nodes(args))):
-        raise InputError(f"--nodes {name}: this run has no {name} ({why_absent[name]})")
+    absent = sorted(set(args.nodes) - set(run_nodes(args)))
+    if absent:
+        raise InputError(f"--nodes {absent[0]}: this run has no {absent[0]} ({why_absent[absent[0]]})")
     if args.compose and not {"plant", "controller"} <= set(args.nodes):
         raise InputError("--compose runs plant and controller in one process: --nodes needs both")
 

@@ -194,8 +194,13 @@ class ControllerNode(Node):
         self.needs_wind = isinstance(self.law, Rosco)
         self.period_ns = int(round(values["period"] * NS))
         self.lead_ns = int(round(values["lead"] * NS))
-        self.ahead = (getattr(self.law, "open_loop", False) and self.mode != "realtime" and self.period_ns > 0
-                      and self.lead_ns > 0)
+        self.ahead = self._answers_ahead(self.law, values)
+
+    def _answers_ahead(self, law, values: dict) -> bool:
+        """Whether `law` with these values publishes its ticks ahead of the pose (it then needs
+        no twist): open loop, on simulated time, with a control period and a lead."""
+        return (getattr(law, "open_loop", False) and self.mode != "realtime"
+                and round(values["period"] * NS) > 0 and round(values["lead"] * NS) > 0)
 
     def _library_said(self, text: str) -> None:
         """A DISCON library's console output: into this node's log, once per kind (ConsoleLog)."""
@@ -212,8 +217,9 @@ class ControllerNode(Node):
                 return f"law {values['law']}: reads the rotor, restart the node to subscribe to it"
             if isinstance(law, Rosco) and not self.needs_wind:
                 return f"law {values['law']}: reads the hub wind, restart the node to subscribe to it"
-            if not getattr(law, "open_loop", False) and not self.needs_twist:
-                return f"law {values['law']}: reads the twist, restart the node to subscribe to it"
+            if not self._answers_ahead(law, values) and not self.needs_twist:
+                return (f"law {values['law']}, lead {values['lead']:g}: answers each tick on its pose "
+                        "and twist, restart the node to subscribe to the twist")
             self.values = values
             self._configure(values)
             return None
