@@ -19,7 +19,7 @@ export MPLBACKEND := Agg
 unexport PYTHONPATH LD_LIBRARY_PATH _ROS_WHEELS_BOOTSTRAP_COMPLETE PYTHONHOME COLCON_PREFIX_PATH \
 	CMAKE_PREFIX_PATH ROS_LOCALHOST_ONLY
 
-.PHONY: run test test-under-load test-min-deps lint bench clean venv docs openfast
+.PHONY: run test test-all test-under-load test-min-deps lint bench clean venv docs openfast
 
 venv: $(STAMP)
 
@@ -46,7 +46,14 @@ run: $(STAMP)
 PYTEST_ARGS ?= -n 2 --dist loadfile
 TESTS ?= tests
 
+# Two tiers (pytest.ini's one marker, `long`): `make test` before every commit (the units, the
+# ROS graph, one OpenFAST and one two-host case, the README's commands), `make test-all` adds
+# the minutes-long runs (the OpenFAST experiment and verification, the 0/5 % two-host runs,
+# every documentation command, the any-shell matrix); CI runs test-all.
 test: $(STAMP)
+	$(PY) -m pytest -q $(PYTEST_ARGS) -m "not long" $(TESTS)
+
+test-all: $(STAMP)
 	$(PY) -m pytest -q $(PYTEST_ARGS) $(TESTS)
 
 # The oldest versions requirements.txt allows (each `>=` as `==`), in a venv of their own, on

@@ -118,3 +118,21 @@ def test_ctrl_c_before_a_command_is_up_is_one_line_and_130():
     proc = subprocess.run([sys.executable, "-c", INTERRUPTED_WHILE_IMPORTING], capture_output=True,
                           text=True, timeout=120)
     assert (proc.returncode, proc.stderr) == (130, "fowt launch: interrupted\n"), proc
+
+
+def test_a_closed_stdout_ends_quietly_with_the_shells_status():
+    """`fowt simulate --json | head -1` whose reader has left: no traceback, and the shell's
+    128 + SIGPIPE as the status (a broken pipe is not an error of the user's). The pipe's
+    reading end is closed before the command writes, so every write meets a broken pipe."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run([sys.executable, "-m", "fowt_control.cli", "simulate", "--duration", "20",
+                               "--json", "--quiet"], stdout=write_end, stderr=subprocess.PIPE, text=True,
+                              timeout=120)
+    finally:
+        os.close(write_end)
+    assert done.returncode == 141, done.stderr
+    assert done.stderr == ""

@@ -207,8 +207,8 @@ def end_group(proc: subprocess.Popen) -> None:
 
 def test_make_run_and_make_test_are_run():
     """`make run` (marked run-by this test) is the `fowt experiment` command Getting started runs;
-    `make test` is what CI runs."""
-    assert re.search(r"^make test$", (ROOT / ".ci" / "run").read_text(), re.M)
+    `make test-all`, both tiers, is what CI runs."""
+    assert re.search(r"^make test-all$", (ROOT / ".ci" / "run").read_text(), re.M)
     recipe = re.search(r"^run: .*\n\t(.*)$", (ROOT / "Makefile").read_text(), re.M)[1]
     assert recipe.replace("$(VENV)", ".venv").replace("$(OUT)", "out/experiment") == \
         ".venv/bin/fowt experiment --out out/experiment"

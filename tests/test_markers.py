@@ -51,7 +51,7 @@ def _script_fields(layout: dict) -> dict[str, set[str]]:
     for node in layout["userNodes"].values():
         source = node["sourceCode"]
         for topic in json.loads(re.search(r"export const inputs = (\[.*?\]);", source).group(1)):
-            assert topic in topics.BY_NAME, (node["name"], topic)
+            assert topic in {t.name for t in topics.ALL_TOPICS}, (node["name"], topic)
         output = re.search(r'export const output = "(/studio_script/\w+)";', source).group(1)
         declared = re.search(r"type Output = \{(.*?)\};", source, re.S).group(1)
         fields[output] = set(re.findall(r"(\w+): number", declared))
@@ -69,7 +69,7 @@ def test_the_layout_plots_recorded_topics():
     scripts = _script_fields(layout)
     for path in paths:
         topic, field = _topic_field(path)
-        assert topic in topics.BY_NAME or field in scripts.get(topic, ()), path
+        assert topic in {t.name for t in topics.ALL_TOPICS} or field in scripts.get(topic, ()), path
     # x = simulated time `t` of the y value's own script topic: Foxglove pairs x and y by
     # message, so x from another topic would not line up
     for key, cfg in layout["configById"].items():

@@ -15,7 +15,10 @@ def test_two_setup_commands_and_ci_runs_the_test_one():
     commands = [line.split("#")[0].strip() for line in setup.strip().splitlines()[1:]]
     assert commands == ["make run", "make test"]
     ci = (ROOT / ".ci" / "run").read_text()
-    assert re.search(r"^make test$", ci, re.M)
+    assert re.search(r"^make test-all$", ci, re.M)       # both tiers: make test's and the long runs
+    recipes = (ROOT / "Makefile").read_text()
+    assert '-m "not long"' in re.search(r"^test: .*\n\t(.*)$", recipes, re.M)[1]
+    assert "-m" not in re.search(r"^test-all: .*\n\t(.*)$", recipes, re.M)[1].split("pytest", 1)[1]
 
 
 def test_topic_table_is_the_one_in_code():

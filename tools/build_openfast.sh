@@ -2,6 +2,7 @@
 # Build OpenFAST v5.0.0's libopenfastlib.so once per machine and cache it, so every clone reuses it.
 #   source: $OPENFAST_SRC (a tree or a .tar.gz) | ../shared/vendor/openfast-5.0.0-src.tar.gz
 #           | a shallow clone of tag v5.0.0 (users with a network)
+#   or, with no OPENFAST_SRC: the prebuilt copy of this cache in ../shared/vendor (sha256-checked)
 #   cache:  ${XDG_CACHE_HOME:-~/.cache}/fowt/openfast/<version>-<flags>/lib/libopenfastlib.so
 # Prints the library's path on stdout as its last line; everything else goes to stderr.
 # COMPILE_LABVIEW: without it ServoDyn refuses external pitch and torque (PCMode/VSContrl 4;
@@ -32,6 +33,24 @@ fi
 if [ -f "$cache/BUILT" ] && [ -f "$lib" ]; then
     log "cached: $lib (built $(cat "$cache/BUILT"))"
     echo "$lib"; exit 0
+fi
+
+# A prebuilt copy of this very cache (../shared/vendor/README.md: built by this script from the
+# vendored source on this machine kind) saves the 25-55 min build; taken only with its sha256.
+prebuilt="$here/../shared/vendor/openfast-$VERSION-release-double-labview-linux-$(uname -m).tar.gz"
+PREBUILT_SHA256=149ac4d395e7241383b132471f840296b27ce1fc60f7b97413487f7e25582cc3
+if [ -z "${OPENFAST_SRC:-}" ] && [ -f "$prebuilt" ]; then
+    if [ "$(sha256sum "$prebuilt" | cut -d' ' -f1)" = "$PREBUILT_SHA256" ]; then
+        mkdir -p "$(dirname "$cache")"
+        tar -xzf "$prebuilt" -C "$(dirname "$cache")"
+        if [ -f "$cache/BUILT" ] && [ -f "$lib" ]; then
+            log "unpacked the prebuilt library $prebuilt (built $(cat "$cache/BUILT"))"
+            echo "$lib"; exit 0
+        fi
+        log "the prebuilt $prebuilt holds no $KEY/lib/libopenfastlib.so: building from source"
+    else
+        log "the prebuilt $prebuilt is not the one of ../shared/vendor/README.md (sha256): building from source"
+    fi
 fi
 
 mkdir -p "$(dirname "$cache")"

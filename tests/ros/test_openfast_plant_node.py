@@ -163,14 +163,16 @@ def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
 
 
 def test_the_experiment_runs_on_openfast(tmp_path, node_domain):
-    """`fowt experiment --plant openfast`, shortened to 240 s and ARX (the 1200 s run with OE is
-    the docs' measured one): recorded, identified after OpenFAST's start (train 60-150 s), the
+    """`fowt experiment --plant openfast`, shortened to 240 s and ARX, without the verification
+    (tests/ros/test_openfast_verify.py runs it; the 1200 s run with OE is the docs' measured
+    one): recorded, identified after OpenFAST's start (train 60-150 s), the
     identified and the bundled file re-simulated against the run, the report says the plant."""
     import json
 
     out = tmp_path / "exp"
     done = subprocess.run([sys.executable, "-m", "fowt_control.cli", "experiment", "--plant", "openfast",
-                           "--duration", "240", "--method", "arx", "--out", str(out),
+                           "--duration", "240", "--method", "arx", "--verify-duration", "0",
+                           "--out", str(out),
                            "--domain-id", str(node_domain[0]), "--quiet"],
                           env=node_domain[1], capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]

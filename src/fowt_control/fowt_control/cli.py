@@ -24,6 +24,10 @@ COMMANDS = {
     "report": ("fowt_control.commands.report", "report_main", "HTML page of tables and figures"),
     "experiment": ("fowt_control.commands.experiment", "main",
                    "the paper's identification experiment end to end"),
+    "design": ("fowt_control.commands.verify", "design_main",
+               "section 6.2: the pitch PD designed on a model"),
+    "verify": ("fowt_control.commands.verify", "verify_main",
+               "the designed PD on OpenFAST, open loop beside (Fig. 14)"),
     "study": ("fowt_control.commands.study", "main", "a grid of runs into Parquet (local or Dask)"),
 }
 

@@ -461,6 +461,77 @@ def controllers_section(page: Page, run_dir: Path) -> dict | None:
     return data
 
 
+COMMITTED_VERIFICATION = "verification_openfast.json"     # results/: issue 26's run, committed
+
+
+def find_verification(run_dir: Path) -> tuple[dict | None, str]:
+    """This run's verify/verification.json, else the committed result; (data, where from)."""
+    from importlib import resources
+
+    own = run_dir / "verify" / "verification.json"
+    path = own if own.is_file() else Path(str(resources.files("fowt_control") / "results"
+                                              / COMMITTED_VERIFICATION))
+    try:
+        data = json.loads(path.read_text())
+        data["measured"]["open loop"]["pitch_std"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None, str(path)
+    return data, ("this run" if path == own else "committed")
+
+
+def verification_section(page: Page, run_dir: Path) -> dict | None:
+    """Section 6.2 closed on OpenFAST: the design, its runs on OpenFAST and the predictions."""
+    data, origin = find_verification(run_dir)
+    page.section("openfast", "On OpenFAST (the design verified, Fig. 14)")
+    if data is None:
+        page.add({"kind": "text", "text": f"No verification ({origin}): fowt verify PARAMS or fowt "
+                  "experiment --plant openfast writes it."})
+        return None
+    d, sea = data["design"], data["sea"]
+    page.add({"kind": "text", "text": (
+        f"{'This run' if origin == 'this run' else 'A committed result'}: "
+        f"`{data.get('command', 'fowt verify')}`{', ' + data['date'] if data.get('date') else ''}. "
+        f"The PD of Eq. (36) designed on {Path(d['params_source']).name} (sign {d['sign']:+d}, kp "
+        f"{d['kp']:.3g}, kd {d['kd']:.3g}; {d['convention']}), run on OpenFAST in lockstep through the "
+        f"ROS graph: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, seed {sea['seed']}, steady "
+        f"{sea['wind_m_s']:g} m/s, measured {data['window_s'][0]:g}-{data['window_s'][1]:g} s. "
+        "A linear model's number (the paper's 0.43 among them) is that model's, not the turbine's: "
+        "here is what OpenFAST does with the same design.")})
+    fig = run_dir / "verify" / "plots" / "fig14.png"
+    if origin != "committed" and fig.is_file():
+        dest = page.files_dir / "fig14_openfast.png"
+        shutil.copyfile(fig, dest)
+        page.figure(dest, "Fig. 14 on OpenFAST: platform pitch open loop and with the PDs; blade pitch")
+    pr, mg = d["predicted"], d["margins"]
+    page.table("the design on the model (section 6.2: the pitch mode's damping, Table 3's gain)",
+               ["quantity", "value"],
+               [["sign (+1: the paper's model's sense)", f"{d['sign']:+d}"], ["gain K [deg/deg]", d["gain"]],
+                ["Table 3 maximum gain [deg/deg]", d["max_gain"]],
+                ["pitch damping open -> closed", f"{d['open_mode']['damping_ratio']:.3f} -> "
+                 f"{d['closed_mode']['damping_ratio']:.3f} (target {d['target_damping']:g}"
+                 f"{', met' if d['target_met'] else ', not reachable'})"],
+                ["the other sign at K max", f"{d['other_sign_mode']['damping_ratio']:.3f}"],
+                ["gain margin / phase margin [deg]", f"{num(mg['gain_margin']) or 'inf'} / "
+                 f"{num(mg['phase_margin_deg']) or 'none'}"],
+                ["predicted at the design sea: pitch std ratio", pr["std_ratio"]],
+                ["predicted at the design sea: energy ratio", pr["energy_ratio"]]], ident="openfast-design")
+    runs = list(data["measured"])
+    page.table("OpenFAST's runs (measured)", ["metric", "unit", *runs],
+               [[label, pretty(unit), *(data["measured"][r][m] for r in runs)]
+                for m, (unit, label) in data["metrics"].items()], ident="openfast-runs")
+    closed = [r for r in runs if r != "open loop"]
+    models = list(data["predicted"])
+    rows = [[f"{r}: pitch std ratio", data["measured"][r]["pitch_std_ratio"],
+             *(data["predicted"][m][r]["pitch_std_ratio"] for m in models)] for r in closed]
+    rows += [[f"{r}: energy ratio, {band}", data["measured"][r]["band_energy_ratio"][band],
+              *(data["predicted"][m][r]["band_energy_ratio"][band] for m in models)]
+             for r in closed for band in data["bands"]]
+    page.table("closed / open on OpenFAST against each model's prediction of the same runs (Fig. 12's "
+               "energy measure per band)", ["quantity", "OpenFAST", *(f"predicted, {m}" for m in models)],
+               rows, ident="openfast-predicted")
+    return data
+
+
 def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21",
                  roll_range=None, pitch_range=None) -> dict:
     from .analysis.locus import DESIRED_RANGE
@@ -492,6 +563,7 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     pair = compare or find_compare(run_dir)
     numbers["compare"] = compare_section(page, params, pair) if pair else None
     numbers["controllers"] = controllers_section(page, run_dir)
+    numbers["openfast"] = verification_section(page, run_dir)
     head = headline(files, numbers)
     rest, page.sections = page.sections[summary_at:], page.sections[:summary_at]
     headline_table(page, head)

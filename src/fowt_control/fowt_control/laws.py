@@ -1,13 +1,12 @@
 """Control laws of section 6.2 (paper units: deg, deg/s, kN*m). No ROS here.
 
-Sign convention: the model's (Eq. 34, OpenFAST's and REP 103's): positive pitch tilts
-the tower top downwind and positive blade pitch gives positive pitch acceleration
-through Ta_dphi = 0.1906. In that convention the loop that produces the paper's
-closed loop (damping 0.27, 0.45 rad/s) is
-
-    beta - beta_nom = -K (pitch_rate + pitch),   K = 8/5 * 0.7 = 1.12 deg/deg,
-
-the paper's Eq. (36) printed with "+" in its own sign convention.
+Sign convention: the model's (Eq. 34, OpenFAST's and REP 103's): positive pitch tilts the
+tower top downwind, positive blade pitch feathers. The PD of Eq. (36) is
+beta - beta_nom = -kd pitch_rate - kp (pitch - pitch_ref); its gains and their sign come from
+the design on the parameter file it runs with (design.py). On the paper's coefficients
+(Ta_dphi = +0.1906) that is kp = kd = 8/5 * 0.7 = 1.12, the paper's closed loop (damping 0.27,
+0.45 rad/s); on the file identified from OpenFAST, whose blade-pitch step pitches the platform
+back at once (docs/guides/control-analysis.md), the same gains with the other sign.
 Every law has `measured` (the outputs it reads), `period` and `update(t, y)`, which
 returns absolute (blade_pitch deg, generator_torque kN*m); it works on floats and,
 for batches of runs, on numpy arrays alike. A law with `open_loop` True (Nominal,
@@ -23,13 +22,14 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from fowt_msgs_py.checks import InputError, check_number
+from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import DEG_TO_RAD, KNM_TO_NM, RPM_TO_RAD_S
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.linear_loop import LinearLaw
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 
+from .design import designed_gains, max_gain
 from .discon import Discon, DisconError, Measurements
 
 PAPER_GAIN = 8 / 5 * 0.7     # Eq. (36)
@@ -283,7 +283,8 @@ class _Request(NamedTuple):
 
 def _pitch_pd(r: _Request) -> PitchPD:
     n = r.settings
-    return PitchPD(beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
+    kp, kd = designed_gains(r.params)       # Eq. (36) designed on this file (design.py)
+    return PitchPD(kp=kp, kd=kd, beta_nom=n["beta_nom"], beta_range=n["beta_range"], beta_rate=n["beta_rate"],
                    tau_nom=n["tau_nom"], pitch_ref=n["pitch_ref"], period=r.period)
 
 
@@ -373,12 +374,6 @@ def _replaced(law, name: str, fields: dict):
     if law is None:
         raise InputError(f"law {name}: has no {', '.join(fields)} to set")
     return dataclasses.replace(law, **fields)
-
-
-def max_gain(actuator_margin: float, desired_range: float) -> float:
-    """Table 3: the largest gain that keeps the actuator within its margin over the range."""
-    return (check_number("actuator_margin", actuator_margin, 0, low_open=True)
-            / check_number("desired_range", desired_range, 0, low_open=True))
 
 
 TABLE3 = {

@@ -52,6 +52,8 @@ ARGUMENTS = (
     ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "
      "(the run is then not deterministic)"),
     ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
+    ("pd_gains", "", "pd, rosco+pd: a gains file of fowt design ('' : the PD designed on the "
+     "parameter file)"),
     ("compose", "false", "run the controller in the plant's process (fowt_control container)"),
     ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
     ("overwrite", "false", "replace an existing record file"),

@@ -90,8 +90,6 @@ DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
 
 ALL_TOPICS = (PLATFORM_POSE, PLATFORM_TWIST, ROTOR_JOINTS, WAVE, WIND, ACTUATOR_CMD, MARKERS, CLOCK,
               DIAGNOSTICS)
-BY_NAME = {t.name: t for t in ALL_TOPICS}
-DISTURBANCE_TOPICS = (WAVE.name, WIND.name)
 
 
 def qos_profile(topic: Topic):

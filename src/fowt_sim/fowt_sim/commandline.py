@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import os
 import sys
 
 from fowt_msgs_py.checks import InputError, verdict
 
 INTERRUPTED = 130           # the shell's 128 + SIGINT
+BROKEN_PIPE = 141           # the shell's 128 + SIGPIPE: `fowt simulate --json | head`
 
 
 class Parser(argparse.ArgumentParser):
@@ -67,6 +69,11 @@ def guarded(prog: str, func, *args) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr, flush=True)
         return INTERRUPTED
+    except BrokenPipeError:
+        # the reader of stdout is gone: end quietly, as a shell tool does; stdout goes to
+        # /dev/null so that the interpreter's own flush at exit finds no pipe to fail on
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return BROKEN_PIPE
 
 
 def command(prog: str):

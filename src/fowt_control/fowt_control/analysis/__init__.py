@@ -8,7 +8,8 @@ units in the key names) and `.plot(path)`, which defers to the matching `*_plot`
 
 Units at the boundary are the paper's (Table 1): deg, deg/s, m, kN*m, rad/s, s.
 Sign convention: the model's (Eq. 34). Feedback is u - u_nom = -K y; for pitch through
-blade pitch that is the stabilizing sense (the paper's Eq. 36 prints "+" in its own).
+blade pitch on the paper's coefficients that is the damping sense (on OpenFAST's identified
+ones the other: fowt_control.design picks it per model).
 """
 
 from .compare import CompareResult, compare_runs, load_run

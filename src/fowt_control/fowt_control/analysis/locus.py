@@ -20,11 +20,11 @@ import control
 import numpy as np
 
 from fowt_msgs_py.checks import InputError
-from fowt_sim.core.model import N_STATES, build_model, input_index, output_index
+from fowt_sim.core.model import build_model
 from fowt_sim.core.params import ModelParams
 
-from ..frequency import COMMANDS, dof_mode, feedback_matrix
-from ..laws import max_gain
+from ..design import PD_WEIGHTS, feedback_for, loop_output, max_gain, siso
+from ..frequency import dof_mode
 
 ACTUATORS = {"blade-pitch": "blade_pitch", "generator-torque": "generator_torque"}
 ACTUATOR_UNITS = {"blade_pitch": "deg", "generator_torque": "kN*m"}
@@ -32,7 +32,6 @@ ACTUATOR_UNITS = {"blade_pitch": "deg", "generator_torque": "kN*m"}
 MARGIN_KEY = {"blade_pitch": "blade_pitch_range", "generator_torque": "generator_torque_range"}
 DESIRED_RANGE = {"roll": 10.0, "pitch": 5.0}  # deg, the paper's Table 3 (+/- range wanted)
 TABLE3_LOOPS = (("roll", "blade_pitch"), ("roll", "generator_torque"), ("pitch", "blade_pitch"))
-PD_WEIGHTS = (0.7, 0.7)  # Eq. (36): (rate, position) weights of the PD loop
 
 
 def table3_gain(params: ModelParams, dof: str, actuator: str, margin: float | None = None,
@@ -56,34 +55,6 @@ def table3(params: ModelParams, roll_range: float | None = None,
                      "desired_range_deg": rng, "max_gain": gain,
                      "gain_unit": f"{ACTUATOR_UNITS[act]}/deg"})
     return rows
-
-
-def loop_output(dof: str, law: str, weights=PD_WEIGHTS) -> dict[str, float]:
-    if law == "p":
-        return {dof: 1.0}
-    if law == "pd":
-        w_rate, w_pos = weights
-        return {f"{dof}_rate": w_rate, dof: w_pos}
-    raise InputError(f"law: {law!r} is not p or pd")
-
-
-def feedback_for(actuator: str, output: dict[str, float], gain: float) -> np.ndarray:
-    """F (inputs x outputs) of u = -gain * sum(w * y)."""
-    K = np.zeros((len(COMMANDS), len(output)))
-    K[COMMANDS.index(actuator)] = [-gain * w for w in output.values()]
-    return feedback_matrix(K, tuple(output))
-
-
-def siso(model, actuator: str, output: dict[str, float]):
-    """python-control transfer function actuator -> loop output, minimal."""
-    i = input_index(actuator)
-    C = np.zeros((1, N_STATES))
-    D = np.zeros((1, 1))
-    for name, w in output.items():
-        C += w * model.C[output_index(name)]
-        D += w * model.D[output_index(name), i]
-    tf = control.tf(control.ss(model.A, model.B[:, [i]], C, D))
-    return control.minreal(tf, tol=1e-7, verbose=False)
 
 
 def _mode(model, dof):

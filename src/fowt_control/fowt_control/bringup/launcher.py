@@ -43,6 +43,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fowt_control.design import load_gains
 from fowt_control.laws import NODE_LAWS
 from fowt_msgs_py import transport
 from fowt_msgs_py.checks import InputError, check_number
@@ -133,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(the run is then not deterministic; by default that fails the run)")
     p.add_argument("--params", default=None, metavar="FILE",
                    help="model parameter file (default: the bundled NREL 5-MW ITI barge)")
+    p.add_argument("--pd-gains", default=None, metavar="FILE",
+                   help="pd, rosco+pd: the PD's gains from this file (fowt design --gains; default: "
+                        "the PD designed on the parameter file)")
     p.add_argument("--compose", action="store_true",
                    help="run the controller in the plant's process (fowt_control container): the "
                         "plant -> controller -> plant round trip takes Fast DDS's intra-process "
@@ -285,6 +289,9 @@ def validate(args) -> tuple[str, int]:
                 raise InputError(f"--{flag.replace('_', '-')}: {path} is not a file")
             setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
     Scenario(config_from_args(args, args.duration), load_params(args.params))
+    if args.pd_gains:
+        load_gains(args.pd_gains)                       # refused here, before anything starts
+        args.pd_gains = str(Path(args.pd_gains).resolve())
     if args.record:
         out = Path(args.record)
         if not out.parent.resolve().is_dir():
@@ -369,7 +376,7 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
                      if args.mode == "lockstep" else None),
             "excitation": args.excitation if args.excitation != "none" else None,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
-            "params_file": params_file, "use_sim_time": sim_time},
+            "params_file": params_file, "pd_gains": args.pd_gains, "use_sim_time": sim_time},
         "plant": {
             "params_file": params_file, "dt": args.dt, "mode": args.mode,
             "real_time_factor": args.real_time_factor, "duration": args.duration,

@@ -11,7 +11,10 @@ identified its Eqs. (33)-(35) from) behind the same topics: the same excitation 
 identified by ARX and OE after OpenFAST's start-up transient (surge settles over the first
 TRANSIENT seconds; a quarter of a shorter run), surge, sway and yaw from the prior where the
 run cannot identify them, the bundled parameter file (the paper's coefficients) validated against
-the run as well, and OpenFAST's own .out beside the recording.
+the run as well, and OpenFAST's own .out beside the recording. Then section 6.2 closed on
+OpenFAST: the pitch PD designed on the identified model (`fowt design`), run on OpenFAST open
+loop, with that PD and with its opposite sign on another sea of the same state (`fowt verify`,
+`--verify-duration` each; `--verify-only PARAMS` runs just that step), into the report.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from fowt_msgs_py.checks import user_file
+from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.commandline import Parser, command, fail, number
 
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
@@ -40,6 +43,12 @@ def build_parser() -> Parser:
                         "(`make openfast` first; tens of minutes of wall time for 1200 s)")
     p.add_argument("--deck", default=None, metavar="DIR",
                    help="--plant openfast: the deck (default: the bundled ITI barge deck)")
+    p.add_argument("--verify-duration", type=number(0, 7200, unit="s"), default=600.0,
+                   help="--plant openfast: each verification run on OpenFAST [s] (default 600; 0: no "
+                        "verification)")
+    p.add_argument("--verify-only", metavar="PARAMS", default=None,
+                   help="--plant openfast: only the verification of this parameter file (design, "
+                        "OpenFAST open loop and with the PD, the report), into --out")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the run and the identification on stderr (a bar on a "
@@ -109,7 +118,24 @@ def _steps(args, out: Path) -> list:
                       lambda argv: validate_main(argv, run=read_once()),
                       [str(bag), "--params", "nrel5mw_itibarge.yaml", "--from", f"{half:g}",
                        "--summary", str(out / "validation_bundled.json")]))
+    if openfast and args.verify_duration:
+        steps.append(_verify_step(args, out, str(out / "identified.yaml")))
     return steps + [("report", "the report", "report", report_main, [str(out)])]
+
+
+def _verify_step(args, out: Path, params: str) -> tuple:
+    """Design on `params` and run it on OpenFAST, on the identification's sea state with
+    another seed and steady wind (fowt verify)."""
+    from .verify import verify_main
+
+    argv = [params, "--out", str(out / "verify"), "--duration", f"{args.verify_duration:g}",
+            "--seed", str(args.seed + 1), "--dt", str(args.dt), "--sea-state", "6", "--heading", "30"]
+    argv += ["--deck", args.deck] if args.deck else []
+    argv += ["--domain-id", str(args.domain_id)] if args.domain_id is not None else []
+    argv += ["--quiet"] if args.quiet else []
+    return ("verify", "the verification on OpenFAST", f"design the pitch PD on {Path(params).name} "
+            f"and run it on OpenFAST ({args.verify_duration:g} s open loop, designed, opposite sign)",
+            verify_main, argv)
 
 
 @command("fowt experiment")
@@ -119,7 +145,13 @@ def main(argv):
     with user_file(out, "create the directory"):
         out.mkdir(parents=True, exist_ok=True)
     timings = {}
-    steps = _steps(args, out)
+    from .report import report_main
+
+    if args.verify_only and args.plant != "openfast":
+        raise InputError("--verify-only runs on OpenFAST: add --plant openfast")
+    steps = (_steps(args, out) if not args.verify_only else
+             [_verify_step(args, out, args.verify_only),
+              ("report", "the report", "report", report_main, [str(out), "--params", args.verify_only])])
     for i, (key, what, title, run, step_argv) in enumerate(steps, 1):
         start = _step(f"{i}/{len(steps)} {title}")
         code = run(step_argv)

@@ -45,6 +45,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from fowt_control.design import designed_gains, load_gains
 from fowt_control.discon import DisconError
 from fowt_control.laws import NODE_LAWS, PAPER_GAIN, Rosco, make_law, nominal_settings
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
@@ -100,11 +101,14 @@ CONTROLLER_PARAMETERS = {
                               read_only=True),
     "params_file": Spec(DEFAULT_PARAMS, "chirp, rosco: parameter file (its nominal actuators and "
                         "limits)", read_only=True),
+    "pd_gains": Spec("", "pd, rosco+pd: a gains file (fowt design) whose kp, kd are pitch_kp, pitch_kd's "
+                     "defaults (empty: the PD designed on params_file)", read_only=True),
 }
 
 
 FROM_FILE = {"beta_nom": "beta_nom", "tau_nom": "tau_nom", "pitch_ref": "pitch_ref",
-             "beta_range": "beta_range", "beta_rate": "beta_rate"}
+             "beta_range": "beta_range", "beta_rate": "beta_rate", "pitch_kp": "pitch_kp",
+             "pitch_kd": "pitch_kd"}
 
 
 def build_law(p: dict, wind=None, say=None):
@@ -134,16 +138,19 @@ class ControllerNode(Node):
         # The parameter file gives the nominal actuators, limits and pitch set point; a value
         # given on the command line (or set later) overrides it.
         specs = dict(CONTROLLER_PARAMETERS)
-        file_spec = specs.pop("params_file")
-        params_file = self.declare_parameter("params_file", file_spec.default,
-                                             file_spec.descriptor("params_file")).value
-        settings = nominal_settings(load_params(params_file))
+        files = {name: self.declare_parameter(name, specs[name].default,
+                                              specs.pop(name).descriptor(name)).value
+                 for name in ("params_file", "pd_gains")}
+        params = load_params(files["params_file"])
+        settings = nominal_settings(params)
         self.wind_nom = self.hub_wind = settings["wind_nom"]    # the wind a rosco law reads this tick
+        kp, kd = load_gains(files["pd_gains"]) if files["pd_gains"] else designed_gains(params)
+        settings.update(pitch_kp=kp, pitch_kd=kd)
         for name, key in FROM_FILE.items():
             old = specs[name]
             specs[name] = Spec(float(settings[key]), old.description + " (default: the parameter file's)",
                                old.low, old.high)
-        self.values = dict(declare_all(self, specs), params_file=params_file)
+        self.values = dict(declare_all(self, specs), **files)
         # On sim time (fast, lockstep) the command writer keeps every sample (see deep_qos);
         # in realtime a slow reader must not block the controller.
         self.mode = "fast" if self.get_parameter("use_sim_time").value else "realtime"

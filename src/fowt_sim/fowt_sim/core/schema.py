@@ -23,11 +23,6 @@ DOF_UNITS = {
     "surge": "m", "sway": "m", "heave": "m",
     "roll": "deg", "pitch": "deg", "yaw": "deg", "rotor": "rpm",
 }
-# Paper symbol of each DoF, used in names such as K_x or D_phi.
-DOF_SYMBOL = {
-    "surge": "x", "sway": "y", "heave": "z",
-    "roll": "theta", "pitch": "phi", "yaw": "psi", "rotor": "w",
-}
 INPUTS = ("wave", "wind", "blade_pitch", "generator_torque")
 INPUT_UNITS = {"wave": "m", "wind": "m/s", "blade_pitch": "deg", "generator_torque": "kN*m"}
 

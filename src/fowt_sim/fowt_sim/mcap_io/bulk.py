@@ -20,9 +20,8 @@ import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Message, Schema
-from mcap_ros2._dynamic import generate_dynamic
 
-from . import cdr
+from . import cdr, decoding
 from .scan import DAMAGE, ChunkRecords, FileReport, IndexRecord, McapFileError, bag_files, scan_chunks
 
 log = logging.getLogger("fowt_sim.mcap_io.reader")       # the reader's warnings, one logger
@@ -221,9 +220,9 @@ def _scan(path, topics: set[str], use_index: bool = True):
 
 def _one_by_one(path, topic: str, type_name: str, schema, block: np.ndarray, log_ns) -> list:
     """cdr.Groups of one message each, decoded by mcap_ros2 (what cdr does not decode)."""
-    if schema is None or schema.encoding != "ros2msg":
+    if not decoding.is_ros2_cdr(schema):
         raise McapFileError(f"{path}: topic {topic}: not a ros2msg/cdr channel")
-    decode = generate_dynamic(schema.name, schema.data.decode())[schema.name]
+    decode = decoding.decoder(schema)
     groups = []
     for i, row in enumerate(block):
         try:

@@ -17,7 +17,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from mcap.exceptions import McapError
-from mcap_ros2._dynamic import generate_dynamic
 
 from fowt_msgs_py import topics as T
 from fowt_msgs_py import units as U
@@ -25,6 +24,7 @@ from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
 from ..core.io_tables import sample_step
+from . import decoding
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, bag_files, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
@@ -83,19 +83,10 @@ def topic_counts(path) -> dict[str, int]:
     return counts
 
 
-class _Decoders:
-    def __init__(self):
-        self._cache: dict[tuple[str, bytes], Any] = {}
-
-    def __call__(self, m: RawMessage):
-        if m.schema is None or m.schema.encoding != "ros2msg" or m.channel.message_encoding != "cdr":
-            raise McapError(f"topic {m.topic}: not a ros2msg/cdr channel")
-        key = (m.schema.name, m.schema.data)
-        dec = self._cache.get(key)
-        if dec is None:
-            dec = generate_dynamic(m.schema.name, m.schema.data.decode())[m.schema.name]
-            self._cache[key] = dec
-        return dec(m.data)
+def _decode(m: RawMessage):
+    if not decoding.is_ros2_cdr(m.schema, m.channel.message_encoding):
+        raise McapError(f"topic {m.topic}: not a ros2msg/cdr channel")
+    return decoding.decoder(m.schema)(m.data)
 
 
 class DecodedMessage(NamedTuple):
@@ -108,10 +99,9 @@ class DecodedMessage(NamedTuple):
 
 def read_messages(path, topics: Iterable[str] | None = None) -> Iterator[DecodedMessage]:
     """Decoded messages (mcap-ros2-support dynamic types; attribute access like ROS messages)."""
-    decode = _Decoders()
     for m in iter_raw(path, topics):
         try:
-            msg = decode(m)
+            msg = _decode(m)
         except (*DAMAGE, IndexError) as exc:
             raise McapFileError(f"{path}: {m.topic} message at log time {m.log_time_ns} ns does "
                                 f"not decode as {m.type or 'a ros2msg type'} ({exc})") from None
