@@ -64,14 +64,25 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=2)
     p.add_argument("--grid", default=GRID, help="KP:KD pairs, comma-separated")
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--json", default=None)
+    p.add_argument("--json", default=None, help="write the rows here, each as it comes (JSON lines)")
+    p.add_argument("--no-open", dest="open_loop", action="store_false",
+                   help="leave the open-loop run out (ratios then against --open-std)")
+    p.add_argument("--open-std", type=float, default=None, help="open loop's pitch std [deg], with --no-open")
     args = p.parse_args()
     params = load_params(args.params)
-    grid = [None] + [tuple(float(v) for v in pair.split(":")) for pair in args.grid.split(",")]
+    grid = [None] * args.open_loop + [tuple(float(v) for v in pair.split(":"))
+                                      for pair in args.grid.split(",")]
+
+    def run(i_gains):
+        row = one_run(params, i_gains[1], args, Path(tmp) / f"run{i_gains[0]}")
+        if args.json:       # (a row as soon as it is there: a stopped sweep keeps what it ran)
+            with open(args.json, "a") as f:
+                f.write(json.dumps(row) + "\n")
+        return row
+
     with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(lambda ig: one_run(params, ig[1], args, Path(tmp) / f"run{ig[0]}"),
-                             enumerate(grid)))
-    base = rows[0]["pitch_std"]
+        rows = list(pool.map(run, enumerate(grid)))
+    base = rows[0]["pitch_std"] if args.open_loop else args.open_std
     print(f"OpenFAST, SSN {args.sea_state}, {args.wind:g} m/s steady, seed {args.seed}, "
           f"{args.t_from:g}-{args.duration:g} s, params {args.params}")
     print("| kp | kd | pitch std [deg] | ratio | max abs pitch [deg] | rotor mean [rpm] | power [MW] "
@@ -82,8 +93,6 @@ def main() -> None:
               f"| {r['pitch_std']:.3f} | {r['pitch_std'] / base:.3f} | {r['pitch_max_abs']:.2f} "
               f"| {r['rotor_speed_mean']:.2f} | {r['power_mean']:.2f} "
               f"| {r['blade_pitch_min']:.1f}-{r['blade_pitch_max']:.1f} |")
-    if args.json:
-        Path(args.json).write_text(json.dumps({"args": vars(args), "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)      # what nohup and `&` in a script leave
 
 
+@pytest.mark.long
 def test_the_signal_tests_pass_with_sigint_inherited_as_ignored():
     done = _pytest("tests/test_launcher.py", "tests/test_cli.py", "tests/test_orphans.py", "-k",
                    "handlers_a_node_restores or node_script_path or still_starting or ctrl_c_before "
@@ -54,6 +55,7 @@ def _sourced_ros(tmp_path: Path, broken_library: bool = True) -> dict:
     return env
 
 
+@pytest.mark.long
 def test_make_test_runs_on_the_venv_from_a_shell_with_ros_sourced(tmp_path):
     env = _sourced_ros(tmp_path)
     probe = ("ros-env-probe: ; @echo PYTHONPATH=$$PYTHONPATH; echo LD_LIBRARY_PATH=$$LD_LIBRARY_PATH; "

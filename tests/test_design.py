@@ -37,13 +37,18 @@ def pitch_alone(params, **pitch):
     return params.with_coefficients(**zero, **pitch)
 
 
-def hand_mode(D, K, Td, Tk, g):
-    """beta = -g (W phi' + W phi) into the 2-state equation: (1 + Td g W) s^2 - (D - Td g W - Tk g W) s
-    - (K - Tk g W) = 0; damping ratio and natural frequency."""
-    a = 1 + Td * g * W
-    two_zeta_w, w2 = -(D - Td * g * W - Tk * g * W) / a, -(K - Tk * g * W) / a
+def hand_pd(D, K, Td, Tk, kp, kd):
+    """beta = -kd phi' - kp phi into the 2-state equation: (1 + Td kd) s^2 - (D - Td kp - Tk kd) s
+    - (K - Tk kp) = 0; damping ratio and natural frequency."""
+    a = 1 + Td * kd
+    two_zeta_w, w2 = -(D - Td * kp - Tk * kd) / a, -(K - Tk * kp) / a
     wn = math.sqrt(w2)
     return two_zeta_w / (2 * wn), wn
+
+
+def hand_mode(D, K, Td, Tk, g):
+    """Eq. (36)'s loop, beta = -g (W phi' + W phi)."""
+    return hand_pd(D, K, Td, Tk, g * W, g * W)
 
 
 def test_the_design_on_a_two_state_model_is_the_hand_calculation(paper):
@@ -66,13 +71,24 @@ def test_a_stronger_blade_pitch_reaches_the_target_below_table3s_gain(paper):
 
 def test_the_sign_follows_the_models_blade_pitch_coefficients(paper):
     """OpenFAST's identified pitch equation (Ta_dphi, Ta_kphi both < 0): feathering pitches the
-    platform back (less thrust), so the damping loop is the other sign, beta - beta_nom = +K(...)."""
+    platform back (less thrust), so the damping loop is the other sign, beta - beta_nom = +K(...);
+    with Eq. (36)'s equal weights that reaches 0.145 of the paper's 0.27, so the weights are freed
+    on Table 3's rule |kp + j w_n kd| <= 1.6, where the most damping is (nearly) rate feedback:
+    position feedback of that sign stiffens the mode (K - Tk kp) without damping it."""
     coefs = {"D_phi": -0.101, "K_phi": -0.2775, "Ta_dphi": -0.0121, "Ta_kphi": -0.0471}
     d = design_pitch_pd(pitch_alone(paper, **coefs))
-    zeta, _ = hand_mode(*coefs.values(), g=-1.6)
-    assert d.sign == -1 and d.kp == pytest.approx(-W * 1.6)
+    eq36, _ = hand_mode(*coefs.values(), g=-1.6)
+    assert d.eq36_damping == pytest.approx(eq36, abs=1e-9) and eq36 == pytest.approx(0.1446, abs=1e-4)
+    assert d.structure == "free" and d.sign == -1 and d.kd < 0
+    zeta, wn = hand_pd(*coefs.values(), d.kp, d.kd)
     assert d.closed_mode["damping_ratio"] == pytest.approx(zeta, abs=1e-9)
-    assert not d.target_met and d.closed_mode["damping_ratio"] > d.open_mode["damping_ratio"]
+    w_n = hand_pd(*coefs.values(), 0.0, 0.0)[1]
+    assert abs(complex(d.kp, w_n * d.kd)) == pytest.approx(1.6, rel=1e-9)   # on the rule's limit
+    circle = [hand_pd(*coefs.values(), 1.6 * math.cos(a), 1.6 * math.sin(a) / w_n)[0]
+              for a in np.linspace(0, 2 * math.pi, 3600)]
+    assert zeta == pytest.approx(max(circle), abs=2e-3)                       # the most damping on it
+    assert abs(d.kp) < 0.2 * abs(w_n * d.kd)
+    assert not d.target_met and zeta > eq36 > d.open_mode["damping_ratio"]
     assert d.other_sign_mode["damping_ratio"] < d.open_mode["damping_ratio"]
 
 
@@ -84,7 +100,7 @@ def test_the_bundled_file_keeps_the_papers_gains(paper):
 
 def test_the_openfast_file_gets_the_sign_that_damps_it():
     law = make_law("pd", load_params("nrel5mw_itibarge_openfast.yaml"), None)
-    assert law.kp < 0 and law.kd < 0
+    assert law.kd < -1.12 and abs(law.kp) < abs(law.kd)
 
 
 def test_no_blade_pitch_effect_is_refused_in_one_line(paper, tmp_path, capsys):
@@ -106,8 +122,9 @@ def test_a_design_sea_out_of_range_is_one_line(capsys):
 
 
 def test_gains_file_round_trip_and_bad_files(paper, tmp_path):
-    path = save_gains(design_pitch_pd(load_params("nrel5mw_itibarge_openfast.yaml")), tmp_path / "g.yaml")
-    assert load_gains(path) == pytest.approx((-W * 1.6, -W * 1.6))
+    design = design_pitch_pd(load_params("nrel5mw_itibarge_openfast.yaml"))
+    path = save_gains(design, tmp_path / "g.yaml")
+    assert load_gains(path) == (design.kp, design.kd)
     (tmp_path / "bad.yaml").write_text("kp: 1.0\n")
     with pytest.raises(InputError, match="bad.yaml: no field kd"):
         load_gains(tmp_path / "bad.yaml")

@@ -154,7 +154,9 @@ RUN_PAGES = [p for p in pages() if any(b.kind == "run" for b in blocks(p))]
 TUTORIALS = ROOT / "docs" / "tutorials"     # run by test_docs_tutorials.py (another xdist worker)
 
 
-@pytest.mark.parametrize("page", [p for p in RUN_PAGES if TUTORIALS not in p.parents],
+# make test runs the README's commands; make test-all every page's
+@pytest.mark.parametrize("page", [pytest.param(p, marks=() if p.name == "README.md" else pytest.mark.long)
+                                  for p in RUN_PAGES if TUTORIALS not in p.parents],
                          ids=lambda p: str(p.relative_to(ROOT)))
 def test_page_commands_run(page, tmp_path):
     run_page(page, tmp_path)

@@ -6,6 +6,7 @@ from support import ROOT
 from test_docs_commands import RUN_PAGES, TUTORIALS, run_page
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("page", [p for p in RUN_PAGES if TUTORIALS in p.parents],
                          ids=lambda p: str(p.relative_to(ROOT)))
 def test_tutorial_commands_run(page, tmp_path):

@@ -102,7 +102,7 @@ def test_report_reads_top_down(report, experiment):
     # Summary first, then the run's figures, the coefficients, the analysis and the sweep.
     assert page.h2[:2] == ["summary", None]          # None: the contents list after the summary
     assert [h for h in page.h2 if h] == ["summary", "figures", "coefficients", "analysis", "sweep",
-                                         "controllers"]
+                                         "controllers", "openfast"]
     assert f"No controllers.json in {experiment}: run fowt analyze controllers --out {experiment}" in text
     assert next(iter(page.tables)) == "headline"
     # What was run: the source, the windows and the sea state recorded in it (SSN 6, 30 deg).
@@ -260,3 +260,19 @@ def test_a_broken_comparison_file_is_named(tmp_path):
         with pytest.raises(ValueError, match=f"{path}: not a comparison of fowt analyze controllers "
                           f"\\({why}"):
             load(path)
+
+
+def test_the_report_says_what_the_paper_design_does_on_openfast(report):
+    """A linear run's report (make run) shows the committed OpenFAST verification beside the
+    paper's numbers: the same Eq. (36) gains with the paper's model's sign (kp +1.12) make
+    OpenFAST's platform pitch worse, the sign designed on OpenFAST's identified model does not."""
+    text = Path(report["report"]).read_text()
+    page = Page(text)
+    assert "A committed result: " in text and "fowt verify" in text
+    runs = {row[0]: row for row in page.tables["openfast-predicted"][1:]}
+    paper = "paper's PD (the paper's model's sign)"
+    worse = float(runs[f"{paper}: pitch std ratio"][1].replace("×", ""))
+    better = float(runs["designed PD: pitch std ratio"][1])
+    assert better < 1.0 < worse
+    assert report["numbers"]["openfast"]["gains"][paper]["kp"] == pytest.approx(1.12)
+    assert "on OpenFAST" in text and f"{paper} ×" in text

@@ -22,6 +22,8 @@ DT = 0.01                       # the plant's default step [s]
 #   FOWT_TWO_HOSTS_LOCKSTEP=600 FOWT_TWO_HOSTS_LOSS=0,0.01,0.05 pytest tests/test_two_hosts.py -k lockstep
 LOCKSTEP = float(os.environ.get("FOWT_TWO_HOSTS_LOCKSTEP", "60"))
 LOSSES = [float(x) for x in os.environ.get("FOWT_TWO_HOSTS_LOSS", "0,0.05").split(",")]
+# make test keeps one loss rate (the lossy one); make test-all runs them all
+LOSS_CASES = [pytest.param(loss, marks=() if loss == LOSSES[-1] else pytest.mark.long) for loss in LOSSES]
 WAIT = 600 + 20 * LOCKSTEP      # s wall: room for a slow host, never the measure of a pass
 LOCKSTEP_ARGS = ["--mode", "lockstep", "--duration", f"{LOCKSTEP:g}", "--seed", "5", "--timeout", f"{WAIT:g}"]
 
@@ -70,7 +72,7 @@ def one_host(tmp_path_factory):
     return two_hosts.pose_samples(folder / "run.mcap")
 
 
-@pytest.mark.parametrize("loss", LOSSES)
+@pytest.mark.parametrize("loss", LOSS_CASES)
 def test_lockstep_over_the_link_is_the_one_host_run(netns, one_host, domain_id, tmp_path, loss):
     """Every pose of the split run, with `loss` of the packets dropped at random on both
     sides, equals the one-host run's bit for bit; reliable delivery repairs every loss, so the
@@ -106,6 +108,7 @@ def _wait_for(launch: two_hosts.Launch, pattern: str, timeout: float) -> bool:
     return False
 
 
+@pytest.mark.long
 def test_realtime_over_the_link_survives_the_controller_host_dying(netns, domain_id, tmp_path):
     """Realtime at 20 Hz across the link; the controller host dies (SIGKILL, its launcher and
     its node) mid-run and comes back: the plant holds its watchdog's safe command meanwhile

@@ -162,6 +162,7 @@ def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
         assert "overruns" in diag and "latency_p99_ms" in diag
 
 
+@pytest.mark.long
 def test_the_experiment_runs_on_openfast(tmp_path, node_domain):
     """`fowt experiment --plant openfast`, shortened to 240 s and ARX, without the verification
     (tests/ros/test_openfast_verify.py runs it; the 1200 s run with OE is the docs' measured

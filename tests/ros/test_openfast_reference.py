@@ -27,7 +27,7 @@ import support
 
 DURATION, DT, SETTLED = 70.0, 0.05, 30.0
 HOLD_LAG = DT               # s: the command OpenFAST shows is this much older than the DLL's
-pytestmark = support.needs_reference
+pytestmark = [support.needs_reference, pytest.mark.long]
 
 
 @pytest.fixture(scope="module", autouse=True)

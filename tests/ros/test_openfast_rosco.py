@@ -17,7 +17,7 @@ import support
 
 DURATION, SEED, FROM = 60.0, 7, 20.0
 CHANNELS = ("RotSpeed", "BldPitch1", "GenTq", "GenPwr")
-pytestmark = support.needs_rosco_wheel
+pytestmark = [support.needs_rosco_wheel, pytest.mark.long]
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -14,6 +14,14 @@ coefficients (Ta_dphi, Ta_kphi), not on a printed "+":
 - the gain K: the smallest in (0, K_max] that reaches the target damping ratio (0.27); where
   none does, the gain of the largest damping on a grid over (0, K_max] (K_max itself when the
   damping grows with K, as on the paper's model: kp = kd = 1.12);
+- where Eq. (36)'s equal weights cannot reach the target (the file identified from OpenFAST:
+  0.145 at best), the weights are freed: (kp, kd) anywhere within Table 3's actuator rule
+  applied to the pitch mode, |kp + j w_n kd| <= K_max (the blade pitch a pitch oscillation of
+  the desired range asks for at the open-loop pitch frequency w_n stays within the margin),
+  in the direction of the largest damping, and along it the smallest gain that reaches the
+  target or the rule's limit. Position feedback of the damping sign raises the pitch mode
+  toward the wave peak on that model (0.527 -> 0.571 rad/s at Eq. (36)'s gains), so the freed
+  design is nearly rate-only there (OpenFAST agrees: bench/sweep_openfast_pd.py);
 - where no gain of either sign adds damping, an InputError: no PD within the range can damp it.
 
 The loop's margins are python-control's on the SISO loop blade pitch -> w_d pitch_rate + w_p
@@ -22,6 +30,7 @@ pitch. Units: the paper's (deg, deg/s); gains deg/deg and deg/(deg/s).
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -92,12 +101,14 @@ class PitchPDDesign:
     margins: dict              # gain_margin, phase_margin_deg and their frequencies
     target_met: bool
     params_source: str
+    structure: str = "eq36"    # "eq36": Eq. (36)'s equal weights; "free": the weights freed
+    eq36_damping: float = 0.0  # the best Eq. (36)'s weights reach (at the paper's precision)
 
     def to_dict(self) -> dict:
         return {"convention": CONVENTION, "weights": list(PD_WEIGHTS), **{
             k: getattr(self, k) for k in ("sign", "gain", "kp", "kd", "max_gain", "target_damping",
-                                          "target_met", "open_mode", "closed_mode", "other_sign_mode",
-                                          "margins", "params_source")}}
+                                          "target_met", "structure", "eq36_damping", "open_mode",
+                                          "closed_mode", "other_sign_mode", "margins", "params_source")}}
 
 
 def _mode(model) -> dict:
@@ -110,6 +121,11 @@ def _damping(model, output, gain: float) -> float:
     return dof_mode(model.with_feedback(feedback_for("blade_pitch", output, gain)), "pitch")["damping_ratio"]
 
 
+def _free_output(angle: float, w_n: float) -> dict[str, float]:
+    """Unit direction (kd, kp) = (sin a / w_n, cos a) of the freed PD: |kp + j w_n kd| = 1."""
+    return {"pitch_rate": float(np.sin(angle) / w_n), "pitch": float(np.cos(angle))}
+
+
 def _margins(model, output, gain: float) -> dict:
     gm, pm, _, wcg, wcp, _ = control.stability_margins(gain * siso(model, "blade_pitch", output))
     finite = lambda v: float(v) if np.isfinite(v) else None    # noqa: E731  (JSON: no inf)
@@ -118,18 +134,40 @@ def _margins(model, output, gain: float) -> dict:
             "gain_crossover_rad_s": finite(wcp), "phase_crossover_rad_s": finite(wcg)}
 
 
-def _first_reaching(model, output, sign: int, k_max: float, target: float) -> float:
+def _first_reaching(model, output, k_max: float, target: float) -> float:
     """The smallest gain in (0, k_max] whose damping reaches `target` (bisection on a bracket)."""
     gains = np.linspace(k_max / GRID, k_max, GRID)
-    damping = [_damping(model, output, sign * k) for k in gains]
+    damping = [_damping(model, output, k) for k in gains]
     i = next(i for i, d in enumerate(damping) if d >= target)
     if i == len(gains) - 1 and damping[i - 1] < target and damping[i] - target < 1e-12:
         return k_max
     low, high = (0.0 if i == 0 else gains[i - 1]), gains[i]
     for _ in range(50):
         mid = 0.5 * (low + high)
-        low, high = (mid, high) if _damping(model, output, sign * mid) < target else (low, mid)
+        low, high = (mid, high) if _damping(model, output, mid) < target else (low, mid)
     return high
+
+
+def _best_direction(model, k_max: float, eq36: bool) -> tuple[dict, float]:
+    """(unit loop output, its damping at k_max): Eq. (36)'s weights with the better sign, or
+    (freed) the direction on the rule's circle |kp + j w_n kd| = k_max of the largest damping."""
+    if eq36:
+        candidates = [{n: s * w for n, w in loop_output("pitch", "pd").items()} for s in (1, -1)]
+    else:
+        w_n = _mode(model)["natural_frequency_rad_s"]
+        candidates = [_free_output(a, w_n) for a in np.linspace(0.0, 2 * np.pi, 4 * GRID, endpoint=False)]
+    damping = [_damping(model, out, k_max) for out in candidates]
+    best = int(np.argmax(damping))
+    return candidates[best], damping[best]
+
+
+def _gain_along(model, output, k_max: float, target: float) -> float:
+    """Along one direction: the smallest gain reaching `target`, else the one of most damping."""
+    gains = np.linspace(k_max / GRID, k_max, GRID)
+    damping = np.array([_damping(model, output, k) for k in gains])
+    if damping.max() >= target:
+        return _first_reaching(model, output, k_max, target)
+    return float(gains[int(np.argmax(damping))])
 
 
 def design_pitch_pd(params, target_damping: float = TARGET_DAMPING, margin: float | None = None,
@@ -141,47 +179,56 @@ def design_pitch_pd(params, target_damping: float = TARGET_DAMPING, margin: floa
     check_number("target_damping", target_damping, 0, 1, low_open=True)
     margin = model.params.actuators["blade_pitch_range"] if margin is None else margin
     k_max = max_gain(margin, desired_range)
-    output = loop_output("pitch", "pd")
-    open_damping = _mode(model)["damping_ratio"]
-    at_max = {s: _damping(model, output, s * k_max) for s in (1, -1)}
-    sign = max(at_max, key=at_max.get)
-    gains = np.linspace(k_max / GRID, k_max, GRID)
-    damping = np.array([_damping(model, output, sign * k) for k in gains])
-    if damping.max() <= open_damping + 1e-9:
-        p = model.params.coefficients["pitch"]
-        raise InputError(f"{model.params.source}: no pitch PD within the blade-pitch range (gain up to "
-                         f"{k_max:g} deg/deg, +/-{margin:g} deg over +/-{desired_range:g} deg pitch) adds "
-                         f"damping to the pitch mode (open loop {open_damping:.3f}; Ta_dphi "
-                         f"{p.get('Ta_dphi', 0.0):g}, Ta_kphi {p.get('Ta_kphi', 0.0):g})")
-    reached = bool(damping.max() >= target_damping)
-    gain = (_first_reaching(model, output, sign, k_max, target_damping) if reached
-            else float(gains[int(np.argmax(damping))]))
-    met = bool(damping.max() >= target_damping - PRECISION)
+    open_mode = _mode(model)
+    output, eq36 = _best_direction(model, k_max, eq36=True)
+    free = eq36 < target_damping - PRECISION           # the weights freed (module docstring)
+    if free:
+        output, best = _best_direction(model, k_max, eq36=False)
+        if best <= open_mode["damping_ratio"] + 1e-9:
+            p = model.params.coefficients["pitch"]
+            raise InputError(f"{model.params.source}: no pitch PD within the blade-pitch range (gain up "
+                             f"to {k_max:g} deg/deg, +/-{margin:g} deg over +/-{desired_range:g} deg pitch) "
+                             f"adds damping to the pitch mode (open loop {open_mode['damping_ratio']:.3f}; "
+                             f"Ta_dphi {p.get('Ta_dphi', 0.0):g}, Ta_kphi {p.get('Ta_kphi', 0.0):g})")
+    gain = _gain_along(model, output, k_max, target_damping)
     gain = k_max if np.isclose(gain, k_max, rtol=1e-12, atol=0.0) else gain
-    w_rate, w_pos = PD_WEIGHTS
-    closed = model.with_feedback(feedback_for("blade_pitch", output, sign * gain))
-    other = model.with_feedback(feedback_for("blade_pitch", output, -sign * k_max))
+    closed = _mode(model.with_feedback(feedback_for("blade_pitch", output, gain)))
+    other = _mode(model.with_feedback(feedback_for("blade_pitch", output, -gain)))
+    kd, kp = gain * output["pitch_rate"], gain * output["pitch"]
     return PitchPDDesign(
-        sign=sign, gain=float(gain), kp=float(sign * gain * w_pos), kd=float(sign * gain * w_rate),
-        max_gain=k_max, target_damping=target_damping, open_mode=_mode(model), closed_mode=_mode(closed),
-        other_sign_mode=_mode(other), margins=_margins(model, output, sign * gain), target_met=met,
-        params_source=str(model.params.source))
+        sign=1 if kd >= 0 else -1, gain=float(gain), kp=float(kp), kd=float(kd), max_gain=k_max,
+        target_damping=target_damping, open_mode=open_mode, closed_mode=closed, other_sign_mode=other,
+        margins=_margins(model, output, gain),
+        target_met=closed["damping_ratio"] >= target_damping - PRECISION,
+        params_source=str(model.params.source), structure="free" if free else "eq36", eq36_damping=eq36)
 
 
 def designed_gains(params) -> tuple[float, float]:
-    """(kp, kd) of the PD designed on `params` (what `--controller pd` runs with)."""
-    d = design_pitch_pd(params)
-    return d.kp, d.kd
+    """(kp, kd) of the PD designed on `params` (what `--controller pd` runs with), designed once
+    per set of numbers (a study builds a law per run; a design takes a few hundred eigensolves)."""
+    model = model_of(params)
+    key = json.dumps(model.params.to_dict(), sort_keys=True, default=str)
+    if key not in _DESIGNED:
+        if len(_DESIGNED) > 32:
+            _DESIGNED.clear()
+        d = design_pitch_pd(model)
+        _DESIGNED[key] = (d.kp, d.kd)
+    return _DESIGNED[key]
 
 
-def save_gains(design: PitchPDDesign, path) -> Path:
-    """The design as a YAML gains file (`pd_gains` of the controller node, `--pd-gains`)."""
+_DESIGNED: dict[str, tuple[float, float]] = {}      # designed_gains' results by file content
+
+
+def save_gains(design: PitchPDDesign | dict, path) -> Path:
+    """A YAML gains file (`pd_gains` of the controller node, `--pd-gains`): a design, or a
+    mapping with at least kp and kd (and what they are)."""
     import yaml  # (PyYAML: only the file's writers and readers need it)
 
+    data = design.to_dict() if isinstance(design, PitchPDDesign) else {"convention": CONVENTION, **design}
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(f"# Pitch PD of Eq. (36) designed by fowt design on {design.params_source}\n"
-                    + yaml.safe_dump(design.to_dict(), sort_keys=False))
+    path.write_text(f"# Pitch PD gains ({data.get('params_source', 'given')})\n"
+                    + yaml.safe_dump(data, sort_keys=False))
     return path
 
 

@@ -505,7 +505,11 @@ def verification_section(page: Page, run_dir: Path) -> dict | None:
     pr, mg = d["predicted"], d["margins"]
     page.table("the design on the model (section 6.2: the pitch mode's damping, Table 3's gain)",
                ["quantity", "value"],
-               [["sign (+1: the paper's model's sense)", f"{d['sign']:+d}"], ["gain K [deg/deg]", d["gain"]],
+               [["structure", "Eq. (36)'s equal weights" if d.get("structure", "eq36") == "eq36" else
+                 f"weights freed (Eq. (36)'s reach damping {d['eq36_damping']:.3f})"],
+                ["kp [deg/deg], kd [deg/(deg/s)]", f"{d['kp']:.3g}, {d['kd']:.3g}"],
+                ["sign of kd (+1: the paper's model's sense)", f"{d['sign']:+d}"],
+                ["gain K [deg/deg]", d["gain"]],
                 ["Table 3 maximum gain [deg/deg]", d["max_gain"]],
                 ["pitch damping open -> closed", f"{d['open_mode']['damping_ratio']:.3f} -> "
                  f"{d['closed_mode']['damping_ratio']:.3f} (target {d['target_damping']:g}"
@@ -530,6 +534,17 @@ def verification_section(page: Page, run_dir: Path) -> dict | None:
                "energy measure per band)", ["quantity", "OpenFAST", *(f"predicted, {m}" for m in models)],
                rows, ident="openfast-predicted")
     return data
+
+
+def openfast_fact(data: dict | None) -> list[tuple[str, str]]:
+    """The summary's line on OpenFAST: beside the linear model's numbers, what the designs do there."""
+    if not data:
+        return []
+    m = data["measured"]
+    ratios = ", ".join(f"{name} ×{m[name]['pitch_std_ratio']:.2f} (kp {data['gains'][name]['kp']:+.2f})"
+                       for name in m if name != "open loop")
+    return [("on OpenFAST", f"platform pitch std against open loop: {ratios}; {data.get('date', '')} "
+             f"`{data.get('command', 'fowt verify')}` (the section On OpenFAST)")]
 
 
 def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21",
@@ -575,7 +590,7 @@ def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="
     page.sections += rest
     page.figures.draw_all()
     figures, tables = page.numbered()
-    out.write_text(render(page, facts=summary_facts(files, params, out),
+    out.write_text(render(page, facts=summary_facts(files, params, out) + openfast_fact(numbers["openfast"]),
                           passed=sum(r["ok"] for r in head), checked=len(head)))
     size = out.stat().st_size + sum(p.stat().st_size for p in files_dir.rglob("*") if p.is_file())
     return {"report": str(out), "files": str(files_dir), "figures": figures, "tables": tables,

@@ -46,6 +46,10 @@ def build_parser() -> Parser:
     p.add_argument("--verify-duration", type=number(0, 7200, unit="s"), default=600.0,
                    help="--plant openfast: each verification run on OpenFAST [s] (default 600; 0: no "
                         "verification)")
+    p.add_argument("--verify-runs", default=None, metavar="RUNS",
+                   help="--plant openfast: the verification's runs (fowt verify --runs)")
+    p.add_argument("--no-step-test", dest="step_test", action="store_false",
+                   help="--plant openfast: the verification without its blade-pitch step test")
     p.add_argument("--verify-only", metavar="PARAMS", default=None,
                    help="--plant openfast: only the verification of this parameter file (design, "
                         "OpenFAST open loop and with the PD, the report), into --out")
@@ -131,10 +135,13 @@ def _verify_step(args, out: Path, params: str) -> tuple:
     argv = [params, "--out", str(out / "verify"), "--duration", f"{args.verify_duration:g}",
             "--seed", str(args.seed + 1), "--dt", str(args.dt), "--sea-state", "6", "--heading", "30"]
     argv += ["--deck", args.deck] if args.deck else []
+    argv += ["--runs", args.verify_runs] if args.verify_runs else []
+    argv += [] if args.step_test else ["--no-step-test"]
     argv += ["--domain-id", str(args.domain_id)] if args.domain_id is not None else []
     argv += ["--quiet"] if args.quiet else []
     return ("verify", "the verification on OpenFAST", f"design the pitch PD on {Path(params).name} "
-            f"and run it on OpenFAST ({args.verify_duration:g} s open loop, designed, opposite sign)",
+            f"and run it on OpenFAST ({args.verify_duration:g} s each: open loop, designed, the paper's PD "
+            "in both signs)",
             verify_main, argv)
 
 

@@ -6,8 +6,8 @@ its margins and, at the design sea, the predicted pitch std ratio and energy ind
 file (`--gains`) the controller node loads (`fowt launch --pd-gains`).
 
 `fowt verify PARAMS`: the design, then OpenFAST in lockstep, the same sea and steady wind,
-open loop, with the designed PD and with the PD of the opposite sign (the other reading of
-Eq. (36)); measured after the start-up, beside what PARAMS and the bundled file predict for
+open loop, with the designed PD and with the paper's PD in both readings of Eq. (36)'s sign
+(`--runs`); measured after the start-up, beside what PARAMS and the bundled file predict for
 the same runs (analysis.verify). Files so far stay where they are when a step fails.
 """
 
@@ -21,11 +21,16 @@ from fowt_sim.commandline import Parser, command, fail, number
 from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 
 from ..design import design_pitch_pd, save_gains
+from ..laws import PAPER_GAIN
 from .common import HEADING, print_json, scenario_value, write_summary
 
 DESIGN_SEA = {"sea_state": 6, "heading": 30.0, "wind": 14.0}      # section 6.2's: SSN 6
-# The runs of a verification: (name, file key, sign applied to the designed gains; None: open loop)
-RUNS = (("open loop", "open", None), ("designed PD", "pd", 1), ("opposite-sign PD", "opposite", -1))
+# The runs of a verification, by key: (name, gains: "design" for the designed PD, (kp, kd), or
+# None for open loop). The paper's PD in its two readings: the paper's model's damping sense
+# (laws.PitchPD on the bundled file) and Eq. (36) as printed.
+RUNS = {"open": ("open loop", None), "designed": ("designed PD", "design"),
+        "paper": ("paper's PD (the paper's model's sign)", (PAPER_GAIN, PAPER_GAIN)),
+        "printed": ("paper's PD (Eq. (36) as printed)", (-PAPER_GAIN, -PAPER_GAIN))}
 
 
 def _sea_arguments(p: Parser) -> None:
@@ -95,7 +100,9 @@ def design_main(argv):
 def describe_design(d: dict) -> str:
     pr, o, c = d["predicted"], d["open_mode"], d["closed_mode"]
     met = "target met" if d["target_met"] else f"target {d['target_damping']:g} not reachable"
-    return (f"PD of Eq. (36): sign {d['sign']:+d}, K {d['gain']:.3g} (Table 3 max {d['max_gain']:.3g}): "
+    how = ("Eq. (36)'s weights" if d["structure"] == "eq36" else
+           f"weights freed (Eq. (36)'s reach {d['eq36_damping']:.3f})")
+    return (f"PD, {how}: sign {d['sign']:+d}, K {d['gain']:.3g} (Table 3 max {d['max_gain']:.3g}): "
             f"kp {d['kp']:.3g} deg/deg, kd {d['kd']:.3g} deg/(deg/s) [{d['convention']}]\n"
             f"pitch mode: damping {o['damping_ratio']:.3f} -> {c['damping_ratio']:.3f} ({met}; the "
             f"other sign {d['other_sign_mode']['damping_ratio']:.3f}), wn {o['natural_frequency_rad_s']:.3f}"
@@ -119,11 +126,22 @@ def build_verify_parser(prog: str = "fowt verify") -> Parser:
                    help="plant step and control period [s]")
     p.add_argument("--deck", default=None, metavar="DIR", help="the OpenFAST deck (default: the ITI barge)")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
+    p.add_argument("--runs", default=",".join(RUNS), type=_run_keys,
+                   help=f"which OpenFAST runs, of {', '.join(RUNS)} (open is always run: the others are "
+                        "measured against it)")
     p.add_argument("--no-step-test", dest="step_test", action="store_false",
                    help="leave out the blade-pitch step test on OpenFAST (+1 deg at 14 m/s, torque held, "
                         f"{STEP_RUN:g} s: the sign and size of the platform-pitch response)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
+
+
+def _run_keys(text: str) -> list[str]:
+    keys = [k.strip() for k in text.split(",") if k.strip()]
+    unknown = [k for k in keys if k not in RUNS]
+    if unknown:
+        raise InputError(f"--runs: {', '.join(unknown)} not among {', '.join(RUNS)}")
+    return ["open"] + [k for k in keys if k != "open"]
 
 
 def _launch_argv(args, out: Path, key: str, law: str, gains: Path | None) -> list[str]:
@@ -165,16 +183,13 @@ def run_step_test(args, models: dict, out: Path) -> dict:
                for label, params in models.items()}}
 
 
-def _gains_files(params, out: Path) -> dict:
-    """The designed gains and their opposite, written as gains files: {sign: (path, gains)}."""
-    design = design_pitch_pd(params)
-    files = {}
-    for sign in (1, -1):
-        d = design if sign == 1 else type(design)(**{**design.__dict__, "kp": -design.kp,
-                                                     "kd": -design.kd, "sign": -design.sign})
-        path = save_gains(d, out / ("pd_gains.yaml" if sign == 1 else "pd_gains_opposite.yaml"))
-        files[sign] = (path, {"kp": d.kp, "kd": d.kd})
-    return files
+def _gains_file(params, gains, out: Path, key: str) -> tuple[Path, dict]:
+    """A run's gains file: the design's, or fixed (kp, kd) such as the paper's."""
+    if gains == "design":
+        design = design_pitch_pd(params)
+        return save_gains(design, out / f"pd_gains_{key}.yaml"), {"kp": design.kp, "kd": design.kd}
+    fixed = {"kp": gains[0], "kd": gains[1]}
+    return save_gains({**fixed, "run": RUNS[key][0]}, out / f"pd_gains_{key}.yaml"), fixed
 
 
 def run_verification(args, out: Path, say=print) -> int:
@@ -189,14 +204,14 @@ def run_verification(args, out: Path, say=print) -> int:
     design = design_summary(params, sea)             # (a file no PD can damp stops here)
     write_summary(out / "design.json", design)
     say(describe_design(design))
-    files = _gains_files(params, out)
     t_from = args.t_from if args.t_from is not None else min(200.0, args.duration / 3)
     runs, gains = {}, {}
-    for i, (name, key, sign) in enumerate(RUNS, 1):
-        say(f"--- OpenFAST run {i}/{len(RUNS)}: {name}, {args.duration:g} s")
+    for i, key in enumerate(args.runs, 1):
+        name, fixed = RUNS[key]
+        say(f"--- OpenFAST run {i}/{len(args.runs)}: {name}, {args.duration:g} s")
         start = time.perf_counter()
-        path, g = files[sign] if sign else (None, None)
-        code = launch_main(_launch_argv(args, out, key, "pd" if sign else "off", path))
+        path, g = _gains_file(params, fixed, out, key) if fixed else (None, None)
+        code = launch_main(_launch_argv(args, out, key, "pd" if fixed else "off", path))
         if code != 0:
             return fail("fowt verify", f"the OpenFAST run {name!r} failed (exit {code}); the files so "
                         f"far are in {out}")
