@@ -52,6 +52,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from fowt_sim.child_process import stop_groups
+
 PYTHON = sys.executable
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))          # support.py: the tests' domain claim
@@ -93,24 +95,11 @@ class Processes:
     def close(self) -> None:
         """Launchers first get SIGTERM (they stop their nodes), then every group SIGKILL."""
         alive = [p for p in self.procs if p.poll() is None]
-        for p in alive:
-            _killpg(p.pid, signal.SIGTERM)
-        deadline = time.monotonic() + 25.0
-        for p in alive:
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        for p in self.procs:
-            _killpg(p.pid, signal.SIGKILL)
-            p.wait()
-        for log in self.logs:         # nodes a launcher started in groups of their own
-            for pid in re.findall(r"started \S+ \(pid (\d+)\)", _read(log)):
-                if "fowt" in _read(Path(f"/proc/{pid}/cmdline")):
-                    _killpg(int(pid), signal.SIGKILL)
-
-
-def _killpg(pgid: int, sig: int) -> None:
-    with contextlib.suppress(ProcessLookupError, PermissionError):
-        os.killpg(pgid, sig)
+        stop_groups(alive, (signal.SIGTERM, signal.SIGKILL), wait=(25.0, 5.0))
+        nodes = [int(pid) for log in self.logs           # a launcher's, in groups of their own
+                 for pid in re.findall(r"started \S+ \(pid (\d+)\)", _read(log))
+                 if "fowt" in _read(Path(f"/proc/{pid}/cmdline"))]
+        stop_groups(nodes, (signal.SIGKILL,))
 
 
 def _read(path: Path) -> str:
@@ -195,8 +184,7 @@ class Launch:
         try:
             rc = self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            _killpg(self.proc.pid, signal.SIGTERM)
-            rc = self.proc.wait(timeout=30)
+            rc = stop_groups([self.proc], (signal.SIGTERM,), wait=30)[0].returncode
         self.wall = time.monotonic() - self.t0
         return rc
 
@@ -462,21 +450,10 @@ def _launch_stop(procs: Processes, peer: Peer, domain: int, i: int, rng: random.
 
 def escalate(proc: subprocess.Popen) -> tuple[str, float]:
     """ros2 launch's stop of one process: SIGINT, SIGTERM 5 s later, SIGKILL 10 s after that.
-    Returns the signal that ended it and the time from SIGINT to its exit."""
-    from fowt_sim.child_process import group_pids, owned_shm_segments
-
+    Returns the signal that ended it ("" if none was needed) and the time from SIGINT to its exit."""
     t0 = time.monotonic()
-    for sig, grace in ((signal.SIGINT, 5.0), (signal.SIGTERM, 10.0)):
-        _killpg(proc.pid, sig)
-        if wait_for(lambda: proc.poll() is not None, grace) is not None:
-            return sig.name, time.monotonic() - t0
-    segments = owned_shm_segments(group_pids(proc.pid))
-    _killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    for seg in segments:          # a killed participant cannot unlink its own
-        with contextlib.suppress(OSError):
-            seg.unlink()
-    return "SIGKILL", time.monotonic() - t0
+    end = stop_groups([proc], wait=(5.0, 10.0, 10.0))[0]
+    return (signal.Signals(end.signal).name if end.signal else ""), time.monotonic() - t0
 
 
 def escalation_cycles(procs: Processes, domain: int, n: int, rng: random.Random) -> list[dict]:
@@ -618,8 +595,7 @@ def fuzz_plant(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     pub.wait_for_all_acked(_duration(10))
     alive, values = _node_state(peer, plant, "fowt plant", time.monotonic() + 1.0)
     counters = {k: v for k, v in values.items() if COUNTER.match(k) or k == "commands_received"}
-    _killpg(plant.pid, signal.SIGINT)
-    wait_for(lambda: plant.poll() is not None, 10)
+    stop_groups([plant], (signal.SIGINT,), wait=10)
     return ("plant", CMD, f"{n} ({len(kinds)} kinds)", alive, "-",
             ", ".join(f"{k} {v}" for k, v in counters.items()))
 
@@ -661,8 +637,7 @@ def fuzz_controller(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     answered = wait_for(lambda: last in peer.answers, 10, 0.05) is not None
     alive, values = _node_state(peer, ctrl, "fowt controller", time.monotonic() + 1.0)
     counters = {k: v for k, v in values.items() if COUNTER.match(k) or k in ("ticks", "repeated_stamps")}
-    _killpg(ctrl.pid, signal.SIGINT)
-    wait_for(lambda: ctrl.poll() is not None, 10)
+    stop_groups([ctrl], (signal.SIGINT,), wait=10)
     return ("controller", f"{POSE} (+ valid {TWIST})", f"{n} ({len(kinds)} kinds)", alive,
             "yes" if answered else "no", ", ".join(f"{k} {v}" for k, v in counters.items()) or "(none)")
 

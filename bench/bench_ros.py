@@ -51,13 +51,9 @@ def start_container(env, nodes: dict[str, dict]):
 
 
 def stop(proc):
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    from fowt_sim.child_process import stop_groups
+
+    stop_groups([proc], (signal.SIGTERM, signal.SIGKILL), wait=10)
 
 
 class Diagnostics:

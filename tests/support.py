@@ -18,10 +18,11 @@ import signal
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
+
+from fowt_msgs_py.transport import domain_in_use
 
 ROOT = Path(__file__).resolve().parents[1]
 # The OpenFAST reference run lives in shared/ beside the repository (CI lays a copy there);
@@ -33,42 +34,6 @@ HAVE_REFERENCE = REFERENCE_OUT.exists()
 needs_reference = pytest.mark.skipif(
     not HAVE_REFERENCE, reason=f"OpenFAST reference run not found at {REFERENCE_OUT} "
     "(../shared/reference beside the repository, or set FOWT_REFERENCE)")
-
-
-def domain_in_use(did: int) -> bool:
-    """A DDS participant is on ROS domain `did` on this host: a UDP port of the domain's RTPS
-    range (7400 + 250 * did, 250 ports: discovery and every participant's unicast ports,
-    the same for every DDS vendor) is bound, or a Fast DDS shared-memory port of that range
-    is locked by a live process (a participant with shared memory only). A lock file alone
-    is not enough: a `fowt launch` or another user's test run does not take it."""
-    ports = range(7400 + 250 * did, 7650 + 250 * did)
-    for table in ("/proc/net/udp", "/proc/net/udp6"):
-        try:
-            rows = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        if any(int(row.split()[1].rsplit(":", 1)[1], 16) in ports for row in rows):
-            return True
-    try:
-        names = os.listdir("/dev/shm")
-    except OSError:
-        names = []
-    for name in names:
-        port = name[len("fastrtps_port"):-len("_el")]
-        if not (name.startswith("fastrtps_port") and name.endswith("_el") and port.isdigit()
-                and int(port) in ports):
-            continue
-        try:
-            fd = os.open(f"/dev/shm/{name}", os.O_RDONLY)
-        except OSError:
-            continue
-        try:
-            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)   # its owner holds it exclusively
-        except OSError:
-            return True
-        finally:
-            os.close(fd)
-    return False
 
 
 def _open_lock(did: int) -> int | None:
@@ -178,25 +143,14 @@ def spawn(argv, **kwargs) -> subprocess.Popen:
 
 def end_spawned(grace: float = 3.0) -> None:
     """SIGTERM the process group of every spawned child still running, SIGKILL what is left
-    after `grace`, and remove the Fast DDS shared-memory segments the killed ones could not.
-    (Only children not reaped yet: a reaped one's pid may already belong to someone else.)"""
-    from fowt_sim.child_process import group_pids, owned_shm_segments
+    after `grace` (stop_groups removes the Fast DDS shared-memory segments the killed ones
+    could not). (Only children not reaped yet: a reaped one's pid may already belong to
+    someone else.)"""
+    from fowt_sim.child_process import stop_groups
 
     running = [p for p in _SPAWNED if p.poll() is None]
     _SPAWNED.clear()
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        deadline = time.monotonic() + grace
-        for proc in running:
-            segments = owned_shm_segments(group_pids(proc.pid)) if sig == signal.SIGKILL else ()
-            try:
-                os.killpg(proc.pid, sig)
-            except ProcessLookupError:
-                pass
-            for path in segments:
-                path.unlink(missing_ok=True)
-        while time.monotonic() < deadline and any(p.poll() is None for p in running):
-            time.sleep(0.05)
-        running = [p for p in running if p.poll() is None]
+    stop_groups(running, (signal.SIGTERM, signal.SIGKILL), wait=grace)
 
 
 def end_spawned_at_exit() -> None:

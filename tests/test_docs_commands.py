@@ -23,7 +23,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +30,7 @@ import pytest
 from support import HAVE_REFERENCE, REFERENCE_DIR, ROOT, ROSCO_WHEEL_HERE, claim_domain_id, spawn
 
 from fowt_control.cli import COMMANDS
+from fowt_sim.child_process import stop_groups
 
 SHELL = ("bash", "sh", "shell", "console")
 NOT_RUN_PROGRAMS = ("docker",)
@@ -186,25 +186,9 @@ def run_page(page: Path, tmp_path: Path) -> None:
                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
             try:
                 code = proc.wait(timeout=900)
-            finally:
-                end_group(proc)
+            finally:    # what the page left running (a background `&` job) ends with it
+                stop_groups([proc], (signal.SIGTERM, signal.SIGKILL), wait=10)
     assert code == 0, f"{page.relative_to(ROOT)}: exit {code}\n" + log.read_text()[-6000:]
-
-
-def end_group(proc: subprocess.Popen) -> None:
-    """What a page left running (a background `&` job) ends with it: SIGTERM, then SIGKILL."""
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
-            try:
-                os.killpg(proc.pid, 0)
-            except ProcessLookupError:
-                return
-            time.sleep(0.1)
 
 
 def test_make_run_and_make_test_are_run():

@@ -92,12 +92,7 @@ class Run:
             return self.proc.wait(timeout=timeout)
         finally:
             # a launcher that failed its job must not leave the graph running for the next test
-            if self.proc.poll() is None:
-                self.proc.kill()
-                self.proc.wait()
-            for pid in self.children().values():
-                if not _gone(pid):
-                    os.killpg(pid, signal.SIGKILL)
+            child_process.stop_groups([self.proc, *self.children().values()], (signal.SIGKILL,))
 
 
 def _assert_all_gone(run: Run, expected: set[str]) -> None:
@@ -586,9 +581,7 @@ def test_a_node_stopped_while_importing_stops_cleanly(tmp_path, domain_id, monke
             assert seen[child.name].event.wait(120), seen[child.name].text()[-3000:]
         launcher.stop(children, sigint_grace=60, sigterm_grace=30, recorder_grace=60)
     finally:
-        for child in children:
-            if child.proc is not None and child.proc.poll() is None:
-                os.killpg(child.proc.pid, signal.SIGKILL)
+        child_process.stop_groups([c.proc for c in children if c.proc is not None], (signal.SIGKILL,))
     for child in children:
         text = seen[child.name].text()
         assert child.proc.returncode == 0 and "Traceback" not in text, text[-3000:]

@@ -20,6 +20,7 @@ import pytest
 from support import claim_domain_id, spawn
 
 from fowt_control.bringup.launcher import child_env
+from fowt_sim.child_process import stop_groups
 
 PYTHON = sys.executable
 HERE = Path(__file__).resolve().parent
@@ -88,8 +89,7 @@ def test_sigkill_of_fowt_launch_leaves_no_node(tmp_path, domain_id):
     launch.send_signal(signal.SIGKILL)
     launch.wait(timeout=10)
     left = _wait_gone(nodes.values(), 60)
-    for pid in left:                    # do not leave them to the next test
-        os.killpg(pid, signal.SIGKILL)
+    stop_groups(left, (signal.SIGKILL,))        # do not leave them to the next test
     assert not left, f"left behind by a killed fowt launch: {left}"
 
 
@@ -109,8 +109,7 @@ def test_a_killed_test_process_leaves_no_node(tmp_path, domain_id):
             parent.send_signal(sig)
             assert parent.wait(timeout=30) == -sig
         left = {sig.name: pid for sig, pid in nodes.items() if _wait_gone([pid], 60)}
-        for pid in left.values():
-            os.killpg(pid, signal.SIGKILL)
+        stop_groups(left.values(), (signal.SIGKILL,))
         assert not left, f"left behind by a test process ended by: {left}"
     finally:
         for parent in parents.values():
@@ -172,8 +171,7 @@ def test_an_orphan_whose_shutdown_hangs_exits_after_its_grace(script):
         parent.kill()
         assert parent.wait(timeout=30) == -signal.SIGKILL
         left = _wait_gone([node], 60)
-        for pid in left:
-            os.killpg(pid, signal.SIGKILL)
+        stop_groups(left, (signal.SIGKILL,))
         assert not left, "an orphan stuck in its shutdown is still running"
     finally:
         if parent.poll() is None:
@@ -227,7 +225,7 @@ def _ended(proc, log: Path, timeout: float = 120) -> tuple[int, str]:
     try:
         rc = proc.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
+        stop_groups([proc], (signal.SIGKILL,))
         rc = f"still running after {timeout:g} s"
     return rc, log.read_text(errors="replace")
 

@@ -2,6 +2,7 @@
 that can be moved, checked in headless Chromium (images loaded, no horizontal scroll, the
 headline holding the run's numbers)."""
 
+import html
 import json
 import math
 import re
@@ -275,4 +276,4 @@ def test_the_report_says_what_the_paper_design_does_on_openfast(report):
     better = float(runs["designed PD: pitch std ratio"][1])
     assert better < 1.0 < worse
     assert report["numbers"]["openfast"]["gains"][paper]["kp"] == pytest.approx(1.12)
-    assert "on OpenFAST" in text and f"{paper} ×" in text
+    assert "on OpenFAST" in text and f"{paper} ×" in html.unescape(text)

@@ -171,7 +171,7 @@ def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
     ({"sea_states": [3, 12]}, "sea_states[1]: 12, need an integer in [0, 9]"),
     ({"sea_states": [{"hs": 2.0}]}, "sea_states[0].tp: missing"),
     ({"wind": [{"mean": 55}]}, "wind[0].mean: 55, need a finite number in [0, 40] m/s"),
-    ({"wind": [{"mean": 14, "turbulence": "D"}]}, "wind[0].turbulence: 'D' is not A, B or C"),
+    ({"wind": [{"mean": 14, "turbulence": "D"}]}, "wind[0].turbulence: 'D' is not one of A, B, C"),
     ({"controllers": [{"name": "x", "law": "pd", "kq": 1.0}]}, "controllers[0].kq: not a gain of pd"),
     ({"controllers": [{"name": "x", "law": "lqr"}]}, "controllers[0].law: 'lqr' is not one of"),
     ({"seeds": 0}, "seeds: 0, need an integer in [1, 1000000]"),

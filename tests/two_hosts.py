@@ -78,18 +78,7 @@ class Host:
     def end(self, grace: float = 10.0) -> None:
         """SIGINT every process still running here, SIGKILL what is left after `grace`."""
         running = [p for p in self.procs if p.poll() is None]
-        for sig in (signal.SIGINT, signal.SIGKILL):
-            for proc in running:
-                try:
-                    os.killpg(proc.pid, sig)
-                except ProcessLookupError:
-                    pass
-            deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(p.poll() is None for p in running):
-                time.sleep(0.05)
-            running = [p for p in running if p.poll() is None]
-        for proc in self.procs:
-            proc.wait()
+        child_process.stop_groups(running, (signal.SIGINT, signal.SIGKILL), wait=grace)
 
 
 class TwoHosts:
@@ -191,8 +180,7 @@ class Launch:
         finally:
             self.wall = time.monotonic() - self.t0
             if self.proc.poll() is None:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
+                child_process.stop_groups([self.proc], (signal.SIGKILL,))
         return rc
 
     def interrupt(self, timeout: float = 30.0) -> int:

@@ -8,10 +8,10 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    # The report template, the example studies; ROSCO's NREL-5MW controller input and the
-    # rotor performance file it names (Apache-2.0).
-    package_data={package_name: ["templates/*.j2", "studies/*.yaml", "results/*.json", "rosco/DISCON.IN",
-                                 "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
+    # The report template, the example studies, the committed OpenFAST verification (results/);
+    # ROSCO's NREL-5MW controller input and the rotor performance file it names (Apache-2.0).
+    package_data={package_name: ["templates/*.j2", "studies/*.yaml", "results/*.json", "results/*.png",
+                                 "rosco/DISCON.IN", "rosco/Cp_Ct_Cq.NREL5MW.txt"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

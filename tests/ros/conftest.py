@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from fowt_msgs_py import transport
-from fowt_sim.child_process import shm_files
+from fowt_sim.child_process import shm_files, stop_groups
 
 DOMAIN_IDS = range(43, 60)     # 42 is the Makefile's default for `make run`
 # The test modules here also run as child scripts (publishers): find support.py without pytest.
@@ -26,10 +26,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from support import claim_domain_id, spawn  # noqa: E402
 
 PYTHON = sys.executable
-
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: long-running test (the full-length variants)")
 
 
 @pytest.fixture(scope="session")
@@ -180,18 +176,7 @@ class NodeProcesses:
     def stop(self, proc, timeout: float = 10.0) -> int:
         """SIGTERM; a second one halfway through `timeout` (a node still waiting for a killed
         reader's acknowledgements stops waiting), then SIGKILL; the exit code."""
-        for wait in (timeout / 2, timeout / 2):
-            if proc.poll() is not None:
-                break
-            try:
-                os.killpg(proc.pid, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
-            try:
-                proc.wait(timeout=wait)
-            except Exception:
-                pass
-        if proc.poll() is None:
+        if not stop_groups([proc], (signal.SIGTERM, signal.SIGTERM), wait=timeout / 2)[0].ended:
             self.kill(proc)
         return proc.returncode
 

@@ -464,24 +464,26 @@ def controllers_section(page: Page, run_dir: Path) -> dict | None:
 COMMITTED_VERIFICATION = "verification_openfast.json"     # results/: issue 26's run, committed
 
 
-def find_verification(run_dir: Path) -> tuple[dict | None, str]:
-    """This run's verify/verification.json, else the committed result; (data, where from)."""
+def find_verification(run_dir: Path) -> tuple[dict | None, str, Path]:
+    """This run's verify/verification.json, else the committed result; (data, where from, its
+    Fig. 14: plots/fig14.png beside this run's, the committed one's png of the same name)."""
     from importlib import resources
 
     own = run_dir / "verify" / "verification.json"
     path = own if own.is_file() else Path(str(resources.files("fowt_control") / "results"
                                               / COMMITTED_VERIFICATION))
+    fig = own.parent / "plots" / "fig14.png" if path == own else path.with_suffix(".png")
     try:
         data = json.loads(path.read_text())
         data["measured"]["open loop"]["pitch_std"]
     except (OSError, ValueError, KeyError, TypeError):
-        return None, str(path)
-    return data, ("this run" if path == own else "committed")
+        return None, str(path), fig
+    return data, ("this run" if path == own else "committed"), fig
 
 
 def verification_section(page: Page, run_dir: Path) -> dict | None:
     """Section 6.2 closed on OpenFAST: the design, its runs on OpenFAST and the predictions."""
-    data, origin = find_verification(run_dir)
+    data, origin, fig = find_verification(run_dir)
     page.section("openfast", "On OpenFAST (the design verified, Fig. 14)")
     if data is None:
         page.add({"kind": "text", "text": f"No verification ({origin}): fowt verify PARAMS or fowt "
@@ -497,8 +499,7 @@ def verification_section(page: Page, run_dir: Path) -> dict | None:
         f"{sea['wind_m_s']:g} m/s, measured {data['window_s'][0]:g}-{data['window_s'][1]:g} s. "
         "A linear model's number (the paper's 0.43 among them) is that model's, not the turbine's: "
         "here is what OpenFAST does with the same design.")})
-    fig = run_dir / "verify" / "plots" / "fig14.png"
-    if origin != "committed" and fig.is_file():
+    if fig.is_file():
         dest = page.files_dir / "fig14_openfast.png"
         shutil.copyfile(fig, dest)
         page.figure(dest, "Fig. 14 on OpenFAST: platform pitch open loop and with the PDs; blade pitch")

@@ -7,8 +7,10 @@ killed with SIGKILL cannot stop its children itself, and a node left behind (par
 would keep a lockstep loop spinning on its domain. Used by `fowt launch` and by the test
 fixtures. No rclpy here.
 
-A child killed with SIGKILL cannot remove its Fast DDS shared-memory files: `shm_files` and
-`owned_shm_segments` find them (the one scan of /proc for them) so the killer can.
+`stop_groups` is the one stop of such groups: SIGINT, SIGTERM, SIGKILL, each while the group
+is still there. A child killed with SIGKILL cannot remove its Fast DDS shared-memory files:
+`shm_files` and `owned_shm_segments` find them (the one scan of /proc for them) so the killer
+(`stop_groups` among them) can.
 """
 
 from __future__ import annotations
@@ -19,10 +21,15 @@ import signal
 import subprocess
 import sys
 import threading
+import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 PR_SET_PDEATHSIG = 1        # <linux/prctl.h>
 SHM = Path("/dev/shm")
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
+GROUP_POLL = 0.05           # s between looks at a group whose leader has ended (no event to wait on)
 # Resolved before any fork: the child between fork and exec only calls it.
 _prctl = getattr(ctypes.CDLL(None, use_errno=True), "prctl", None) if sys.platform == "linux" else None
 
@@ -62,6 +69,77 @@ def group_pids(pgid: int) -> list[int]:
         if int(fields[2]) == pgid:
             pids.append(int(stat.parent.name))
     return pids
+
+
+class Stopped(NamedTuple):
+    """How one group's stop went. `signal`: the last one sent (None: the group had ended before
+    any); `ended`: the group is gone; `returncode`: its leader's, for a Popen (None for a bare
+    process group id, or while it runs); `shm_removed`: the Fast DDS files of the processes a
+    SIGKILL ended, which they could not remove themselves."""
+    signal: int | None
+    ended: bool
+    returncode: int | None
+    shm_removed: int = 0
+
+
+def stop_groups(groups, signals=STOP_SIGNALS, wait: float | Sequence[float] = 5.0) -> list[Stopped]:
+    """Stop the process groups `groups`: each signal of `signals` to every group still there,
+    then at most `wait` s (one for all signals or one per signal) for them to end. A group is
+    a Popen of ours (its leader is reaped) or the id of a group whose leader is not our child
+    (one of ours would stay there as a zombie); a Popen reaped long before is better left
+    out (once its group has emptied, its pid may be a stranger's group).
+
+    All at once, not one after another: a stuck group does not delay the others' signals, and
+    the worst case is the sum of the waits, not that times the number of groups. No threads:
+    this also runs at interpreter exit. A group that has ended already, or ends between a look
+    and the signal, is no error; nor is one not ours to signal (EPERM: it is waited on as any).
+    """
+    groups = list(groups)
+    waits = [wait] * len(signals) if isinstance(wait, (int, float)) else list(wait)
+    sent: dict[int, int] = {}
+    removed = [0] * len(groups)
+    left = [i for i, group in enumerate(groups) if not _gone_by(group, time.monotonic())]
+    for sig, ceiling in zip(signals, waits, strict=True):
+        for i in left:
+            sent[i] = sig
+            removed[i] += _signal_group(_pgid(groups[i]), sig)
+        deadline = time.monotonic() + ceiling
+        left = [i for i in left if not _gone_by(groups[i], deadline)]
+    return [Stopped(sent.get(i), i not in left, None if isinstance(g, int) else g.returncode, removed[i])
+            for i, g in enumerate(groups)]
+
+
+def _pgid(group) -> int:
+    return group if isinstance(group, int) else group.pid
+
+
+def _signal_group(pgid: int, sig: int) -> int:
+    """`sig` to the group; with SIGKILL, the Fast DDS files its processes own removed (found
+    before the kill, while their /proc entries last): how many."""
+    segments = owned_shm_segments(group_pids(pgid)) if sig == signal.SIGKILL else set()
+    try:
+        os.killpg(pgid, sig)
+    except (ProcessLookupError, PermissionError):   # ended meanwhile / not ours: the wait tells
+        pass
+    for path in segments:
+        path.unlink(missing_ok=True)
+    return len(segments)
+
+
+def _gone_by(group, deadline: float) -> bool:
+    """The group has ended by `deadline` (time.monotonic()), waited for until then. A Popen's
+    leader is waited on (reaped: a zombie still counts in its group); the rest of the group,
+    not our children, can only be looked at."""
+    if not isinstance(group, int):
+        try:
+            group.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            return False
+    while group_pids(_pgid(group)):
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(GROUP_POLL)
+    return True
 
 
 def shm_files(pid: int, mapped: bool = True) -> set[Path]:

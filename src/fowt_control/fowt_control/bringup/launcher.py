@@ -59,10 +59,11 @@ from fowt_sim.progress import Progress
 PROG = "fowt launch"
 DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
 LOCKSTEP_LEAD = 0.5            # s: an open-loop controller's lead in lockstep (10 ticks at 0.05 s)
-MAX_DOMAIN_ID = 232            # Fast DDS maps domain ids to UDP ports; above 232 they overflow
+
 DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
 SIGTERM_GRACE = 3.0            # s after SIGTERM, before SIGKILL
+KILL_WAIT = 5.0                # s for a group to be gone after SIGKILL
 # s a node that has not printed its first line gets: it keeps a stop that comes while it
 # imports (nodes/runtime/early_stop) and ends once it is up, which takes seconds under load
 STARTING_GRACE = 30.0
@@ -143,7 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "path; the disturbance and the recorder keep their own processes")
     p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to FILE")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
-    p.add_argument("--domain-id", type=number(0, MAX_DOMAIN_ID, integer=True), default=None, metavar="N",
+    p.add_argument("--domain-id", type=number(0, transport.MAX_DOMAIN_ID, integer=True), default=None,
+                   metavar="N",
                    help=f"ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else {DEFAULT_DOMAIN_ID})")
     p.add_argument("--discovery-range", choices=DISCOVERY_RANGES, default="LOCALHOST",
                    help="ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST: this host only; "
@@ -222,7 +224,8 @@ def ros_args(params: dict) -> list[str]:
     return out
 
 
-def _domain_id(args) -> int:
+def domain_id_of(args) -> int:
+    """--domain-id, else $ROS_DOMAIN_ID, else DEFAULT_DOMAIN_ID."""
     if args.domain_id is not None:
         return args.domain_id
     text = os.environ.get("ROS_DOMAIN_ID", "").strip()
@@ -232,7 +235,7 @@ def _domain_id(args) -> int:
         value = int(text)
     except ValueError:
         value = text
-    return check_number("ROS_DOMAIN_ID", value, 0, MAX_DOMAIN_ID, integer=True)
+    return check_number("ROS_DOMAIN_ID", value, 0, transport.MAX_DOMAIN_ID, integer=True)
 
 
 def _openfast(args) -> None:
@@ -298,7 +301,7 @@ def validate(args) -> tuple[str, int]:
             raise InputError(f"--record: directory {out.parent} does not exist")
         if out.exists() and not args.overwrite:
             raise InputError(f"--record: {out} exists (add --overwrite to replace it)")
-    return str(params_path(args.params).resolve()), _domain_id(args)
+    return str(params_path(args.params).resolve()), domain_id_of(args)
 
 
 # ---------------------------------------------------------------------------- the graph
@@ -504,35 +507,10 @@ def _alive(child: Child) -> bool:
     return child.proc.poll() is None or _group_alive(child.proc.pid)
 
 
-def _signal(child: Child, sig: int) -> None:
-    try:
-        os.killpg(child.proc.pid, sig)
-    except (ProcessLookupError, PermissionError):
-        pass
-
-
-def _wait(children: list[Child], timeout: float) -> list[Child]:
-    deadline = time.monotonic() + timeout
-    alive = [c for c in children if _alive(c)]
-    while alive and time.monotonic() < deadline:
-        time.sleep(0.05)
-        alive = [c for c in alive if _alive(c)]
-    return alive
-
-
-def _kill(child: Child) -> None:
-    segments = child_process.owned_shm_segments(child_process.group_pids(child.proc.pid))
-    _signal(child, signal.SIGKILL)
-    _wait([child], 5.0)
-    for path in segments:      # a killed participant cannot unlink them itself
-        try:
-            path.unlink()
-        except OSError:
-            pass
+def _killed(child: Child, shm_removed: int) -> None:
     child.killed = True
     child.failure = child.failure or "did not stop on SIGINT or SIGTERM: killed"
-    say(f"{child.name}: did not stop, killed (removed {len(segments)} shared-memory files)",
-        sys.stderr)
+    say(f"{child.name}: did not stop, killed (removed {shm_removed} shared-memory files)", sys.stderr)
 
 
 def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE,
@@ -546,12 +524,10 @@ def stop(children: list[Child], sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM
             grace = max(grace, STARTING_GRACE)
         for c in alive:
             c.stopping = c.stopping or c.proc.poll() is None
-            _signal(c, signal.SIGINT)
-        alive = _wait(alive, grace)
-        for c in alive:
-            _signal(c, signal.SIGTERM)
-        for c in _wait(alive, sigterm_grace):
-            _kill(c)
+        ends = child_process.stop_groups([c.proc for c in alive], wait=(grace, sigterm_grace, KILL_WAIT))
+        for c, end in zip(alive, ends):
+            if end.signal == signal.SIGKILL:
+                _killed(c, end.shm_removed)
     for c in children:
         if c.proc is None:
             continue
@@ -658,6 +634,10 @@ def launch_main(argv=None) -> int:
         return int(exc.code or 0)
     env = child_env(domain_id, args.discovery_range, transport_name=args.transport)
     children = build_children(args, params_file)
+    if not args.print_commands and transport.domain_in_use(domain_id):
+        say(f"warning: ROS_DOMAIN_ID={domain_id} already has a DDS participant on this host; a second "
+            f"graph there mixes its topics with this one's: --domain-id "
+            f"{transport.free_domain(domain_id)} is free")
     if args.print_commands:
         print(format_commands(children, env))
         return 0

@@ -8,6 +8,7 @@ from pathlib import Path
 from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.commandline import Parser, command, number
 from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import TURBULENCE
 
 from ..laws import PAPER_GAIN, PitchPD
 from .common import HEADING, print_json, scenario_value
@@ -286,7 +287,7 @@ def controllers_command(argv):
                     "waves and turbulent wind, several seeds: platform, rotor, blade pitch and power.")
     sea_arguments(p)
     p.add_argument("--wind", type=scenario_value("wind"), default=14.0, help="mean wind [m/s] (14)")
-    p.add_argument("--turbulence", choices=("A", "B", "C"), default="B", help="IEC class (B)")
+    p.add_argument("--turbulence", choices=TURBULENCE, default="B", help="IEC class (B)")
     p.add_argument("--seeds", type=seed_list, default=(1, 2, 3), help="comma-separated seeds (1,2,3)")
     p.add_argument("--duration", type=number(0, 1e5, low_open=True, unit="s"), default=1200.0,
                    help="[s] (1200)")

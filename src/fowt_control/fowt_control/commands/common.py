@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from fowt_msgs_py.checks import user_file
+from fowt_msgs_py.transport import MAX_DOMAIN_ID
 from fowt_sim.commandline import number
 from fowt_sim.core.scenario import RANGES
 
@@ -21,6 +22,7 @@ def scenario_value(name: str):
 
 # --heading wherever a command takes one: a finite angle, in deg.
 HEADING = scenario_value("heading")
+DOMAIN_ID = number(0, MAX_DOMAIN_ID, integer=True)     # --domain-id
 
 
 def print_json(data) -> None:
@@ -39,3 +41,20 @@ def write_summary(path, data: dict) -> None:
     """--summary FILE: the result as JSON (a file that cannot be written: one line)."""
     with user_file(path):
         Path(path).write_text(json.dumps(data, indent=2, default=float))
+
+
+def graph_domain(args) -> int:
+    """The ROS domain for the graphs a command launches one after another: --domain-id, else the
+    first free one from $ROS_DOMAIN_ID (or the launcher's default) on, said on stderr — two runs
+    of a command on one domain would take each other's messages."""
+    from fowt_control.bringup.launcher import domain_id_of
+    from fowt_msgs_py.transport import free_domain
+
+    if args.domain_id is not None:
+        return args.domain_id
+    wanted = domain_id_of(args)
+    did = free_domain(wanted)
+    if did != wanted:
+        print(f"ROS_DOMAIN_ID {wanted} has a DDS participant on this host: the graphs run on {did}",
+              file=sys.stderr)
+    return did

@@ -25,6 +25,8 @@ from pathlib import Path
 from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.commandline import Parser, command, fail, number
 
+from .common import DOMAIN_ID, graph_domain
+
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
 TRANSIENT = 200.0      # s: OpenFAST's start-up (surge overshoots to ~36 m; reference README)
 
@@ -53,7 +55,8 @@ def build_parser() -> Parser:
     p.add_argument("--verify-only", metavar="PARAMS", default=None,
                    help="--plant openfast: only the verification of this parameter file (design, "
                         "OpenFAST open loop and with the PD, the report), into --out")
-    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
+    p.add_argument("--domain-id", type=DOMAIN_ID, default=None,
+                   help="ROS_DOMAIN_ID for the graphs (default: the first free one from $ROS_DOMAIN_ID on)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the run and the identification on stderr (a bar on a "
                         "terminal, a line every few seconds otherwise)")
@@ -151,6 +154,7 @@ def main(argv):
     out = Path(args.out)
     with user_file(out, "create the directory"):
         out.mkdir(parents=True, exist_ok=True)
+    args.domain_id = graph_domain(args)
     timings = {}
     from .report import report_main
 

@@ -22,7 +22,7 @@ from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 
 from ..design import design_pitch_pd, save_gains
 from ..laws import PAPER_GAIN
-from .common import HEADING, print_json, scenario_value, write_summary
+from .common import DOMAIN_ID, HEADING, graph_domain, print_json, scenario_value, write_summary
 
 DESIGN_SEA = {"sea_state": 6, "heading": 30.0, "wind": 14.0}      # section 6.2's: SSN 6
 # The runs of a verification, by key: (name, gains: "design" for the designed PD, (kp, kd), or
@@ -125,7 +125,8 @@ def build_verify_parser(prog: str = "fowt verify") -> Parser:
     p.add_argument("--dt", type=number(0, 0.1, low_open=True, unit="s"), default=0.05,
                    help="plant step and control period [s]")
     p.add_argument("--deck", default=None, metavar="DIR", help="the OpenFAST deck (default: the ITI barge)")
-    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the graph")
+    p.add_argument("--domain-id", type=DOMAIN_ID, default=None,
+                   help="ROS_DOMAIN_ID for the graphs (default: the first free one from $ROS_DOMAIN_ID on)")
     p.add_argument("--runs", default=",".join(RUNS), type=_run_keys,
                    help=f"which OpenFAST runs, of {', '.join(RUNS)} (open is always run: the others are "
                         "measured against it)")
@@ -256,4 +257,5 @@ def verify_main(argv):
     out = Path(args.out)
     with user_file(out, "create the directory"):
         out.mkdir(parents=True, exist_ok=True)
+    args.domain_id = graph_domain(args)
     return run_verification(args, out)

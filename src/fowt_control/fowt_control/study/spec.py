@@ -18,7 +18,7 @@ from pathlib import Path
 
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.params import ParameterError, load_params, params_path
-from fowt_sim.core.scenario import RANGES
+from fowt_sim.core.scenario import RANGES, TURBULENCE
 from fowt_sim.core.simulate import DOF_COLUMNS
 from fowt_sim.core.yaml_file import read_yaml
 
@@ -86,8 +86,9 @@ def _sea_state(item, key):
 def _wind(item, key):
     item = {"mean": item} if not isinstance(item, dict) else _mapping(item, key, ("mean", "turbulence"))
     turbulence = item.get("turbulence")
-    if turbulence not in (None, "A", "B", "C"):
-        raise StudyError(f"{key}.turbulence: {turbulence!r} is not A, B or C (IEC class) or null")
+    if turbulence is not None and turbulence not in TURBULENCE:
+        raise StudyError(f"{key}.turbulence: {turbulence!r} is not one of {', '.join(TURBULENCE)} "
+                         "(IEC class) or null")
     return {"wind": _scenario_value(item.get("mean", 14.0), f"{key}.mean", "wind"), "turbulence": turbulence}
 
 

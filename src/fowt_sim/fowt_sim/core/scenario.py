@@ -15,9 +15,12 @@ import numpy as np
 
 from fowt_msgs_py.checks import InputError, check_number
 
+from .disturbances.wind import TURBULENCE_CLASSES
 from .params import ModelParams
 
 EXCITATIONS = ("none", "chirp", "reference")
+WAVES = ("irregular", "regular", "none")
+TURBULENCE = tuple(TURBULENCE_CLASSES)          # IEC classes, the letters a user gives
 # The allowed range of every scenario value a user gives (low, high, unit): here, in a study
 # file and on the command line.
 RANGES = {"hs": (0.0, 30.0, "m"), "tp": (1.0, 30.0, "s"), "gamma": (1.0, 7.0, ""),
@@ -46,12 +49,13 @@ class ScenarioConfig:
     extra: dict = field(default_factory=dict)
 
     def validate(self) -> None:
-        if self.wave not in ("irregular", "regular", "none"):
-            raise InputError(f"wave: {self.wave!r} is not irregular, regular or none")
+        if self.wave not in WAVES:
+            raise InputError(f"wave: {self.wave!r} is not one of {', '.join(WAVES)}")
         if self.excitation not in EXCITATIONS:
             raise InputError(f"excitation: {self.excitation!r} is not one of {', '.join(EXCITATIONS)}")
-        if self.turbulence not in (None, "A", "B", "C"):
-            raise InputError(f"turbulence: {self.turbulence!r} is not A, B or C (IEC class)")
+        if self.turbulence is not None and self.turbulence not in TURBULENCE:
+            raise InputError(f"turbulence: {self.turbulence!r} is not one of {', '.join(TURBULENCE)} "
+                             "(IEC class)")
         for name, (low, high, unit) in RANGES.items():
             if getattr(self, name) is not None:
                 check_number(name, getattr(self, name), low, high, unit=unit)
@@ -232,11 +236,11 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--tp", type=float, help="peak period [s]")
     g.add_argument("--gamma", type=float, help="JONSWAP peak shape (default 3.3)")
     g.add_argument("--heading", type=float, default=30.0, help="wave heading [deg] (default 30)")
-    g.add_argument("--waves", choices=("irregular", "regular", "none"), default="irregular")
+    g.add_argument("--waves", choices=WAVES, default="irregular")
     g.add_argument("--wind", type=float, default=14.0, help="mean hub wind [m/s] (default 14)")
     g.add_argument("--wind-steps", default="", metavar="T:DV,...",
                    help="wind steps, e.g. 300:1,700:-1.5 [s:m/s]")
-    g.add_argument("--turbulence", choices=("A", "B", "C"), help="Kaimal turbulence, IEC class")
+    g.add_argument("--turbulence", choices=TURBULENCE, help="Kaimal turbulence, IEC class")
     g.add_argument("--excitation", choices=EXCITATIONS, default="none",
                    help="chirp: Fig. 4 excitation on blade pitch and generator torque; reference: the "
                         "chirps of the OpenFAST reference run (8 +/- 1 deg from 60 s, 43.09 +/- 2 kN*m "
