@@ -201,6 +201,7 @@ def test_experiment_errors_go_to_stderr(monkeypatch, tmp_path, capsys):
     assert "=== 1/4" in captured.out and "error:" not in captured.out
 
 
+@pytest.mark.long
 @needs_reference
 def test_tutorial_openfast_identify_command_exits_0(tmp_path):
     """The tutorial's command needs --allow-prior (the run's sway is not identifiable)."""

@@ -1,18 +1,27 @@
 """The fowt command line: what a user types, what comes back, and one clear line on errors."""
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
 
+from fowt_control import cli
 from fowt_sim.core.io_tables import read_table
 
 
-def fowt(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "fowt_control.cli", *args], capture_output=True,
-                          text=True, timeout=timeout)
+def fowt(*args):
+    """`fowt ARGS` through its entry point in this process: what the console script does,
+    without a Python start-up per case (the script itself: test_colcon_layout; a real
+    process's pipes and signals: the last tests here)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main(list(args))
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def test_simulate_writes_csv_with_units_and_prints_summary(tmp_path):

@@ -122,6 +122,7 @@ def test_too_little_excitation(default):
         identify(flat, (0, 100), (100, 200), dofs=("pitch",), prior=default)
 
 
+@pytest.mark.long
 def test_cli_progress_per_equation_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):
     csv = tmp_path / "run.csv"
     run.save(csv)

@@ -8,7 +8,6 @@ group that nothing is left behind.
 
 from __future__ import annotations
 
-import ast
 import os
 import re
 import signal
@@ -24,6 +23,7 @@ import pytest
 from support import assert_bulk_decodes_as_mcap_ros2, claim_domain_id, spawn
 
 from fowt_control.bringup import launcher
+from fowt_msgs_py.checks import InputError
 from fowt_sim import child_process
 
 REPO = Path(__file__).resolve().parent.parent
@@ -315,32 +315,66 @@ def _stub_launch_modules(monkeypatch) -> None:
         monkeypatch.setitem(sys.modules, module, mod)
 
 
-def _launch_graph(monkeypatch, **overrides):
+def _launch_entities(monkeypatch) -> list:
+    """What the launch file's generate_launch_description gives, on the stubbed modules."""
     _stub_launch_modules(monkeypatch)
     namespace: dict = {}
     exec(compile(LAUNCH_FILE.read_text(), str(LAUNCH_FILE), "exec"), namespace)
-    description = namespace["generate_launch_description"]()
-    entities = description.args[0]
-    declared = {e.args[0]: e.kwargs["default_value"] for e in entities
-                if type(e).__name__ == "DeclareLaunchArgument"}
+    return namespace["generate_launch_description"]().args[0]
+
+
+def _declared(entities, key: str) -> dict:
+    return {e.args[0]: e.kwargs[key] for e in entities if type(e).__name__ == "DeclareLaunchArgument"}
+
+
+def _launch_graph(monkeypatch, **overrides):
+    entities = _launch_entities(monkeypatch)
+    declared = _declared(entities, "default_value")
     opaque = [e for e in entities if type(e).__name__ == "OpaqueFunction"]
     context = types.SimpleNamespace(launch_configurations={**declared, **overrides})
     return declared, opaque[0].kwargs["function"](context)
 
 
-def test_launch_file_declares_the_arguments():
-    tree = ast.parse(LAUNCH_FILE.read_text())
-    names = {f.name for f in tree.body if isinstance(f, ast.FunctionDef)}
-    assert "generate_launch_description" in names
-    table = next(n.value for n in tree.body if isinstance(n, ast.Assign)
-                 and getattr(n.targets[0], "id", "") == "ARGUMENTS")
-    declared = {ast.literal_eval(t.elts[0]) for t in table.elts}
-    assert {"mode", "duration", "controller", "control_period", "dt", "record", "params_file",
-            "sea_state", "hs", "tp", "gamma", "heading", "waves", "wind", "wind_steps",
-            "turbulence", "seed", "domain_id", "discovery_range"} <= declared
-    # every argument but the environment ones is a flag of fowt launch
-    flags = {a.dest for a in launcher.build_parser()._actions}
-    assert declared - {"domain_id", "discovery_range", "params_file"} <= flags
+def _launch_descriptions(monkeypatch) -> dict:
+    return _declared(_launch_entities(monkeypatch), "description")
+
+
+def test_launch_file_declares_every_flag_of_fowt_launch(monkeypatch):
+    declared = _launch_descriptions(monkeypatch)
+    flags = {a.dest for a in launcher.build_parser()._actions if a.option_strings}
+    # every flag but those launch has no use for, --params under its ROS 2 name
+    assert set(declared) == (flags - {"help", "quiet", "print_commands", "timeout", "params"}
+                             | {"params_file"})
+    assert {"transport", "nodes", "controller_lead", "deck"} <= set(declared)    # issue 27's missing ones
+    assert "rosco+pd" in declared["controller"] and "roll" in declared["controller"]
+
+
+def test_one_range_entry_is_seen_by_both_commands_and_the_launch_file(monkeypatch, capsys):
+    """The scenario's RANGES table is the one place of a range: edit one entry and `fowt
+    launch -h`, `fowt simulate -h` and the launch file's argument all say the new one."""
+    from fowt_control.commands import simulate
+    from fowt_sim.core import scenario
+
+    monkeypatch.setitem(scenario.RANGES, "hs", (0.0, 12.5, "m"))
+    assert "0-12.5 m" in _launch_descriptions(monkeypatch)["hs"]
+    for parser in (launcher.build_parser(), simulate.build_parser()):
+        hs = next(a for a in parser._actions if a.dest == "hs")
+        assert "0-12.5 m" in hs.help, hs.help
+    with pytest.raises(InputError, match="hs"):
+        scenario.ScenarioConfig(hs=13.0, sea_state=None, tp=8.0).validate()
+
+
+def test_a_laws_help_comes_from_the_law_registry_everywhere(monkeypatch):
+    """laws._FACTORY is the one table of the laws: change one law's help there and `fowt
+    simulate -h`, `fowt launch -h` and the launch file's `controller` argument say it."""
+    from fowt_control import laws
+    from fowt_control.commands import simulate
+
+    monkeypatch.setitem(laws._FACTORY, "pd", laws._FACTORY["pd"]._replace(help="a PD worth reading"))
+    assert "pd: a PD worth reading" in _launch_descriptions(monkeypatch)["controller"]
+    for parser in (launcher.build_parser(), simulate.build_parser()):
+        controller = next(a for a in parser._actions if a.dest == "controller")
+        assert "pd: a PD worth reading" in controller.help, controller.help
 
 
 def test_launch_file_builds_the_same_graph(monkeypatch, tmp_path):
@@ -442,6 +476,7 @@ def _stamped_samples(path: Path) -> dict:
     return out
 
 
+@pytest.mark.long
 def test_inputs_ahead_of_the_clock_change_no_sample(tmp_path, domain_id):
     """Lockstep with the disturbance and the open-loop controller (the experiment's chirp)
     publishing up to their default leads ahead of the plant, and with both leads 0 (each
@@ -501,6 +536,7 @@ def _assert_markers_follow_the_pose(path: Path, duration: float) -> None:
     assert len(blades) == len(marker_sets)          # the blade is somewhere else every time
 
 
+@pytest.mark.long
 def test_composed_lockstep_run_records_the_closed_loop(tmp_path, domain_id):
     from fowt_sim.mcap_io.reader import read_messages
 

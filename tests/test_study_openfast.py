@@ -35,6 +35,7 @@ def _rows(out):
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
+@pytest.mark.long
 def test_openfast_rows_are_openfasts_everywhere(tmp_path):
     from fowt_control.laws import PitchPD
     from fowt_sim.core.openfast.deck import DEFAULT_DECK

@@ -57,6 +57,7 @@ def through_nodes(nodes, probe, run_dir) -> np.ndarray:
         return np.array([probe.pitch[s] for s in sorted(probe.pitch)])
 
 
+@pytest.mark.long
 def test_openfast_through_ros_is_openfast_without_ros(nodes, probe, tmp_path):
     reference = without_ros(tmp_path / "direct")
     assert np.std(reference["pitch"]) > 0.05                # a moving platform, not a flat line
@@ -70,6 +71,7 @@ def test_openfast_through_ros_is_openfast_without_ros(nodes, probe, tmp_path):
     assert np.array_equal(first, second)
 
 
+@pytest.mark.long
 def test_fowt_launch_records_openfasts_sea_and_leaves_its_out(tmp_path, node_domain):
     from fowt_sim.core.openfast import read_out
     from fowt_sim.mcap_io.reader import read_run
@@ -105,6 +107,7 @@ def _openfast_child(run_dir) -> int | None:
     return None
 
 
+@pytest.mark.long
 def test_openfast_ending_mid_run_fails_the_launch_and_keeps_the_recording(tmp_path, node_domain):
     """As a fatal OpenFAST error that calls EXIT would: the OpenFAST process ends mid-run. The
     plant says why on /diagnostics and in its closing line, fowt launch exits 1, the recording

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
+import pytest
 
 # 20 s: a developed sea already (pitch std 0.42 deg, 0.43 over 60 s); two 120 s runs
 # started together are bench_reliability's determinism row.
@@ -140,6 +141,7 @@ sys.exit(controller_node.main())
 """
 
 
+@pytest.mark.long
 def test_a_controller_slower_than_the_watchdog_changes_nothing(nodes, probe, tmp_path):
     """Every command arrives 3x command_timeout late: lockstep waits (its sender is alive), the
     trajectory is the batch simulation's and no step ran on the fallback."""

@@ -8,6 +8,8 @@ from __future__ import annotations
 import re
 import time
 
+import pytest
+
 TIMEOUT = 0.5
 
 
@@ -15,6 +17,7 @@ def watchdog(probe):
     return probe.last_diagnostics().get("watchdog")
 
 
+@pytest.mark.long
 def test_controller_killed_and_restarted(nodes, probe):
     nodes.start("disturbance", mode="realtime")
     controller = nodes.start("controller", law="pd", period=0.05)
@@ -72,6 +75,7 @@ def test_lockstep_controller_killed_is_counted_and_fails_the_run(nodes, probe):
     assert noticed < 15.0, noticed
 
 
+@pytest.mark.long
 def test_lockstep_fallback_allowed_exits_0(nodes, probe):
     plant, code, _ = run_and_kill_controller(nodes, probe, duration=10.0, allow_fallback=True)
     out = nodes.output(plant)

@@ -244,7 +244,7 @@ def test_recording_decodes_into_published_messages(ros_env, recorder, tmp_path):
 # The long variants (100 Hz x 120 s, 1 kHz x 30 s, beside two busy CPU loops) are rows of
 # bench/bench_reliability.py: their length proves endurance, which a benchmark reports.
 LOSS_CASES = [
-    pytest.param(100, 20.0, ALL_FOWT, id="100Hz-20s"),
+    pytest.param(100, 20.0, ALL_FOWT, id="100Hz-20s", marks=pytest.mark.long),
     pytest.param(1000, 6.0, ALL_FOWT[:3], id="1kHz-6s"),
 ]
 

@@ -12,6 +12,7 @@ step: the library sees the same numbers and the runs agree to 1e-9.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from support import needs_rosco_wheel
 from test_plant_lockstep import DT, PERIOD, SEED, run_lockstep
 
@@ -50,6 +51,7 @@ def per_step(n: int, turbulent_hub_wind: bool = True) -> dict:
     return out
 
 
+@pytest.mark.long
 def test_rosco_lockstep_equals_the_per_step_path(nodes, probe):
     from fowt_msgs_py import convert
 

@@ -324,6 +324,7 @@ def _nominal(r: _Request) -> Nominal:
 
 class _Entry(NamedTuple):
     build: object               # _Request -> the law (None: no law)
+    help: str                   # what a user reads of it in every command's and node's help
     needs: frozenset = frozenset()
     own_fields: bool = False    # the builder uses `fields` itself (else they replace the law's)
 
@@ -332,19 +333,25 @@ class _Entry(NamedTuple):
 # meets (laws_for): "period", a control period (a DISCON library is told its communication
 # interval); "scenario", a run's seed and duration (the chirp commands).
 _FACTORY = {
-    "off": _Entry(lambda r: None),
-    "nominal": _Entry(_nominal),
-    "pd": _Entry(_pitch_pd),
-    "roll-pitch": _Entry(_roll("blade_pitch")),
-    "roll-torque": _Entry(_roll("generator_torque")),
-    "rosco": _Entry(_rosco(False), frozenset({"period"}), True),
-    "rosco+pd": _Entry(_rosco(True), frozenset({"period"}), True),
-    "chirp": _Entry(_chirp, frozenset({"scenario"}), True),
+    "off": _Entry(lambda r: None, "nominal actuators, held by the plant"),
+    "nominal": _Entry(_nominal, "commands the nominal actuators"),
+    "pd": _Entry(_pitch_pd, "Eq. (36) pitch PD designed on the parameter file (the paper's gains on the bundled one)"),
+    "roll-pitch": _Entry(_roll("blade_pitch"), "Table 3 roll loop on blade pitch"),
+    "roll-torque": _Entry(_roll("generator_torque"), "Table 3 roll loop on generator torque"),
+    "rosco": _Entry(_rosco(False), "a Bladed-style DISCON library (ROSCO)", frozenset({"period"}), True),
+    "rosco+pd": _Entry(_rosco(True), "ROSCO with Eq. (36) added", frozenset({"period"}), True),
+    "chirp": _Entry(_chirp, "Fig. 4's chirp excitation, open loop", frozenset({"scenario"}), True),
 }
 LAWS = tuple(_FACTORY)
 # The controller node's `law`: every law ("off" there commands the nominal actuators: a node
 # answers every tick) and "roll", roll-pitch or roll-torque by the node's `actuator`.
 NODE_LAWS = ("roll", *LAWS)
+_NODE_HELP = {"roll": "roll-pitch or roll-torque by the actuator"}
+
+
+def describe(names) -> str:
+    """'name: help; ...' of these laws (of LAWS or NODE_LAWS), for a flag's or parameter's help."""
+    return "; ".join(f"{n}: {_NODE_HELP[n] if n in _NODE_HELP else _FACTORY[n].help}" for n in names)
 
 
 def laws_for(*given: str) -> tuple[str, ...]:

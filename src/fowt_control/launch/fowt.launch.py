@@ -3,10 +3,11 @@
     ros2 launch fowt_control fowt.launch.py mode:=lockstep duration:=600 controller:=pd \\
         record:=run.mcap sea_state:=6 wind:=14.0 seed:=0 [compose:=true]
 
-The same graph as `fowt launch`, with the same checks: the launch arguments are turned
-into `fowt launch` flags and validated by fowt_control.bringup.launcher (a bad value or parameter file
-stops the launch before any node starts), and the node parameters come from the same
-function, typed in Python (a launch substitution would make `heading:=30` an integer).
+The same graph as `fowt launch`, with the same checks: the launch arguments are `fowt
+launch`'s flags (fowt_control.bringup.launch_surface, generated from its parser), turned back
+into flags and validated by fowt_control.bringup.launcher (a bad value or parameter file stops
+the launch before any node starts), and the node parameters come from the same function,
+typed in Python (a launch substitution would make `heading:=30` an integer).
 The plant exits by itself after `duration` of simulated time; its exit shuts the launch
 down, and so does any other node's exit before it (a node that dies would otherwise leave
 the rest waiting); the nodes launch stops after that are reported as stopped, not failed.
@@ -30,77 +31,17 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch_ros.actions import Node
 
-# name, default, description; '' leaves the value to the node / scenario default
-ARGUMENTS = (
-    ("mode", "lockstep", "realtime | fast | lockstep"),
-    ("duration", "600.0", "simulated time [s]; the launch ends when the plant has done it"),
-    ("controller", "pd", "control law: pd | roll | off | chirp | none (no controller node)"),
-    ("control_period", "0.05", "controller period [s]"),
-    ("dt", "", "plant step [s] ('' : 0.01, with plant:=openfast the deck's DT)"),
-    ("plant", "linear", "linear (the paper's model) | openfast (OpenFAST itself; make openfast)"),
-    ("deck", "", "plant:=openfast: the OpenFAST deck, a folder with one .fst or a .fst ('' : the "
-     "bundled ITI barge deck)"),
-    ("openfast_sea", "series", "plant:=openfast: series | jonswap | deck"),
-    ("openfast_wind", "scenario", "plant:=openfast: scenario | deck"),
-    ("openfast_run_dir", "", "plant:=openfast: folder for the run's deck and OpenFAST's output"),
-    ("exchange_period", "", "period of outputs, /clock, wave and wind [s] ('' : every plant step)"),
-    ("disturbance_lead", "", "how far ahead of /clock the disturbance publishes [s] ('' : 0.5)"),
-    ("controller_lead", "", "lockstep, open-loop controllers: how far ahead of the plant's stamp "
-     "the controller publishes [s] ('' : 0.5)"),
-    ("real_time_factor", "0.0", "fast mode: target speed-up, 0 = as fast as possible"),
-    ("command_timeout", "0.5", "plant watchdog [s]"),
-    ("allow_fallback", "false", "lockstep: succeed even with steps on the watchdog fallback "
-     "(the run is then not deterministic)"),
-    ("params_file", "", "model parameter file (default: the bundled NREL 5-MW ITI barge)"),
-    ("pd_gains", "", "pd, rosco+pd: a gains file of fowt design ('' : the PD designed on the "
-     "parameter file)"),
-    ("compose", "false", "run the controller in the plant's process (fowt_control container)"),
-    ("record", "", "record every topic to this MCAP file ('' : no recorder)"),
-    ("overwrite", "false", "replace an existing record file"),
-    ("sea_state", "", "Douglas sea state 0-9 (default 6 unless hs/tp are given)"),
-    ("hs", "", "significant wave height [m]"),
-    ("tp", "", "peak period [s]"),
-    ("gamma", "", "JONSWAP peak shape (default 3.3)"),
-    ("heading", "30.0", "wave heading [deg]"),
-    ("waves", "irregular", "irregular | regular | none"),
-    ("wind", "14.0", "mean hub wind [m/s]"),
-    ("wind_steps", "", "wind steps T:DV,... [s:m/s], e.g. 300:1,700:-1"),
-    ("turbulence", "", "Kaimal turbulence, IEC class A | B | C ('' : none)"),
-    ("seed", "0", "random seed of waves, wind and excitation"),
-    ("excitation", "", "none | chirp (Fig. 4) | reference (the OpenFAST reference run's chirps); "
-     "needs controller:=chirp"),
-    ("wave_file", "", "CSV with time, wave_elevation [m] (replaces the wave generator)"),
-    ("wind_file", "", "CSV with time, wind_speed [m/s] (replaces the wind generator)"),
-    ("domain_id", "", "ROS_DOMAIN_ID for the nodes ('' : the shell's)"),
-    ("discovery_range", "", "ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST | SUBNET ('' : the shell's)"),
-)
-FLAGS_ONLY = ("overwrite", "compose", "allow_fallback")        # booleans: a bare `--flag` when true
-
-
-def _flags(context) -> list[str]:
-    """The launch arguments as `fowt launch` flags (empty ones left out)."""
-    argv = []
-    for name, _, _ in ARGUMENTS:
-        value = context.launch_configurations.get(name, "")
-        if name in ("domain_id", "discovery_range") or value == "":
-            continue
-        flag = "--" + name.replace("_", "-")
-        flag = "--params" if flag == "--params-file" else flag
-        if name in FLAGS_ONLY:
-            argv += [flag] if value.lower() in ("1", "true", "yes") else []
-        else:
-            argv += [flag, value]
-    return argv
-
 
 def _graph(context, *args, **kwargs):
     from fowt_control.bringup import launcher
+    from fowt_control.bringup.launch_surface import launch_flags
     from fowt_msgs_py import transport
     from fowt_msgs_py.checks import InputError
 
     try:
         # --quiet: no progress lines from the plant (launch draws no progress bar)
-        parsed = launcher.build_parser().parse_args(_flags(context) + ["--quiet"])
+        flags = launch_flags(context.launch_configurations) + ["--quiet"]
+        parsed = launcher.build_parser().parse_args(flags)
         params_file, _ = launcher.validate(parsed)
     except InputError as exc:
         raise RuntimeError(f"fowt.launch.py: {exc}") from None
@@ -169,6 +110,8 @@ def _on_exit(is_plant: bool, finished: list):
 
 
 def generate_launch_description():
+    from fowt_control.bringup.launch_surface import launch_arguments
+
     declared = [DeclareLaunchArgument(name, default_value=default, description=doc)
-                for name, default, doc in ARGUMENTS]
+                for name, default, doc in launch_arguments()]
     return LaunchDescription(declared + [OpaqueFunction(function=_graph)])

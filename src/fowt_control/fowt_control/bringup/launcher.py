@@ -44,17 +44,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fowt_control.design import load_gains
-from fowt_control.laws import NODE_LAWS
+from fowt_control.laws import NODE_LAWS, describe
 from fowt_msgs_py import transport
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_msgs_py.topics import COMMAND_AHEAD_S
 from fowt_sim import child_process
 from fowt_sim.commandline import Parser, fail, number
-from fowt_sim.core.openfast.options import add_plant_arguments, resolve_plant_arguments
 from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
-from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim.core.scenario import Scenario
 from fowt_sim.progress import Progress
+from fowt_sim.run_arguments import (
+    add_plant_arguments,
+    add_scenario_arguments,
+    resolve_plant_arguments,
+    scenario_config,
+)
 
 PROG = "fowt launch"
 DEFAULT_DOMAIN_ID = 42         # the project's own, away from the common 0
@@ -114,8 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated time [s]; the run ends when the plant has done it")
     p.add_argument("--controller", choices=(*NODE_LAWS, "none"),
                    default=None,
-                   help="control law (default pd; chirp with --excitation chirp); none: start no "
-                        "controller, the commands come from elsewhere (a hardware-in-the-loop rig)")
+                   help=f"control law (default pd; chirp with --excitation chirp): {describe(NODE_LAWS)}; "
+                        "none: start no controller, the commands come from elsewhere (a "
+                        "hardware-in-the-loop rig)")
     p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"), default=0.05,
                    metavar="S",
                    help="controller period [s] (default 0.05)")
@@ -291,7 +297,7 @@ def validate(args) -> tuple[str, int]:
             if not path.is_file():
                 raise InputError(f"--{flag.replace('_', '-')}: {path} is not a file")
             setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
-    Scenario(config_from_args(args, args.duration), load_params(args.params))
+    Scenario(scenario_config(args, args.duration), load_params(args.params))
     if args.pd_gains:
         load_gains(args.pd_gains)                       # refused here, before anything starts
         args.pd_gains = str(Path(args.pd_gains).resolve())
@@ -340,7 +346,7 @@ def recorded_topics(args):
 
 def _scenario_parameters(args) -> dict:
     """The scenario as the disturbance node (or an OpenFAST plant) takes it."""
-    sea_state = config_from_args(args, args.duration).sea_state
+    sea_state = scenario_config(args, args.duration).sea_state
     return {
         # -1: the node takes hs and tp as given (as fowt simulate does without --sea-state)
         "sea_state": -1 if sea_state is None else sea_state, "hs": args.hs,

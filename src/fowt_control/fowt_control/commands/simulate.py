@@ -6,14 +6,20 @@ import time
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, command, number
-from fowt_sim.core.openfast import options as openfast
 from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
-from fowt_sim.core.scenario import Scenario, add_scenario_arguments, config_from_args
+from fowt_sim.core.scenario import Scenario
 from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, run_plant, simulate
 from fowt_sim.progress import Progress
+from fowt_sim.run_arguments import (
+    add_plant_arguments,
+    add_scenario_arguments,
+    openfast_config,
+    resolve_plant_arguments,
+    scenario_config,
+)
 
-from ..laws import hub_wind, laws_for, make_law
+from ..laws import describe, hub_wind, laws_for, make_law
 from .common import print_json
 
 
@@ -25,8 +31,7 @@ def build_parser() -> Parser:
                    help="step [s] (default 0.01; with --plant openfast the deck's DT)")
     # (the chirp commands are --excitation chirp: the scenario's, open loop)
     p.add_argument("--controller", choices=laws_for("period"), default="off",
-                   help="off: nominal actuators; pd: Eq. (36) pitch PD; roll-*: Table 3 roll loops; "
-                   "rosco: a Bladed-style library (ROSCO); rosco+pd: with Eq. (36) added")
+                   help=describe(laws_for("period")))
     p.add_argument("--discon-library", help="rosco: the library (default: the rosco wheel's libdiscon.so)")
     p.add_argument("--discon-infile", help="rosco: its input file (default: the bundled NREL-5MW DISCON.IN)")
     p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"),
@@ -37,7 +42,7 @@ def build_parser() -> Parser:
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
     add_scenario_arguments(p)
-    openfast.add_plant_arguments(p)
+    add_plant_arguments(p)
     return p
 
 
@@ -62,7 +67,7 @@ def _run(args, params, scenario, inputs, law):
     """The linear model's batch simulator, or OpenFAST stepped through the same per-step API."""
     if args.plant == "linear":
         return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
-    config = openfast.config_from_args(args, scenario, args.duration)
+    config = openfast_config(args, scenario, args.duration)
     with OpenFastPlant(params, config, args.dt, args.duration) as plant:     # (no design limits)
         return run_plant(plant, inputs, law)
 
@@ -70,12 +75,12 @@ def _run(args, params, scenario, inputs, law):
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
-    openfast.resolve_plant_arguments(args)
+    resolve_plant_arguments(args)
     params = load_params(args.params)
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:
         raise InputError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
-    scenario = Scenario(config_from_args(args, args.duration), params)
+    scenario = Scenario(scenario_config(args, args.duration), params)
     inputs = scenario.inputs(n_steps, args.dt)
     controller = make_law(args.controller, params, args.control_period, args.dt,
                           (args.discon_library, args.discon_infile), hub_wind(inputs.wind_speed, args.dt))

@@ -47,7 +47,7 @@ from sensor_msgs.msg import JointState
 
 from fowt_control.design import designed_gains, load_gains
 from fowt_control.discon import DisconError
-from fowt_control.laws import NODE_LAWS, PAPER_GAIN, Rosco, make_law, nominal_settings
+from fowt_control.laws import NODE_LAWS, PAPER_GAIN, Rosco, describe, make_law, nominal_settings
 from fowt_control.nodes.hub_wind import WALL_STAMP, HubWind
 from fowt_msgs_py import convert, topics
 from fowt_msgs_py.checks import InputError
@@ -64,7 +64,7 @@ from fowt_sim.nodes.runtime.rejections import Rejections
 NS = convert.NS
 
 CONTROLLER_PARAMETERS = {
-    "law": Spec("pd", " | ".join(NODE_LAWS), choices=NODE_LAWS),
+    "law": Spec("pd", describe(NODE_LAWS), choices=NODE_LAWS),
     "period": Spec(0.05, "control period [s]; a tick is a plant stamp that is a multiple of it "
                    "(0 = every stamp)", 0.0, 100.0),
     "pitch_kp": Spec(PAPER_GAIN, "pd: deg blade pitch per deg platform pitch", -100.0, 100.0),

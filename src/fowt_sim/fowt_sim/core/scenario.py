@@ -7,7 +7,6 @@ excitation (`commands(t)`); both paths give the same numbers to 1e-9.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -226,36 +225,3 @@ def parse_steps(text: str) -> tuple:
         except ValueError:
             raise InputError(f"--wind-steps: {item!r} is not T:DELTA (s:m/s)") from None
     return tuple(steps)
-
-
-def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    g = parser.add_argument_group("disturbances")
-    g.add_argument("--sea-state", type=int, default=None, metavar="N",
-                   help="Douglas sea state 0-9 (default 6 unless --hs/--tp are given)")
-    g.add_argument("--hs", type=float, help="significant wave height [m]")
-    g.add_argument("--tp", type=float, help="peak period [s]")
-    g.add_argument("--gamma", type=float, help="JONSWAP peak shape (default 3.3)")
-    g.add_argument("--heading", type=float, default=30.0, help="wave heading [deg] (default 30)")
-    g.add_argument("--waves", choices=WAVES, default="irregular")
-    g.add_argument("--wind", type=float, default=14.0, help="mean hub wind [m/s] (default 14)")
-    g.add_argument("--wind-steps", default="", metavar="T:DV,...",
-                   help="wind steps, e.g. 300:1,700:-1.5 [s:m/s]")
-    g.add_argument("--turbulence", choices=TURBULENCE, help="Kaimal turbulence, IEC class")
-    g.add_argument("--excitation", choices=EXCITATIONS, default="none",
-                   help="chirp: Fig. 4 excitation on blade pitch and generator torque; reference: the "
-                        "chirps of the OpenFAST reference run (8 +/- 1 deg from 60 s, 43.09 +/- 2 kN*m "
-                        "from 23 s, 0.01 -> 0.25 Hz over 1200 s)")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--wave-file", help="CSV with time, wave_elevation [m] (replaces the generator)")
-    g.add_argument("--wind-file", help="CSV with time, wind_speed [m/s]")
-
-
-def config_from_args(args, duration: float) -> ScenarioConfig:
-    sea_state = args.sea_state
-    if sea_state is None and args.hs is None and args.tp is None:
-        sea_state = 6
-    return ScenarioConfig(
-        sea_state=sea_state, hs=args.hs, tp=args.tp, gamma=args.gamma, heading=args.heading,
-        wave=args.waves, wind=args.wind, wind_steps=parse_steps(args.wind_steps),
-        turbulence=args.turbulence, excitation=args.excitation, seed=args.seed,
-        duration=duration, wave_file=args.wave_file, wind_file=args.wind_file)
