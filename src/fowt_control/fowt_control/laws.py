@@ -335,7 +335,8 @@ class _Entry(NamedTuple):
 _FACTORY = {
     "off": _Entry(lambda r: None, "nominal actuators, held by the plant"),
     "nominal": _Entry(_nominal, "commands the nominal actuators"),
-    "pd": _Entry(_pitch_pd, "Eq. (36) pitch PD designed on the parameter file (the paper's gains on the bundled one)"),
+    "pd": _Entry(_pitch_pd, "Eq. (36) pitch PD designed on the parameter file (the paper's gains "
+                 "on the bundled one)"),
     "roll-pitch": _Entry(_roll("blade_pitch"), "Table 3 roll loop on blade pitch"),
     "roll-torque": _Entry(_roll("generator_torque"), "Table 3 roll loop on generator torque"),
     "rosco": _Entry(_rosco(False), "a Bladed-style DISCON library (ROSCO)", frozenset({"period"}), True),
