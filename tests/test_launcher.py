@@ -428,6 +428,25 @@ def test_launch_file_reports_only_nodes_that_exit_before_the_plant(monkeypatch, 
         assert logged == [f"{name}-1 stopped (exit code 0)"] and not shutdown
 
 
+def test_the_plants_table_is_the_range_of_the_flag_and_the_launch_argument(monkeypatch):
+    """fowt launch's --command-timeout, --real-time-factor and --dt take their ranges from the
+    plant's parameter table (issue 27: the flag accepted (0, 3600] where the plant needs
+    >= 0.001): narrow one entry and both the flag and the launch argument refuse by it."""
+    from fowt_sim.nodes.plant.table import PLANT_PARAMETERS
+    from fowt_sim.nodes.runtime.spec import Spec
+
+    run = ["--mode", "fast", "--duration", "1"]
+    with pytest.raises(InputError, match=r"--command-timeout: 0.0005, need .* in \[0.001, 3600\]"):
+        launcher.build_parser().parse_args(run + ["--command-timeout", "0.0005"])
+    with pytest.raises(InputError, match=r"--real-time-factor: 20000, need .* in \[0, 10000\]"):
+        launcher.build_parser().parse_args(run + ["--real-time-factor", "20000"])
+    monkeypatch.setitem(PLANT_PARAMETERS, "command_timeout", Spec(0.5, "watchdog [s]", 0.25, 60.0))
+    with pytest.raises(InputError, match=r"need a finite number in \[0.25, 60\] s"):
+        launcher.build_parser().parse_args(run + ["--command-timeout", "0.1"])
+    with pytest.raises(RuntimeError, match=r"--command-timeout: 0.1, need .* in \[0.25, 60\]"):
+        _launch_graph(monkeypatch, mode="fast", duration="10", command_timeout="0.1")
+
+
 def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
     with pytest.raises(RuntimeError, match="--dt"):
         _launch_graph(monkeypatch, mode="fast", duration="10", dt="-1")

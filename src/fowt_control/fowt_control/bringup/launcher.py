@@ -53,6 +53,8 @@ from fowt_sim.commandline import Parser, fail, number
 from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario
+from fowt_sim.nodes.plant.table import PLANT_PARAMETERS
+from fowt_sim.nodes.runtime.spec import MODES
 from fowt_sim.progress import Progress
 from fowt_sim.run_arguments import (
     add_plant_arguments,
@@ -111,10 +113,16 @@ def add_exchange_arguments(p) -> None:
                         "trip every tick)")
 
 
+def _plant_range(name: str, unit: str = "s"):
+    """The flag's range is the plant parameter's, from the plant's table (one place)."""
+    spec = PLANT_PARAMETERS[name]
+    return number(spec.low, spec.high, unit=unit)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog=PROG, description="Start disturbance + plant + controller (+ recorder) "
                 "as separate processes and stop them cleanly.")
-    p.add_argument("--mode", choices=("realtime", "fast", "lockstep"), required=True)
+    p.add_argument("--mode", choices=MODES, required=True)
     p.add_argument("--duration", type=number(0, 1e6, low_open=True, unit="s"), required=True, metavar="S",
                    help="simulated time [s]; the run ends when the plant has done it")
     p.add_argument("--controller", choices=(*NODE_LAWS, "none"),
@@ -125,16 +133,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"), default=0.05,
                    metavar="S",
                    help="controller period [s] (default 0.05)")
-    # (the plant refuses a step below 0.1 ms)
-    p.add_argument("--dt", type=number(1e-4, 1.0, unit="s"), default=None, metavar="S",
+    p.add_argument("--dt", type=_plant_range("dt"), default=None, metavar="S",
                    help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
                         "must divide it)")
     add_plant_arguments(p)
     add_exchange_arguments(p)
-    p.add_argument("--real-time-factor", type=number(0), default=0.0, metavar="X",
+    p.add_argument("--real-time-factor", type=_plant_range("real_time_factor", unit=""), default=0.0,
+                   metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
-    p.add_argument("--command-timeout", type=number(0, 3600.0, low_open=True, unit="s"), default=0.5,
-                   metavar="S",
+    p.add_argument("--command-timeout", type=_plant_range("command_timeout"),
+                   default=PLANT_PARAMETERS["command_timeout"].default, metavar="S",
                    help="plant watchdog: fall back to nominal actuators after S [s] without commands")
     p.add_argument("--allow-fallback", action="store_true",
                    help="lockstep: succeed even when the plant ran steps on the watchdog fallback "

@@ -55,7 +55,7 @@ from fowt_sim.core.params import DEFAULT_PARAMS, load_params
 from fowt_sim.core.schema import STATE_NAMES
 from fowt_sim.nodes.runtime import serialized
 from fowt_sim.nodes.runtime.outbox import Outbox
-from fowt_sim.nodes.runtime.parameters import Spec, declare_all, help_text, refuse
+from fowt_sim.nodes.runtime.parameters import Spec, declare_all, descriptor, help_text, refuse
 from fowt_sim.nodes.runtime.presence import STARTUP_ABSENCE
 from fowt_sim.nodes.runtime.process import StopFlag, run
 from fowt_sim.nodes.runtime.qos import deep_qos
@@ -139,7 +139,7 @@ class ControllerNode(Node):
         # given on the command line (or set later) overrides it.
         specs = dict(CONTROLLER_PARAMETERS)
         files = {name: self.declare_parameter(name, specs[name].default,
-                                              specs.pop(name).descriptor(name)).value
+                                              descriptor(name, specs.pop(name))).value
                  for name in ("params_file", "pd_gains")}
         params = load_params(files["params_file"])
         settings = nominal_settings(params)

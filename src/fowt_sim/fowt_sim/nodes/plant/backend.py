@@ -12,7 +12,6 @@ from ...core.scenario import Scenario
 from ..runtime.parameters import Spec, declare_all
 from ..runtime.scenario_parameters import SCENARIO_PARAMETERS, scenario_config
 
-BACKENDS = ("linear", "openfast")
 OPENFAST_PARAMETERS = {
     "openfast_deck": Spec("", "OpenFAST deck: a folder holding one .fst, or a .fst ('' = the bundled "
                           "NREL 5-MW ITI barge deck of the reference run)", read_only=True),

@@ -1,44 +1,27 @@
-"""ROS parameters declared with descriptors and refused with a reason."""
+"""ROS parameters declared with descriptors and refused with a reason (the tables' `Spec`:
+`runtime.spec`, ROS-free)."""
 
 from __future__ import annotations
-
-import math
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
-from fowt_msgs_py.checks import InputError, verdict
+from fowt_msgs_py.checks import InputError
 
-MODES = ("realtime", "fast", "lockstep")
+from .spec import MODES, Spec
 
+__all__ = ["MODES", "Spec", "declare_all", "descriptor", "help_text", "refuse"]
 
-class Spec:
-    """A ROS parameter: default, description, numeric range or choices, read-only."""
-
-    def __init__(self, default, description, low=None, high=None, choices=None, read_only=False):
-        self.default, self.description = default, description
-        self.low, self.high, self.choices, self.read_only = low, high, choices, read_only
-
-    def descriptor(self, name: str) -> ParameterDescriptor:
-        d = ParameterDescriptor(name=name, description=self.description, read_only=self.read_only)
-        if self.choices:
-            d.additional_constraints = "one of " + ", ".join(self.choices)
-        if self.low is not None and isinstance(self.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(self.low),
-                                                         to_value=float(self.high))]
-        elif self.low is not None and isinstance(self.default, int) and not isinstance(self.default, bool):
-            d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
-        return d
-
-    def check(self, name: str, value) -> str | None:
-        """Why `value` is refused, or None (rclpy checks the range too; this adds choices and NaN)."""
-        if self.choices and value not in self.choices:
-            return f"{name}: {value!r} is not one of {', '.join(self.choices)}"
-        if isinstance(value, float) or (self.low is not None and isinstance(value, int)):
-            low, high = (-math.inf, math.inf) if self.low is None else (self.low, self.high)
-            why = verdict(value, low, high, integer=not isinstance(self.default, float))
-            return f"{name}: {why}" if why else None
-        return None
+def descriptor(name: str, spec: Spec) -> ParameterDescriptor:
+    """The descriptor `ros2 param describe` shows: description, read-only, range or choices."""
+    d = ParameterDescriptor(name=name, description=spec.description, read_only=spec.read_only)
+    if spec.choices:
+        d.additional_constraints = "one of " + ", ".join(spec.choices)
+    if spec.low is not None and isinstance(spec.default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high))]
+    elif spec.low is not None and isinstance(spec.default, int) and not isinstance(spec.default, bool):
+        d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    return d
 
 
 def declare_all(node: Node, specs: dict[str, Spec]) -> dict:
@@ -46,7 +29,7 @@ def declare_all(node: Node, specs: dict[str, Spec]) -> dict:
     values = {}
     for name, spec in specs.items():
         try:
-            value = node.declare_parameter(name, spec.default, spec.descriptor(name)).value
+            value = node.declare_parameter(name, spec.default, descriptor(name, spec)).value
         except Exception as exc:   # rclpy raises several types here, each with a clear text
             raise InputError(f"{name}: {exc}") from None
         reason = spec.check(name, value)
