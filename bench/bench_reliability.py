@@ -580,7 +580,7 @@ def _node_state(peer: Peer, proc: subprocess.Popen, status: str, since: float) -
 def fuzz_plant(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     from sensor_msgs.msg import JointState
 
-    from fowt_control.bringup.launcher import MODULES, ros_args
+    from fowt_control.bringup.graph import MODULES, ros_args
 
     plant = procs.spawn([PYTHON, "-m", MODULES["plant"], *ros_args(
         {"mode": "realtime", "diagnostics_period": 0.5})], domain, procs.tmp / "fuzz_plant.log")
@@ -611,7 +611,7 @@ def fuzz_controller(procs: Processes, peer: Peer, domain: int, n: int) -> tuple:
     then one valid pair: does it still answer?"""
     from geometry_msgs.msg import PoseStamped, TwistStamped
 
-    from fowt_control.bringup.launcher import MODULES, ros_args
+    from fowt_control.bringup.graph import MODULES, ros_args
 
     params = {"law": "pd", "period": CONTROL_PERIOD}
     ctrl = procs.spawn([PYTHON, "-m", MODULES["controller"], *ros_args(params)], domain,

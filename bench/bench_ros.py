@@ -38,14 +38,14 @@ def popen(env, args):
 
 
 def start(env, node, **params):
-    from fowt_control.bringup.launcher import MODULES, ros_args
+    from fowt_control.bringup.graph import MODULES, ros_args
 
     return popen(env, [MODULES[node], *ros_args(params)])
 
 
 def start_container(env, nodes: dict[str, dict]):
     """Several nodes in one process (fowt_control.nodes.container), each with its own parameters."""
-    from fowt_control.bringup.launcher import container_arguments
+    from fowt_control.bringup.graph import container_arguments
 
     return popen(env, ["fowt_control.nodes.container", *container_arguments(nodes)])
 

@@ -266,3 +266,12 @@ def assert_bulk_decodes_as_mcap_ros2(path) -> int:
                     assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (topic, row, name)
                 compared += 1
     return compared
+
+
+def bad_params_file(tmp_path: Path) -> str:
+    """The bundled parameter file with a key it does not know: refused, naming `not_a_key`."""
+    from fowt_sim.core.params import params_path
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(params_path(None).read_text() + "\nnot_a_key: 1\n")
+    return str(path)

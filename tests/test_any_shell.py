@@ -30,7 +30,7 @@ def _ignore_sigint() -> None:
 
 @pytest.mark.long
 def test_the_signal_tests_pass_with_sigint_inherited_as_ignored():
-    done = _pytest("tests/test_launcher.py", "tests/test_cli.py", "tests/test_orphans.py", "-k",
+    done = _pytest("tests/test_launch_supervision.py", "tests/test_cli.py", "tests/test_orphans.py", "-k",
                    "handlers_a_node_restores or node_script_path or still_starting or ctrl_c_before "
                    "or (burst and disturbance)", preexec_fn=_ignore_sigint)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
@@ -83,7 +83,8 @@ def test_pytest_itself_leaves_a_sourced_ros_install_behind(tmp_path):
 @pytest.mark.parametrize("value", ["not-a-number", "999", "0"])
 def test_any_ros_domain_id_in_the_shell(value):
     """The launcher's in-process tests read no domain the user set (the ROS tests claim theirs)."""
-    done = _pytest("tests/test_launcher.py", "-k", "print_commands or rig or compose_puts or exchange_period",
+    done = _pytest("tests/test_launch_options.py", "-k",
+                   "print_commands or rig or compose_puts or exchange_period",
                    env=dict(os.environ, ROS_DOMAIN_ID=value))
     assert done.returncode == 0 and " passed" in done.stdout, done.stdout[-3000:] + done.stderr[-3000:]
 

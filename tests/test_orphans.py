@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from support import claim_domain_id, spawn
 
-from fowt_control.bringup.launcher import child_env
+from fowt_control.bringup.graph import child_env
 from fowt_sim.child_process import stop_groups
 
 PYTHON = sys.executable
@@ -31,7 +31,7 @@ PARENT = f"""
 import sys, time
 sys.path.insert(0, {str(HERE)!r})
 import support
-from fowt_control.bringup.launcher import MODULES, ros_args
+from fowt_control.bringup.graph import MODULES, ros_args
 support.end_spawned_at_exit()
 proc = support.spawn([sys.executable, "-m", MODULES["plant"],
                       *ros_args({{"mode": "lockstep", "duration": 600.0}})],

@@ -155,7 +155,7 @@ def test_the_udp_transport_points_every_node_at_the_bundled_profile(capsys):
     UDPv4 only and a 10 ms heartbeat (Fast DDS's default: 3 s); --nodes starts only those."""
     import xml.etree.ElementTree as ET
 
-    from fowt_control.bringup import launcher
+    from fowt_control.bringup import graph, launcher
     from fowt_msgs_py import transport
 
     assert launcher.launch_main(["--mode", "lockstep", "--duration", "5", "--transport", "udp",
@@ -170,11 +170,11 @@ def test_the_udp_transport_points_every_node_at_the_bundled_profile(capsys):
     period = root.find(".//d:data_writer/d:times/d:heartbeatPeriod", ns)
     assert (int(period.find("d:sec", ns).text), int(period.find("d:nanosec", ns).text)) == (0, 10_000_000)
     local = transport.PROFILES["default"]
-    assert launcher.child_env(42, "SUBNET", {})["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(local)
+    assert graph.child_env(42, "SUBNET", {})["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(local)
     mine = {"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profile.xml"}     # a user's own is kept
-    assert launcher.child_env(42, "SUBNET", mine)["FASTRTPS_DEFAULT_PROFILES_FILE"] == mine[
+    assert graph.child_env(42, "SUBNET", mine)["FASTRTPS_DEFAULT_PROFILES_FILE"] == mine[
         "FASTRTPS_DEFAULT_PROFILES_FILE"]
-    udp = launcher.child_env(42, "SUBNET", mine, "udp")
+    udp = graph.child_env(42, "SUBNET", mine, "udp")
     assert udp["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(transport.PROFILES["udp"])
 
 

@@ -23,7 +23,8 @@ from pathlib import Path
 
 from fowt_sim.child_process import popen
 
-TEST_DOMAINS = range(43, 102)   # tests/ros/conftest.py, tests/test_launcher.py, tests/test_orphans.py
+# the domains tests/ros/conftest.py, tests/test_launch_supervision.py and tests/test_orphans.py claim
+TEST_DOMAINS = range(43, 102)
 BUSY_LOOP = "while True: pass"
 
 

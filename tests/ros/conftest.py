@@ -136,7 +136,7 @@ class NodeProcesses:
         self.env, self.log_dir, self.procs = env, log_dir, []
 
     def start(self, node: str, **params):
-        from fowt_control.bringup.launcher import MODULES, ros_args
+        from fowt_control.bringup.graph import MODULES, ros_args
 
         return self._popen(node, [MODULES[node], *ros_args(params)])
 
@@ -146,7 +146,7 @@ class NodeProcesses:
 
     def start_container(self, **nodes: dict):
         """Several nodes in one process (fowt_control.nodes.container), each with its parameters."""
-        from fowt_control.bringup.launcher import container_arguments
+        from fowt_control.bringup.graph import container_arguments
 
         return self._popen("+".join(nodes), ["fowt_control.nodes.container", *container_arguments(nodes)])
 

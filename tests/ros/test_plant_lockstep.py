@@ -145,7 +145,7 @@ sys.exit(controller_node.main())
 def test_a_controller_slower_than_the_watchdog_changes_nothing(nodes, probe, tmp_path):
     """Every command arrives 3x command_timeout late: lockstep waits (its sender is alive), the
     trajectory is the batch simulation's and no step ran on the fallback."""
-    from fowt_control.bringup.launcher import ros_args
+    from fowt_control.bringup.graph import ros_args
 
     duration, timeout = 2.0, 0.1
     n = int(round(duration / DT))

@@ -5,7 +5,7 @@
 
 The same graph as `fowt launch`, with the same checks: the launch arguments are `fowt
 launch`'s flags (fowt_control.bringup.launch_surface, generated from its parser), turned back
-into flags and validated by fowt_control.bringup.launcher (a bad value or parameter file stops
+into flags and validated by fowt_control.bringup.options (a bad value or parameter file stops
 the launch before any node starts), and the node parameters come from the same function,
 typed in Python (a launch substitution would make `heading:=30` an integer).
 The plant exits by itself after `duration` of simulated time; its exit shuts the launch
@@ -33,7 +33,7 @@ from launch_ros.actions import Node
 
 
 def _graph(context, *args, **kwargs):
-    from fowt_control.bringup import launcher
+    from fowt_control.bringup import graph, options, supervision
     from fowt_control.bringup.launch_surface import launch_flags
     from fowt_msgs_py import transport
     from fowt_msgs_py.checks import InputError
@@ -41,11 +41,11 @@ def _graph(context, *args, **kwargs):
     try:
         # --quiet: no progress lines from the plant (launch draws no progress bar)
         flags = launch_flags(context.launch_configurations) + ["--quiet"]
-        parsed = launcher.build_parser().parse_args(flags)
-        params_file, _ = launcher.validate(parsed)
+        parsed = options.build_parser().parse_args(flags)
+        params_file, _ = options.validate(parsed)
     except InputError as exc:
         raise RuntimeError(f"fowt.launch.py: {exc}") from None
-    params = launcher.node_parameters(parsed, params_file)
+    params = graph.node_parameters(parsed, params_file)
 
     def typed(name):     # None means: the node's own default
         return [{k: v for k, v in params[name].items() if v is not None}]
@@ -67,8 +67,8 @@ def _graph(context, *args, **kwargs):
         # loaded machine makes slow: it gets the grace `fowt launch` gives it
         nodes.append(Node(package="fowt_sim", executable="recorder", arguments=rec_args,
                           parameters=typed("recorder"), output="screen",
-                          sigterm_timeout=str(launcher.RECORDER_SIGINT_GRACE),
-                          sigkill_timeout=str(launcher.SIGTERM_GRACE)))
+                          sigterm_timeout=str(supervision.RECORDER_SIGINT_GRACE),
+                          sigkill_timeout=str(supervision.SIGTERM_GRACE)))
     if parsed.plant != "openfast":      # OpenFAST's plant sends its own sea and wind
         nodes.append(Node(package="fowt_sim", executable="disturbance",
                           parameters=typed("disturbance"), output="screen"))
@@ -76,7 +76,7 @@ def _graph(context, *args, **kwargs):
         # one process, each node with its own --ros-args section (launch_ros `parameters`
         # would apply to every node of the process)
         plant = Node(package="fowt_control", executable="container",
-                     arguments=launcher.container_arguments({n: params[n] for n in ("plant", "controller")}),
+                     arguments=graph.container_arguments({n: params[n] for n in ("plant", "controller")}),
                      output="screen")
     else:
         if parsed.controller != "none":

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from .launcher import build_parser
+from .options import build_parser
 
 # Flags a `ros2 launch` user has no use for: launch draws no progress (the file passes
 # --quiet), prints no node commands and keeps no wall-clock limit of its own.

@@ -47,7 +47,7 @@ def graph_domain(args) -> int:
     """The ROS domain for the graphs a command launches one after another: --domain-id, else the
     first free one from $ROS_DOMAIN_ID (or the launcher's default) on, said on stderr — two runs
     of a command on one domain would take each other's messages."""
-    from fowt_control.bringup.launcher import domain_id_of
+    from fowt_control.bringup.options import domain_id_of
     from fowt_msgs_py.transport import free_domain
 
     if args.domain_id is not None:
