@@ -216,3 +216,16 @@ def test_the_law_factory_is_the_only_list_of_laws():
     assert lists == [], "\n".join(lists)
     with pytest.raises(ValueError, match="law: 'lqr' is not one of off, nominal, pd"):
         make_law("lqr", None, None)
+
+
+def test_the_core_imports_neither_the_mcap_core_nor_argparse():
+    """fowt_sim.core sits below the MCAP core and the command line (issue 27): a recording
+    reaches the scenario as a reader handed in (fowt_sim.recordings), flags are built above
+    it (fowt_sim.run_arguments). Late imports count."""
+    graph = _import_graph()
+    up = {m: sorted(d for d in deps if d.startswith("fowt_sim.mcap_io"))
+          for m, deps in graph.items() if m.startswith("fowt_sim.core")}
+    assert {m: d for m, d in up.items() if d} == {}
+    parsers = [str(p.relative_to(REPO)) for p in (SRC / "fowt_sim" / "fowt_sim" / "core").rglob("*.py")
+               if re.search(r"^\s*import argparse|^\s*from argparse", p.read_text(), re.M)]
+    assert parsers == []

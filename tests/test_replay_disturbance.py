@@ -1,14 +1,17 @@
 """A recorded disturbance (MCAP) replayed into a new run: the same sequence, another controller."""
 
 import numpy as np
+import pytest
 from rclpy.serialization import serialize_message
 
 from fowt_control.laws import PitchPD
 from fowt_msgs_py import convert, topics
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import simulate
 from fowt_sim.mcap_io.writer import McapWriter
+from fowt_sim.recordings import read_recording
 
 DT, N = 0.05, 2400
 
@@ -42,7 +45,10 @@ def test_recorded_waves_and_wind_drive_a_new_run_identically(tmp_path):
     bag = tmp_path / "run.mcap"
     record(bag, params, original, open_loop)
 
-    again = Scenario(ScenarioConfig(wave_file=str(bag), wind_file=str(bag), duration=N * DT), params)
+    recorded = ScenarioConfig(wave_file=str(bag), wind_file=str(bag), duration=N * DT)
+    with pytest.raises(InputError, match="run.mcap: an MCAP recording"):
+        Scenario(recorded, params)              # the core alone reads no MCAP: a reader is handed in
+    again = Scenario(recorded, params, read_recording)
     replayed = again.inputs(N, DT)
     assert np.max(abs(replayed.wave_elevation - original.wave_elevation)) < 1e-12
     assert np.max(abs(replayed.wind_speed - original.wind_speed)) < 1e-12

@@ -18,6 +18,7 @@ from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario
 from fowt_sim.nodes.plant.table import PLANT_PARAMETERS
 from fowt_sim.nodes.runtime.spec import MODES
+from fowt_sim.recordings import read_recording
 from fowt_sim.run_arguments import (
     add_plant_arguments,
     add_scenario_arguments,
@@ -204,7 +205,7 @@ def validate(args) -> tuple[str, int]:
             if not path.is_file():
                 raise InputError(f"--{flag.replace('_', '-')}: {path} is not a file")
             setattr(args, flag, str(path.resolve()))     # the nodes run in another cwd
-    Scenario(scenario_config(args, args.duration), load_params(args.params))
+    Scenario(scenario_config(args, args.duration), load_params(args.params), read_recording)
     if args.pd_gains:
         load_gains(args.pd_gains)                       # refused here, before anything starts
         args.pd_gains = str(Path(args.pd_gains).resolve())

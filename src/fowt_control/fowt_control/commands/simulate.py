@@ -11,6 +11,7 @@ from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario
 from fowt_sim.core.simulate import CSV_COLUMNS, DOF_COLUMNS, run_plant, simulate
 from fowt_sim.progress import Progress
+from fowt_sim.recordings import read_recording
 from fowt_sim.run_arguments import (
     add_plant_arguments,
     add_scenario_arguments,
@@ -80,7 +81,7 @@ def main(argv):
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:
         raise InputError(f"--duration/--dt: {n_steps} steps, more than the 20,000,000 allowed")
-    scenario = Scenario(scenario_config(args, args.duration), params)
+    scenario = Scenario(scenario_config(args, args.duration), params, read_recording)
     inputs = scenario.inputs(n_steps, args.dt)
     controller = make_law(args.controller, params, args.control_period, args.dt,
                           (args.discon_library, args.discon_infile), hub_wind(inputs.wind_speed, args.dt))

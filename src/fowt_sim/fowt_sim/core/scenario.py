@@ -62,7 +62,10 @@ class ScenarioConfig:
 
 
 class Scenario:
-    def __init__(self, config: ScenarioConfig, params: ModelParams):
+    def __init__(self, config: ScenarioConfig, params: ModelParams, read_recording=None):
+        """`read_recording(path)`: a recording's `.time` and `.columns` (fowt_sim.recordings), for
+        a wave or wind file that is an MCAP recording; the core reads CSV itself and imports no
+        MCAP reader (the layer above hands it one)."""
         from . import disturbances as dist
 
         config.validate()
@@ -71,8 +74,9 @@ class Scenario:
         self.beta0, self.tau0 = op["blade_pitch"], op["generator_torque"]
         span = config.duration + 10.0
         if config.wave_file:
-            self._wave = file_series(config.wave_file, "wave_elevation")
-            self._wave_rate = file_series(config.wave_file, "wave_elevation_rate", required=False)
+            self._wave = file_series(config.wave_file, "wave_elevation", read_recording)
+            self._wave_rate = file_series(config.wave_file, "wave_elevation_rate", read_recording,
+                                          required=False)
             if self._wave_rate is None:      # no recorded rate: the file's own slope, both paths
                 self._wave_rate = dist.CsvSeries.from_arrays(
                     self._wave.t, np.gradient(self._wave.values, self._wave.t), "wave_elevation_rate")
@@ -87,7 +91,7 @@ class Scenario:
                                             seed=config.seed, duration=span)
             self._wave, self._wave_rate = waves, None
         if config.wind_file:
-            self._wind = file_series(config.wind_file, "wind_speed")
+            self._wind = file_series(config.wind_file, "wind_speed", read_recording)
         else:
             self._wind = dist.HubWind(mean=config.wind, steps=tuple(config.wind_steps),
                                       turbulence=config.turbulence, seed=config.seed + 1,
@@ -187,17 +191,17 @@ def _pair(sampled, rate_series, t):
     return sampled, rate
 
 
-def file_series(path: str, column: str, required: bool = True):
+def file_series(path: str, column: str, read_recording=None, required: bool = True):
     """One recorded signal as a replayable series: a CSV column or a signal of an MCAP
-    recording (decoded by the ROS-free reader), so the same disturbance sequence can be run
-    again against another controller."""
+    recording (read by `read_recording`), so the same disturbance sequence can be run again
+    against another controller."""
     from .disturbances import CsvSeries
     from .io_tables import MissingColumn
 
     if str(path).endswith(".mcap") or Path(path).is_dir():
-        from ..mcap_io.reader import read_run
-
-        run = read_run(path)
+        if read_recording is None:
+            raise InputError(f"{path}: an MCAP recording, and this command reads only CSV here")
+        run = read_recording(path)
         values = run.columns.get(column)
         if values is None or not np.all(np.isfinite(values)):
             if required:

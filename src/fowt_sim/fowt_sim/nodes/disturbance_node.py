@@ -28,6 +28,7 @@ from fowt_msgs_py import convert, topics
 from ..core.params import DEFAULT_PARAMS, load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario
+from ..recordings import read_recording
 from .runtime import serialized
 from .runtime.outbox import Outbox
 from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
@@ -57,7 +58,8 @@ class DisturbanceNode(Node):
         self.stop = stop
         p = declare_all(self, DISTURBANCE_PARAMETERS)
         # Scenario refuses a bad configuration (ValueError naming the option) before any publisher.
-        self.scenario = Scenario(scenario_config(p, p["duration"]), load_params(p["params_file"]))
+        self.scenario = Scenario(scenario_config(p, p["duration"]), load_params(p["params_file"]),
+                                 read_recording)
         self.mode, self.dt = p["mode"], p["dt"]
         self.drives = self.mode == "realtime"    # its own loop; on sim time it only answers /clock
         self.dt_ns = int(round(self.dt * NS))

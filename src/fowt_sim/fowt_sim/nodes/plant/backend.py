@@ -9,6 +9,7 @@ from ...core.openfast.options import SEAS, WINDS, OpenFastConfig, default_run_di
 from ...core.openfast.plant import OpenFastPlant
 from ...core.plant import Plant
 from ...core.scenario import Scenario
+from ...recordings import read_recording
 from ..runtime.parameters import Spec, declare_all
 from ..runtime.scenario_parameters import SCENARIO_PARAMETERS, scenario_config
 
@@ -35,7 +36,7 @@ def build_plant(node, p: dict, model_params):
     if p["backend"] == "linear":
         return Plant(model_params, p["dt"], p["apply_limits"])
     q = declare_all(node, OPENFAST_PARAMETERS)
-    scenario = Scenario(scenario_config(q, max(p["duration"], 1.0)), model_params)
+    scenario = Scenario(scenario_config(q, max(p["duration"], 1.0)), model_params, read_recording)
     sea, wind = sea_and_wind(scenario, p["duration"], q["openfast_sea"], q["openfast_wind"])
     config = OpenFastConfig(q["openfast_deck"] or str(DEFAULT_DECK),
                             q["openfast_run_dir"] or str(default_run_dir()), q["openfast_library"] or None,
