@@ -31,7 +31,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from fowt_msgs_py.checks import InputError
-from fowt_sim.commandline import Parser, fail, number, split_ros_args
+from fowt_sim.commandline import Parser, guarded, number, split_ros_args
 from fowt_sim.mcap_io.definitions import get_message_class, message_definition
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
@@ -219,21 +219,20 @@ def parse_args(argv, prog: str = "fowt record") -> argparse.Namespace:
 
 
 def record_main(argv=None, prog: str = "fowt record") -> int:
-    """The `fowt record` command. Returns the exit status."""
+    """The `fowt record` command (and the recorder node's entry): its exit status, a user error
+    one line and 2 (commandline.guarded, the one error path)."""
+    return guarded(prog, _record_command, argv, prog)
+
+
+def _record_command(argv, prog: str) -> int:
     own, ros_args = split_ros_args(argv)
-    try:
-        args = parse_args(own, prog)
-    except InputError as exc:
-        return fail(prog, exc)
+    args = parse_args(own, prog)
     if args.repair:
         early_stop.release()                    # no node: Ctrl-C ends a long repair
-        return repair_main(args, prog)
-    try:
-        writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
-                            max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
-                            compression=args.compression)
-    except InputError as exc:
-        return fail(prog, exc)
+        return repair_main(args)
+    writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
+                        max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
+                        compression=args.compression)
     stop: dict = {}
 
     def on_signal(signum, frame):       # the first signal counts; a second changes nothing
@@ -295,12 +294,10 @@ def _record(writer: McapWriter, args, ros_args: list, stop: dict, prog: str):
     return node, cut
 
 
-def repair_main(args, prog: str = "fowt record") -> int:
-    """`fowt record --repair FILE [-o OUT]`: one line saying what was recovered; 2 if refused."""
-    try:
-        report = repair(args.repair, args.output, overwrite=args.overwrite)
-    except InputError as exc:
-        return fail(prog, exc)
+def repair_main(args) -> int:
+    """`fowt record --repair FILE [-o OUT]`: one line saying what was recovered (an InputError
+    if refused)."""
+    report = repair(args.repair, args.output, overwrite=args.overwrite)
     if report.complete:
         print(f"{report.path}: complete ({report.messages:,} messages), nothing to repair")
     else:

@@ -23,7 +23,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from fowt_msgs_py.checks import InputError, check_number, user_file
-from fowt_sim.commandline import Parser, fail, number, split_ros_args
+from fowt_sim.commandline import Parser, guarded, number, split_ros_args
 from fowt_sim.mcap_io.definitions import get_message_class
 from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
@@ -194,19 +194,18 @@ def parse_args(argv, prog: str = "fowt replay"):
 
 
 def replay_main(argv=None, prog: str = "fowt replay") -> int:
-    """The `fowt replay` command. Returns the exit status."""
-    own, ros_args = split_ros_args(argv)
-    try:
-        args = parse_args(own, prog)
-    except InputError as exc:
-        return fail(prog, exc)
+    """The `fowt replay` command (and the replayer node's entry): its exit status, a user error
+    one line and 2 (commandline.guarded, the one error path)."""
+    return guarded(prog, _replay_command, argv, prog)
+
+
+def _replay_command(argv, prog: str) -> int:
     from pathlib import Path
 
-    try:                    # refused before any ROS set-up
-        for f in bag_files(args.file):
-            refuse_non_mcap(f)
-    except InputError as exc:
-        return fail(prog, exc)
+    own, ros_args = split_ros_args(argv)
+    args = parse_args(own, prog)
+    for f in bag_files(args.file):          # refused before any ROS set-up
+        refuse_non_mcap(f)
     holder: dict = {}
 
     def on_signal(signum, frame):       # plain values and system calls: safe in a handler
@@ -220,17 +219,14 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        try:
-            node = Replayer(args.file, rate=args.rate, clock_hz=args.clock, loop=args.loop,
-                            start_offset=args.start_offset, topics=args.topics, remap=args.remap,
-                            context=context)
-        except InputError as exc:
-            return fail(prog, exc)
+        node = Replayer(args.file, rate=args.rate, clock_hz=args.clock, loop=args.loop,
+                        start_offset=args.start_offset, topics=args.topics, remap=args.remap,
+                        context=context)
         holder["node"] = node
         node.stop_requested = holder.get("stop", False)
         if not node.messages:
-            return fail(prog, f"nothing to replay in {args.file} (no messages"
-                        + (" on the selected topics)" if args.topics else ")"))
+            raise InputError(f"nothing to replay in {args.file} (no messages"
+                             + (" on the selected topics)" if args.topics else ")"))
         if args.wait_for_subscribers > 0 and not node.wait_for_subscribers(args.wait_for_subscribers):
             print(f"{prog}: warning: not every topic has a subscriber", file=sys.stderr)
         if args.delay > 0:
