@@ -33,8 +33,7 @@ from __future__ import annotations
 import sys
 
 from fowt_msgs_py import transport
-from fowt_msgs_py.checks import InputError
-from fowt_sim.commandline import fail
+from fowt_sim.commandline import guarded
 from fowt_sim.progress import Progress
 
 from .graph import build_children, child_env, format_commands
@@ -43,15 +42,17 @@ from .supervision import Console, supervise
 
 
 def launch_main(argv=None) -> int:
-    """The `fowt launch` command. Returns the exit status."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """The `fowt launch` command: its exit status, a flag value or file that makes the run
+    impossible one line and 2 (commandline.guarded, the one error path)."""
+    return guarded(PROG, _launch, list(sys.argv[1:] if argv is None else argv))
+
+
+def _launch(argv: list[str]) -> int:
     try:
         args = build_parser().parse_args(argv)
-        params_file, domain_id = validate(args)
-    except InputError as exc:     # a flag value or file that makes the run impossible
-        return fail(PROG, exc)
     except SystemExit as exc:       # --help
         return int(exc.code or 0)
+    params_file, domain_id = validate(args)
     env = child_env(domain_id, args.discovery_range, transport_name=args.transport)
     children = build_children(args, params_file)
     console = Console()

@@ -21,7 +21,7 @@ import importlib
 import sys
 
 from fowt_msgs_py.checks import InputError
-from fowt_sim.commandline import fail
+from fowt_sim.commandline import guarded
 from fowt_sim.nodes.runtime.process import run_nodes
 
 PROG = "container"
@@ -65,14 +65,14 @@ def node_class(name: str):
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    return guarded(PROG, _main, list(sys.argv[1:] if argv is None else argv))
+
+
+def _main(argv: list[str]) -> int:
     if argv[:1] in (["-h"], ["--help"]):
         print(USAGE)
         return 0
-    try:
-        shared, own = split_arguments(argv)
-    except InputError as exc:
-        return fail(PROG, exc)
+    shared, own = split_arguments(argv)
     factories = {name: node_class(name) for name in own}
     return run_nodes(factories, PROG, [PROG, *shared], own)
 
