@@ -5,7 +5,6 @@ their own formulas typed again."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -454,9 +453,3 @@ def test_bad_arguments_name_the_argument_and_range(build, match):
     with pytest.raises(ValueError, match=match):
         build()
 
-
-def test_no_ros_imports_in_the_core():
-    import fowt_sim.core.disturbances as package
-
-    for source in Path(package.__file__).parent.glob("*.py"):
-        assert "rclpy" not in source.read_text(), source

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from fowt_sim.core.realtime import DeadlineScheduler, TimingStats
@@ -29,7 +28,7 @@ def test_stats_percentiles_and_window():
         stats.add(float(v))
     s = stats.summary()
     assert stats.count == 1000 and s["max"] == 999.0          # max over the whole run
-    assert s["p50"] == pytest.approx(np.percentile(np.arange(900, 1000), 50))   # window: last 100
+    assert s["p50"] == pytest.approx(949.5)     # window: the last 100, 900..999: (949 + 950) / 2
     assert stats.share_above(989.5) == pytest.approx(0.10)
 
 

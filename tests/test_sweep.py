@@ -104,10 +104,25 @@ def test_sweep_command(tmp_path, capsys):
                     "--json", "--plots", str(tmp_path), "--out", str(out)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["n_designs"] == 75 and data["ranking_energy"] and data["pareto"]
-    assert (tmp_path / "sweep.png").stat().st_size > 10_000 and out.stat().st_size > 0
+    assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 0
     from fowt_control.analysis.sweep import SweepResult  # noqa: F401  (public data object)
 
     res = sweep(load_params(), [0, 1.12], [0, 1.12])
     fig = res.plot()
     labels = [lab for ax in fig.axes for lab in (ax.get_xlabel(), ax.get_ylabel()) if lab]
     assert labels and all("[" in lab for lab in labels)
+
+
+def test_the_sweep_figure_plots_the_results_designs_and_front():
+    """The figure's data are the sweep's: one point per stable design, the Pareto front's
+    line through those designs, the paper's Eq. (36) star where its design is."""
+    res = sweep(load_params(), [0, 0.56, 1.12], [0, 0.56, 1.12])
+    d = res.designs
+    ax = res.plot().axes[0]
+    points = ax.collections[0].get_offsets()
+    assert len(points) == int(np.sum(d["stable"])) > 0
+    front = next(line for line in ax.lines if line.get_label() == "Pareto front")
+    np.testing.assert_array_equal(front.get_xdata(), d["beta_std_deg"][res.pareto])
+    np.testing.assert_array_equal(front.get_ydata(), d["energy_pitch"][res.pareto])
+    star = next(line for line in ax.lines if line.get_label() == "paper, Eq. (36)")
+    assert star.get_xdata()[0] == d["beta_std_deg"][res.paper_index]
