@@ -196,3 +196,17 @@ def test_launch_file_runs_openfast_without_a_disturbance_node(monkeypatch, tmp_p
                                                                                      "jonswap", 4)
     assert plant["openfast_run_dir"] == str(tmp_path / "run.openfast")     # beside the recording
     assert plant["openfast_deck"].endswith("ITIBarge_dll.fst")
+
+
+def test_launch_file_takes_the_transport_and_the_node_selection(monkeypatch, tmp_path):
+    """transport:=udp loads the UDP profile and nodes:= starts only those nodes, as `fowt launch
+    --transport udp --nodes` does (the graph split over two hosts, docs/guides/hil.md)."""
+    from fowt_msgs_py import transport
+
+    monkeypatch.chdir(tmp_path)
+    _, actions = launch_graph(monkeypatch, mode="lockstep", duration="10", transport="udp",
+                              nodes="plant,controller")
+    env = {a.args[0]: a.args[1] for a in actions if type(a).__name__ == "SetEnvironmentVariable"}
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(transport.PROFILES["udp"])
+    nodes = [a.kwargs["executable"] for a in actions if type(a).__name__ == "Node"]
+    assert nodes == ["controller", "plant"]

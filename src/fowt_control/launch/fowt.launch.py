@@ -16,7 +16,6 @@ domain_id:=N / discovery_range:=R are given.
 """
 
 import os
-from pathlib import Path
 
 from launch import LaunchDescription
 from launch.actions import (
@@ -33,7 +32,7 @@ from launch_ros.actions import Node
 
 
 def _graph(context, *args, **kwargs):
-    from fowt_control.bringup import graph, options, supervision
+    from fowt_control.bringup import graph, options
     from fowt_control.bringup.launch_surface import launch_flags
     from fowt_msgs_py import transport
     from fowt_msgs_py.checks import InputError
@@ -46,10 +45,6 @@ def _graph(context, *args, **kwargs):
     except InputError as exc:
         raise RuntimeError(f"fowt.launch.py: {exc}") from None
     params = graph.node_parameters(parsed, params_file)
-
-    def typed(name):     # None means: the node's own default
-        return [{k: v for k, v in params[name].items() if v is not None}]
-
     actions = []
     domain_id = context.launch_configurations.get("domain_id", "")
     if domain_id:
@@ -57,38 +52,41 @@ def _graph(context, *args, **kwargs):
     discovery = context.launch_configurations.get("discovery_range", "")
     if discovery:
         actions.append(SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", discovery))
-    # as fowt launch: the one-host Fast DDS profile, unless the environment names one
-    actions += [SetEnvironmentVariable(k, v) for k, v in transport.environment("default", os.environ).items()]
-    nodes = []
-    if parsed.record:
-        rec_args = ["-o", str(Path(parsed.record).resolve())] + (["--overwrite"] if parsed.overwrite else [])
-        # launch signals every process at once at shutdown; the recorder writes what had
-        # arrived and closes its file within 2 s of SIGINT, then ends its ROS side, which a
-        # loaded machine makes slow: it gets the grace `fowt launch` gives it
-        nodes.append(Node(package="fowt_sim", executable="recorder", arguments=rec_args,
-                          parameters=typed("recorder"), output="screen",
-                          sigterm_timeout=str(supervision.RECORDER_SIGINT_GRACE),
-                          sigkill_timeout=str(supervision.SIGTERM_GRACE)))
-    if parsed.plant != "openfast":      # OpenFAST's plant sends its own sea and wind
-        nodes.append(Node(package="fowt_sim", executable="disturbance",
-                          parameters=typed("disturbance"), output="screen"))
-    if parsed.compose:
-        # one process, each node with its own --ros-args section (launch_ros `parameters`
-        # would apply to every node of the process)
-        plant = Node(package="fowt_control", executable="container",
-                     arguments=graph.container_arguments({n: params[n] for n in ("plant", "controller")}),
-                     output="screen")
-    else:
-        if parsed.controller != "none":
-            nodes.append(Node(package="fowt_control", executable="controller",
-                              parameters=typed("controller"), output="screen"))
-        plant = Node(package="fowt_sim", executable="plant", parameters=typed("plant"), output="screen")
-    nodes.append(plant)
+    # as fowt launch: the Fast DDS profile of transport:= (the one-host profile by default,
+    # unless the environment names one; udp for a graph split over hosts)
+    actions += [SetEnvironmentVariable(k, v)
+                for k, v in transport.environment(parsed.transport, os.environ).items()]
+    # the processes fowt launch would start (graph.processes: the same selection and order)
+    named = {name: _node(name, parsed, params) for name in graph.processes(parsed)}
+    nodes = list(named.values())
+    plant = next((node for name, node in named.items() if "plant" in name.split("+")), None)
     finished = []         # the plant has exited: the nodes stopped after it are no failures
     for node in nodes:
         actions.append(RegisterEventHandler(OnProcessExit(
             target_action=node, on_exit=_on_exit(node is plant, finished))))
     return actions + nodes
+
+
+def _node(name: str, parsed, params: dict):
+    """The launch_ros Node of one of fowt launch's processes (bringup.graph.MODULES' names)."""
+    from fowt_control.bringup import graph, supervision
+
+    if "+" in name:
+        # one process, each node with its own --ros-args section (launch_ros `parameters`
+        # would apply to every node of the process)
+        return Node(package="fowt_control", executable="container", output="screen",
+                    arguments=graph.container_arguments({n: params[n] for n in name.split("+")}))
+    typed = [{k: v for k, v in params[name].items() if v is not None}]   # None: the node's default
+    package = "fowt_control" if name == "controller" else "fowt_sim"
+    if name != "recorder":
+        return Node(package=package, executable=name, parameters=typed, output="screen")
+    # launch signals every process at once at shutdown; the recorder writes what had arrived
+    # and closes its file within 2 s of SIGINT, then ends its ROS side, which a loaded machine
+    # makes slow: it gets the grace `fowt launch` gives it
+    return Node(package=package, executable=name, arguments=graph.recorder_arguments(parsed),
+                parameters=typed, output="screen",
+                sigterm_timeout=str(supervision.RECORDER_SIGINT_GRACE),
+                sigkill_timeout=str(supervision.SIGTERM_GRACE))
 
 
 def _on_exit(is_plant: bool, finished: list):

@@ -160,17 +160,28 @@ def run_nodes(args) -> list[str]:
     return names
 
 
-def build_children(args, params_file: str) -> list[Child]:
-    """The node commands of this host (--nodes), in run_nodes' order."""
-    params = node_parameters(args, params_file)
+def processes(args) -> list[str]:
+    """The node processes of this host (--nodes), in run_nodes' order; with --compose the plant
+    and the controller share one, "plant+controller". The launch file starts the same."""
     names = [n for n in run_nodes(args) if args.nodes is None or n in args.nodes]
     if args.compose:
         names[-2:] = ["plant+controller"]
+    return names
+
+
+def recorder_arguments(args) -> list[str]:
+    """The recorder's own arguments (its file, absolute: the nodes run in another cwd)."""
+    return ["-o", str(Path(args.record).resolve())] + (["--overwrite"] if args.overwrite else [])
+
+
+def build_children(args, params_file: str) -> list[Child]:
+    """The node commands of this host, `processes(args)`."""
+    params = node_parameters(args, params_file)
     children = []
-    for name in names:
+    for name in processes(args):
         argv = [sys.executable, "-m", MODULES[name]]
         if name == "recorder":
-            argv += ["-o", str(Path(args.record).resolve())] + (["--overwrite"] if args.overwrite else [])
+            argv += recorder_arguments(args)
         if "+" in name:             # nodes sharing one process
             argv += container_arguments({node: params[node] for node in name.split("+")})
         else:

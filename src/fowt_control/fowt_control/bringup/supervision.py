@@ -5,7 +5,6 @@ recorder last) with `child_process.stop_groups`. No state outside a run's `Conso
 
 from __future__ import annotations
 
-import os
 import re
 import signal
 import subprocess
@@ -104,21 +103,11 @@ def start(child: Child, env: dict, console: Console | None = None) -> None:
     console.say(f"started {child.name} (pid {child.proc.pid})")
 
 
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-        return True
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-
-
 def _alive(child: Child) -> bool:
     """The node or anything it started in its process group is still running."""
     if child.proc is None:
         return False
-    return child.proc.poll() is None or _group_alive(child.proc.pid)
+    return child.proc.poll() is None or bool(child_process.group_pids(child.proc.pid))
 
 
 def _killed(child: Child, shm_removed: int, console: Console) -> None:

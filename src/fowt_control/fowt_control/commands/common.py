@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from fowt_msgs_py.checks import user_file
-from fowt_msgs_py.transport import MAX_DOMAIN_ID
+from fowt_msgs_py.transport import MAX_DOMAIN_ID, free_domain
 from fowt_sim.commandline import number
 from fowt_sim.core.scenario import RANGES
 
@@ -47,8 +47,9 @@ def graph_domain(args) -> int:
     """The ROS domain for the graphs a command launches one after another: --domain-id, else the
     first free one from $ROS_DOMAIN_ID (or the launcher's default) on, said on stderr — two runs
     of a command on one domain would take each other's messages."""
+    # late: the launcher's options import the laws and the design, which only the commands
+    # that launch a graph need
     from fowt_control.bringup.options import domain_id_of
-    from fowt_msgs_py.transport import free_domain
 
     if args.domain_id is not None:
         return args.domain_id
