@@ -195,7 +195,8 @@ def test_experiment_errors_go_to_stderr(monkeypatch, tmp_path, capsys):
     import fowt_control.bringup.launcher
 
     monkeypatch.setattr(fowt_control.bringup.launcher, "launch_main", lambda argv: 1)
-    assert main(["experiment", "--out", str(tmp_path)]) == 1
+    # a domain given: the shell's may be busy (a graph beside the suite), which adds a line
+    assert main(["experiment", "--out", str(tmp_path), "--domain-id", "97"]) == 1
     captured = capsys.readouterr()
     assert captured.err.strip() == "fowt experiment: error: the ROS graph failed (exit 1)"
     assert "=== 1/4" in captured.out and "error:" not in captured.out
