@@ -15,7 +15,8 @@ from fowt_control.cli import main
 from fowt_sim.core.io_tables import write_table
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
-from fowt_sim.core.simulate import COLUMN_UNITS, simulate
+from fowt_sim.core.schema import COLUMN_UNITS
+from fowt_sim.core.simulate import simulate
 
 TUTORIAL = (Path(__file__).resolve().parents[1] / "docs" / "tutorials" / "identify-openfast.md").read_text()
 DT, N = 0.05, 6000            # 300 s: enough for ARX at 0.1 s on one equation

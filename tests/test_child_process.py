@@ -8,7 +8,10 @@ import time
 from fowt_sim import child_process
 from fowt_sim.child_process import Stopped, stop_groups
 
+# SIGINT's default action, not Python's KeyboardInterrupt: a child that heeds it ends in the
+# kernel at once, not after a traceback and the interpreter's exit (over a second under load)
 IGNORING = ("import signal, sys, time\n"
+            "signal.signal(signal.SIGINT, signal.SIG_DFL)\n"
             "for name in sys.argv[1:]: signal.signal(getattr(signal, name), signal.SIG_IGN)\n"
             "print('up', flush=True)\n"
             "time.sleep(60)\n")
@@ -39,9 +42,9 @@ def test_groups_stop_together_each_on_its_own_signal():
     """Both get SIGINT at once: the one that heeds it is not held up by the other."""
     heeds, ignores = _ignoring(), _ignoring("SIGINT")
     t0 = time.monotonic()
-    assert stop_groups([ignores, heeds], (signal.SIGINT, signal.SIGTERM), wait=(1.0, 10.0)) == [
+    assert stop_groups([ignores, heeds], (signal.SIGINT, signal.SIGTERM), wait=(3.0, 10.0)) == [
         Stopped(signal.SIGTERM, True, -signal.SIGTERM), Stopped(signal.SIGINT, True, -signal.SIGINT)]
-    assert time.monotonic() - t0 < 10.0
+    assert time.monotonic() - t0 < 13.0
 
 
 def test_an_ended_group_is_no_error_and_gets_no_signal():

@@ -212,3 +212,13 @@ def test_disturbances_twist_and_rotor_refusals():
     joints.name = ["rotor", "blade_pitch"]
     with pytest.raises(convert.MalformedMessage, match="lacks generator"):
         convert.rotor_speed_from_msg(joints)
+
+
+def test_the_literal_state_indices_are_the_cores_state_order():
+    """convert.py spells the state indices out (it imports nothing from fowt_sim); they must
+    name the same slots as the core's STATE_NAMES, the one state order."""
+    from fowt_sim.core.schema import STATE_NAMES
+
+    for name in STATE_NAMES:
+        assert getattr(convert, name.upper()) == STATE_NAMES.index(name), name
+    assert convert.N_OUTPUTS == len(STATE_NAMES)

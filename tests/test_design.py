@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from fowt_control.analysis.verify import BANDS, band_energy, predict, run_metrics
+from fowt_control.analysis.verify import BANDS, band_energy, predict, predict_on_open_loop, run_metrics
 from fowt_control.commands.verify import design_main
 from fowt_control.design import design_pitch_pd, load_gains, save_gains
 from fowt_control.laws import PAPER_GAIN, make_law
@@ -177,3 +177,48 @@ def test_the_bundled_models_prediction_is_the_papers_ratio(paper):
     out = predict(paper, series, laws, t_from=100.0, heading=30.0)
     assert out["pd"]["pitch_std_ratio"] == pytest.approx(0.43, abs=0.02)
     assert out["opposite"]["pitch_std_ratio"] > 1.0
+
+
+def test_the_open_loop_form_is_the_closed_loop_of_a_linear_plant():
+    """Superposition: on a linear plant the closed loop is the open-loop pitch plus the response
+    to the law's own blade pitch, so predict_on_open_loop, fed the open-loop run of the
+    identified model, gives that model's own closed-loop run: the same pitch std and blade
+    pitch to rounding, with a law strong enough to hit its range limits (the limit acts on what
+    the law sees, which is the same in both)."""
+    from fowt_control.identification.data import load_series
+    from fowt_sim.core.simulate import simulate
+
+    ident = load_params("nrel5mw_itibarge_openfast.yaml")
+    dt, n = 0.05, 8000
+    inputs = Scenario(ScenarioConfig(duration=n * dt, seed=3), ident).inputs(n, dt)
+    open_run = load_series(simulate(ident, inputs))
+    strong = make_law("pd", ident, None, kp=3.0, kd=-12.0)
+    closed = simulate(ident, inputs, controller=strong)
+    assert closed["blade_pitch"].max() == pytest.approx(16.0)      # the range limit acts
+    laws = {"open loop": None, "strong": make_law("pd", ident, None, kp=3.0, kd=-12.0)}
+    out = predict_on_open_loop(ident, open_run, laws, t_from=100.0, heading=30.0)
+    keep = closed.time >= 100.0
+    ratio = np.std(closed["pitch"][keep]) / np.std(open_run["pitch"][keep])
+    assert out["strong"]["pitch_std_ratio"] == pytest.approx(ratio, rel=1e-6)
+    assert out["strong"]["blade_pitch_max"] == pytest.approx(16.0)
+    assert out["open loop"]["pitch_std"] == pytest.approx(np.std(open_run["pitch"][keep]), rel=1e-9)
+
+
+def test_more_pitch_damping_in_the_model_predicts_less_pitch_for_a_loop_near_its_edge():
+    """coefficient_sensitivity: the paper's-sign PD leaves the identified model little pitch
+    damping (0.037), so the model with D_phi x1.2 (more damping) predicts a smaller pitch std
+    ratio for it than with x0.8, and the spread is wider than the designed PD's (damping 0.23)."""
+    from fowt_control.analysis.verify import coefficient_sensitivity
+    from fowt_control.identification.data import load_series
+    from fowt_sim.core.simulate import simulate
+
+    ident = load_params("nrel5mw_itibarge_openfast.yaml")
+    dt, n = 0.05, 8000
+    inputs = Scenario(ScenarioConfig(duration=n * dt, seed=3), ident).inputs(n, dt)
+    open_run = load_series(simulate(ident, inputs))
+    gains = {"paper": {"kp": PAPER_GAIN, "kd": PAPER_GAIN}, "designed": {"kp": 0.188, "kd": -3.02}}
+    runs = {"open loop": open_run, "paper": open_run, "designed": open_run}
+    out = coefficient_sensitivity(ident, open_run, runs, gains, t_from=100.0, heading=30.0)["D_phi"]
+    assert out["1.2"]["paper"] < out["0.8"]["paper"]
+    spread = {r: abs(out["0.8"][r] - out["1.2"][r]) for r in ("paper", "designed")}
+    assert spread["paper"] > 3 * spread["designed"], spread

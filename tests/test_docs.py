@@ -16,6 +16,8 @@ import pytest
 from support import ROOT, probed
 
 DOCS = ROOT / "docs"
+# Half a minute of Sphinx and Chromium, and no module of src: `make test-all` (and `make docs`)
+pytestmark = pytest.mark.long
 
 
 def sphinx(builder: str, out: Path) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from fowt_sim.core.realtime import DeadlineScheduler, TimingStats
@@ -23,7 +25,7 @@ class FakeClock:
 
 def test_stats_percentiles_and_window():
     stats = TimingStats(window=100)
-    assert stats.summary() == {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    assert all(math.isnan(v) for v in stats.summary().values())      # nothing measured yet
     for v in range(1000):
         stats.add(float(v))
     s = stats.summary()

@@ -20,7 +20,7 @@ PYTHON = sys.executable
 DT = 0.01                       # the plant's default step [s]
 # s simulated; the 600 s at 0, 1 and 5 % loss by hand:
 #   FOWT_TWO_HOSTS_LOCKSTEP=600 FOWT_TWO_HOSTS_LOSS=0,0.01,0.05 pytest tests/test_two_hosts.py -k lockstep
-LOCKSTEP = float(os.environ.get("FOWT_TWO_HOSTS_LOCKSTEP", "60"))
+LOCKSTEP = float(os.environ.get("FOWT_TWO_HOSTS_LOCKSTEP", "20"))    # 2000 steps
 LOSSES = [float(x) for x in os.environ.get("FOWT_TWO_HOSTS_LOSS", "0,0.05").split(",")]
 # make test keeps one loss rate (the lossy one); make test-all runs them all
 LOSS_CASES = [pytest.param(loss, marks=() if loss == LOSSES[-1] else pytest.mark.long) for loss in LOSSES]

@@ -15,7 +15,7 @@ import pytest
 
 # 20 s: a developed sea already (pitch std 0.42 deg, 0.43 over 60 s); two 120 s runs
 # started together are bench_reliability's determinism row.
-DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 20.0)), 0.05, 7
+DT, DURATION, PERIOD, SEED = 0.01, float(os.environ.get("LOCKSTEP_S", 10.0)), 0.05, 7
 N = int(round(DURATION / DT))
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-DT, DURATION = 0.01, 20.0
+DT, DURATION = 0.01, 8.0       # s: 800 steps, enough for the percentiles
 STEPS = round(DURATION / DT)
 
 

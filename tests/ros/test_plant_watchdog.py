@@ -6,6 +6,7 @@ the steps on the fallback are counted and fail the run unless allowed."""
 from __future__ import annotations
 
 import re
+import signal
 import time
 
 import pytest
@@ -47,9 +48,14 @@ NOTICED = re.compile(r"\[WARN\] \[(\d+\.\d+)\] \[plant\]: no controller for")
 CLOSING = re.compile(r"done after (\d+) steps .*; not deterministic: (\d+) steps on fallback")
 
 
-def run_and_kill_controller(nodes, probe, duration: float, **plant_extra):
+DRAINING = "reader(s) to acknowledge before exit"
+
+
+def run_and_kill_controller(nodes, probe, duration: float, end_drain: bool = False, **plant_extra):
     """A lockstep loop whose controller is SIGKILLed 1 s (simulated) into the run: (plant,
-    its exit code, wall seconds from the kill to the plant's fallback line)."""
+    its exit code, wall seconds from the kill to the plant's fallback line). end_drain: once
+    the plant waits at its exit for the dead controller's pose reader (which stays matched for
+    Fast DDS's 20 s participant lease), two SIGINTs end that wait, as the plant offers."""
     nodes.start("disturbance", mode="lockstep", dt=0.01)
     controller = nodes.start("controller", law="pd", period=0.05, use_sim_time=True)
     plant = nodes.start("plant", mode="lockstep", duration=duration, command_timeout=TIMEOUT,
@@ -57,6 +63,13 @@ def run_and_kill_controller(nodes, probe, duration: float, **plant_extra):
     assert probe.wait_for(lambda: probe.pose_count() >= 100, timeout=120), nodes.output(plant)
     killed_at = time.time()
     nodes.kill(controller)
+    if end_drain:
+        assert probe.wait_for(lambda: DRAINING in nodes.output(plant) or plant.poll() is not None,
+                              timeout=120), nodes.output(plant)
+        for _ in range(2):
+            if plant.poll() is None:
+                plant.send_signal(signal.SIGINT)
+                time.sleep(0.2)
     code = plant.wait(timeout=120)
     noticed = NOTICED.search(nodes.output(plant))
     assert noticed, nodes.output(plant)
@@ -64,11 +77,11 @@ def run_and_kill_controller(nodes, probe, duration: float, **plant_extra):
 
 
 def test_lockstep_controller_killed_is_counted_and_fails_the_run(nodes, probe):
-    plant, code, noticed = run_and_kill_controller(nodes, probe, duration=30.0)
+    plant, code, noticed = run_and_kill_controller(nodes, probe, duration=10.0, end_drain=True)
     out = nodes.output(plant)
     assert code == 1, out
     steps, on_fallback = map(int, CLOSING.search(out).groups())
-    assert steps == 3000 and 0 < on_fallback < steps
+    assert steps == 1000 and 0 < on_fallback < steps
     assert probe.wait_for(lambda: probe.last_diagnostics().get("fallback steps") == str(on_fallback), 10)
     # The liveliness lease (1 s), not the participant's (20 s), tells the plant; then the watchdog.
     print(f"SIGKILLed controller noticed after {noticed:.2f} s")

@@ -520,6 +520,13 @@ def verification_section(page: Page, run_dir: Path) -> dict | None:
                  f"{num(mg['phase_margin_deg']) or 'none'}"],
                 ["predicted at the design sea: pitch std ratio", pr["std_ratio"]],
                 ["predicted at the design sea: energy ratio", pr["energy_ratio"]]], ident="openfast-design")
+    runs_and_predictions(page, data)
+    return data
+
+
+def runs_and_predictions(page: Page, data: dict) -> None:
+    """The verification's tables: OpenFAST's runs, each model's prediction of them, and how
+    far the identified model's moves with its pitch coefficients."""
     runs = list(data["measured"])
     page.table("OpenFAST's runs (measured)", ["metric", "unit", *runs],
                [[label, pretty(unit), *(data["measured"][r][m] for r in runs)]
@@ -534,7 +541,13 @@ def verification_section(page: Page, run_dir: Path) -> dict | None:
     page.table("closed / open on OpenFAST against each model's prediction of the same runs (Fig. 12's "
                "energy measure per band)", ["quantity", "OpenFAST", *(f"predicted, {m}" for m in models)],
                rows, ident="openfast-predicted")
-    return data
+    sens = data.get("sensitivity", {}).get("ratios")
+    if sens:
+        page.table("the identified model's prediction on OpenFAST's open loop with one pitch coefficient "
+                   "scaled (pitch std ratio): how much of a gap an identification error of that size "
+                   "explains", ["coefficient", *closed],
+                   [[f"{c} ×{f}", *(sens[c][f][r] for r in closed)] for c in sens for f in sens[c]],
+                   ident="openfast-sensitivity")
 
 
 def openfast_fact(data: dict | None) -> list[tuple[str, str]]:

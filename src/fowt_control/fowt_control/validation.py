@@ -19,13 +19,13 @@ from scipy.signal import welch
 from fowt_sim.core.effective_wave import effective_waves
 from fowt_sim.core.model import LinearModel, model_of
 from fowt_sim.core.params import ModelParams, load_model
-from fowt_sim.core.schema import DOF_UNITS, DOFS, STATE_NAMES
-from fowt_sim.core.simulate import DOF_COLUMNS, RunInputs, simulate
+from fowt_sim.core.schema import DOF_COLUMNS, DOFS, STATE_NAMES, units_of
+from fowt_sim.core.simulate import RunInputs, simulate
 
 from .identification.data import DataError, Series, load_series, resolve_heading
 
 SIGNALS = DOF_COLUMNS
-UNITS = {**{d: DOF_UNITS[d] for d in DOFS[:-1]}, "rotor_speed": "rpm"}
+UNITS = units_of(SIGNALS)
 
 
 @dataclass

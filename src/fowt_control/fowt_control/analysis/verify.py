@@ -10,7 +10,10 @@ figure is the integral of sqrt(S_pitch S_wave) [m deg].
 
 A prediction re-simulates a linear model with the run's own wave elevation and wind (the
 OpenFAST sea and wind, sample for sample), open loop and with each PD, from rest, measured
-over the same window: what that model says the same experiment gives.
+over the same window: what that model says the same experiment gives. A second prediction per
+model ("... on OpenFAST's open loop") takes OpenFAST's measured open-loop pitch as the
+disturbance and only the model's blade-pitch path (predict_on_open_loop): the two differ by what
+the model's wave path contributes to the gap.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from scipy.signal import welch
 from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.units import RPM_TO_RAD_S
 from fowt_sim.core.model import model_of
-from fowt_sim.core.simulate import RunInputs, simulate
+from fowt_sim.core.simulate import RESULT_NAMES, RunInputs, simulate
 
 from ..laws import PitchPD, make_law
 
@@ -110,6 +113,48 @@ def predict(params, series, laws: dict, t_from: float, heading: float) -> dict:
             for name, m in out.items()}
 
 
+class _SeesOpenLoop:
+    """A pitch law that sees the measured open-loop pitch plus the model's response to the law's
+    own blade pitch (`disturbance` {measured name: added series}); see predict_on_open_loop."""
+
+    def __init__(self, law, dt: float, disturbance: dict):
+        self.law, self.dt, self.period, self.measured = law, dt, law.period, law.measured
+        self._added = np.column_stack([disturbance[n] for n in law.measured])
+
+    def reset(self):
+        self.law.reset()
+
+    def update(self, t, y):
+        k = min(int(round(t / self.dt)), len(self._added) - 1)
+        return self.law.update(t, np.asarray(y) + self._added[k])
+
+
+def predict_on_open_loop(params, open_run, laws: dict, t_from: float, heading: float) -> dict:
+    """What a model predicts for each pitch law when only its blade-pitch path is used: the law
+    sees the measured open-loop pitch plus the model's response to the law's blade pitch (no
+    waves, the operating point's wind). For a linear plant this output-disturbance form is the
+    closed loop exactly, whatever drives the pitch, so the model's wave path (what its OE fit
+    misses) drops out and what is left of a gap is the blade-pitch path and the plant's
+    nonlinearity. `laws` as in predict."""
+    model = model_of(params)
+    op, offsets = model.params.operating_point, dict(zip(RESULT_NAMES, model.offsets))
+    n, dt = len(open_run), open_run.dt
+    inputs = RunInputs(dt, np.zeros(n), np.full(n, op["wind_speed"]), np.full(n, op["blade_pitch"]),
+                       np.full(n, op["generator_torque"]), heading, np.zeros(n))
+    seen = {"pitch": open_run["pitch"] - offsets["pitch"], "pitch_rate": open_run.rate("pitch")}
+    gearbox = model.params.gyroscopic["gearbox_ratio"]
+    wave = open_run["wave_elevation"]
+    out = {}
+    for name, law in laws.items():
+        r = simulate(model, inputs, controller=law and _SeesOpenLoop(law, dt, seen))
+        pitch = open_run["pitch"] + r["pitch"] - offsets["pitch"]
+        rotor = open_run["rotor_speed"] + r["rotor_speed"] - offsets["rotor_speed"]
+        out[name] = run_metrics(r.time, pitch, rotor, r["blade_pitch"], r["generator_torque"], wave,
+                                gearbox, t_from)
+    return {name: {**m, **(_ratios(m, out["open loop"]) if name != "open loop" else {})}
+            for name, m in out.items()}
+
+
 @dataclass
 class Verification:
     """OpenFAST's runs measured, and each model's prediction of them."""
@@ -120,9 +165,12 @@ class Verification:
     window: tuple                   # (t_from, t_end) s
     sea: dict
     traces: dict = field(repr=False, default_factory=dict)  # {run: (time, pitch, blade_pitch)}
+    sensitivity: dict = field(default_factory=dict)          # coefficient_sensitivity's
 
     def to_dict(self) -> dict:
         return {"measured": self.measured, "predicted": self.predicted, "gains": self.gains,
+                "sensitivity": {"of": "the first model on OpenFAST's open loop, pitch std ratio",
+                                **SENSITIVITY, "ratios": self.sensitivity},
                 "window_s": list(self.window), "sea": self.sea, "metrics": METRICS,
                 "bands": {k: list(v) for k, v in BANDS.items()}}
 
@@ -146,11 +194,40 @@ def verify(runs: dict, gains: dict, models: dict, t_from: float, sea: dict) -> V
     heading = sea.get("heading_deg", 30.0)
     predicted = {}
     for label, params in models.items():
-        settings = model_of(params).params
-        laws = {name: None if name == "open loop" else _pd_on(settings, gains[name]) for name in runs}
-        predicted[label] = predict(params, ref, laws, t_from, heading)
+        predicted[label] = predict(params, ref, _laws(params, runs, gains), t_from, heading)
+        predicted[f"{label} on OpenFAST's open loop"] = predict_on_open_loop(
+            params, ref, _laws(params, runs, gains), t_from, heading)
     traces = {name: (s.time, s["pitch"], s["blade_pitch"]) for name, s in runs.items()}
-    return Verification(measured, predicted, gains, (t_from, float(ref.span[1])), sea, traces)
+    sensitivity = coefficient_sensitivity(first, ref, runs, gains, t_from, heading)
+    return Verification(measured, predicted, gains, (t_from, float(ref.span[1])), sea, traces,
+                        sensitivity)
+
+
+# The pitch equation's own coefficients, scaled by each factor: how far a prediction moves with
+# them says how much of a gap an identification error of that size can explain (a loop near the
+# model's stability edge moves most).
+SENSITIVITY = {"coefficients": ("D_phi", "K_phi"), "factors": (0.8, 1.2)}
+
+
+def coefficient_sensitivity(params, open_run, runs: dict, gains: dict, t_from: float,
+                            heading: float) -> dict:
+    """{coefficient: {factor: {run: pitch std ratio}}} of predict_on_open_loop on `params`
+    with one pitch coefficient scaled."""
+    out = {}
+    for name in SENSITIVITY["coefficients"]:
+        value = model_of(params).params.coefficient(name)
+        out[name] = {}
+        for factor in SENSITIVITY["factors"]:
+            scaled = model_of(params).params.with_coefficients(**{name: value * factor})
+            pred = predict_on_open_loop(scaled, open_run, _laws(scaled, runs, gains), t_from, heading)
+            out[name][f"{factor:g}"] = {r: m["pitch_std_ratio"] for r, m in pred.items() if r != "open loop"}
+    return out
+
+
+def _laws(params, runs, gains) -> dict:
+    """A fresh law per run (None for open loop) on a parameter file."""
+    settings = model_of(params).params
+    return {name: None if name == "open loop" else _pd_on(settings, gains[name]) for name in runs}
 
 
 def _pd_on(params, gains: dict) -> PitchPD:

@@ -17,16 +17,12 @@ from scipy.signal import savgol_filter
 from fowt_msgs_py.checks import InputError, check_number
 from fowt_sim.core.io_tables import check_table, sample_step, strip_unit
 from fowt_sim.core.scenario import RANGES
-from fowt_sim.core.simulate import DOF_COLUMNS
+from fowt_sim.core.schema import DOF_COLUMNS, units_of
 
 POSITIONS = DOF_COLUMNS
 INPUT_COLUMNS = ("wave_elevation", "wind_speed", "blade_pitch", "generator_torque")
 REQUIRED = POSITIONS + INPUT_COLUMNS
-UNITS = {
-    "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg", "yaw": "deg",
-    "rotor_speed": "rpm", "wave_elevation": "m", "wave_elevation_rate": "m/s", "wind_speed": "m/s",
-    "blade_pitch": "deg", "generator_torque": "kN*m", "wave_heading": "deg",
-}
+UNITS = units_of((*POSITIONS, *INPUT_COLUMNS, "wave_elevation_rate", "wave_heading"))
 # Rates a source may carry (MCAP twist); otherwise velocities are differentiated.
 RATE_OF = {"surge": "surge_rate", "sway": "sway_rate", "heave": "heave_rate", "roll": "roll_rate",
            "pitch": "pitch_rate", "yaw": "yaw_rate", "rotor_speed": "rotor_acceleration"}

@@ -11,6 +11,7 @@ after it; a step that starts after the *next* deadline has passed is an overrun.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -51,8 +52,8 @@ class TimingStats:
 
     def summary(self) -> dict[str, float]:
         s = self.samples()
-        if not len(s):
-            return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+        if not len(s):      # nothing measured is not zero latency (as the replayer's statistics)
+            return {"p50": math.nan, "p99": math.nan, "max": math.nan}
         p50, p99 = np.percentile(s, [50, 99])
         return {"p50": float(p50), "p99": float(p99), "max": float(self.max)}
 

@@ -32,6 +32,28 @@ STATE_NAMES = tuple(
 )
 
 
+# A run's columns (a result, a recording, a table) name the rotor's state by what it is.
+COLUMN_OF_STATE = {"rotor_rate": "rotor_acceleration", "rotor": "rotor_speed"}
+RESULT_NAMES = tuple(COLUMN_OF_STATE.get(n, n) for n in STATE_NAMES)
+DOF_COLUMNS = RESULT_NAMES[1::2]      # the position of every DoF (the rotor's: its speed)
+# The one column/units table, in the paper's units: every reader, writer and check takes its
+# units from here. The *_cmd columns are the controller's commands as a recording holds them.
+COLUMN_UNITS = {
+    "time": "s",
+    **{COLUMN_OF_STATE.get(d, d): u for d, u in DOF_UNITS.items()},
+    **{COLUMN_OF_STATE.get(f"{d}_rate", f"{d}_rate"): f"{u}/s" for d, u in DOF_UNITS.items()},
+    "wave_elevation": "m", "wave_elevation_rate": "m/s", "wave_heading": "deg",
+    "wind_speed": INPUT_UNITS["wind"], "blade_pitch": INPUT_UNITS["blade_pitch"],
+    "generator_torque": INPUT_UNITS["generator_torque"],
+    "blade_pitch_cmd": INPUT_UNITS["blade_pitch"], "generator_torque_cmd": INPUT_UNITS["generator_torque"],
+}
+
+
+def units_of(names) -> dict[str, str]:
+    """COLUMN_UNITS for these columns."""
+    return {n: COLUMN_UNITS[n] for n in names}
+
+
 def vel_index(dof: str) -> int:
     return 2 * DOFS.index(dof)
 

@@ -30,23 +30,10 @@ from .linear_loop import loop_system, solve
 from .model import N_INPUTS, N_STATES, DiscreteModel, LinearModel, model_of
 from .params import ModelParams
 from .plant import N_WAVE, Plant
-from .schema import DOFS, STATE_NAMES
+from .schema import COLUMN_UNITS, DOF_COLUMNS, DOFS, RESULT_NAMES, STATE_NAMES
 
-# Output names of a result (STATE_NAMES with the rotor spelled out).
-RESULT_NAMES = tuple({"rotor_rate": "rotor_acceleration", "rotor": "rotor_speed"}.get(n, n)
-                     for n in STATE_NAMES)
-# The position of every DoF (the rotor's: its speed), as a run's columns name them.
-DOF_COLUMNS = RESULT_NAMES[1::2]
 CSV_COLUMNS = ("time", *DOF_COLUMNS, "wave_elevation", "wave_elevation_rate", "wind_speed",
                "blade_pitch", "generator_torque")
-COLUMN_UNITS = {
-    "time": "s", "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg",
-    "yaw": "deg", "rotor_speed": "rpm", "wave_elevation": "m", "wave_elevation_rate": "m/s",
-    "wind_speed": "m/s", "blade_pitch": "deg", "generator_torque": "kN*m",
-    "surge_rate": "m/s", "sway_rate": "m/s", "heave_rate": "m/s", "roll_rate": "deg/s",
-    "pitch_rate": "deg/s", "yaw_rate": "deg/s", "rotor_acceleration": "rpm/s",
-    "wave_heading": "deg",
-}
 
 
 class Controller(Protocol):

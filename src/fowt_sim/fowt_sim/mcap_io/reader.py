@@ -24,6 +24,7 @@ from fowt_msgs_py.checks import InputError
 from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 
 from ..core.io_tables import sample_step
+from ..core.schema import COLUMN_UNITS
 from . import decoding
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, bag_files, scan_messages
 
@@ -109,14 +110,6 @@ def read_messages(path, topics: Iterable[str] | None = None) -> Iterator[Decoded
 
 
 # ---------------------------------------------------------------------------- FOWT runs
-COLUMN_UNITS = {
-    "surge": "m", "sway": "m", "heave": "m", "roll": "deg", "pitch": "deg", "yaw": "deg",
-    "surge_rate": "m/s", "sway_rate": "m/s", "heave_rate": "m/s",
-    "roll_rate": "deg/s", "pitch_rate": "deg/s", "yaw_rate": "deg/s",
-    "rotor_speed": "rpm", "blade_pitch": "deg", "generator_torque": "kN*m",
-    "wave_elevation": "m", "wave_elevation_rate": "m/s", "wave_heading": "deg",
-    "wind_speed": "m/s", "blade_pitch_cmd": "deg", "generator_torque_cmd": "kN*m",
-}
 REQUIRED_TOPICS = (T.PLATFORM_POSE.name, T.ROTOR_JOINTS.name, T.WAVE.name, T.WIND.name)
 OPTIONAL_TOPICS = (T.PLATFORM_TWIST.name, T.ACTUATOR_CMD.name)
 

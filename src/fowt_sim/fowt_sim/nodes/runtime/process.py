@@ -19,7 +19,7 @@ from rclpy.executors import ExternalShutdownException
 
 from fowt_msgs_py.checks import InputError
 
-from ...commandline import fail, split_ros_args
+from ...commandline import guarded, split_ros_args
 from . import early_stop
 
 ORPHAN_GRACE_S = 15.0      # s a node whose parent died has to close its files before it exits
@@ -46,25 +46,30 @@ class StopFlag:
 
     def __init__(self):
         self.signals = 0
-        self._set = False
+        self._set = self._closed = False
+        self.cause: str | None = None      # what stopped it first: a signal's name, or set()'s cause
+        self.at: float | None = None       # time.monotonic() then
+        self.wall_ns: int | None = None    # time.time_ns() then (a recording's cut-off)
         self.building = False           # run_nodes building the nodes: an orphan's stop ends it
         self._wake_r, self._wake_w = os.pipe2(os.O_NONBLOCK | os.O_CLOEXEC)
         self._parent, self._alarm_armed = early_stop.parent(), False
         self.replaced = early_stop.hand_over(self._on_signal)     # what a stop handler replaced
         threading.Thread(target=self._watch_parent, name="orphan-watch", daemon=True).start()
 
-    def _on_signal(self, *_):
+    def _on_signal(self, signum, _frame):
         self.signals += 1
         if os.getppid() != self._parent:
             self._orphaned()
-        self.set()
+        self.set(signal.Signals(signum).name)
         if self.building and self._alarm_armed:
             self.building = False
             raise StopWhileStarting
 
-    def set(self) -> None:
-        """Stop (from the handler or any thread): the flag, then the byte that ends each wait."""
+    def set(self, cause: str = "stop") -> None:
+        """Stop (from the handler or any thread): the time and cause, the flag, then the byte
+        that ends each wait. Only the first stop counts."""
         if not self._set:
+            self.cause, self.at, self.wall_ns = cause, time.monotonic(), time.time_ns()
             self._set = True
             try:
                 os.write(self._wake_w, b"\0")
@@ -85,11 +90,20 @@ class StopFlag:
             self.building = False
             raise StopWhileStarting
 
+    def finish(self) -> None:
+        """The process's stopping is done: the handlers back as early_stop.finished says, and
+        no more watching of the parent."""
+        self._closed = True
+        early_stop.finished(self.replaced)
+
     def _watch_parent(self) -> None:
         while os.getppid() == self._parent:
+            if self._closed:
+                return
             time.sleep(0.5)
-        self._orphaned()
-        self.set()
+        if not self._closed:
+            self._orphaned()
+            self.set("parent gone")
 
     def _orphaned(self) -> None:
         """A node whose parent died (`fowt launch` killed with SIGKILL) gets the death signal
@@ -145,18 +159,23 @@ def run_nodes(factories: dict, prog: str, argv=None, node_args: dict | None = No
     disturbance); the others only answer messages. A driver that waits for its messages
     step by step (`spins_itself`) spins the shared executor from its loop, so the other
     nodes' callbacks run in its thread; otherwise an executor thread takes the messages.
-    The exit status is the highest of the driver's run() and every node's finish()."""
+    The exit status is the highest of the driver's run() and every node's finish(); a bad
+    configuration is commandline.guarded's one line and 2, as in every command."""
+    return guarded(prog, _run_nodes, factories, argv, node_args)
+
+
+def _run_nodes(factories: dict, argv, node_args: dict | None) -> int:
     rclpy.init(args=argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
     try:
-        return _run_built(factories, prog, stop, node_args)
+        return _run_built(factories, stop, node_args)
     except StopWhileStarting:
         return 0
     finally:
-        early_stop.finished(stop.replaced)
+        stop.finish()
 
 
-def _run_built(factories: dict, prog: str, stop: StopFlag, node_args: dict | None) -> int:
+def _run_built(factories: dict, stop: StopFlag, node_args: dict | None) -> int:
     """run_nodes once ROS and the stop flag are up: build, run, finish, shut down."""
     built = []
     try:
@@ -165,14 +184,12 @@ def _run_built(factories: dict, prog: str, stop: StopFlag, node_args: dict | Non
             for name, factory in factories.items():
                 cli_args = (node_args or {}).get(name)
                 built.append(factory(stop, **({"cli_args": cli_args} if cli_args else {})))
-            stop.building = False
-        except InputError as exc:
-            stop.building = False
-            return fail(prog, exc)
+        finally:
+            stop.building = False       # an orphan's stop no longer ends a build from here on
         drivers = [node for node in built if getattr(node, "drives", False)]
         if len(drivers) > 1:
-            return fail(prog, f"{' and '.join(n.get_name() for n in drivers)} each run their own "
-                        "loop; start all but one in a process of its own")
+            raise InputError(f"{' and '.join(n.get_name() for n in drivers)} each run their own "
+                             "loop; start all but one in a process of its own")
         driver = drivers[0] if drivers else None
         executor = make_executor()
         for node in built:
@@ -203,11 +220,15 @@ def run(node_factory, name: str, argv=None, usage: str = "") -> int:
     """The main() of a process holding one FOWT node: `--help` prints `usage`; any other
     argument before `--ros-args` is refused (a `--mode lockstep` would otherwise be ignored
     and the node run with its defaults)."""
+    return guarded(name, _run_one, node_factory, name, argv, usage)
+
+
+def _run_one(node_factory, name: str, argv, usage: str) -> int:
     own, _ = split_ros_args(argv)
     if own[:1] in (["-h"], ["--help"]):
         print(usage)
         return 0
     if own:
-        return fail(name, f"unrecognized argument {own[0]!r}: parameters go after --ros-args as "
-                    "-p NAME:=VALUE; --help lists them")
-    return run_nodes({name: node_factory}, name, argv)
+        raise InputError(f"unrecognized argument {own[0]!r}: parameters go after --ros-args as "
+                         "-p NAME:=VALUE; --help lists them")
+    return _run_nodes({name: node_factory}, argv, None)
