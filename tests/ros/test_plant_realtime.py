@@ -1,12 +1,13 @@
-"""Realtime mode, 20 s at 100 Hz with the disturbance and the controller: the step count and
+"""Realtime mode, 12 s at 100 Hz with the disturbance and the controller: the step count and
 the deadline statistics the plant publishes against the step times this test observes.
-One-sided on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~25 s."""
+One-sided on purpose (timing thresholds belong in bench/bench_ros.py). Wall time ~15 s."""
 
 from __future__ import annotations
 
 import numpy as np
 
-DT, DURATION = 0.01, 8.0       # s: 800 steps, enough for the percentiles
+DT, DURATION = 0.01, 12.0      # s: 1200 steps
+MIN_SAMPLES = 300              # 3 s the probe observes: enough for the percentiles
 STEPS = round(DURATION / DT)
 
 
@@ -21,10 +22,10 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
         stamps_ns = np.array([stamp for stamp, _ in probe.received], dtype=np.int64)
         arrival = np.array([at for _, at in probe.received])
     assert int(diag["step_count"]) == STEPS
-    # The probe may join a moment after step 0 (realtime does not wait for discovery); from then
+    # The probe may join seconds after step 0 (realtime does not wait for discovery); from then
     # on it keeps every sample, and each is stamped with its own deadline t0 + k*dt. Whether the
     # steps kept pace with the wall clock is bench_ros.py's question, not this test's.
-    assert len(stamps_ns) > 0.75 * STEPS, len(stamps_ns)
+    assert len(stamps_ns) >= MIN_SAMPLES, len(stamps_ns)
     assert np.all(np.diff(stamps_ns) == round(DT * 1e9)), np.unique(np.diff(stamps_ns))
     stamps = stamps_ns * 1e-9
     observed_ms = (arrival - stamps) * 1e3

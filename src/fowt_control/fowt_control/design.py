@@ -34,7 +34,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import control
 import numpy as np
 
 from fowt_msgs_py.checks import InputError, check_number
@@ -75,6 +74,8 @@ def feedback_for(actuator: str, output: dict[str, float], gain: float) -> np.nda
 
 def siso(model, actuator: str, output: dict[str, float]):
     """python-control transfer function actuator -> loop output, minimal."""
+    import control  # (1.7 s of imports, matplotlib's among them: a node's gains need none of it)
+
     i = input_index(actuator)
     C = np.zeros((1, N_STATES))
     D = np.zeros((1, 1))
@@ -127,6 +128,8 @@ def _free_output(angle: float, w_n: float) -> dict[str, float]:
 
 
 def _margins(model, output, gain: float) -> dict:
+    import control  # (see siso)
+
     gm, pm, _, wcg, wcp, _ = control.stability_margins(gain * siso(model, "blade_pitch", output))
     finite = lambda v: float(v) if np.isfinite(v) else None    # noqa: E731  (JSON: no inf)
     # (python-control wraps the phase margin into (-180, 180]: its size is the distance from -180)
@@ -176,6 +179,20 @@ def design_pitch_pd(params, target_damping: float = TARGET_DAMPING, margin: floa
     the parameter file's blade-pitch range unless given. InputError where no PD within the
     range adds damping to the pitch mode."""
     model = model_of(params)
+    output, gain, k_max, eq36, free = _choose(model, target_damping, margin, desired_range)
+    closed = _mode(model.with_feedback(feedback_for("blade_pitch", output, gain)))
+    other = _mode(model.with_feedback(feedback_for("blade_pitch", output, -gain)))
+    kd, kp = gain * output["pitch_rate"], gain * output["pitch"]
+    return PitchPDDesign(
+        sign=1 if kd >= 0 else -1, gain=float(gain), kp=float(kp), kd=float(kd), max_gain=k_max,
+        target_damping=target_damping, open_mode=_mode(model), closed_mode=closed, other_sign_mode=other,
+        margins=_margins(model, output, gain),
+        target_met=closed["damping_ratio"] >= target_damping - PRECISION,
+        params_source=str(model.params.source), structure="free" if free else "eq36", eq36_damping=eq36)
+
+
+def _choose(model, target_damping: float, margin: float | None, desired_range: float):
+    """design_pitch_pd's choice: (unit loop output, gain, K_max, Eq. (36)'s best damping, freed)."""
     check_number("target_damping", target_damping, 0, 1, low_open=True)
     margin = model.params.actuators["blade_pitch_range"] if margin is None else margin
     k_max = max_gain(margin, desired_range)
@@ -192,15 +209,7 @@ def design_pitch_pd(params, target_damping: float = TARGET_DAMPING, margin: floa
                              f"Ta_dphi {p.get('Ta_dphi', 0.0):g}, Ta_kphi {p.get('Ta_kphi', 0.0):g})")
     gain = _gain_along(model, output, k_max, target_damping)
     gain = k_max if np.isclose(gain, k_max, rtol=1e-12, atol=0.0) else gain
-    closed = _mode(model.with_feedback(feedback_for("blade_pitch", output, gain)))
-    other = _mode(model.with_feedback(feedback_for("blade_pitch", output, -gain)))
-    kd, kp = gain * output["pitch_rate"], gain * output["pitch"]
-    return PitchPDDesign(
-        sign=1 if kd >= 0 else -1, gain=float(gain), kp=float(kp), kd=float(kd), max_gain=k_max,
-        target_damping=target_damping, open_mode=open_mode, closed_mode=closed, other_sign_mode=other,
-        margins=_margins(model, output, gain),
-        target_met=closed["damping_ratio"] >= target_damping - PRECISION,
-        params_source=str(model.params.source), structure="free" if free else "eq36", eq36_damping=eq36)
+    return output, gain, k_max, eq36, free
 
 
 def designed_gains(params) -> tuple[float, float]:
@@ -211,8 +220,8 @@ def designed_gains(params) -> tuple[float, float]:
     if key not in _DESIGNED:
         if len(_DESIGNED) > 32:
             _DESIGNED.clear()
-        d = design_pitch_pd(model)
-        _DESIGNED[key] = (d.kp, d.kd)
+        output, gain, *_ = _choose(model, TARGET_DAMPING, None, DESIRED_PITCH_RANGE)
+        _DESIGNED[key] = (float(gain * output["pitch"]), float(gain * output["pitch_rate"]))
     return _DESIGNED[key]
 
 

@@ -14,7 +14,6 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from scipy.signal import czt
 
 from fowt_msgs_py.checks import InputError, check_number
 
@@ -169,6 +168,8 @@ def _sample_fft(bins, coefficients, n_fft, n):
 
 
 def _sample_czt(omega, bins, coefficients, step_phase, dt, n):
+    from scipy.signal import czt  # (half a second of imports every node paid at its start)
+
     # Blocks keep the Bluestein chirp phases small (accuracy); each block starts from
     # coefficients rotated to its first sample time.
     span = int(bins.max()) + 1

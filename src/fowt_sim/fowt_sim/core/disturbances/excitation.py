@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import chirp
 
 from fowt_msgs_py.checks import InputError, check_number
 
@@ -66,6 +65,8 @@ class ChirpSegments:
 
     def _segment(self, k, tau):
         f0, f1 = self.bands[k]
+        from scipy.signal import chirp  # (0.4 s of imports that every node would pay, for a chirp)
+
         carrier = chirp(tau, f0, self.segment_duration, f1, method=SWEEPS[self.sweep], phi=-90.0)
         if self.ramp_time > 0.0:
             envelope = np.minimum(1.0, np.minimum(tau, self.segment_duration - tau) / self.ramp_time)
