@@ -9,14 +9,14 @@ FROM ros:jazzy
 
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 
-# numerical and plotting deps from Ubuntu; mcap (the recorder's file format) and python-control
-# (root loci) from PyPI.
+# numerical and plotting deps from Ubuntu; mcap (the recorder's file format), python-control
+# (root loci) and fatpack (the DELs' rainflow count) from PyPI.
 # Ubuntu 24.04 marks the system Python as externally managed, hence the flag.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
         python3-numpy python3-scipy python3-yaml python3-matplotlib python3-jinja2 python3-tqdm python3-pip python3-pytest \
     && pip3 install --no-cache-dir --break-system-packages mcap mcap-ros2-support control \
-        pyarrow "dask[distributed]" tqdm \
+        pyarrow "dask[distributed]" tqdm fatpack \
     && rm -rf /var/lib/apt/lists/*
 
 # ros2_ws/src holds symlinks to ../../src/<pkg>; copy the real trees to the same places so

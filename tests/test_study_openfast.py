@@ -37,6 +37,7 @@ def _rows(out):
 
 @pytest.mark.long
 def test_openfast_rows_are_openfasts_everywhere(tmp_path):
+    from fowt_control.analysis.loads import LOAD_CHANNELS
     from fowt_control.laws import PitchPD
     from fowt_sim.core.openfast.deck import DEFAULT_DECK
     from fowt_sim.core.openfast.options import OpenFastConfig, sea_and_wind
@@ -57,6 +58,8 @@ def test_openfast_rows_are_openfasts_everywhere(tmp_path):
     keep = direct.time >= 4.0
     assert rows[1]["pitch_std"] == float(direct["pitch"][keep].std())
     assert rows[1]["pitch_std"] != rows[0]["pitch_std"]            # another model, not a copy
+    dels = [f"{name}_DEL" for name, _ in LOAD_CHANNELS.values()]     # OpenFAST's loads, the model has none
+    assert all(rows[1][c] > 0 for c in dels) and all(rows[0][c] is None for c in dels), rows
     run_study(study, tmp_path / "pool", process_pool(2))
     with local_cluster(1) as address:
         assert run_study(study, tmp_path / "dask", dask_cluster(address)).complete

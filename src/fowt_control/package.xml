@@ -24,6 +24,7 @@
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <!-- python-control and fatpack (the DELs' rainflow count) have no rosdep key: pip (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -21,7 +21,7 @@ setup(
         ("share/" + package_name + "/studies", glob(package_name + "/studies/*.yaml")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib", "Jinja2", "PyYAML", "pyarrow",
-                      "dask[distributed]", "tqdm"],
+                      "dask[distributed]", "tqdm", "fatpack"],
     zip_safe=False,
     maintainer="FOWT simulator developers",
     maintainer_email="fowt-sim@example.org",

@@ -20,11 +20,13 @@ import numpy as np
 
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.openfast import options as openfast
+from fowt_sim.core.openfast.outfile import read_out
 from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import run_plant, simulate
 
+from ..analysis.loads import LOAD_CHANNELS, run_loads
 from ..laws import make_law
 
 ACTUATORS = ("blade_pitch", "generator_torque")
@@ -35,8 +37,12 @@ INPUT_COLUMNS = ("run_id", "plant", "model", "sea_state", "hs", "tp", "gamma", "
 
 
 def stat_columns(study: dict) -> list[str]:
+    """The statistics of a row; with OpenFAST among the plants its DELs too (empty in the rows
+    of the linear plant, which has no structural loads)."""
     cols = [f"{c}_{s}" for c in study["channels"] for s in study["statistics"]]
-    return cols + [f"{a}_{s}" for a in ACTUATORS for s in ACTUATOR_STATS]
+    cols += [f"{a}_{s}" for a in ACTUATORS for s in ACTUATOR_STATS]
+    return cols + ([f"{name}_DEL" for name, _ in LOAD_CHANNELS.values()]
+                   if "openfast" in study.get("plants", ()) else [])
 
 
 @functools.lru_cache(maxsize=8)
@@ -66,13 +72,14 @@ def _statistics(study: dict, run: dict) -> dict:
                             seed=run["seed"], duration=study["duration"])
     scenario = Scenario(config, params)
     inputs = scenario.inputs(n_steps, study["dt"])
+    row = {}
     if run["plant"] == "openfast":
-        result = _openfast(study, scenario, inputs, _law(run, params), params)
+        result, loads = _openfast(study, scenario, inputs, _law(run, params), params)
+        row.update(loads)
     else:
         result = simulate(params, inputs, controller=_law(run, params), apply_limits=study["limits"],
                           outputs=study["channels"])
     keep = result.time >= study["transient"]
-    row = {}
     for channel in study["channels"]:
         y = result[channel][keep]
         if not np.all(np.isfinite(y)):
@@ -95,13 +102,15 @@ def _statistics(study: dict, run: dict) -> dict:
 
 
 def _openfast(study: dict, scenario, inputs, law, params):
-    """OpenFAST stepped by the law; its deck and output files in a folder removed after."""
+    """OpenFAST stepped by the law, and the DELs of its .out's load channels after the
+    transient (analysis.loads); its deck and output files in a folder removed after."""
     settings = study["openfast"]
     with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
         config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
         with OpenFastPlant(params, config, study["dt"], study["duration"]) as plant:   # (no design limits)
-            return run_plant(plant, inputs, law)
+            result = run_plant(plant, inputs, law)
+        return result, run_loads(read_out(plant.out_path).channels, study["transient"])
 
 
 def run_row(study: dict, run: dict) -> dict:

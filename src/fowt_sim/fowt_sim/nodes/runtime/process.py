@@ -113,10 +113,10 @@ class StopFlag:
         the kernel carries out without Python, ends it should its shutdown hang (seen under
         load: every thread of a plant on a futex, likely the interpreter's lock held in a C call)."""
         self.signals = max(self.signals, 2)
+        early_stop.leave_dead_pipes()       # at every notice: a pipe may die after the first
         if not self._alarm_armed:
             self._alarm_armed = True
             signal.alarm(max(1, round(ORPHAN_GRACE_S)))
-            early_stop.leave_dead_pipes()
 
     @property
     def forced(self) -> bool:
