@@ -57,9 +57,17 @@ def test_run_loads_takes_every_load_channel_there_after_t_from():
     assert out["RootMyc1_DEL"] > out["TwrBsMyt_DEL"]        # m 10 weighs the largest ranges more
 
 
+def test_every_run_of_the_deck_writes_the_load_channels():
+    """The per-run deck (core.openfast.deck: the bundled deck stays the reference run's) adds
+    every load channel to ElastoDyn's OutList."""
+    from fowt_sim.core.openfast.deck import CHANNELS
+
+    assert {name for name, _ in LOAD_CHANNELS.values()} <= set(CHANNELS["EDFile"])
+
+
 @pytest.mark.long
 def test_openfasts_own_load_channels_give_pcrunchs_dels(tmp_path):
-    """The deck writes the four load channels; their DELs over a 120 s run with the project's
+    """A run writes the four load channels; their DELs over a 120 s run with the project's
     SSN 6 sea are pCrunch's within 1 % (measured 2026-12-25 on a 200 s run: 0.16-0.47 %)."""
     import support
 

@@ -13,7 +13,7 @@ folder; the files this run changes are real copies there:
   `WaveDT` grid covering `WaveTMax`);
 - InflowWind: the deck's wind, a steady speed (`WindType 1`) or the project's hub wind
   series (`WindType 2`, a uniform `.hh` file);
-- the OutLists: the channels the plant reads added where missing.
+- the OutLists: the channels the plant reads, and the load channels, added where missing.
 
 OpenFAST reads the sea and the wind once, at initialisation: no sample given during the
 run reaches it. The input files are OpenFAST's "value  Name  - description" lines; the
@@ -39,11 +39,13 @@ class DeckError(InputError):
     """A deck that cannot be prepared; the message names the file and the line or key."""
 
 
-# The channels the plant reads, by the module whose OutList must hold them.
+# The channels the plant reads, by the module whose OutList must hold them; ElastoDyn's also
+# the tower-base and blade-root moments a study's DELs take (fowt_control.analysis.loads).
 CHANNELS = {
     "EDFile": ("PtfmSurge", "PtfmSway", "PtfmHeave", "PtfmRoll", "PtfmPitch", "PtfmYaw",
                "PtfmTVxi", "PtfmTVyi", "PtfmTVzi", "PtfmRVxi", "PtfmRVyi", "PtfmRVzi",
-               "RotSpeed", "RotAccel", "GenSpeed", "BldPitch1", "Azimuth"),
+               "RotSpeed", "RotAccel", "GenSpeed", "BldPitch1", "Azimuth",
+               "TwrBsMxt", "TwrBsMyt", "RootMxc1", "RootMyc1"),
     "ServoFile": ("GenTq", "GenPwr"),
     "InflowFile": ("Wind1VelX",),
     "SeaStFile": ("Wave1Elev",),
