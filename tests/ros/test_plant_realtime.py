@@ -14,7 +14,10 @@ STEPS = round(DURATION / DT)
 def test_realtime_steps_and_deadline_statistics(nodes, probe):
     nodes.start("disturbance", mode="realtime", dt=DT)
     nodes.start("controller", law="pd", period=0.05)
-    plant = nodes.start("plant", mode="realtime", dt=DT, duration=DURATION, diagnostics_period=1.0)
+    # step 0 once the controller and this probe listen: the probe sees the steps the plant's
+    # statistics cover (its first steps are its latest), so the one-sided checks below hold
+    plant = nodes.start("plant", mode="realtime", dt=DT, duration=DURATION, diagnostics_period=1.0,
+                        wait_for_subscribers=2)
     assert plant.wait(timeout=DURATION + 60) == 0, nodes.output(plant)
     assert probe.wait_for(lambda: probe.last_diagnostics().get("step_count") == str(STEPS), timeout=30)
     diag = probe.last_diagnostics()
@@ -22,8 +25,8 @@ def test_realtime_steps_and_deadline_statistics(nodes, probe):
         stamps_ns = np.array([stamp for stamp, _ in probe.received], dtype=np.int64)
         arrival = np.array([at for _, at in probe.received])
     assert int(diag["step_count"]) == STEPS
-    # The probe may join seconds after step 0 (realtime does not wait for discovery); from then
-    # on it keeps every sample, and each is stamped with its own deadline t0 + k*dt. Whether the
+    # The probe keeps every sample from its match on (a few may go before it, the match being
+    # seen first on the plant's side), each stamped with its own deadline t0 + k*dt. Whether the
     # steps kept pace with the wall clock is bench_ros.py's question, not this test's.
     assert len(stamps_ns) >= MIN_SAMPLES, len(stamps_ns)
     assert np.all(np.diff(stamps_ns) == round(DT * 1e9)), np.unique(np.diff(stamps_ns))

@@ -157,7 +157,7 @@ class PlantNode(Node):
 
     def _start(self) -> None:
         """The readers asked for, then the stamp of step 0."""
-        if self.mode != "realtime" and self.wait_subs:
+        if self.wait_subs:
             stepping.wait_for_subscribers(self.outputs.pose, self.wait_subs, self.stop)
         if self.wait_recorder:
             stepping.wait_for_recorder(self, self.wait_recorder, self.wait_topics, self.stop)

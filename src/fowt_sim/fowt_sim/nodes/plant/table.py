@@ -42,8 +42,9 @@ PLANT_PARAMETERS = {
     "progress_period": Spec(0.0, "log `progress: T s simulated of D s, real-time factor X` every "
                             "that many wall seconds (fowt launch draws its progress bar from it; "
                             "0 = never)", 0.0, 3600.0),
-    "wait_for_subscribers": Spec(0, "fast/lockstep: wait (up to 30 s) until the pose topic has this "
-                                 "many subscribers before step 0", 0, 100, read_only=True),
+    "wait_for_subscribers": Spec(0, "wait (up to 30 s) until the pose topic has this many "
+                                 "subscribers before step 0 (in realtime the clock starts then)", 0, 100,
+                                 read_only=True),
     "wait_for_recorder": Spec("", "node name of a recorder that must subscribe to every published "
                               "topic of the graph before step 0 (up to 30 s); empty: none",
                               read_only=True),
