@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import math
 import re
-import signal
 import sys
 import time
 
@@ -36,6 +35,7 @@ from fowt_sim.mcap_io.definitions import get_message_class, message_definition
 from fowt_sim.mcap_io.repair import repair
 from fowt_sim.mcap_io.writer import McapWriter, qos_dict, qos_to_yaml
 from fowt_sim.nodes.runtime import early_stop
+from fowt_sim.nodes.runtime.process import StopFlag
 from fowt_sim.nodes.runtime.rejections import Rejections
 
 SUBSCRIPTION_DEPTH = 5000
@@ -233,58 +233,49 @@ def _record_command(argv, prog: str) -> int:
     writer = McapWriter(args.output, max_bag_size=args.max_bag_size,
                         max_bag_duration=args.max_bag_duration, overwrite=args.overwrite,
                         compression=args.compression)
-    stop: dict = {}
-
-    def on_signal(signum, frame):       # the first signal counts; a second changes nothing
-        early_stop.orphaned()           # (a plain dict and system calls: safe in a handler)
-        stop.setdefault("signal", signal.Signals(signum).name)
-        stop.setdefault("wall_ns", time.time_ns())
-        stop.setdefault("at", time.monotonic())
-
-    old = early_stop.hand_over(on_signal)      # also a stop that came during the imports
+    stop = StopFlag()                   # the one stop path of every node (a second signal: forced)
     try:
         node, cut = _record(writer, args, ros_args, stop, prog)
     finally:
-        early_stop.finished(old)
+        stop.finish()
     counts = node.counts if node is not None else {}
-    print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {writer.path}"
-          + (f"; {node.rejections.summary()}" if node is not None else ""), flush=True)
+    early_stop.closing_line(f"recorded {sum(counts.values())} messages on {len(counts)} topics to "
+                            f"{writer.path}" + (f"; {node.rejections.summary()}" if node is not None else ""))
     return 1 if cut else 0
 
 
-def _record(writer: McapWriter, args, ros_args: list, stop: dict, prog: str):
-    """Record until `stop` has a time (a signal, or --duration), then what had arrived before
-    it within STOP_BUDGET; the file closed and ROS shut down however it ends. (node, cut):
-    cut when the budget did not suffice."""
+def _record(writer: McapWriter, args, ros_args: list, stop: StopFlag, prog: str):
+    """Record until stopped (a signal, or --duration), then what had arrived before the stop
+    within STOP_BUDGET; the file closed and ROS shut down however it ends. (node, cut): cut
+    when the budget did not suffice."""
     context = rclpy.Context()
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
-    node, cut = None, False
+    node, cut, backlog = None, False, 0
     try:
         node = Recorder(writer, topics=args.topics, regex=args.regex,
                         exclude_regex=args.exclude_regex, context=context)
         executor.add_node(node)
         print(f"recording to {writer.path}", flush=True)
         t_end = time.monotonic() + args.duration if args.duration > 0 else math.inf
-        while "at" not in stop:
+        while not stop:
             if time.monotonic() >= t_end:
-                stop.update(signal="--duration", wall_ns=time.time_ns(), at=time.monotonic())
+                stop.set("--duration")
                 break
             executor.spin_once(timeout_sec=0.0)     # timers (discovery, the writer's tick)
             taken, _ = node.take_queued(time.monotonic() + BATCH)
             if not taken:
                 time.sleep(POLL)
         node.discovery.cancel()
-        stop["backlog"], cut = node.take_queued(stop["at"] + STOP_BUDGET, stop["wall_ns"])
+        backlog, cut = node.take_queued(stop.at + STOP_BUDGET, stop.wall_ns)
     finally:
         writer.close()
-        if "at" in stop:
-            print(f"{stop['signal']}: {writer.path} closed {time.monotonic() - stop['at']:.2f} s "
-                  f"after the stop ({stop.get('backlog', 0)} queued messages written after it)",
-                  flush=True)
+        if stop:
+            early_stop.closing_line(f"{stop.cause}: {writer.path} closed {time.monotonic() - stop.at:.2f} s "
+                                    f"after the stop ({backlog} queued messages written after it)")
         if cut:
-            print(f"{prog}: warning: more arrived before the stop than {STOP_BUDGET:g} s could "
-                  "write; the rest is not in the file", file=sys.stderr, flush=True)
+            early_stop.closing_line(f"{prog}: warning: more arrived before the stop than {STOP_BUDGET:g} s "
+                                    "could write; the rest is not in the file", sys.stderr)
         if node is not None:
             executor.remove_node(node)
             node.destroy_node()

@@ -29,6 +29,7 @@ from fowt_sim.mcap_io.reader import bag_files, iter_raw
 from fowt_sim.mcap_io.scan import refuse_non_mcap
 from fowt_sim.mcap_io.writer import qos_from_yaml
 from fowt_sim.nodes.runtime import early_stop
+from fowt_sim.nodes.runtime.process import StopFlag
 
 SPIN_NS = 1_000_000          # busy-wait the last millisecond before a deadline
 
@@ -60,8 +61,9 @@ class Replayer(Node):
     def __init__(self, path, *, rate: float = 1.0, clock_hz: float = 0.0, loop: bool = False,
                  start_offset: float = 0.0, topics: list[str] | None = None,
                  remap: dict[str, str] | None = None, node_name: str = "fowt_replayer",
-                 context=None):
+                 context=None, stop=False):
         super().__init__(node_name, context=context)
+        self.stop = stop            # truthy once playing should end (a StopFlag in the command)
         self.rate = check_number("rate", rate, 0, low_open=True)
         self.loop = loop
         self.clock_hz = float(clock_hz)
@@ -97,13 +99,12 @@ class Replayer(Node):
             self.clock_pub = self.create_publisher(Clock, "/clock", 10)
         self.published = 0
         self.errors_ns: list[int] = []
-        self.stop_requested = False
 
     def wait_for_subscribers(self, timeout: float) -> bool:
         """Wait until every publisher has at least one matched subscription."""
         deadline = time.monotonic() + timeout
         pubs = list(self.publishers_by_topic.values())
-        while time.monotonic() < deadline and not self.stop_requested:
+        while time.monotonic() < deadline and not self.stop:
             if all(p.get_subscription_count() > 0 for p in pubs):
                 return True
             time.sleep(0.02)
@@ -126,7 +127,7 @@ class Replayer(Node):
         next_clock = t0_rec
         errors = self.errors_ns
         for log, topic, data in self.messages:
-            if self.stop_requested:
+            if self.stop:
                 return
             while clock_period and next_clock <= log:
                 _sleep_until(start + int((next_clock - t0_rec) * scale))
@@ -141,7 +142,7 @@ class Replayer(Node):
     def play(self) -> dict:
         while True:
             self.play_once()
-            if not self.loop or self.stop_requested or not self.messages:
+            if not self.loop or self.stop or not self.messages:
                 break
         return self.stats()
 
@@ -206,37 +207,27 @@ def _replay_command(argv, prog: str) -> int:
     args = parse_args(own, prog)
     for f in bag_files(args.file):          # refused before any ROS set-up
         refuse_non_mcap(f)
-    holder: dict = {}
-
-    def on_signal(signum, frame):       # plain values and system calls: safe in a handler
-        early_stop.orphaned()
-        holder["stop"] = True
-        if "node" in holder:
-            holder["node"].stop_requested = True
-
-    old = early_stop.hand_over(on_signal)      # also a stop that came during the imports
+    stop = StopFlag()                   # the one stop path of every node (also during the imports)
     context = rclpy.Context()
     rclpy.init(args=["x"] + ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = Replayer(args.file, rate=args.rate, clock_hz=args.clock, loop=args.loop,
                         start_offset=args.start_offset, topics=args.topics, remap=args.remap,
-                        context=context)
-        holder["node"] = node
-        node.stop_requested = holder.get("stop", False)
+                        context=context, stop=stop)
         if not node.messages:
             raise InputError(f"nothing to replay in {args.file} (no messages"
                              + (" on the selected topics)" if args.topics else ")"))
         if args.wait_for_subscribers > 0 and not node.wait_for_subscribers(args.wait_for_subscribers):
             print(f"{prog}: warning: not every topic has a subscriber", file=sys.stderr)
         if args.delay > 0:
-            time.sleep(args.delay)
+            stop.wait(args.delay)
         stats = node.play()
         node.wait_for_acks()
         line = (f"replayed {stats['published']} messages on {len(stats['topics'])} topics; "
                 f"timing error p50 {stats['timing_error_ms_p50']:.3f} ms, "
                 f"p99 {stats['timing_error_ms_p99']:.3f} ms")
-        print(line, flush=True)
+        early_stop.closing_line(line)
         if args.stats_json:
             with user_file(args.stats_json):
                 Path(args.stats_json).write_text(json.dumps(stats))
@@ -245,7 +236,7 @@ def _replay_command(argv, prog: str) -> int:
             node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
-        early_stop.finished(old)
+        stop.finish()
     return 0
 
 

@@ -105,6 +105,17 @@ def orphaned() -> bool:
     return gone
 
 
+def closing_line(text: str, file=None) -> None:
+    """A node's line after its stop (what it wrote, how it closed): printed, or, where the
+    reader of that pipe died meanwhile (its launcher killed between the stop and this line),
+    the pipe left for /dev/null: the work is done, a reader that is gone is not a failure."""
+    file = sys.stdout if file is None else file
+    try:
+        print(text, file=file, flush=True)
+    except BrokenPipeError:
+        leave_dead_pipes()
+
+
 def leave_dead_pipes() -> None:
     """stdout and stderr, where each is a pipe whose reader has gone (a killed launcher's), to
     /dev/null: a print must not end a shutdown nobody watches with BrokenPipeError. A file or
