@@ -182,13 +182,18 @@ def design_pitch_pd(params, target_damping: float = TARGET_DAMPING, margin: floa
     output, gain, k_max, eq36, free = _choose(model, target_damping, margin, desired_range)
     closed = _mode(model.with_feedback(feedback_for("blade_pitch", output, gain)))
     other = _mode(model.with_feedback(feedback_for("blade_pitch", output, -gain)))
-    kd, kp = gain * output["pitch_rate"], gain * output["pitch"]
+    kp, kd = _gains(output, gain)
     return PitchPDDesign(
-        sign=1 if kd >= 0 else -1, gain=float(gain), kp=float(kp), kd=float(kd), max_gain=k_max,
+        sign=1 if kd >= 0 else -1, gain=float(gain), kp=kp, kd=kd, max_gain=k_max,
         target_damping=target_damping, open_mode=_mode(model), closed_mode=closed, other_sign_mode=other,
         margins=_margins(model, output, gain),
         target_met=closed["damping_ratio"] >= target_damping - PRECISION,
         params_source=str(model.params.source), structure="free" if free else "eq36", eq36_damping=eq36)
+
+
+def _gains(output: dict[str, float], gain: float) -> tuple[float, float]:
+    """(kp, kd) of a loop output scaled by `gain`."""
+    return float(gain * output["pitch"]), float(gain * output["pitch_rate"])
 
 
 def _choose(model, target_damping: float, margin: float | None, desired_range: float):
@@ -221,7 +226,7 @@ def designed_gains(params) -> tuple[float, float]:
         if len(_DESIGNED) > 32:
             _DESIGNED.clear()
         output, gain, *_ = _choose(model, TARGET_DAMPING, None, DESIRED_PITCH_RANGE)
-        _DESIGNED[key] = (float(gain * output["pitch"]), float(gain * output["pitch_rate"]))
+        _DESIGNED[key] = _gains(output, gain)
     return _DESIGNED[key]
 
 

@@ -94,6 +94,12 @@ def _ratios(closed: dict, open_: dict) -> dict:
                                   for k, v in open_["band_energy"].items()}}
 
 
+def _with_ratios(runs: dict) -> dict:
+    """{name: metrics} with every closed-loop run's ratios against "open loop" added."""
+    return {name: {**m, **(_ratios(m, runs["open loop"]) if name != "open loop" else {})}
+            for name, m in runs.items()}
+
+
 def predict(params, series, laws: dict, t_from: float, heading: float) -> dict:
     """{name: metrics (+ ratios against "open loop")} of a linear model driven by the run's own
     wave and wind; `laws` {name: PitchPD or None for open loop}, "open loop" among them."""
@@ -109,8 +115,7 @@ def predict(params, series, laws: dict, t_from: float, heading: float) -> dict:
         r = simulate(model, inputs, controller=law)
         out[name] = run_metrics(r.time, r["pitch"], r["rotor_speed"], r["blade_pitch"],
                                 r["generator_torque"], series["wave_elevation"], gearbox, t_from)
-    return {name: {**m, **(_ratios(m, out["open loop"]) if name != "open loop" else {})}
-            for name, m in out.items()}
+    return _with_ratios(out)
 
 
 class _SeesOpenLoop:
@@ -141,18 +146,18 @@ def predict_on_open_loop(params, open_run, laws: dict, t_from: float, heading: f
     n, dt = len(open_run), open_run.dt
     inputs = RunInputs(dt, np.zeros(n), np.full(n, op["wind_speed"]), np.full(n, op["blade_pitch"]),
                        np.full(n, op["generator_torque"]), heading, np.zeros(n))
-    seen = {"pitch": open_run["pitch"] - offsets["pitch"], "pitch_rate": open_run.rate("pitch")}
+    pitch_open = open_run["pitch"] - offsets["pitch"]           # deviation from the operating point
+    seen = {"pitch": pitch_open, "pitch_rate": open_run.rate("pitch")}
     gearbox = model.params.gyroscopic["gearbox_ratio"]
     wave = open_run["wave_elevation"]
     out = {}
     for name, law in laws.items():
         r = simulate(model, inputs, controller=law and _SeesOpenLoop(law, dt, seen))
-        pitch = open_run["pitch"] + r["pitch"] - offsets["pitch"]
+        pitch = pitch_open + r["pitch"]
         rotor = open_run["rotor_speed"] + r["rotor_speed"] - offsets["rotor_speed"]
         out[name] = run_metrics(r.time, pitch, rotor, r["blade_pitch"], r["generator_torque"], wave,
                                 gearbox, t_from)
-    return {name: {**m, **(_ratios(m, out["open loop"]) if name != "open loop" else {})}
-            for name, m in out.items()}
+    return _with_ratios(out)
 
 
 @dataclass
@@ -188,8 +193,7 @@ def verify(runs: dict, gains: dict, models: dict, t_from: float, sea: dict) -> V
     first = next(iter(models.values()))
     gearbox = model_of(first).params.gyroscopic["gearbox_ratio"]
     measured = {name: series_metrics(s, gearbox, t_from) for name, s in runs.items()}
-    measured = {name: {**m, **(_ratios(m, measured["open loop"]) if name != "open loop" else {})}
-                for name, m in measured.items()}
+    measured = _with_ratios(measured)
     ref = runs["open loop"]
     heading = sea.get("heading_deg", 30.0)
     predicted = {}
@@ -213,12 +217,12 @@ def coefficient_sensitivity(params, open_run, runs: dict, gains: dict, t_from: f
                             heading: float) -> dict:
     """{coefficient: {factor: {run: pitch std ratio}}} of predict_on_open_loop on `params`
     with one pitch coefficient scaled."""
-    out = {}
+    base, out = model_of(params).params, {}
     for name in SENSITIVITY["coefficients"]:
-        value = model_of(params).params.coefficient(name)
+        value = base.coefficient(name)
         out[name] = {}
         for factor in SENSITIVITY["factors"]:
-            scaled = model_of(params).params.with_coefficients(**{name: value * factor})
+            scaled = base.with_coefficients(**{name: value * factor})
             pred = predict_on_open_loop(scaled, open_run, _laws(scaled, runs, gains), t_from, heading)
             out[name][f"{factor:g}"] = {r: m["pitch_std_ratio"] for r, m in pred.items() if r != "open loop"}
     return out
