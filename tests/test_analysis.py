@@ -268,6 +268,29 @@ def run_cli(argv, capsys):
     return json.loads(capsys.readouterr().out)
 
 
+def saved_figures(monkeypatch) -> list:
+    """The figures the command saves, caught at savefig: their data, not their file size."""
+    import matplotlib.figure
+
+    saved, original = [], matplotlib.figure.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        saved.append(fig)
+        return original(fig, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    return saved
+
+
+def plotted_lines(fig):
+    return [ln for ax in fig.axes for ln in ax.get_lines() if len(ln.get_xdata()) > 1]
+
+
+def has_point(fig, x, y, tol) -> bool:
+    return any(np.any(np.hypot(np.asarray(ln.get_xdata(), float) - x, np.asarray(ln.get_ydata(), float) - y)
+                      < tol) for ax in fig.axes for ln in ax.get_lines())
+
+
 @pytest.mark.parametrize("argv,png", [
     (["frequency"], "frequency.png"),
     (["root-locus", "--dof", "roll", "--actuator", "generator-torque", "--law", "p"],
@@ -275,18 +298,34 @@ def run_cli(argv, capsys):
     (["root-locus", "--dof", "pitch", "--law", "pd"], "root_locus_pitch_blade-pitch_pd.png"),
     (["pitch-loop"], "pitch_loop.png"),
 ])
-def test_figure_commands(argv, png, tmp_path, capsys):
+def test_figure_commands(argv, png, tmp_path, capsys, monkeypatch):
+    """Each command's figure shows its own numbers: the pitch resonance's peak gain, the
+    closed-loop pole, the energy ratio as the ratio of the two plotted densities' integrals."""
+    figures = saved_figures(monkeypatch)
     data = run_cli(argv + ["--json", "--plots", str(tmp_path)], capsys)
     path = tmp_path / png
-    assert data["figures"] == [str(path)] and path.stat().st_size > 10_000
-    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert data["figures"] == [str(path)] and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (fig,) = figures
+    if argv[0] == "frequency":
+        peak = data["resonances"]["pitch"]
+        best = [ln for ln in plotted_lines(fig)
+                if np.max(ln.get_ydata()) == pytest.approx(peak["peak_gain_deg_per_m"], rel=1e-6)]
+        assert best, "no line peaks at the pitch resonance's gain"
+        x, y = (np.asarray(v, float) for v in (best[0].get_xdata(), best[0].get_ydata()))
+        assert x[np.argmax(y)] == pytest.approx(peak["resonance_rad_s"], rel=1e-6)
+    elif argv[0] == "root-locus":
+        assert has_point(fig, *data["closed_loop"]["pole"], tol=1e-6)
+    else:
+        bottom = fig.axes[1].get_lines()
+        integral = [np.trapezoid(ln.get_ydata(), ln.get_xdata()) for ln in bottom[:2]]
+        assert integral[1] / integral[0] == pytest.approx(data["energy_ratio"], rel=1e-3)
 
 
 def test_compare_command(runs, tmp_path, capsys):
     data = run_cli(["compare", str(runs[0]), str(runs[1]), "--t-from", "100", "--json", "--plots",
                     str(tmp_path)], capsys)
     assert data["blade_pitch_limits_deg"] == [0.0, 16.0]
-    assert (tmp_path / "compare.png").stat().st_size > 10_000
+    assert (tmp_path / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_figures_carry_units(params, freq, runs):

@@ -12,6 +12,7 @@ from scipy.integrate import quad
 from scipy.signal import welch
 from support import REFERENCE_OUT
 
+from fowt_msgs_py.checks import InputError
 from fowt_sim.core.disturbances import (
     SEA_STATES,
     ChirpSegments,
@@ -29,6 +30,8 @@ from fowt_sim.core.disturbances import (
     kaimal_spectrum,
     sea_state,
 )
+from fowt_sim.core.params import load_params
+from fowt_sim.core.scenario import Scenario, ScenarioConfig
 
 REFERENCE = REFERENCE_OUT
 
@@ -357,6 +360,28 @@ def test_chirp_smooth_start_and_seeded_variation():
     t = np.arange(0, 1300, 0.05)
     np.testing.assert_array_equal(a.sample(0.05, t.size), b.value(t))
     assert np.abs(a.sample(0.05, t.size) - 8.0).max() <= 1.0
+
+
+def test_scenario_chirp_amplitude_scales_the_blade_pitch_only():
+    """The segments' amplitudes are U(0.25, 1) x chirp_pitch_amplitude: 3 deg gives three times
+    the 1 deg deviations (same seed), the torque's unchanged; a 2400 s run is eight 300 s
+    segments, so its last seconds are still excited."""
+    params = load_params(None)
+
+    def commands(amplitude, duration=1200.0):
+        config = ScenarioConfig(excitation="chirp", wave="none", seed=3, duration=duration,
+                                chirp_pitch_amplitude=amplitude)
+        inputs = Scenario(config, params).inputs(int(duration / 0.05), 0.05)
+        return inputs.blade_pitch - params.operating_point["blade_pitch"], inputs.generator_torque
+
+    (beta1, tau1), (beta3, tau3) = commands(1.0), commands(3.0)
+    np.testing.assert_allclose(beta3, 3.0 * beta1, atol=1e-12)
+    np.testing.assert_array_equal(tau3, tau1)
+    assert 0.75 < np.abs(beta3).max() <= 3.0
+    beta_long, _ = commands(1.0, 2400.0)
+    assert np.abs(beta_long[-400:]).max() > 0.05          # the eighth segment, 2105-2405 s
+    with pytest.raises(InputError, match="chirp_pitch_amplitude"):
+        ScenarioConfig(excitation="chirp", chirp_pitch_amplitude=6.0).validate()
 
 
 @pytest.mark.skipif(not REFERENCE.exists(), reason="OpenFAST reference run not available")

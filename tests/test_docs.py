@@ -55,7 +55,7 @@ def test_the_makefile_builds_as_this_test_does():
 
 def test_generated_tables_hold_what_the_code_says(site):
     from fowt_control.cli import COMMANDS
-    from fowt_control.nodes.controller_node import CONTROLLER_PARAMETERS
+    from fowt_control.nodes.controller_table import CONTROLLER_PARAMETERS
     from fowt_msgs_py.topics import ALL_TOPICS
     from fowt_sim.core.schema import TERMS
     from fowt_sim.nodes.plant_node import PLANT_PARAMETERS

@@ -173,6 +173,28 @@ def test_the_plants_table_is_the_range_of_the_flag_and_the_launch_argument(monke
         launch_graph(monkeypatch, mode="fast", duration="10", command_timeout="0.1")
 
 
+def test_the_controller_and_disturbance_tables_are_the_flags_ranges(monkeypatch):
+    """--control-period, --controller-lead and --disturbance-lead take their ranges from the
+    controller's and the disturbance node's tables (the nodes declare the same objects):
+    narrow an entry and the flag and the launch argument refuse by it."""
+    from fowt_control.nodes import controller_table
+    from fowt_sim.nodes import disturbance_table
+    from fowt_sim.nodes.runtime.spec import Spec
+
+    run = ["--mode", "lockstep", "--duration", "1"]
+    assert options.build_parser().parse_args(run + ["--controller-lead", "0.3"]).controller_lead == 0.3
+    monkeypatch.setitem(controller_table.CONTROLLER_PARAMETERS, "lead", Spec(0.0, "lead [s]", 0.0, 0.2))
+    monkeypatch.setitem(controller_table.CONTROLLER_PARAMETERS, "period", Spec(0.05, "period [s]", 0.0, 1.0))
+    monkeypatch.setitem(disturbance_table.DISTURBANCE_PARAMETERS, "lead", Spec(0.5, "lead [s]", 0.0, 2.0))
+    narrowed = (("--controller-lead", "0.3", r"\[0, 0.2\]"), ("--control-period", "2", r"\(0, 1\]"),
+                ("--disturbance-lead", "3", r"\[0, 2\]"))
+    for flag, value, span in narrowed:
+        with pytest.raises(InputError, match=rf"{flag}: {value}, need .* in {span} s"):
+            options.build_parser().parse_args(run + [flag, value])
+    with pytest.raises(RuntimeError, match=r"--controller-lead: 0.3, need .* in \[0, 0.2\]"):
+        launch_graph(monkeypatch, mode="lockstep", duration="10", controller_lead="0.3")
+
+
 def test_launch_file_refuses_bad_values(monkeypatch, tmp_path):
     with pytest.raises(RuntimeError, match="--dt"):
         launch_graph(monkeypatch, mode="fast", duration="10", dt="-1")

@@ -45,6 +45,8 @@ def no_spawn(monkeypatch):
     (["--mode", "fast", "--duration", "10", "--excitation", "chirp", "--controller", "pd"],
      "--excitation"),
     (["--mode", "lockstep", "--duration", "10", "--compose", "--controller", "none"], "--compose"),
+    (["--mode", "fast", "--duration", "10", "--controller", "chirp", "--chirp-pitch-amplitude", "6"],
+     "chirp_pitch_amplitude"),
 ])
 def test_bad_value_one_line_exit_2_nothing_started(flags, words, tmp_path, capsys, no_spawn):
     flags = [bad_params_file(tmp_path) if f == "BAD" else f for f in flags]
@@ -93,6 +95,13 @@ def test_exchange_period_reaches_plant_and_disturbance(capsys, no_spawn):
     cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
     assert "publish_period:=0.05" in cmds["plant"] and "disturbance_period:=0.05" in cmds["plant"]
     assert "dt:=0.01" in cmds["plant"] and "dt:=0.05" in cmds["disturbance"]
+
+
+def test_chirp_amplitude_reaches_the_controller(capsys, no_spawn):
+    assert launcher.launch_main(["--mode", "lockstep", "--duration", "30", "--controller", "chirp",
+                                 "--chirp-pitch-amplitude", "3", "--print-commands"]) == 0
+    cmds = {line.rsplit("# ", 1)[1]: line for line in capsys.readouterr().out.splitlines() if "  # " in line}
+    assert "chirp_pitch_amplitude:=3.0" in cmds["controller"]
 
 
 def test_compose_puts_the_controller_in_the_plant_process(capsys, monkeypatch, no_spawn):

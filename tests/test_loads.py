@@ -94,3 +94,22 @@ def test_openfasts_own_load_channels_give_pcrunchs_dels(tmp_path):
         assert out[f"{name}_DEL"] > 0
         reference = fatigue(slope=m).compute_del(channels[name], span)
         assert out[f"{name}_DEL"] == pytest.approx(reference, rel=0.01)
+
+
+def test_weibull_weights_by_hand():
+    """Rayleigh (k 2) of mean 10 m/s: P(V < 10) = 1 - exp(-pi/4) = 0.544062, P(10 < V < 20) =
+    exp(-pi/4) - exp(-pi) = 0.412724; winds 5 and 15 m/s have the bins 0-10 and 10-20 m/s, so
+    their shares of that range are 0.568635 and 0.431365."""
+    from fowt_control.analysis.loads import weibull_weights
+
+    np.testing.assert_allclose(weibull_weights([15.0, 5.0], 10.0), [0.568635, 0.431365], atol=2e-6)
+    assert weibull_weights([14.0], 10.0).tolist() == [1.0]
+
+
+def test_lifetime_del_is_the_miner_mix_of_the_conditions():
+    """Half the time at DEL 2, half at 4, m 4: (0.5 * 2^4 + 0.5 * 4^4)^(1/4) = 136^(1/4); one
+    condition alone is itself."""
+    from fowt_control.analysis.loads import lifetime_del
+
+    assert lifetime_del([2.0, 4.0], [0.5, 0.5], 4.0) == pytest.approx(3.414953, rel=1e-6)
+    assert lifetime_del([7.0, 3.0], [1.0, 0.0], 10.0) == pytest.approx(7.0)

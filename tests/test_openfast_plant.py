@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -57,6 +58,16 @@ def test_a_pitch_step_slows_the_rotor_and_openfast_applies_it(tmp_path):
     assert np.array_equal(y[:61], held[:61])            # the same until the step acts
     # ~15 % of the rated aerodynamic torque taken away: about 0.14 rpm/s over the 7 s after
     assert held[-1, rotor] - y[-1, rotor] > 0.5
+
+
+def test_a_relative_run_folder_is_the_callers(tmp_path, monkeypatch):
+    """`fowt verify --out out/verify`'s step test gave OpenFAST a relative folder, which its
+    process (in the deck's folder) could not find: the plant resolves it against the caller's."""
+    monkeypatch.chdir(tmp_path)
+    with _plant(Path("out") / "step", 1.0) as plant:
+        _run(plant, 20)
+        assert plant.out_path.is_relative_to((tmp_path / "out" / "step").resolve())
+    assert (tmp_path / "out" / "step" / "openfast.log").is_file()
 
 
 def test_two_runs_give_the_same_bits_and_its_own_out_file(tmp_path):

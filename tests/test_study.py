@@ -4,6 +4,8 @@ LocalCluster of processes, resumable, a failed run as an error row, bad files re
 from __future__ import annotations
 
 import os
+import signal
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -127,7 +129,65 @@ def test_resume_runs_only_what_is_missing(tiny, tmp_path):
     assert _rows(tmp_path / "r") == _rows(tmp_path / "full")
 
 
+def _children(pid: int) -> set[int]:
+    kids = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.add(int(stat.parent.name))
+    return kids
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (an orphan's zombie waits for whoever reaps it here)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in "ZX"
+    except OSError:
+        return False
+
+
+def _wait_for(what: str, ready, ceiling: float = 60.0):
+    import time
+
+    end = time.monotonic() + ceiling
+    while time.monotonic() < end:
+        value = ready()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"waited {ceiling:g} s for {what}")
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 130), (signal.SIGKILL, -9)])
+def test_the_pool_ends_with_the_study_however_it_ends(tmp_path, sig, code):
+    """`fowt study --workers 2` started in the background (SIGINT ignored): SIGTERM stops it as
+    Ctrl-C does (exit 130), and its workers end with it; SIGKILL leaves no worker behind either
+    (they die with their parent, PR_SET_PDEATHSIG)."""
+    import subprocess
+    import sys
+
+    import support
+
+    slow = {**TINY, "duration": 1800.0, "dt": 0.005, "sea_states": [9], "seeds": list(range(8)),
+            "controllers": [{"name": "strong", "law": "pd", "kp": 4.0, "kd": 4.0}]}
+    path = _write(tmp_path, slow)
+    ignoring_sigint = ("import signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+                       "from fowt_control.cli import main; sys.exit(main())")
+    proc = support.spawn([sys.executable, "-c", ignoring_sigint, "study", str(path), "--out",
+                          str(tmp_path / "out"), "--workers", "2", "--quiet"],
+                         stderr=subprocess.PIPE, text=True)
+    workers = _wait_for("the pool's two workers", lambda: (lambda k: k if len(k) >= 2 else None)(
+        _children(proc.pid)))
+    os.kill(proc.pid, sig)
+    assert proc.wait(timeout=60) == code, proc.stderr.read()
+    _wait_for("the workers to end", lambda: not any(_running(w) for w in workers))
+
+
 def test_a_lost_task_leaves_its_runs_for_the_restart(tiny, tmp_path, capsys):
+
     def loses_the_first(study, chunks):
         for i, (chunk, rows) in enumerate(in_process(study, chunks)):
             yield chunk, (OSError("worker died") if i == 0 else rows)
@@ -179,13 +239,64 @@ def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
     ({"channels": ["pitch", "tilt"]}, "channels[1]: 'tilt' is not one of"),
     ({"dt": 0}, "dt: 0, need a finite number in (0, 1] s"),
     ({"transient": 60.0}, "transient: 60.0 s leaves nothing"),
+    ({"sea_states": None, "wind": [6, 18], "sea_by_wind": {6: {"hs": 1.2, "tp": 7.0}}},
+     "sea_by_wind: no sea for wind[1] = 18 m/s (the table has 6)"),
+    ({"wind": [6], "sea_by_wind": {6: 3}}, "sea_by_wind: give it or sea_states, not both"),
+    ({"sea_states": None, "wind": [6], "sea_by_wind": {6: {"hs": 1.2}}}, "sea_by_wind.6.tp: missing"),
 ])
 def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, change, message):
-    path = _write(tmp_path, {**TINY, **change})
+    data = {k: v for k, v in {**TINY, **change}.items() if v is not None}
+    path = _write(tmp_path, data)
     assert study_cmd.main([str(path), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and str(path) in err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_sea_by_wind_pairs_each_wind_with_its_own_sea(tmp_path):
+    """A design-load-case grid: 3 winds, each with its sea from the table, x 2 controllers x 2
+    seeds = 12 runs (not 3 x 3 x ...), seeds innermost, each run's sea its wind's."""
+    table = {6: {"hs": 1.2, "tp": 7.0}, 14: 5, 22: {"hs": 4.0, "tp": 10.5, "gamma": 2.0}}
+    data = {k: v for k, v in TINY.items() if k != "sea_states"}
+    data.update(wind=[6, 14, 22], sea_by_wind=table, seeds=[0, 1],
+                controllers=[{"name": "paper", "law": "pd"}, {"name": "off", "law": "off"}])
+    runs = expand(load_study(_write(tmp_path, data)))
+    assert len(runs) == 3 * 2 * 2 and [r["run_id"] for r in runs] == list(range(12))
+    by_wind = {r["wind"]: (r["sea_state"], r["hs"], r["tp"], r["gamma"]) for r in runs}
+    assert by_wind == {6.0: (None, 1.2, 7.0, None), 14.0: (5, None, None, None), 22.0: (None, 4.0, 10.5, 2.0)}
+    assert [(r["wind"], r["controller"], r["seed"]) for r in runs[:4]] == [
+        (6.0, "paper", 0), (6.0, "paper", 1), (6.0, "off", 0), (6.0, "off", 1)]
+
+
+def test_rosco_in_a_study_runs_and_a_library_that_does_not_load_stops_it(tmp_path, capsys):
+    """ROSCO (the rosco wheel's library) as a study's baseline beside rosco+pd with its gains:
+    rows without error, the PD (the paper's, on the paper's model) cutting the pitch std; a
+    library that does not load is one line naming the controller, exit 2, before any run."""
+    data = {**TINY, "sea_states": [6], "seeds": [0],
+            "controllers": [{"name": "rosco", "law": "rosco"},
+                            {"name": "rosco-pd", "law": "rosco+pd", "kp": 1.12, "kd": 1.12}]}
+    out = tmp_path / "out"
+    assert study_cmd.main([str(_write(tmp_path, data)), "--out", str(out), "--quiet"]) == 0
+    rows, _ = {r["controller"]: r for r in _rows(out)}, capsys.readouterr()
+    assert [rows[c]["error"] for c in ("rosco", "rosco-pd")] == [None, None]
+    assert rows["rosco-pd"]["pitch_std"] < 0.9 * rows["rosco"]["pitch_std"]     # the PD damps pitch
+    (tmp_path / "libnot.so").write_text("not a library")
+    data["controllers"] = [{"name": "mine", "law": "rosco", "library": str(tmp_path / "libnot.so")}]
+    path = _write(tmp_path, data, "bad.yaml")
+    assert study_cmd.main([str(path), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "controllers[0]: " in err and "libnot.so" in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_dlc_study_is_valid():
+    from importlib import resources
+
+    study = load_study(resources.files("fowt_control") / "studies" / "dlc12_openfast.yaml")
+    runs = expand(study)
+    assert len(runs) == 5 * 2 * 2 and {r["plant"] for r in runs} == {"openfast"}
+    assert [(r["wind"], r["sea_state"], r["hs"]) for r in runs[::4]] == [
+        (6.0, None, 1.5), (10.0, None, 2.25), (14.0, 5, None), (18.0, None, 4.25), (22.0, 6, None)]
 
 
 def test_example_study_is_valid():

@@ -26,7 +26,8 @@ def library():
 
 def _study(tmp_path, **changes):
     path = tmp_path / "study.yaml"
-    path.write_text(yaml.safe_dump({**STUDY, **changes}))
+    data = {k: v for k, v in {**STUDY, **changes}.items() if v is not None}      # None: key left out
+    path.write_text(yaml.safe_dump(data))
     return load_study(path)
 
 
@@ -73,3 +74,28 @@ def test_openfast_settings_are_checked(tmp_path):
         _study(tmp_path, openfast={"sea": "waves"})
     with pytest.raises(StudyError, match=r"plants\[1\]: 'fast' is not one of linear, openfast"):
         _study(tmp_path, plants=["linear", "fast"])
+
+
+@pytest.mark.long
+def test_a_tiny_design_load_case_grid_through_dask(tmp_path):
+    """Issue 28's grid in small: 2 winds, each with its sea (sea_by_wind), 1 seed, ROSCO and
+    ROSCO with the PD designed on the OpenFAST-identified file, 120 s on OpenFAST, on a
+    two-worker Dask LocalCluster: four rows without error, more power at 14 m/s than at 6
+    (below rated ROSCO tracks the optimum, the power grows with the wind's cube), OpenFAST's
+    DELs and power in every row, and the study page with its site table."""
+    from fowt_control.commands.report import report_main
+
+    study = _study(tmp_path, duration=120.0, transient=60.0, plants=["openfast"], sea_states=None,
+                   wind=[6, 14], sea_by_wind={6: {"hs": 1.5, "tp": 7.0}, 14: 5},
+                   models=["nrel5mw_itibarge_openfast.yaml"],
+                   controllers=[{"name": "rosco", "law": "rosco"}, {"name": "rosco+pd", "law": "rosco+pd"}])
+    with local_cluster(2) as address:
+        assert run_study(study, tmp_path / "dlc", dask_cluster(address)).complete
+    rows = {(r["wind"], r["controller"]): r for r in _rows(tmp_path / "dlc")}
+    assert sorted(rows) == [(6.0, "rosco"), (6.0, "rosco+pd"), (14.0, "rosco"), (14.0, "rosco+pd")]
+    assert all(r["error"] is None and r["TwrBsMyt_DEL"] > 0 for r in rows.values()), rows
+    for ctrl in ("rosco", "rosco+pd"):
+        assert rows[14.0, ctrl]["GenPwr_mean"] > 2.0 * rows[6.0, ctrl]["GenPwr_mean"] > 0
+    assert report_main([str(tmp_path / "dlc")]) == 0
+    page = (tmp_path / "dlc" / "report.html").read_text()
+    assert "over a site: Weibull k 2, mean wind 10 m/s over 6-14 m/s" in page

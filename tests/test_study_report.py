@@ -103,3 +103,35 @@ def test_study_report_in_chromium(report, tmp_path):
     assert [s for s, _ in seen["images"]] == report["figures"]
     assert all(w > 0 for _, w in seen["images"]), seen["images"]
     assert seen["innerWidth"] == 1280 and seen["scrollWidth"] <= seen["innerWidth"]
+
+
+def test_the_site_table_weights_each_wind_as_the_weibull_says(tmp_path):
+    """A grid over wind alone (sea_by_wind) with two controllers: the site table's lifetime DEL
+    is the Miner mix of the winds' DELs under the Rayleigh weights (0.568635 at 5 m/s, 0.431365
+    at 15 m/s for a 10 m/s site, tests/test_loads.py), its mean power the weighted mean, and
+    each value's ratio is to the first controller's."""
+    from fowt_control.study.page import site_table
+
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"wind": [5, 15], "sea_by_wind": {5: 3, 15: 6}, "seeds": 1,
+                                    "controllers": [{"name": "base", "law": "off"},
+                                                    {"name": "pd", "law": "pd"}]}))
+    study = load_study(path)
+    dels = {"base": (100.0, 200.0), "pd": (100.0, 100.0)}
+    summary = [{"controller": c, "wind": w, "TwrBsMyt_DEL_mean_over_seeds": d, "GenPwr_mean_mean_over_seeds":
+                1000.0 * w} for c, pair in dels.items() for w, d in zip((5.0, 15.0), pair)]
+    tables = []
+
+    class Tables:
+        def table(self, title, columns, rows, ident):
+            tables.append((columns, rows))
+
+    out = site_table(Tables(), study, summary, mean_wind=10.0)
+    w = [0.568635, 0.431365]
+    assert out["weights"] == pytest.approx(w, abs=2e-6)
+    assert out["values"]["base"][0] == pytest.approx((w[0] * 100.0**4 + w[1] * 200.0**4) ** 0.25, rel=1e-5)
+    assert out["values"]["pd"][0] == pytest.approx(100.0)
+    assert out["values"]["base"][-1] == pytest.approx(w[0] * 5000.0 + w[1] * 15000.0, rel=1e-5)
+    (columns, rows), = tables
+    assert columns[0] == "controller" and columns[-1] == "electrical power [kW]"
+    assert rows[0][1].endswith("(1.000)") and rows[1][1].startswith("100 (")

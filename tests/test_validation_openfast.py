@@ -89,15 +89,16 @@ def test_paper_model_against_openfast(ref):
 
 def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
     params = load_params("nrel5mw_itibarge_openfast.yaml")
-    assert params.validation["train_s"] == [200.0, 700.0]
+    assert params.validation["train_s"] == [200.0, 1300.0]      # the live experiment's 2400 s
     assert params.wave_lag["pitch"] > 0
     plots = tmp_path / "plots"
     assert validate_main([str(ref), "--params", "nrel5mw_itibarge_openfast.yaml", "--from", "700",
                           "--plots", str(plots), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    # The "OE file, coupled" column of docs/guides/identification.md, to its one decimal.
+    # On the reference run, a sea the file was not identified from: the file's header and
+    # docs/guides/identification.md print these, to one decimal.
     fits = [out["fits"][k]["fit_percent"] for k in ("pitch", "roll", "heave", "rotor_speed", "surge")]
-    assert fits == pytest.approx([85.3, 85.8, 84.5, 44.5, 12.3], abs=0.05)
+    assert fits == pytest.approx([83.8, 81.7, 82.7, 20.7, 7.1], abs=0.05)
     assert sorted(p.name for p in plots.iterdir()) == [
         "validation_psd.png", "validation_rotational.png", "validation_rotor.png",
         "validation_translational.png"]

@@ -96,7 +96,7 @@ class Laws(Generated):
         from fowt_parsers import parser_of
 
         from fowt_control import laws
-        from fowt_control.nodes.controller_node import CONTROLLER_PARAMETERS
+        from fowt_control.nodes.controller_table import CONTROLLER_PARAMETERS
         from fowt_control.study.spec import LAWS as STUDY_LAWS
 
         self.env.note_dependency(laws.__file__)

@@ -168,7 +168,7 @@ def test_fast_and_realtime_modes_step_openfast(nodes, probe, tmp_path, mode):
 @pytest.mark.long
 def test_the_experiment_runs_on_openfast(tmp_path, node_domain):
     """`fowt experiment --plant openfast`, shortened to 240 s and ARX, without the verification
-    (tests/ros/test_openfast_verify.py runs it; the 1200 s run with OE is the docs' measured
+    (tests/ros/test_openfast_verify.py runs it; the 2400 s run with OE is the docs' measured
     one): recorded, identified after OpenFAST's start (train 60-150 s), the
     identified and the bundled file re-simulated against the run, the report says the plant."""
     import json

@@ -44,6 +44,14 @@ def _die_with(parent: int, sig: int):
     return preexec
 
 
+def die_with_parent(death_signal: int = signal.SIGTERM) -> None:
+    """In a worker process forked by a pool (its `initializer`): `death_signal` when the
+    process that forked it ends, however it ends (a pool's own cleanup runs only when its
+    parent exits through Python)."""
+    if _prctl is not None:
+        _die_with(os.getppid(), death_signal)()
+
+
 def popen(argv, death_signal: int = signal.SIGTERM, **kwargs) -> subprocess.Popen:
     """subprocess.Popen(argv, **kwargs) in a new session, sent `death_signal` when this process
     ends. SIGTERM (the default) lets a node close its files and shared memory; the kernel

@@ -38,6 +38,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
                    help="chirp: Fig. 4 excitation on blade pitch and generator torque; reference: the "
                         "chirps of the OpenFAST reference run (8 +/- 1 deg from 60 s, 43.09 +/- 2 kN*m "
                         "from 23 s, 0.01 -> 0.25 Hz over 1200 s)")
+    g.add_argument("--chirp-pitch-amplitude", type=float, default=1.0, metavar="DEG",
+                   help="chirp: the blade-pitch segments' largest amplitude "
+                        f"({_span('chirp_pitch_amplitude')}, default 1; each segment's U(0.25, 1) x it)")
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--wave-file", help="CSV with time, wave_elevation [m] (replaces the generator)")
     g.add_argument("--wind-file", help="CSV with time, wind_speed [m/s]")
@@ -50,7 +53,8 @@ def scenario_config(args, duration: float) -> ScenarioConfig:
     return ScenarioConfig(
         sea_state=sea_state, hs=args.hs, tp=args.tp, gamma=args.gamma, heading=args.heading,
         wave=args.waves, wind=args.wind, wind_steps=parse_steps(args.wind_steps),
-        turbulence=args.turbulence, excitation=args.excitation, seed=args.seed,
+        turbulence=args.turbulence, excitation=args.excitation,
+        chirp_pitch_amplitude=args.chirp_pitch_amplitude, seed=args.seed,
         duration=duration, wave_file=args.wave_file, wind_file=args.wind_file)
 
 

@@ -53,7 +53,8 @@ def damage_equivalent_load(y, m: float, duration: float) -> float:
 
 def run_loads(channels, t_from: float = 0.0) -> dict[str, float]:
     """{"<channel>_DEL": value} for every LOAD_CHANNELS entry among `channels` ({name: array}
-    with "Time": an OutFile's .channels), over t >= t_from."""
+    with "Time": an OutFile's .channels), over t >= t_from; and "GenPwr_mean" (kW, OpenFAST's
+    electrical power) where the file has it."""
     time = np.asarray(channels["Time"], dtype=float)
     keep = time >= t_from
     duration = float(time[keep][-1] - time[keep][0]) if keep.sum() > 1 else 0.0
@@ -61,4 +62,32 @@ def run_loads(channels, t_from: float = 0.0) -> dict[str, float]:
     for name, m in LOAD_CHANNELS.values():
         if name in channels:
             out[f"{name}_DEL"] = damage_equivalent_load(np.asarray(channels[name])[keep], m, duration)
+    if "GenPwr" in channels:
+        out["GenPwr_mean"] = float(np.mean(np.asarray(channels["GenPwr"], dtype=float)[keep]))
     return out
+
+
+def weibull_weights(winds, mean_wind: float, k: float = 2.0) -> np.ndarray:
+    """The share of a site's time in each wind speed's bin, the bins split halfway between the
+    grid's speeds and reaching half a step beyond its ends: Weibull of shape k (2: Rayleigh)
+    and the site's mean wind [m/s], normalized over the bins (the grid's range)."""
+    from math import gamma
+
+    v = np.sort(np.asarray(winds, dtype=float))
+    if v.size == 0 or not mean_wind > 0 or not k > 0:
+        raise InputError(f"weibull: winds {list(v)}, mean {mean_wind!r} m/s, k {k!r}: need winds and a "
+                         "mean and shape > 0")
+    step = np.diff(v)
+    half = np.concatenate([[step[0] if step.size else 1.0], step, [step[-1] if step.size else 1.0]]) / 2
+    edges = np.concatenate([[max(0.0, v[0] - half[0])], v + half[1:]])
+    scale = mean_wind / gamma(1.0 + 1.0 / k)
+    cdf = 1.0 - np.exp(-(edges / scale) ** k)
+    share = np.diff(cdf)
+    return share / share.sum()
+
+
+def lifetime_del(dels, weights, m: float) -> float:
+    """The DEL of the weighted mix of conditions (Palmgren-Miner over the site's time):
+    (sum w_i DEL_i^m)^(1/m), weights summing to 1."""
+    d, w = np.asarray(dels, dtype=float), np.asarray(weights, dtype=float)
+    return float(np.sum(w * d ** m) ** (1.0 / m))

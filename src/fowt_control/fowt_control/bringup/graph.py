@@ -122,6 +122,7 @@ def node_parameters(args, params_file: str) -> dict[str, dict]:
             "lead": ((LOCKSTEP_LEAD if args.controller_lead is None else args.controller_lead)
                      if args.mode == "lockstep" else None),
             "excitation": args.excitation if args.excitation != "none" else None,
+            "chirp_pitch_amplitude": args.chirp_pitch_amplitude,
             "duration": max(float(args.duration), 1.0),     # the chirp's span, as the scenario's
             "params_file": params_file, "pd_gains": args.pd_gains, "use_sim_time": sim_time},
         "plant": {

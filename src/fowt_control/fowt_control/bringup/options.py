@@ -9,13 +9,14 @@ from pathlib import Path
 
 from fowt_control.design import load_gains
 from fowt_control.laws import NODE_LAWS, describe
+from fowt_control.nodes.controller_table import CONTROLLER_PARAMETERS
 from fowt_msgs_py import transport
 from fowt_msgs_py.checks import InputError, check_number
-from fowt_msgs_py.topics import COMMAND_AHEAD_S
 from fowt_sim.commandline import Parser, number
 from fowt_sim.core.params import load_params, params_path
 from fowt_sim.core.realtime import not_a_multiple
 from fowt_sim.core.scenario import Scenario
+from fowt_sim.nodes.disturbance_table import DISTURBANCE_PARAMETERS
 from fowt_sim.nodes.plant.table import PLANT_PARAMETERS
 from fowt_sim.nodes.runtime.spec import MODES
 from fowt_sim.recordings import read_recording
@@ -35,17 +36,18 @@ DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")
 
 def add_exchange_arguments(p) -> None:
     """How often the nodes exchange messages, and how far ahead the open-loop inputs go."""
-    p.add_argument("--exchange-period", type=number(0, 10.0, unit="s"), default=0.0, metavar="S",
+    p.add_argument("--exchange-period", type=_node_range("publish_period"), default=0.0, metavar="S",
                    help="period of the messages between the nodes: plant outputs, /clock, wave and "
                         "wind (each disturbance sample held until the next) [s]; a multiple of --dt "
                         "that divides --control-period; the plant still steps at --dt "
                         "(default: --dt, every step)")
-    p.add_argument("--disturbance-lead", type=number(0, 10.0, unit="s"), default=None, metavar="S",
+    p.add_argument("--disturbance-lead", type=_node_range("lead", table=DISTURBANCE_PARAMETERS), default=None,
+                   metavar="S",
                    help="fast/lockstep: how far ahead of the plant's /clock the disturbance node "
                         "publishes wave and wind [s] (the node's `lead`, default 0.5; the plant files "
                         "them by stamp, so the run is the same for any lead; 0: each sample only when "
                         "the plant reaches its step, a round trip through the disturbance every step)")
-    p.add_argument("--controller-lead", type=number(0, COMMAND_AHEAD_S, unit="s"), default=None,
+    p.add_argument("--controller-lead", type=_node_range("lead", table=CONTROLLER_PARAMETERS), default=None,
                    metavar="S",
                    help="lockstep, open-loop controllers (chirp, nominal, off): how far ahead of the "
                         "plant's stamp the controller publishes its commands [s] (default "
@@ -54,10 +56,10 @@ def add_exchange_arguments(p) -> None:
                         "trip every tick)")
 
 
-def _plant_range(name: str, unit: str = "s"):
-    """The flag's range is the plant parameter's, from the plant's table (one place)."""
-    spec = PLANT_PARAMETERS[name]
-    return number(spec.low, spec.high, unit=unit)
+def _node_range(name: str, unit: str = "s", table=PLANT_PARAMETERS, low_open: bool = False):
+    """The flag's range is its node parameter's, from the node's table (one place)."""
+    spec = table[name]
+    return number(spec.low, spec.high, unit=unit, low_open=low_open)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -71,18 +73,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"control law (default pd; chirp with --excitation chirp): {describe(NODE_LAWS)}; "
                         "none: start no controller, the commands come from elsewhere (a "
                         "hardware-in-the-loop rig)")
-    p.add_argument("--control-period", type=number(0, 10.0, low_open=True, unit="s"), default=0.05,
+    p.add_argument("--control-period", type=_node_range("period", table=CONTROLLER_PARAMETERS, low_open=True),
+                   default=CONTROLLER_PARAMETERS["period"].default,
                    metavar="S",
                    help="controller period [s] (default 0.05)")
-    p.add_argument("--dt", type=_plant_range("dt"), default=None, metavar="S",
+    p.add_argument("--dt", type=_node_range("dt"), default=None, metavar="S",
                    help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
                         "must divide it)")
     add_plant_arguments(p)
     add_exchange_arguments(p)
-    p.add_argument("--real-time-factor", type=_plant_range("real_time_factor", unit=""), default=0.0,
+    p.add_argument("--real-time-factor", type=_node_range("real_time_factor", unit=""), default=0.0,
                    metavar="X",
                    help="fast mode: target speed-up, 0 = as fast as possible (default)")
-    p.add_argument("--command-timeout", type=_plant_range("command_timeout"),
+    p.add_argument("--command-timeout", type=_node_range("command_timeout"),
                    default=PLANT_PARAMETERS["command_timeout"].default, metavar="S",
                    help="plant watchdog: fall back to nominal actuators after S [s] without commands")
     p.add_argument("--allow-fallback", action="store_true",

@@ -7,14 +7,15 @@
 3. Validate the identified parameter file against the recording and write the report.
 
 With `--plant openfast` the plant is OpenFAST itself (the reference model the paper
-identified its Eqs. (33)-(35) from) behind the same topics: the same excitation and sea,
-identified by ARX and OE after OpenFAST's start-up transient (surge settles over the first
-TRANSIENT seconds; a quarter of a shorter run), surge, sway and yaw from the prior where the
-run cannot identify them, the bundled parameter file (the paper's coefficients) validated against
-the run as well, and OpenFAST's own .out beside the recording. Then section 6.2 closed on
-OpenFAST: the pitch PD designed on the identified model (`fowt design`), run on OpenFAST open
-loop, with that PD and with its opposite sign on another sea of the same state (`fowt verify`,
-`--verify-duration` each; `--verify-only PARAMS` runs just that step), into the report.
+identified its Eqs. (33)-(35) from) behind the same topics, excited as its closed loops will
+run (OPENFAST_EXCITATION, 2400 s), identified by ARX and OE after OpenFAST's start-up
+transient (surge settles over the first TRANSIENT seconds; a quarter of a shorter run),
+surge, sway and yaw from the prior where the run cannot identify them, the bundled parameter
+file (the paper's coefficients) validated against the run as well, and OpenFAST's own .out
+beside the recording. Then section 6.2 closed on OpenFAST: the pitch PD designed on the
+identified model (`fowt design`), run on OpenFAST open loop, with that PD and with the
+paper's PD in both signs at SSN 6, section 6.2's sea (`fowt verify`, `--verify-duration`
+each; `--verify-only PARAMS` runs just that step), into the report.
 """
 
 from __future__ import annotations
@@ -29,12 +30,20 @@ from .common import DOMAIN_ID, graph_domain
 
 WIND_STEPS = "150:1.0,450:-1.5,750:1.0,1050:-0.5"     # s:m/s, Fig. 4's small steps
 TRANSIENT = 200.0      # s: OpenFAST's start-up (surge overshoots to ~36 m; reference README)
+# --plant openfast excites OpenFAST as its closed loops will run (measured, docs/guides/
+# openfast-in-the-loop.md): steady wind, as the verification's, since with torque held each
+# wind step moves the rotor's operating point; blade-pitch chirps up to 3 deg, near the PDs'
+# swings, against the waves' pitch; a broad sea (Hs 4.5 m, Tp 9 s, gamma 1) covering SSN 5's
+# band and SSN 6's; 2400 s, so each half holds four sweeps.
+OPENFAST_EXCITATION = ["--hs", "4.5", "--tp", "9", "--gamma", "1", "--chirp-pitch-amplitude", "3"]
+DURATION = {"linear": 1200.0, "openfast": 2400.0}     # s
 
 
 def build_parser() -> Parser:
     p = Parser(prog="fowt experiment", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/experiment", help="output directory")
-    p.add_argument("--duration", type=number(60, 7200, unit="s"), default=1200.0, help="[s]")
+    p.add_argument("--duration", type=number(60, 7200, unit="s"), default=None,
+                   help="[s] (default 1200; 2400 with --plant openfast)")
     p.add_argument("--dt", type=number(0, 0.1, low_open=True, unit="s"), default=0.05,
                    help="plant step and control period [s] (default 0.05, the reference run's output step)")
     p.add_argument("--seed", type=int, default=1)
@@ -90,9 +99,10 @@ def _steps(args, out: Path) -> list:
     # deg): where they cannot be identified the prior's equation is kept, and the report says so
     allow_prior = ["--allow-prior", "surge,sway,yaw"] if openfast else []
     half = first + (args.duration - first) / 2
+    excitation = (OPENFAST_EXCITATION if openfast else ["--sea-state", "6", "--wind-steps", WIND_STEPS])
     launch = ["--mode", "lockstep", "--duration", str(args.duration), "--controller", "chirp",
-              "--dt", str(args.dt), "--control-period", str(args.dt),
-              "--sea-state", "6", "--heading", "30", "--wind", "14", "--wind-steps", WIND_STEPS,
+              "--dt", str(args.dt), "--control-period", str(args.dt), *excitation,
+              "--heading", "30", "--wind", "14",
               "--seed", str(args.seed), "--record", str(bag), "--overwrite", *quiet]
     launch += ["--domain-id", str(args.domain_id)] if args.domain_id is not None else []
     if openfast:
@@ -131,8 +141,8 @@ def _steps(args, out: Path) -> list:
 
 
 def _verify_step(args, out: Path, params: str) -> tuple:
-    """Design on `params` and run it on OpenFAST, on the identification's sea state with
-    another seed and steady wind (fowt verify)."""
+    """Design on `params` and run it on OpenFAST at SSN 6 (section 6.2's sea; seed + 1) in
+    steady wind (fowt verify)."""
     from .verify import verify_main
 
     argv = [params, "--out", str(out / "verify"), "--duration", f"{args.verify_duration:g}",
@@ -151,6 +161,7 @@ def _verify_step(args, out: Path, params: str) -> tuple:
 @command("fowt experiment")
 def main(argv):
     args = build_parser().parse_args(argv)
+    args.duration = args.duration or DURATION[args.plant]
     out = Path(args.out)
     with user_file(out, "create the directory"):
         out.mkdir(parents=True, exist_ok=True)

@@ -9,11 +9,13 @@ restart runs them.
 
 from __future__ import annotations
 
+import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fowt_sim.child_process import die_with_parent
 from fowt_sim.progress import Progress
 
 from .run import run_chunk, runs_per_task
@@ -26,9 +28,17 @@ def in_process(study, chunks):
         yield chunk, run_chunk(study, chunk)
 
 
+def _worker_start() -> None:
+    """A pool worker: SIGTERM ends it (the driver's own handler, inherited through fork, is
+    the driver's), and it gets SIGTERM when the study's process ends, however it ends: the
+    worker and the OpenFAST it steps (which dies with it) leave nothing running."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(signal.SIGTERM)
+
+
 def process_pool(workers: int):
     def run(study, chunks):
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_start) as pool:
             futures = {pool.submit(run_chunk, study, c): c for c in chunks}
             try:
                 for future in as_completed(futures):

@@ -16,6 +16,7 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
 import pyarrow.parquet as pq
 
 from fowt_msgs_py.checks import InputError
@@ -42,9 +43,12 @@ def axis_label(axis: str, item: dict) -> str:
 
 
 def grid_axes(study: dict) -> dict[str, list[str]]:
+    """The grid's axes and their values as the page shows them; with sea_by_wind the sea is
+    the wind's (one axis of pairs: the wind's values, each sea in what_was_run)."""
     items = {"sea state": study["sea_states"], "heading": [{"heading": h} for h in study["headings"]],
              "wind": study["wind"], "model": study["models"]}
-    return {a: list(dict.fromkeys(axis_label(a, i) for i in items[a])) for a in AXES}
+    names = [a for a in AXES if not (a == "sea state" and study.get("sea_by_wind"))]
+    return {a: list(dict.fromkeys(axis_label(a, i) for i in items[a])) for a in names}
 
 
 def stat_label(column: str) -> str:
@@ -56,7 +60,42 @@ def stat_label(column: str) -> str:
             unit = {"travel": own, "max_rate": f"{own}/s", "limit_hits": "steps"}[stat]
             return f"{actuator.replace('_', ' ')} {stat.replace('_', ' ')} [{unit}]"
     channel, stat = column.rsplit("_", 1)
+    if stat == "DEL":
+        return f"{channel} DEL [kN·m]"
+    if column == "GenPwr_mean":
+        return "electrical power mean [kW]"
     return f"{channel.replace('_', ' ')} {stat} [{COLUMN_UNITS[channel]}]"
+
+
+SITE_MEAN_WIND = 10.0      # m/s, the site of the lifetime table (Weibull k 2): IEC class II's 8.5-10
+
+
+def site_table(page, study: dict, summary: list[dict], mean_wind: float = SITE_MEAN_WIND):
+    """Over a site: each controller's lifetime DEL per load channel and mean power, its
+    conditions weighted by the site's Weibull wind (analysis.loads), beside the first
+    controller's (the baseline). Only for a grid over wind alone (one of every other axis)."""
+    from ..analysis.loads import LOAD_CHANNELS, lifetime_del, weibull_weights
+
+    axes = grid_axes(study)
+    if any(len(v) > 1 for a, v in axes.items() if a != "wind") or len(axes["wind"]) < 2:
+        return None
+    winds = sorted({w["wind"] for w in study["wind"]})
+    weights = weibull_weights(winds, mean_wind)
+    columns = [(f"{name}_DEL", m) for name, m in LOAD_CHANNELS.values()] + [("GenPwr_mean", None)]
+    values = {}
+    for c in study["controllers"]:
+        at = {r["wind"]: r for r in summary if r["controller"] == c["controller"]}
+        mean = {col: [_value(at.get(w, {}).get(f"{col}_mean_over_seeds")) for w in winds]
+                for col, _ in columns}
+        values[c["controller"]] = [lifetime_del(mean[col], weights, m) if m
+                                   else float(np.dot(weights, mean[col])) for col, m in columns]
+    base = next(iter(values.values()))
+    rows = [[ctrl, *(f"{v:.4g} ({v / b:.3f})" for v, b in zip(vals, base))] for ctrl, vals in values.items()]
+    page.table(f"over a site: Weibull k 2, mean wind {mean_wind:g} m/s over {winds[0]:g}-{winds[-1]:g} m/s "
+               "(each value, and its ratio to the first controller's)",
+               ["controller", *(stat_label(col).replace(" mean", "") for col, _ in columns)], rows,
+               ident="site-table")
+    return {"mean_wind_m_s": mean_wind, "weights": weights.tolist(), "values": values}
 
 
 def _value(v) -> float:
@@ -67,10 +106,11 @@ def figure_data(study: dict, summary: list[dict]) -> dict:
     """x axis (the one with the most values), panel axes (the others that vary), and per
     statistic: per panel, per controller, the mean and std over seeds at every x value."""
     axes = grid_axes(study)
-    x = max(AXES, key=lambda a: len(axes[a]))
-    panel_axes = [a for a in AXES if a != x and len(axes[a]) > 1]
+    names = list(axes)
+    x = max(names, key=lambda a: len(axes[a]))
+    panel_axes = [a for a in names if a != x and len(axes[a]) > 1]
     controllers = [c["controller"] for c in study["controllers"]]
-    rows = {(r["controller"], *(axis_label(a, r) for a in AXES)): r for r in summary}
+    rows = {(r["controller"], *(axis_label(a, r) for a in names)): r for r in summary}
     figures = []
     for column in stat_columns(study):
         panels = []
@@ -78,7 +118,7 @@ def figure_data(study: dict, summary: list[dict]) -> dict:
             fixed = dict(zip(panel_axes, combo))
             lines = []
             for ctrl in controllers:
-                at = [rows.get((ctrl, *({**fixed, x: v}.get(a, axes[a][0]) for a in AXES)), {})
+                at = [rows.get((ctrl, *({**fixed, x: v}.get(a, axes[a][0]) for a in names)), {})
                       for v in axes[x]]
                 lines.append({"controller": ctrl,
                               "mean": [_value(r.get(f"{column}_mean_over_seeds")) for r in at],
@@ -98,6 +138,9 @@ def what_was_run(study: dict, runs: list[dict]) -> list[tuple[str, str]]:
                        f"{study['transient']:g} s left out of the statistics, actuator limits "
                        f"{'on' if study['limits'] else 'off'}")]
     facts += [(a, ", ".join(v)) for a, v in axes.items()]
+    if study.get("sea_by_wind"):
+        facts.append(("sea by wind", ", ".join(f"{axis_label('wind', w)}: {axis_label('sea state', sea)}"
+                                               for sea, w in zip(study["sea_by_wind"], study["wind"]))))
     facts += [("controllers", ", ".join(ctrl)), ("seeds", ", ".join(str(s) for s in study["seeds"])),
               ("runs", f"{len(runs)} of {expected}" + ("" if len(runs) == expected else
                                                       " (incomplete: run fowt study again to resume)")),
@@ -149,6 +192,12 @@ def build_study_report(folder: Path, out: Path | None = None) -> dict:
         page.figure(path, f"{fig['label']} against {data['x_axis']}")
     page.section("table", "Summary table")
     summary_table(page, study, summary)
+    if any(k.endswith("_DEL_mean_over_seeds") for k in (summary[0] if summary else {})):
+        page.section("site", "Over a site: lifetime loads and mean power",
+                     "Damage-equivalent loads combined over the site's time at each wind (Palmgren-"
+                     "Miner, the Wöhler exponent of each channel) and the mean electrical power, "
+                     "both weighted by the bins' share of a Weibull wind, normalized over the grid.")
+        site_table(page, study, summary)
     figures, tables = page.numbered()
     out.write_text(render(page, facts=what_was_run(study, runs), passed=0, checked=0))
     size = out.stat().st_size + sum(p.stat().st_size for p in files_dir.rglob("*") if p.is_file())

@@ -27,7 +27,7 @@ from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import run_plant, simulate
 
 from ..analysis.loads import LOAD_CHANNELS, run_loads
-from ..laws import make_law
+from ..laws import hub_wind, make_law
 
 ACTUATORS = ("blade_pitch", "generator_torque")
 ACTUATOR_STATS = ("travel", "max_rate", "limit_hits")
@@ -37,11 +37,11 @@ INPUT_COLUMNS = ("run_id", "plant", "model", "sea_state", "hs", "tp", "gamma", "
 
 
 def stat_columns(study: dict) -> list[str]:
-    """The statistics of a row; with OpenFAST among the plants its DELs too (empty in the rows
-    of the linear plant, which has no structural loads)."""
+    """The statistics of a row; with OpenFAST among the plants its DELs and mean electrical
+    power too (empty in the rows of the linear plant, which has no structural loads)."""
     cols = [f"{c}_{s}" for c in study["channels"] for s in study["statistics"]]
     cols += [f"{a}_{s}" for a in ACTUATORS for s in ACTUATOR_STATS]
-    return cols + ([f"{name}_DEL" for name, _ in LOAD_CHANNELS.values()]
+    return cols + ([f"{name}_DEL" for name, _ in LOAD_CHANNELS.values()] + ["GenPwr_mean"]
                    if "openfast" in study.get("plants", ()) else [])
 
 
@@ -50,8 +50,13 @@ def _params(path: str):
     return load_params(path)
 
 
-def _law(run: dict, params):
-    return make_law(run["law"], params, None, **run["gains"])
+def _law(run: dict, params, inputs):
+    """The run's law; a DISCON library's period is the step, its hub wind the run's."""
+    discon = run.get("discon")
+    if discon is None:
+        return make_law(run["law"], params, None, **run["gains"])
+    return make_law(run["law"], params, inputs.dt, inputs.dt, discon=tuple(discon),
+                    wind=hub_wind(inputs.wind_speed, inputs.dt), say=lambda text: None, **run["gains"])
 
 
 def _actuator_stats(name, applied, low, high, rate, dt) -> dict:
@@ -72,13 +77,16 @@ def _statistics(study: dict, run: dict) -> dict:
                             seed=run["seed"], duration=study["duration"])
     scenario = Scenario(config, params)
     inputs = scenario.inputs(n_steps, study["dt"])
-    row = {}
-    if run["plant"] == "openfast":
-        result, loads = _openfast(study, scenario, inputs, _law(run, params), params)
-        row.update(loads)
-    else:
-        result = simulate(params, inputs, controller=_law(run, params), apply_limits=study["limits"],
-                          outputs=study["channels"])
+    row, law = {}, _law(run, params, inputs)
+    try:
+        if run["plant"] == "openfast":
+            result, loads = _openfast(study, scenario, inputs, law, params)
+            row.update(loads)
+        else:
+            result = simulate(params, inputs, controller=law, apply_limits=study["limits"],
+                              outputs=study["channels"])
+    finally:
+        getattr(law, "close", lambda: None)()
     keep = result.time >= study["transient"]
     for channel in study["channels"]:
         y = result[channel][keep]

@@ -24,10 +24,12 @@ from fowt_sim.core.yaml_file import read_yaml
 
 from ..laws import laws_for, make_law
 
-LAWS = laws_for()             # a study has no control period: every run steps its law at dt
+# Every run steps its law at dt; a DISCON library (rosco, rosco+pd) is told dt as its period.
+LAWS = laws_for("period")
+DISCON_LAWS = ("rosco", "rosco+pd")
 STATISTICS = ("mean", "std", "min", "max")
 MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
-KEYS = ("name", "duration", "dt", "transient", "sea_states", "headings", "wind", "seeds",
+KEYS = ("name", "duration", "dt", "transient", "sea_states", "sea_by_wind", "headings", "wind", "seeds",
         "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task")
 PLANTS = ("linear", "openfast")
 
@@ -92,7 +94,41 @@ def _wind(item, key):
     return {"wind": _scenario_value(item.get("mean", 14.0), f"{key}.mean", "wind"), "turbulence": turbulence}
 
 
-def _controller(item, key, params):
+def _sea_by_wind(data, winds) -> list | None:
+    """A design-load-case table: each wind speed's own sea (IEC 61400-3's normal sea state for
+    that wind), given as a mapping mean wind [m/s] -> preset or {hs, tp[, gamma]}; every wind
+    of the grid must have one. None when the study uses the sea_states axis instead."""
+    table = data.get("sea_by_wind")
+    if table is None:
+        return None
+    if "sea_states" in data:
+        raise StudyError("sea_by_wind: give it or sea_states, not both")
+    if not isinstance(table, dict) or not table:
+        raise StudyError(f"sea_by_wind: must be a mapping of wind speed [m/s] to a sea, got {table!r}")
+    seas = {}
+    for speed, sea in table.items():
+        key = f"sea_by_wind.{speed}"
+        seas[_scenario_value(speed, f"{key} (the wind speed)", "wind")] = _sea_state(sea, key)
+    for i, w in enumerate(winds):
+        if w["wind"] not in seas:
+            raise StudyError(f"sea_by_wind: no sea for wind[{i}] = {w['wind']:g} m/s (the table has "
+                             f"{', '.join(f'{v:g}' for v in sorted(seas))})")
+    return [seas[w["wind"]] for w in winds]
+
+
+def _seas(data, winds) -> dict:
+    """The sea axis, or the sea of each wind (only then a key of its own: the fingerprint of a
+    study without one stays what it was)."""
+    paired = _sea_by_wind(data, winds)
+    if paired is None:
+        return {"sea_states": _each(data, "sea_states", [6], _sea_state)}
+    return {"sea_states": [], "sea_by_wind": paired}
+
+
+def _controller(item, key, params, dt):
+    """A controller of the grid: a label, a law, its gains; for the DISCON laws the library and
+    its input file (default: the rosco wheel's ROSCO and the bundled NREL-5MW DISCON.IN),
+    loaded here once, so a library that does not load stops the study before any run."""
     if not isinstance(item, dict):
         raise StudyError(f"{key}: must be a mapping (name, law, gains), got {item!r}")
     name = item.get("name")
@@ -102,15 +138,25 @@ def _controller(item, key, params):
     law = "off" if law is False else law        # YAML 1.1 reads a bare off as false
     if law not in LAWS:
         raise StudyError(f"{key}.law: {law!r} is not one of {', '.join(LAWS)}")
-    gains = {k: v for k, v in item.items() if k not in ("name", "law")}
-    base = make_law(law, params, None)
+    discon = [item.get("library"), item.get("infile")]
+    for field, value in zip(("library", "infile"), discon):
+        if value is not None and (law not in DISCON_LAWS or not isinstance(value, str)):
+            raise StudyError(f"{key}.{field}: a file name for the laws {', '.join(DISCON_LAWS)} only")
+    gains = {k: v for k, v in item.items() if k not in ("name", "law", "library", "infile")}
+    try:
+        base = make_law(law, params, dt if law in DISCON_LAWS else None, dt, discon=tuple(discon))
+    except InputError as exc:
+        raise StudyError(f"{key}: {str(exc).splitlines()[0]}") from None
+    base = getattr(base, "pd", None) if law in DISCON_LAWS else base
     numeric = ("float", "float | None")
-    allowed = [] if base is None else sorted(f.name for f in dataclasses.fields(base) if f.type in numeric)
+    allowed = ([] if base is None or not dataclasses.is_dataclass(base)
+               else sorted(f.name for f in dataclasses.fields(base) if f.type in numeric))
     for gain, value in gains.items():
         if gain not in allowed:
             raise StudyError(f"{key}.{gain}: not a gain of {law} (one of {', '.join(allowed) or 'none'})")
         _number(value, f"{key}.{gain}", -1e6, 1e6, low_open=False)
-    return {"controller": name, "law": law, "gains": {k: float(v) for k, v in sorted(gains.items())}}
+    entry = {"controller": name, "law": law, "gains": {k: float(v) for k, v in sorted(gains.items())}}
+    return {**entry, "discon": discon} if law in DISCON_LAWS else entry
 
 
 def _model(item, key, folder: Path):
@@ -188,19 +234,20 @@ def validate(data, folder: Path) -> dict:
     if not isinstance(name, str):
         raise StudyError(f"name: {name!r} is not a string")
     models = _each(data, "models", [None], lambda m, key: _model(m, key, folder))
+    settings = _run_settings(data)
     controllers = _each(data, "controllers", [{"name": "pd"}],
-                        lambda c, key: _controller(c, key, models[0][1]))
+                        lambda c, key: _controller(c, key, models[0][1], settings["dt"]))
     labels = [c["controller"] for c in controllers]
     if len(set(labels)) != len(labels):
         raise StudyError(f"controllers: names must be unique, got {labels}")
-    settings = _run_settings(data)
     plants = _subset(data, "plants", PLANTS, ["linear"])
+    winds = _each(data, "wind", [14.0], _wind)
     return {
         "name": name, **settings, "plants": plants, "openfast": _openfast(data, plants, settings["dt"]),
         "models": [m for m, _ in models],
-        "sea_states": _each(data, "sea_states", [6], _sea_state),
+        **_seas(data, winds),
         "headings": _each(data, "headings", [30.0], lambda h, key: _scenario_value(h, key, "heading")),
-        "wind": _each(data, "wind", [14.0], _wind),
+        "wind": winds,
         "controllers": controllers,
         "seeds": _seeds(data.get("seeds", 1)),
         "channels": _subset(data, "channels", DOF_COLUMNS, DOF_COLUMNS),
@@ -225,11 +272,18 @@ def fingerprint(study: dict) -> str:
 
 
 def expand(study: dict) -> list[dict]:
-    """Every run of the grid with its run_id (its place in the product)."""
-    axes = (study["plants"], study["models"], study["sea_states"], study["headings"], study["wind"],
-            study["controllers"], study["seeds"])
+    """Every run of the grid with its run_id (its place in the product). With sea_by_wind
+    each wind brings its own sea: the sea and wind axes are one axis of pairs."""
+    paired = study.get("sea_by_wind")
+    if paired:
+        axes = (study["plants"], study["models"], [None], study["headings"],
+                list(zip(paired, study["wind"])), study["controllers"], study["seeds"])
+    else:
+        axes = (study["plants"], study["models"], study["sea_states"], study["headings"], study["wind"],
+                study["controllers"], study["seeds"])
     runs = []
     for run_id, (plant, model, sea, heading, wind, ctrl, seed) in enumerate(itertools.product(*axes)):
+        sea, wind = wind if paired else (sea, wind)
         runs.append({"run_id": run_id, "plant": plant, **model, **sea, "heading": heading, **wind, **ctrl,
                      "seed": seed})
     return runs

@@ -23,7 +23,8 @@ TURBULENCE = tuple(TURBULENCE_CLASSES)          # IEC classes, the letters a use
 # The allowed range of every scenario value a user gives (low, high, unit): here, in a study
 # file and on the command line.
 RANGES = {"hs": (0.0, 30.0, "m"), "tp": (1.0, 30.0, "s"), "gamma": (1.0, 7.0, ""),
-          "wind": (0.0, 40.0, "m/s"), "heading": (-360.0, 360.0, "deg"), "ramp": (0.0, 600.0, "s")}
+          "wind": (0.0, 40.0, "m/s"), "heading": (-360.0, 360.0, "deg"), "ramp": (0.0, 600.0, "s"),
+          "chirp_pitch_amplitude": (0.0, 5.0, "deg")}
 
 
 @dataclass
@@ -40,6 +41,7 @@ class ScenarioConfig:
     wind_steps: tuple = ()
     turbulence: str | None = None      # None | A | B | C
     excitation: str = "none"           # none | chirp (Fig. 4) | reference (the OpenFAST run's)
+    chirp_pitch_amplitude: float = 1.0  # deg, chirp: the blade-pitch segments' largest amplitude
     seed: int = 0
     duration: float = 1200.0           # s, the span the random components repeat over (>= run)
     wave_file: str | None = None       # CSV (time, wave_elevation[, wave_elevation_rate]) or MCAP
@@ -98,13 +100,14 @@ class Scenario:
                                       duration=span)
         if config.excitation == "chirp":
             # Fig. 4: segments of full 0.01-0.25 Hz sweeps, amplitude and direction drawn per
-            # segment (seeded), four segments over the run so that a train and a validation
-            # window each see the whole band.
-            segment = max(60.0, config.duration / 4)
-            chirp = dict(amplitudes=(1.0,) * 8, segment_duration=segment, start_time=5.0,
-                         ramp_time=min(10.0, segment / 4))
+            # segment (seeded), at least four over the run (of at most 300 s) so that a train
+            # and a validation window each see the whole band.
+            segment = max(60.0, min(300.0, config.duration / 4))
+            n = max(8, int(np.ceil(config.duration / segment)))
+            chirp = dict(amplitudes=(config.chirp_pitch_amplitude,) * n, segment_duration=segment,
+                         start_time=5.0, ramp_time=min(10.0, segment / 4))
             self._beta = dist.blade_pitch_chirp(nominal=self.beta0, seed=config.seed + 2, **chirp)
-            chirp["amplitudes"] = (2.0,) * 8
+            chirp["amplitudes"] = (2.0,) * n
             self._tau = dist.generator_torque_chirp(nominal=self.tau0, seed=config.seed + 3, **chirp)
         elif config.excitation == "reference":
             # the OpenFAST reference run's commands as they were (the factories' defaults): one

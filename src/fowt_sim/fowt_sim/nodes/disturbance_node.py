@@ -25,31 +25,20 @@ from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py import convert, topics
 
-from ..core.params import DEFAULT_PARAMS, load_params
+from ..core.params import load_params
 from ..core.realtime import DeadlineScheduler
 from ..core.scenario import Scenario
 from ..recordings import read_recording
+from .disturbance_table import DISTURBANCE_PARAMETERS
 from .runtime import serialized
 from .runtime.outbox import Outbox
-from .runtime.parameters import MODES, Spec, declare_all, help_text, refuse
+from .runtime.parameters import declare_all, help_text, refuse
 from .runtime.process import StopFlag, run
 from .runtime.qos import deep_qos
 from .runtime.rejections import Rejections
-from .runtime.scenario_parameters import SCENARIO_PARAMETERS, scenario_config
+from .runtime.scenario_parameters import scenario_config
 
 NS = convert.NS
-
-DISTURBANCE_PARAMETERS = {
-    "params_file": Spec(DEFAULT_PARAMS, "model parameter file (operating point)", read_only=True),
-    "dt": Spec(0.01, "sample period [s] (the plant's dt)", 1e-4, 1.0, read_only=True),
-    "mode": Spec("realtime", "realtime | fast | lockstep", choices=MODES, read_only=True),
-    **SCENARIO_PARAMETERS,
-    "duration": Spec(1200.0, "span the random components repeat over [s] (>= the run)",
-                     1.0, 1e6, read_only=True),
-    # 0.5 s: 50 samples at dt 0.01, the first burst within the plant's keep-last 100 inputs
-    "lead": Spec(0.5, "fast/lockstep: how far ahead of /clock to publish [s] (the window; the plant "
-                 "files samples by stamp, any lead gives the same run)", 0.0, 10.0),
-}
 
 
 class DisturbanceNode(Node):

@@ -21,7 +21,7 @@
 #                 order); relative wind at the hub  v - x_dot - 90 m * ph_dot.
 #   Against the OpenFAST reference run the derived heave overshoots (heave std
 #   1.6 times the wave's, OpenFAST 0.9 times) and surge/sway miss the slow drift;
-#   nrel5mw_itibarge_openfast.yaml holds values identified from that run.
+#   nrel5mw_itibarge_openfast.yaml holds values identified from OpenFAST.
 name: NREL 5-MW on the ITI barge (paper Eqs. 33-35 + derived translational and rotor)
 provenance: paper Eqs. (33)-(35) verbatim; surge, sway, heave, rotor derived from NREL public data
 

@@ -57,7 +57,8 @@ class OpenFastPlant(HeldActuators):
             raise DeckError(f"duration: OpenFAST needs the run's length in advance (> 0 s), not {duration}")
         library = find_library(config.library)
         check_step("dt", dt, deck_dt(config.deck), find_fst(config.deck)[0])
-        run_dir = Path(config.run_dir)
+        # absolute: OpenFAST's process runs in the deck's folder (the deck's relative names)
+        run_dir = Path(config.run_dir).resolve()
         prepared = prepare(config.deck, run_dir, tmax=duration + dt, dt_out=dt, sea=config.sea,
                            wind=config.wind, control=config.control)
         self.params, self.op, self.dt, self.apply_limits = params, params.operating_point, dt, apply_limits

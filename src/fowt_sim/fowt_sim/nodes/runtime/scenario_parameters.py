@@ -6,7 +6,7 @@ ScenarioConfig's (core.scenario.RANGES); a parameter's 0 for "not given" widens 
 from __future__ import annotations
 
 from ...core.scenario import RANGES, TURBULENCE, WAVES, ScenarioConfig, parse_steps
-from .parameters import Spec
+from .spec import Spec
 
 SCENARIO_PARAMETERS = {
     "sea_state": Spec(6, "Douglas sea state 0-9; -1 = use hs and tp", -1, 9, read_only=True),
