@@ -96,6 +96,14 @@ def test_openfasts_own_load_channels_give_pcrunchs_dels(tmp_path):
         assert out[f"{name}_DEL"] == pytest.approx(reference, rel=0.01)
 
 
+def test_mean_power_is_the_mean_after_t_from():
+    from fowt_control.analysis.loads import mean_power
+
+    t = np.arange(0.0, 10.0, 0.5)
+    assert mean_power({"Time": t, "GenPwr": np.where(t < 4.0, 0.0, 5000.0)}, 4.0) == {"GenPwr_mean": 5000.0}
+    assert mean_power({"Time": t}, 4.0) == {}
+
+
 def test_weibull_weights_by_hand():
     """Rayleigh (k 2) of mean 10 m/s: P(V < 10) = 1 - exp(-pi/4) = 0.544062, P(10 < V < 20) =
     exp(-pi/4) - exp(-pi) = 0.412724; winds 5 and 15 m/s have the bins 0-10 and 10-20 m/s, so

@@ -53,8 +53,7 @@ def damage_equivalent_load(y, m: float, duration: float) -> float:
 
 def run_loads(channels, t_from: float = 0.0) -> dict[str, float]:
     """{"<channel>_DEL": value} for every LOAD_CHANNELS entry among `channels` ({name: array}
-    with "Time": an OutFile's .channels), over t >= t_from; and "GenPwr_mean" (kW, OpenFAST's
-    electrical power) where the file has it."""
+    with "Time": an OutFile's .channels), over t >= t_from."""
     time = np.asarray(channels["Time"], dtype=float)
     keep = time >= t_from
     duration = float(time[keep][-1] - time[keep][0]) if keep.sum() > 1 else 0.0
@@ -62,9 +61,15 @@ def run_loads(channels, t_from: float = 0.0) -> dict[str, float]:
     for name, m in LOAD_CHANNELS.values():
         if name in channels:
             out[f"{name}_DEL"] = damage_equivalent_load(np.asarray(channels[name])[keep], m, duration)
-    if "GenPwr" in channels:
-        out["GenPwr_mean"] = float(np.mean(np.asarray(channels["GenPwr"], dtype=float)[keep]))
     return out
+
+
+def mean_power(channels, t_from: float = 0.0) -> dict[str, float]:
+    """{"GenPwr_mean": kW} of OpenFAST's electrical power over t >= t_from ({} without it)."""
+    if "GenPwr" not in channels:
+        return {}
+    keep = np.asarray(channels["Time"], dtype=float) >= t_from
+    return {"GenPwr_mean": float(np.mean(np.asarray(channels["GenPwr"], dtype=float)[keep]))}
 
 
 def weibull_weights(winds, mean_wind: float, k: float = 2.0) -> np.ndarray:

@@ -26,7 +26,7 @@ from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import run_plant, simulate
 
-from ..analysis.loads import LOAD_CHANNELS, run_loads
+from ..analysis.loads import LOAD_CHANNELS, mean_power, run_loads
 from ..laws import hub_wind, make_law
 
 ACTUATORS = ("blade_pitch", "generator_torque")
@@ -110,15 +110,16 @@ def _statistics(study: dict, run: dict) -> dict:
 
 
 def _openfast(study: dict, scenario, inputs, law, params):
-    """OpenFAST stepped by the law, and the DELs of its .out's load channels after the
-    transient (analysis.loads); its deck and output files in a folder removed after."""
+    """OpenFAST stepped by the law, and the DELs of its .out's load channels and its mean power
+    after the transient (analysis.loads); its deck and output files in a folder removed after."""
     settings = study["openfast"]
     with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
         config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
         with OpenFastPlant(params, config, study["dt"], study["duration"]) as plant:   # (no design limits)
             result = run_plant(plant, inputs, law)
-        return result, run_loads(read_out(plant.out_path).channels, study["transient"])
+        channels = read_out(plant.out_path).channels
+        return result, {**run_loads(channels, study["transient"]), **mean_power(channels, study["transient"])}
 
 
 def run_row(study: dict, run: dict) -> dict:
