@@ -3,6 +3,7 @@ LocalCluster of processes, resumable, a failed run as an error row, bad files re
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 from pathlib import Path
@@ -179,11 +180,15 @@ def test_the_pool_ends_with_the_study_however_it_ends(tmp_path, sig, code):
     proc = support.spawn([sys.executable, "-c", ignoring_sigint, "study", str(path), "--out",
                           str(tmp_path / "out"), "--workers", "2", "--quiet"],
                          stderr=subprocess.PIPE, text=True)
-    workers = _wait_for("the pool's two workers", lambda: (lambda k: k if len(k) >= 2 else None)(
-        _children(proc.pid)))
-    os.kill(proc.pid, sig)
-    assert proc.wait(timeout=60) == code, proc.stderr.read()
-    _wait_for("the workers to end", lambda: not any(_running(w) for w in workers))
+    try:
+        workers = _wait_for("the pool's two workers", lambda: (lambda k: k if len(k) >= 2 else None)(
+            _children(proc.pid)))
+        os.kill(proc.pid, sig)
+        assert proc.wait(timeout=60) == code, proc.stderr.read()
+        _wait_for("the workers to end", lambda: not any(_running(w) for w in workers))
+    finally:        # what the study left (a failing run of this test), its group being the study's
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
 
 
 def test_a_lost_task_leaves_its_runs_for_the_restart(tiny, tmp_path, capsys):
