@@ -3,7 +3,6 @@ LocalCluster of processes, resumable, a failed run as an error row, bad files re
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 from pathlib import Path
@@ -26,6 +25,7 @@ from fowt_control.study import (
     run_study,
 )
 from fowt_control.study import run as run_module
+from fowt_sim.child_process import group_pids, stop_groups
 
 # Four runs of 60 s: the strong PD in 9 m seas drives blade pitch into its limits (step
 # loop), the paper's same gain in sea state 1 stays inside them (exact LTI path).
@@ -130,18 +130,6 @@ def test_resume_runs_only_what_is_missing(tiny, tmp_path):
     assert _rows(tmp_path / "r") == _rows(tmp_path / "full")
 
 
-def _children(pid: int) -> set[int]:
-    kids = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            kids.add(int(stat.parent.name))
-    return kids
-
-
 def _running(pid: int) -> bool:
     """Alive and not a zombie (an orphan's zombie waits for whoever reaps it here)."""
     try:
@@ -181,14 +169,14 @@ def test_the_pool_ends_with_the_study_however_it_ends(tmp_path, sig, code):
                           str(tmp_path / "out"), "--workers", "2", "--quiet"],
                          stderr=subprocess.PIPE, text=True)
     try:
+        # the workers share the study's process group (fork keeps it)
         workers = _wait_for("the pool's two workers", lambda: (lambda k: k if len(k) >= 2 else None)(
-            _children(proc.pid)))
+            set(group_pids(proc.pid)) - {proc.pid}))
         os.kill(proc.pid, sig)
         assert proc.wait(timeout=60) == code, proc.stderr.read()
         _wait_for("the workers to end", lambda: not any(_running(w) for w in workers))
-    finally:        # what the study left (a failing run of this test), its group being the study's
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
+    finally:        # what the study left (a failing run of this test)
+        stop_groups([proc.pid], (signal.SIGKILL,), wait=5.0)
 
 
 def test_a_lost_task_leaves_its_runs_for_the_restart(tiny, tmp_path, capsys):

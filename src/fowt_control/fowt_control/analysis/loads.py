@@ -82,9 +82,8 @@ def weibull_weights(winds, mean_wind: float, k: float = 2.0) -> np.ndarray:
     if v.size == 0 or not mean_wind > 0 or not k > 0:
         raise InputError(f"weibull: winds {list(v)}, mean {mean_wind!r} m/s, k {k!r}: need winds and a "
                          "mean and shape > 0")
-    step = np.diff(v)
-    half = np.concatenate([[step[0] if step.size else 1.0], step, [step[-1] if step.size else 1.0]]) / 2
-    edges = np.concatenate([[max(0.0, v[0] - half[0])], v + half[1:]])
+    step = np.diff(v) if v.size > 1 else np.ones(1)      # one speed: a 1 m/s bin
+    edges = np.concatenate([[max(0.0, v[0] - step[0] / 2)], (v[1:] + v[:-1]) / 2, [v[-1] + step[-1] / 2]])
     scale = mean_wind / gamma(1.0 + 1.0 / k)
     cdf = 1.0 - np.exp(-(edges / scale) ** k)
     share = np.diff(cdf)
