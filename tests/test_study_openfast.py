@@ -99,3 +99,50 @@ def test_a_tiny_design_load_case_grid_through_dask(tmp_path):
     assert report_main([str(tmp_path / "dlc")]) == 0
     page = (tmp_path / "dlc" / "report.html").read_text()
     assert "over a site: Weibull k 2, mean wind 10 m/s over 6-14 m/s" in page
+
+
+@pytest.mark.long
+def test_a_case_branches_its_controllers_from_one_checkpoint(tmp_path):
+    """checkpoints: true: the case's first controller runs as without it (its row bit for bit
+    the unbranched study's), the second restarts from the checkpoint at the transient's end
+    and says so (branched_at); a study whose runs cannot branch is refused."""
+    plain = dict(duration=12.0, transient=8.0, plants=["openfast"],
+                 controllers=[{"name": "paper", "law": "pd"}, {"name": "soft", "law": "pd", "kp": -0.3}])
+    assert run_study(_study(tmp_path, **plain), tmp_path / "plain").complete
+    assert run_study(_study(tmp_path, **plain, checkpoints=True), tmp_path / "branched").complete
+    unbranched = {r["controller"]: r for r in _rows(tmp_path / "plain")}
+    branched = {r["controller"]: r for r in _rows(tmp_path / "branched")}
+    assert branched["paper"]["branched_at"] is None and branched["soft"]["branched_at"] == 8.0
+    assert branched["paper"] == unbranched["paper"]
+    assert branched["soft"]["error"] is None and branched["soft"]["TwrBsMyt_DEL"] > 0
+    assert branched["soft"]["pitch_std"] != branched["paper"]["pitch_std"]
+    with pytest.raises(StudyError, match="checkpoints: only OpenFAST runs branch"):
+        _study(tmp_path, checkpoints=True, plants=["linear"])
+    with pytest.raises(StudyError, match=r"checkpoints: the branch time 0 s must be after 0 and at most the "
+                                         r"transient \(0 s\)"):
+        _study(tmp_path, **{**plain, "transient": 0.0}, checkpoints=True)
+    with pytest.raises(StudyError, match=r"the branch time 9 s .* at most the transient \(8 s\)"):
+        _study(tmp_path, **plain, checkpoints=9)
+    assert _study(tmp_path, **plain, checkpoints=6)["checkpoints"] == 6.0
+
+
+def test_a_resumed_case_is_still_led_by_its_first_controller(tmp_path):
+    """The branches' start must not depend on what a resume finds done: a case's task is led
+    by the case's first controller, run only to the branch time (trunk_only) when its row
+    is done already; a case with nothing left is no task."""
+    from fowt_control.study import expand
+    from fowt_control.study.run import tasks
+
+    controllers = [{"name": n, "law": "pd", "kp": k} for n, k in (("a", -0.5), ("b", -1.0), ("c", -2.0))]
+    study = _study(tmp_path, plants=["openfast"], seeds=[3, 4], controllers=controllers, checkpoints=True)
+    runs = expand(study)
+
+    def shape(todo):
+        return [[(r["controller"], r["seed"], bool(r.get("trunk_only"))) for r in chunk]
+                for chunk in tasks(study, runs, todo)]
+
+    assert shape(runs) == [[("a", s, False), ("b", s, False), ("c", s, False)] for s in (3, 4)]
+    assert shape([r for r in runs if r["controller"] != "a"]) == [
+        [("a", s, True), ("b", s, False), ("c", s, False)] for s in (3, 4)]
+    last = [r for r in runs if (r["controller"], r["seed"]) == ("c", 4)]
+    assert shape(last) == [[("a", 4, True), ("c", 4, False)]]

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 
 from fowt_msgs_py.checks import InputError
 from fowt_sim.commandline import Parser, command, number
+from fowt_sim.core.openfast import checkpoint
 from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario
@@ -39,6 +42,14 @@ def build_parser() -> Parser:
                    help="controller period [s] (default: every step)")
     p.add_argument("--no-limits", action="store_true",
                    help="do not apply the parameter file's actuator limits (--plant openfast applies none)")
+    p.add_argument("--checkpoint-at", type=number(0, 1e6, low_open=True, unit="s"),
+                   help="--plant openfast: write OpenFAST's checkpoint at this time [s] "
+                        "(at --checkpoint-root; default the run folder's checkpoint.chkp)")
+    p.add_argument("--checkpoint-root", help="where --checkpoint-at writes it (ROOT.chkp and ROOT.json)")
+    p.add_argument("--restart", metavar="ROOT",
+                   help="--plant openfast: branch from the checkpoint ROOT.chkp (of the same deck, sea, wind "
+                        "and duration): the run and its time series start at its time, the controller "
+                        "switched on there")
     p.add_argument("--out", help="write the time series (.csv or .npz)")
     p.add_argument("--json", action="store_true", help="print a summary (mean, std per DoF)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or lines (on stderr)")
@@ -69,14 +80,41 @@ def _run(args, params, scenario, inputs, law):
     if args.plant == "linear":
         return simulate(params, inputs, controller=law, apply_limits=not args.no_limits)
     config = openfast_config(args, scenario, args.duration)
-    with OpenFastPlant(params, config, args.dt, args.duration) as plant:     # (no design limits)
-        return run_plant(plant, inputs, law)
+    restart = args.restart_record
+    with OpenFastPlant(params, config, args.dt, args.duration, restart=restart) as plant:  # no design limits
+        at = None
+        if args.checkpoint_at is not None:
+            root = Path(args.checkpoint_root or Path(config.run_dir) / "checkpoint")
+            at = (int(round(args.checkpoint_at / args.dt)), lambda: _say_checkpoint(plant.checkpoint(root)))
+        return run_plant(plant, inputs, law, start=restart.step if restart else 0, at=at)
+
+
+def _say_checkpoint(record) -> None:
+    print(f"fowt simulate: OpenFAST's checkpoint at {record.time:g} s: {record.root}.chkp", file=sys.stderr)
+
+
+def _checkpoint_arguments(args):
+    """Before anything runs: the flags' plant, the checkpoint's time within the run, and the
+    checkpoint --restart names (its record: CheckpointError names what is wrong)."""
+    asked = [f for f in ("checkpoint_at", "checkpoint_root", "restart") if getattr(args, f) is not None]
+    if asked and args.plant != "openfast":
+        raise InputError(f"--{asked[0].replace('_', '-')}: OpenFAST's checkpoints need --plant openfast")
+    at, dt = args.checkpoint_at, args.dt
+    if at is not None and not at < args.duration:
+        raise InputError(f"--checkpoint-at: {at:g} s is not within the {args.duration:g} s run")
+    if at is not None and abs(at / dt - round(at / dt)) > 1e-9:
+        raise InputError(f"--checkpoint-at: {at:g} s is not a multiple of the step {dt:g} s")
+    record = checkpoint.load(args.restart.removesuffix(".chkp")) if args.restart else None
+    if record and at is not None and at <= record.time:
+        raise InputError(f"--checkpoint-at: {at:g} s is not after the restart's {record.time:g} s")
+    return record
 
 
 @command("fowt simulate")
 def main(argv):
     args = build_parser().parse_args(argv)
     resolve_plant_arguments(args)
+    args.restart_record = _checkpoint_arguments(args)
     params = load_params(args.params)
     n_steps = int(round(args.duration / args.dt))
     if n_steps > 20_000_000:

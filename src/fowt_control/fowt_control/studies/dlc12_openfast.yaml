@@ -2,6 +2,8 @@
 # five winds, each with its own sea (sea_by_wind), two seeds, ROSCO alone (the baseline) and
 # ROSCO with the pitch PD designed on the model identified from OpenFAST: 5 x 2 x 2 = 20 runs.
 # fowt study dlc12_openfast.yaml --out dlc/ [--workers 2 | --scheduler tcp://host:8786]
+# (add `checkpoints: true` to branch ROSCO+PD from ROSCO's run at 200 s: the OpenFAST guide's
+# "Checkpoints and branches" says what that saves and what it changes)
 # The sea table is this file's choice, not a site's: Hs and Tp grow with the wind from SSN 4
 # to SSN 6 (the paper's sea at 22 m/s); give a site's conditional means in its place.
 name: dlc12-openfast

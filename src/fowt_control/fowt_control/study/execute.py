@@ -18,7 +18,7 @@ from pathlib import Path
 from fowt_sim.child_process import die_with_parent
 from fowt_sim.progress import Progress
 
-from .run import run_chunk, runs_per_task
+from .run import run_chunk, tasks
 from .spec import expand
 from .table import ResultFolder
 
@@ -89,10 +89,6 @@ class Outcome:
         return self.skipped + self.done == self.total
 
 
-def chunked(runs: list, size: int) -> list[list]:
-    return [runs[i:i + size] for i in range(0, len(runs), size)]
-
-
 def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -> Outcome:
     """Run the study's missing runs into `out` and combine the tables; on Ctrl-C keep what
     is done and return (outcome.interrupted)."""
@@ -105,7 +101,7 @@ def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -
     progress = Progress("fowt study", len(runs), "runs", quiet)
     progress.update(outcome.skipped)       # a resume: the rate counts this session's runs only
     try:
-        for chunk, rows in executor(study, chunked(todo, runs_per_task(study))):
+        for chunk, rows in executor(study, tasks(study, runs, todo)):
             if isinstance(rows, Exception):
                 outcome.lost_chunks.append((len(chunk), f"{type(rows).__name__}: {rows}"))
                 continue

@@ -15,11 +15,15 @@ import json
 import math
 import tempfile
 import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from fowt_sim.core.actuators import ActuatorLimits
 from fowt_sim.core.openfast import options as openfast
+from fowt_sim.core.openfast.checkpoint import Checkpoint
 from fowt_sim.core.openfast.outfile import read_out
 from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
@@ -69,7 +73,20 @@ def _actuator_stats(name, applied, low, high, rate, dt) -> dict:
             f"{name}_limit_hits": int(np.count_nonzero(at_range | at_rate))}
 
 
-def _statistics(study: dict, run: dict) -> dict:
+@dataclass
+class Case:
+    """The runs of one case (plant, model, sea, heading, wind, seed) on OpenFAST with
+    `checkpoints`: the first controller's run (the trunk) writes a checkpoint at the branch
+    time (at most the transient's end), every other controller's run restarts from it with
+    its law switched on there, so a case pays OpenFAST's initialisation and the time before
+    the branch once."""
+
+    folder: Path
+    trunk_only: bool = False        # the trunk's row is done (a resumed study): no row of it
+    checkpoint: Checkpoint | None = None
+
+
+def _statistics(study: dict, run: dict, case: Case | None = None) -> dict:
     params = _params(run["model_path"])
     n_steps = int(round(study["duration"] / study["dt"]))
     config = ScenarioConfig(sea_state=run["sea_state"], hs=run["hs"], tp=run["tp"], gamma=run["gamma"],
@@ -78,10 +95,13 @@ def _statistics(study: dict, run: dict) -> dict:
     scenario = Scenario(config, params)
     inputs = scenario.inputs(n_steps, study["dt"])
     row, law = {}, _law(run, params, inputs)
+    branched_at = case.checkpoint.time if case and case.checkpoint else None    # None: the trunk
     try:
         if run["plant"] == "openfast":
-            result, loads = _openfast(study, scenario, inputs, law, params)
+            result, loads = _openfast(study, scenario, inputs, law, params, case)
             row.update(loads)
+            if result is None:
+                return {}
         else:
             result = simulate(params, inputs, controller=law, apply_limits=study["limits"],
                               outputs=study["channels"])
@@ -102,6 +122,7 @@ def _statistics(study: dict, run: dict) -> dict:
     info = result.limit_steps      # which path ran: the exact LTI one, or the step loop
     if run["plant"] == "openfast":
         row["step_loop"] = True
+        row["branched_at"] = branched_at
     elif info.get("linear_fast_path"):
         row["step_loop"] = bool(info.get("limited_runs", 0))
     else:
@@ -109,26 +130,81 @@ def _statistics(study: dict, run: dict) -> dict:
     return row
 
 
-def _openfast(study: dict, scenario, inputs, law, params):
+def _openfast(study: dict, scenario, inputs, law, params, case: Case | None):
     """OpenFAST stepped by the law, and the DELs of its .out's load channels and its mean power
-    after the transient (analysis.loads); its deck and output files in a folder removed after."""
+    after the transient (analysis.loads); its deck and output files in a folder removed after
+    (`_run_folder`). None for a trunk that runs only to the branch time (`Case.trunk_only`)."""
     settings = study["openfast"]
-    with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-") as folder:
+    with _run_folder(case) as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
         config = openfast.OpenFastConfig(settings["deck"], folder, None, sea, wind)
-        with OpenFastPlant(params, config, study["dt"], study["duration"]) as plant:   # (no design limits)
-            result = run_plant(plant, inputs, law)
+        restart = case and case.checkpoint
+        with OpenFastPlant(params, config, study["dt"], study["duration"], restart=restart) as plant:
+            if case is None:
+                result = run_plant(plant, inputs, law)
+            elif restart is None:
+                result = _trunk(plant, inputs, law, study["checkpoints"], case)
+            else:
+                result = run_plant(plant, inputs, law, start=restart.step)
+        if result is None:
+            return None, {}
         channels = read_out(plant.out_path).channels
         return result, {**run_loads(channels, study["transient"]), **mean_power(channels, study["transient"])}
 
 
-def run_row(study: dict, run: dict) -> dict:
-    """The row of one run: its inputs, then its statistics or its error."""
+@contextmanager
+def _run_folder(case: Case | None):
+    """A run's folder, removed after; a trunk's is the case's, whose .out its branches begin with."""
+    if case is not None and case.checkpoint is None:
+        yield case.folder / "trunk"
+        return
+    with tempfile.TemporaryDirectory(prefix="fowt-study-openfast-", dir=case and case.folder) as folder:
+        yield folder
+
+
+def _trunk(plant, inputs, law, branch_time: float, case: Case):
+    """The trunk: the law from 0, the case's checkpoint at the branch time on the way (only up
+    to there when the trunk's row is done: `case.trunk_only`)."""
+    branch = int(np.searchsorted(inputs.time, branch_time))
+
+    def write():
+        case.checkpoint = plant.checkpoint(case.folder / "branch")
+
+    if case.trunk_only:
+        run_plant(plant, inputs.head(branch), law)
+        return write()
+    return run_plant(plant, inputs, law, at=(branch, write))
+
+
+def run_case(study: dict, runs: list[dict]) -> list[dict]:
+    """The rows of one case's runs, the first the trunk (`Case`); a trunk whose row is done
+    already (`trunk_only`, a resumed study) runs to the branch time and gives no row. A trunk
+    that fails fails its branches: each row says why."""
+    with tempfile.TemporaryDirectory(prefix="fowt-study-case-") as folder:
+        case = Case(Path(folder), trunk_only=bool(runs[0].get("trunk_only")))
+        rows = [run_row(study, runs[0], case)]
+        for run in runs[1:]:
+            trunk_failed = f"CheckpointError: the trunk ({runs[0]['controller']}) failed: {rows[0]['error']}"
+            rows.append(run_row(study, run, case) if case.checkpoint else _failed(run, trunk_failed))
+        return rows[1:] if case.trunk_only else rows
+
+
+def _inputs(run: dict) -> dict:
     row = {k: run[k] for k in INPUT_COLUMNS if k != "gains"}
     row["gains"] = json.dumps(run["gains"], sort_keys=True)
+    return row
+
+
+def _failed(run: dict, error: str) -> dict:
+    return {**_inputs(run), "error": error, "wall_s": 0.0}
+
+
+def run_row(study: dict, run: dict, case: Case | None = None) -> dict:
+    """The row of one run: its inputs, then its statistics or its error."""
+    row = _inputs(run)
     start = time.perf_counter()
     try:
-        row.update(_statistics(study, run))
+        row.update(_statistics(study, run, case))
         row["error"] = None
     except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end of the study
         row["error"] = f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
@@ -139,6 +215,8 @@ def run_row(study: dict, run: dict) -> dict:
 def run_chunk(study: dict, runs: list[dict]) -> list[dict]:
     """The unit of work of every executor (in-process, process pool, Dask task); the same
     rows on each, whatever its BLAS threads (core.simulate pins them)."""
+    if study.get("checkpoints") and runs and runs[0]["plant"] == "openfast":
+        return run_case(study, runs)
     return [run_row(study, run) for run in runs]
 
 
@@ -151,3 +229,30 @@ def runs_per_task(study: dict, target_steps: float = 600_000) -> int:
     if "openfast" in study.get("plants", ()):
         return 1
     return max(1, int(target_steps // math.ceil(study["duration"] / study["dt"])))
+
+
+CONTROLLER_KEYS = ("controller", "law", "gains", "discon")
+
+
+def tasks(study: dict, runs: list[dict], todo: list[dict]) -> list[list[dict]]:
+    """The chunks of the runs to do, `runs_per_task` runs each; with `checkpoints`, each
+    OpenFAST case (every input but the controller) one chunk led by its trunk, the case's
+    first controller in the study's order, whatever was done before (a done one runs to the
+    branch time as `trunk_only`): the branches' start does not depend on a resume."""
+    size = runs_per_task(study)
+    if not study.get("checkpoints"):
+        return [todo[i:i + size] for i in range(0, len(todo), size)]
+    wanted = {run["run_id"] for run in todo}
+    cases: dict[str, list[dict]] = {}
+    for run in runs:
+        case = {k: v for k, v in run.items() if k not in CONTROLLER_KEYS + ("run_id",)}
+        key = json.dumps(case, sort_keys=True)
+        cases.setdefault(key, []).append(run)
+    chunks = []
+    for first, *others in cases.values():
+        left = [run for run in others if run["run_id"] in wanted]
+        if first["plant"] != "openfast":
+            chunks += [[run] for run in [first, *others] if run["run_id"] in wanted]
+        elif left or first["run_id"] in wanted:
+            chunks.append([first if first["run_id"] in wanted else {**first, "trunk_only": True}, *left])
+    return chunks

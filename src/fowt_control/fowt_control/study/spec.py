@@ -30,7 +30,8 @@ DISCON_LAWS = ("rosco", "rosco+pd")
 STATISTICS = ("mean", "std", "min", "max")
 MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
 KEYS = ("name", "duration", "dt", "transient", "sea_states", "sea_by_wind", "headings", "wind", "seeds",
-        "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task")
+        "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task",
+        "checkpoints")
 PLANTS = ("linear", "openfast")
 
 
@@ -223,6 +224,25 @@ def _openfast(data, plants, dt) -> dict | None:
     return {"deck": str(fst), "sea": sea}
 
 
+def _checkpoints(data, plants, transient) -> float | None:
+    """The time [s] each OpenFAST case's controllers branch from a checkpoint (run.Case):
+    true is the transient's end, a number an earlier time (the controllers then settle
+    before the rows' window opens); false or absent: no checkpoints."""
+    value = data.get("checkpoints", False)
+    if value is False:
+        return None
+    if value is True:
+        value = transient
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise StudyError(f"checkpoints: {value!r} is not true, false or a time in s")
+    if "openfast" not in plants:
+        raise StudyError("checkpoints: only OpenFAST runs branch from a checkpoint (plants has no openfast)")
+    if not 0 < value <= transient:
+        raise StudyError(f"checkpoints: the branch time {value:g} s must be after 0 and at most the "
+                         f"transient ({transient:g} s), where the rows begin")
+    return float(value)
+
+
 def validate(data, folder: Path) -> dict:
     """The normalized study (a JSON-able dict) or StudyError naming the key."""
     if not isinstance(data, dict):
@@ -244,6 +264,7 @@ def validate(data, folder: Path) -> dict:
     winds = _each(data, "wind", [14.0], _wind)
     return {
         "name": name, **settings, "plants": plants, "openfast": _openfast(data, plants, settings["dt"]),
+        "checkpoints": _checkpoints(data, plants, settings["transient"]),
         "models": [m for m, _ in models],
         **_seas(data, winds),
         "headings": _each(data, "headings", [30.0], lambda h, key: _scenario_value(h, key, "heading")),
@@ -267,7 +288,8 @@ def load_study(path) -> dict:
 
 def fingerprint(study: dict) -> str:
     """What an output folder's rows depend on (runs_per_task only sizes the tasks)."""
-    keyed = {k: v for k, v in study.items() if k != "runs_per_task"}
+    # (a study without checkpoints keeps the fingerprint it had before the key existed)
+    keyed = {k: v for k, v in study.items() if k != "runs_per_task" and (k, v) != ("checkpoints", None)}
     return hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -33,7 +33,8 @@ def schema(study: dict) -> pa.Schema:
     stats = [pa.field(c, pa.int64() if c.endswith("_limit_hits") else pa.float64())
              for c in stat_columns(study)]
     return pa.schema([pa.field(c, _TYPES[c]) for c in INPUT_COLUMNS] + stats
-                     + [pa.field("step_loop", pa.bool_()), pa.field("error", pa.string()),
+                     + [pa.field("step_loop", pa.bool_()), pa.field("branched_at", pa.float64()),
+                        pa.field("error", pa.string()),
                         pa.field("wall_s", pa.float64())])
 
 

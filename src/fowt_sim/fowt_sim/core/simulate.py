@@ -13,7 +13,9 @@ carried through every stage.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -72,6 +74,14 @@ class RunInputs:
     @property
     def time(self) -> np.ndarray:
         return np.arange(self.n_steps) * self.dt
+
+    def head(self, n: int) -> RunInputs:
+        """The first n steps (of a single run)."""
+        rate = self.wave_elevation_rate
+        return dataclasses.replace(
+            self, wave_elevation=self.wave_elevation[:n], wind_speed=self.wind_speed[:n],
+            blade_pitch=self.blade_pitch[:n], generator_torque=self.generator_torque[:n],
+            wave_elevation_rate=None if rate is None else rate[:n])
 
     @property
     def n_runs(self) -> int | None:
@@ -400,35 +410,48 @@ def _simulate_stepwise(model, inputs, controller, apply_limits, x0) -> SimResult
     return run_plant(plant, inputs, controller)
 
 
-def run_plant(plant, inputs: RunInputs, controller: Controller | None = None) -> SimResult:
+def run_plant(plant, inputs: RunInputs, controller: Controller | None = None, start: int = 0,
+              reset: bool = True, at: tuple[int, Callable[[], None]] | None = None) -> SimResult:
     """Any plant with the per-step API (core.plant.Plant, core.openfast.plant.OpenFastPlant)
     stepped over `inputs`: the law at its ticks, else the open-loop commands. A plant with a
-    sea and wind of its own (`own_disturbance`) is given none; the result holds the ones it had."""
+    sea and wind of its own (`own_disturbance`) is given none; the result holds the ones it had.
+    From step `start` on (a branch of a checkpoint at start*dt: the result covers the steps
+    from there), the law reset there unless `reset` is false (it goes on from its state).
+    `at` = (k, fn): fn() before step k (a checkpoint's time)."""
     N = inputs.n_steps
-    Y = np.empty((N, N_STATES))
-    beta, tau = np.empty(N), np.empty(N)
+    Y = np.empty((N - start, N_STATES))
+    beta, tau = np.empty(N - start), np.empty(N - start)
     heading = np.broadcast_to(inputs.wave_heading, (N,))
     own = getattr(plant, "own_disturbance", False)
-    seen = np.empty((N, 4)) if own else None
+    seen = np.empty((N - start, 4)) if own else None
     if controller is not None:
-        controller.reset()
+        if reset:
+            controller.reset()
         rows = [STATE_NAMES.index(n) for n in controller.measured]
         every = steps_per_tick(controller, inputs.dt)
     cmd = None
-    for k in range(N):
-        Y[k] = plant.outputs()
+    for j, k in enumerate(range(start, N)):
+        if at is not None and k == at[0]:
+            at[1]()
+        Y[j] = plant.outputs()
         if own:
-            seen[k] = plant.disturbance()
+            seen[j] = plant.disturbance()
         if controller is None:
             cmd = (inputs.blade_pitch[k], inputs.generator_torque[k])
-        elif k % every == 0:
-            cmd = controller.update(k * inputs.dt, [Y[k, i] for i in rows])
+        elif k % every == 0 or cmd is None:
+            cmd = controller.update(k * inputs.dt, [Y[j, i] for i in rows])
         plant.step(inputs.wave_elevation[k], heading[k], inputs.wind_speed[k], *cmd)
-        beta[k], tau[k] = plant.beta, plant.tau
+        beta[j], tau[j] = plant.beta, plant.tau
     if own:
-        inputs = RunInputs(inputs.dt, seen[:, 0], seen[:, 3], inputs.blade_pitch, inputs.generator_torque,
-                           float(seen[0, 2]) if N else 0.0, seen[:, 1])
-    return SimResult(inputs.time, Y, beta, tau, inputs)
+        tail = RunInputs(inputs.dt, seen[:, 0], seen[:, 3], inputs.blade_pitch[start:],
+                         inputs.generator_torque[start:], float(seen[0, 2]) if N > start else 0.0, seen[:, 1])
+    elif start == 0:
+        tail = inputs
+    else:
+        tail = RunInputs(inputs.dt, inputs.wave_elevation[start:], inputs.wind_speed[start:],
+                         inputs.blade_pitch[start:], inputs.generator_torque[start:], heading[start:],
+                         None if inputs.wave_elevation_rate is None else inputs.wave_elevation_rate[start:])
+    return SimResult(inputs.time[start:], Y, beta, tau, tail)
 
 
 __all__ = ["RunInputs", "SimResult", "simulate", "run_plant", "lsim_lifted", "Controller", "DOFS"]

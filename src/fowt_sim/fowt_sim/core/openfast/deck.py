@@ -17,11 +17,14 @@ folder; the files this run changes are real copies there:
 
 OpenFAST reads the sea and the wind once, at initialisation: no sample given during the
 run reaches it. The input files are OpenFAST's "value  Name  - description" lines; the
-editor changes the value of a named line and leaves every other byte as it was.
+editor changes the value of a named line and leaves every other byte as it was. Not NREL's
+openfast-io 5.0.0: its reader fails on this deck (the AirfoilInfo v1.01 polars have no
+BL_file line; `bench/openfast_io_check.py`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import re
@@ -96,6 +99,7 @@ class Prepared:
     gen_eff: float                        # ServoDyn's generator efficiency [-]
     heading: float                        # SeaState's wave heading WaveDir [deg]
     files: dict[str, Path] = field(default_factory=dict)
+    fingerprint: str = ""                 # of the prepared files (`fingerprint`)
 
 
 class InputFile:
@@ -221,7 +225,21 @@ def prepare(deck: str | Path, run_dir: str | Path, *, tmax: float, dt_out: float
         edited = InputFile(files[key])      # a copy rewritten above, or still the deck's link
         edited.add_outputs(channels)
         edited.save(files[key])
-    return Prepared(fst, dt, gen_eff, InputFile(files["SeaStFile"]).number("WaveDir"), files)
+    return Prepared(fst, dt, gen_eff, InputFile(files["SeaStFile"]).number("WaveDir"), files,
+                    fingerprint(run_dir))
+
+
+RUN_OUTPUTS = (".out", ".outb", ".sum", ".ech", ".chkp", ".json", ".log")
+
+
+def fingerprint(run_dir: Path) -> str:
+    """sha256 of what OpenFAST reads in a prepared run folder: every file's path in it and its
+    content (links followed), OpenFAST's and the plant's outputs left out. A checkpoint is
+    valid for the runs whose folders give the same."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in Path(run_dir).rglob("*") if p.is_file() and p.suffix not in RUN_OUTPUTS):
+        digest.update(str(path.relative_to(run_dir)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def _servo(path: Path, control: Control) -> float:

@@ -3,11 +3,13 @@
 Only the child process of `core.openfast.plant` loads it (`core.openfast.child`): the glue
 keeps one turbine in Fortran module globals, and a fatal error on some paths calls Fortran
 `EXIT`, which ends the process that loaded the library. pyOpenFAST is not on PyPI, and the
-interface is six calls, so the binding is written here.
+interface is eight calls, so the binding is written here.
 
 Sequence (FAST_Library.h): FAST_AllocateTurbines, FAST_Sizes (reads the deck), FAST_Start
 (outputs at t = 0), FAST_Update per glue step (the inputs act over the step to the next),
-FAST_End with StopTheProgram false (true calls EXIT), FAST_DeallocateTurbines. Strings are
+FAST_End with StopTheProgram false (true calls EXIT), FAST_DeallocateTurbines;
+FAST_CreateCheckpoint and FAST_Restart (in a new process, in place of FAST_Sizes/FAST_Start)
+for the branches of `checkpoint`. Strings are
 fixed-size char buffers; an error status at or above the deck's abort level is fatal.
 """
 
@@ -115,6 +117,35 @@ class FastLibrary:
         self.sizes = Sizes(abort.value, dt.value, dt_out.value, tmax.value, channels)
         self._outputs = np.zeros(n_outs.value)
         return self.sizes
+
+    def checkpoint(self, root: str) -> None:
+        """FAST_CreateCheckpoint: the turbine's whole state into ROOT.chkp."""
+        name = ctypes.create_string_buffer(str(root).encode(), MSG_LEN)
+        self.lib.FAST_CreateCheckpoint(ctypes.byref(self._turbine), name, ctypes.byref(self._err), self._msg)
+        self._check("FAST_CreateCheckpoint")
+
+    def restart(self, root: str, sizes: Sizes, row: np.ndarray) -> int:
+        """Allocate one turbine restored from ROOT.chkp (FAST_Restart), its outputs `row` (the
+        checkpoint's record: FAST_Restart gives no outputs and no channel names); returns the
+        glue steps done."""
+        n = ctypes.c_int(1)
+        self.lib.FAST_AllocateTurbines(ctypes.byref(n), ctypes.byref(self._err), self._msg)
+        self._check("FAST_AllocateTurbines")
+        # FAST_Restart, unlike FAST_Sizes, skips NWTC_Init, whose SetConstants sets pi, D2R and
+        # the IEEE NaN in module variables: left at zero, the first step after a restart fails
+        # to converge (measured). Module procedures are exported under gfortran's names.
+        getattr(self.lib, "__nwtc_num_MOD_setconstants")()
+        name = ctypes.create_string_buffer(str(root).encode(), MSG_LEN)
+        abort, n_outs, dt, steps = ctypes.c_int(0), ctypes.c_int(0), ctypes.c_double(0), ctypes.c_int(0)
+        self.lib.FAST_Restart(ctypes.byref(self._turbine), name, ctypes.byref(abort), ctypes.byref(n_outs),
+                              ctypes.byref(dt), ctypes.byref(steps), ctypes.byref(self._err), self._msg)
+        self._check("FAST_Restart")
+        if n_outs.value != len(sizes.channels) or dt.value != sizes.dt:
+            raise FastError(f"FAST_Restart: {root}.chkp has {n_outs.value} outputs at DT {dt.value:g} s, "
+                            f"its record {len(sizes.channels)} at {sizes.dt:g} s")
+        self.sizes = Sizes(abort.value, dt.value, sizes.dt_out, sizes.tmax, sizes.channels)
+        self._outputs = np.array(row, dtype=float)
+        return steps.value
 
     def _call(self, fn, *extra) -> np.ndarray:
         n_in, n_out = ctypes.c_int(N_INPUTS), ctypes.c_int(len(self._outputs))

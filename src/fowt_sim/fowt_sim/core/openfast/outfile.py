@@ -7,7 +7,9 @@ numeric columns. The reader keeps every channel with its unit (`OutFile.channels
 (`OutFile.signals()`): OpenFAST already writes m, deg, rpm and kN*m for these channels,
 so the mapping checks the unit rather than trusting it.
 
-ROS-free: numpy only.
+ROS-free: numpy only. Not openfast-io 5.0.0's reader: the same values on our runs' .out
+(`bench/openfast_io_check.py`), but it takes exactly 8 header lines (the reference run's
+subset has 9) and its errors name no line or channel.
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ step, Wind1VelX); the wave and wind arguments of `step()` are not used.
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -26,6 +27,8 @@ from ..actuators import ActuatorLimits, HeldActuators
 from ..params import ModelParams
 from ..realtime import TimingStats
 from ..schema import STATE_NAMES
+from . import checkpoint
+from .checkpoint import Checkpoint
 from .deck import DeckError, check_step, deck_dt, find_fst, prepare
 from .library import find_library
 from .options import OpenFastConfig
@@ -40,6 +43,12 @@ OUTPUTS = {
     "rotor": ("RotSpeed", 1.0), "rotor_rate": ("RotAccel", 1.0 / 6.0),
 }
 
+@functools.lru_cache(maxsize=4)
+def library_sha256(path: Path) -> str:
+    """What a checkpoint names as the build that wrote it (28 MB: hashed once a process)."""
+    return checkpoint.file_sha256(path)
+
+
 class OpenFastPlant(HeldActuators):
     """Step OpenFAST in absolute paper units (m, deg, rpm, m/s, deg, kN*m), like Plant.
 
@@ -52,7 +61,7 @@ class OpenFastPlant(HeldActuators):
     own_disturbance = True      # the sea and the wind are OpenFAST's, not step()'s arguments
 
     def __init__(self, params: ModelParams, config: OpenFastConfig, dt: float, duration: float,
-                 apply_limits: bool = False):
+                 apply_limits: bool = False, restart: Checkpoint | None = None):
         if not (duration > 0 and math.isfinite(duration)):
             raise DeckError(f"duration: OpenFAST needs the run's length in advance (> 0 s), not {duration}")
         library = find_library(config.library)
@@ -66,7 +75,11 @@ class OpenFastPlant(HeldActuators):
         self.glue_steps = int(round(dt / prepared.dt))
         self.fst, self.out_path = prepared.fst, prepared.fst.with_suffix(".out")
         self.heading = prepared.heading
-        self.process = OpenFastProcess(library, prepared.fst, prepared.gen_eff, run_dir / "openfast.log")
+        self.library, self.deck_fingerprint = library, prepared.fingerprint
+        if restart is not None:
+            self._branch(restart, dt)
+        self.process = OpenFastProcess(library, prepared.fst, prepared.gen_eff, run_dir / "openfast.log",
+                                       restart.root if restart else None)
         channels = self.process.info["channels"]
         self._rows = [channels.index(OUTPUTS[name][0]) for name in STATE_NAMES]
         self._scale = np.array([OUTPUTS[name][1] for name in STATE_NAMES])
@@ -76,6 +89,30 @@ class OpenFastPlant(HeldActuators):
         self.reset_actuators(self.op["blade_pitch"], self.op["generator_torque"])
         self._row = self.process.first
         self._previous_wave = self._row[self._wave]
+        if restart is not None:
+            self.step_count, self._previous_wave = restart.step, restart.previous_wave
+            self.beta, self.tau, self.beta_rate = restart.actuators
+
+    def _branch(self, restart: Checkpoint, dt: float) -> None:
+        """A branch's checks before OpenFAST starts, and its .out begun with the trunk's rows."""
+        checkpoint.check(restart, library_sha256(self.library), self.deck_fingerprint)
+        if abs(restart.step * dt - restart.time) > 1e-9 * max(1.0, restart.time):
+            raise checkpoint.CheckpointError(f"{restart.root}.chkp: its time {restart.time:g} s is not a "
+                                             f"whole number of plant steps of {dt:g} s")
+        checkpoint.branch_out(restart, self.out_path)
+
+    def checkpoint(self, root: str | Path) -> Checkpoint:
+        """OpenFAST's checkpoint at ROOT.chkp now (at `time`), its record at ROOT.json; the
+        branches restart from it (`restart=`). `checkpoint_s`: the wall time it took."""
+        root = str(Path(root).resolve())
+        self.checkpoint_s = self.process.checkpoint(root)
+        info = self.process.info
+        record = Checkpoint(root, self.time, self.step_count, self._row.tolist(), info["channels"],
+                            info["dt"], info["dt_out"], info["tmax"], float(self._previous_wave),
+                            [self.beta, self.tau, self.beta_rate], library_sha256(self.library),
+                            self.deck_fingerprint, str(self.out_path))
+        record.save()
+        return record
 
     @property
     def time(self) -> float:

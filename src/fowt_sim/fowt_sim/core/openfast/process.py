@@ -21,9 +21,12 @@ from .outfile import OpenFastError
 class OpenFastProcess:
     """The child holding OpenFAST, and its frames (`protocol`)."""
 
-    def __init__(self, library: Path, fst: Path, gen_eff: float, log: Path):
+    def __init__(self, library: Path, fst: Path, gen_eff: float, log: Path, restart: str | None = None):
         self.log = log
-        argv = [sys.executable, "-m", "fowt_sim.core.openfast.child", str(library), str(fst), repr(gen_eff)]
+        # The .fst by its name in its folder: OpenFAST's output root is then relative, and a
+        # branch restarted in a folder of its own writes its .out there, not the trunk's.
+        argv = [sys.executable, "-m", "fowt_sim.core.openfast.child", str(library), fst.name, repr(gen_eff),
+                *([restart] if restart else [])]
         with open(log, "wb") as stream:
             pipes = dict(stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stream, cwd=fst.parent)
             if threading.current_thread() is threading.main_thread():
@@ -70,6 +73,16 @@ class OpenFastProcess:
         payload = self._expect(protocol.OUTPUTS, "stepping")
         (busy,) = protocol.TIME_FORMAT.unpack_from(payload)
         return busy, np.frombuffer(payload, dtype=float, offset=protocol.TIME_FORMAT.size)
+
+    def checkpoint(self, root: str) -> float:
+        """OpenFAST's checkpoint at ROOT.chkp; the wall seconds it took."""
+        try:
+            protocol.send(self.proc.stdin, protocol.CHECKPOINT, root.encode())
+            self.proc.stdin.flush()
+        except BrokenPipeError:
+            raise OpenFastError(self._died("writing a checkpoint")) from None
+        (busy,) = protocol.TIME_FORMAT.unpack(self._expect(protocol.CHECKPOINT, "writing a checkpoint"))
+        return busy
 
     def close(self, timeout: float = 60.0) -> None:
         """END (OpenFAST completes its output files), then the process is gone."""

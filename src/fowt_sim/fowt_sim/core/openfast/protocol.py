@@ -7,6 +7,7 @@ from __future__ import annotations
 import struct
 
 READY, STEP, OUTPUTS, WARNING, FATAL, END, DONE = b"R", b"S", b"O", b"W", b"F", b"E", b"D"
+CHECKPOINT = b"C"          # parent: the checkpoint root to write; child: written (wall seconds)
 STEP_FORMAT = struct.Struct("<Idd")        # glue steps, generator torque [N*m], pitch [rad]
 TIME_FORMAT = struct.Struct("<d")          # wall seconds the glue steps took
 _HEADER = struct.Struct("<cI")
