@@ -56,7 +56,8 @@ class OpenFastPlant(HeldActuators):
     linear model, blade pitch 8 +/- 8 deg) are not applied unless `apply_limits`: OpenFAST
     models the turbine, whose controller limits its own commands (ROSCO pitches to 30 deg and
     more in a storm; ServoDyn, given the same library, clips nothing). `duration` [s] is the
-    run's length (OpenFAST needs its TMax in advance)."""
+    run's length (OpenFAST needs its TMax in advance). `restart`: a checkpoint (`checkpoint`,
+    of the same deck, sea, wind and duration) the run branches from: it begins at its time."""
 
     own_disturbance = True      # the sea and the wind are OpenFAST's, not step()'s arguments
 
