@@ -94,15 +94,16 @@ def test_fowt_launch_records_openfasts_sea_and_leaves_its_out(tmp_path, node_dom
 
 
 def _openfast_child(run_dir) -> int | None:
-    """The pid of the OpenFAST child whose deck is in run_dir."""
+    """The pid of the OpenFAST child whose deck is in run_dir (it runs in the deck's folder)."""
     from pathlib import Path
 
     for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
         try:
             argv = cmdline.read_bytes().split(b"\0")
+            folder = (cmdline.parent / "cwd").resolve()
         except OSError:
             continue
-        if b"fowt_sim.core.openfast.child" in argv and any(str(run_dir).encode() in a for a in argv):
+        if b"fowt_sim.core.openfast.child" in argv and folder.is_relative_to(Path(run_dir).resolve()):
             return int(cmdline.parent.name)
     return None
 
