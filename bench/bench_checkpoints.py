@@ -17,9 +17,10 @@ import tempfile
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import yaml
 
 import fowt_control
-from fowt_control.study import load_study, run_study
+from fowt_control.study import run_study
 from fowt_control.study.spec import validate
 
 CHANGES = ("pitch_std", "TwrBsMyt_DEL", "GenPwr_mean")
@@ -27,13 +28,10 @@ GRID = Path(fowt_control.__file__).parent / "studies" / "dlc12_openfast.yaml"
 
 
 def grid(args, checkpoints: bool) -> dict:
-    import yaml
-
     data = yaml.safe_load(GRID.read_text())
     data.update(wind=args.winds, seeds=args.seeds, duration=args.duration, transient=args.transient,
                 checkpoints=(args.branch_at or True) if checkpoints else False)
     data["sea_by_wind"] = {w: data["sea_by_wind"][w] for w in args.winds}
-    load_study(GRID)                       # the file itself is valid
     return validate(data, GRID.parent)
 
 

@@ -183,9 +183,8 @@ def run_case(study: dict, runs: list[dict]) -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="fowt-study-case-") as folder:
         case = Case(Path(folder), trunk_only=bool(runs[0].get("trunk_only")))
         rows = [run_row(study, runs[0], case)]
-        for run in runs[1:]:
-            trunk_failed = f"CheckpointError: the trunk ({runs[0]['controller']}) failed: {rows[0]['error']}"
-            rows.append(run_row(study, run, case) if case.checkpoint else _failed(run, trunk_failed))
+        failed = f"CheckpointError: the trunk ({runs[0]['controller']}) failed: {rows[0]['error']}"
+        rows += [run_row(study, run, case) if case.checkpoint else _failed(run, failed) for run in runs[1:]]
         return rows[1:] if case.trunk_only else rows
 
 
