@@ -11,6 +11,8 @@
   nothing else; the command-line convention (commandline, child_process, progress) imports
   nothing of the core above it.
 - The law factory (laws.LAWS) is the only list of law names.
+- An import inside a function is one of the kinds ARCHITECTURE.md names (slow to import,
+  ROS only, a command's own modules, a plot module, a listed cycle); any other is at the top.
 """
 
 from __future__ import annotations
@@ -229,3 +231,67 @@ def test_the_core_imports_neither_the_mcap_core_nor_argparse():
     parsers = [str(p.relative_to(REPO)) for p in (SRC / "fowt_sim" / "fowt_sim" / "core").rglob("*.py")
                if re.search(r"^\s*import argparse|^\s*from argparse", p.read_text(), re.M)]
     assert parsers == []
+
+
+# The kinds of import a function may make (ARCHITECTURE.md, "Imports inside functions");
+# every other import goes to the top of its module.
+SLOW_TO_IMPORT = {          # a node or a command that does not need them starts without them
+    "matplotlib", "control", "scipy.signal", "distributed", "jinja2", "tqdm", "zstandard",
+    "fatpack", "yaml", "fowt_sim.core.yaml_file", "fowt_sim.mcap_io.reader"}
+ROS_ONLY = {"rclpy", "diagnostic_msgs"}   # fowt_msgs_py is imported by the ROS-free core too
+# validation imports identification.data, whose package's __init__ imports identification.core
+CYCLES = {("fowt_control.identification.core", "fowt_control.validation")}
+
+
+def _late_imports() -> list[tuple[str, str, int]]:
+    """(module, imported module, line) of every import inside a function in src/."""
+    found = []
+    for pkg in PACKAGES:
+        for path in (SRC / pkg / pkg).rglob("*.py"):
+            tree = ast.parse(path.read_text(), str(path))
+            name = _module_name(path)
+            package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+            for func in ast.walk(tree):
+                if not isinstance(func, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    continue
+                for node in ast.walk(func):
+                    if isinstance(node, ast.Import):
+                        found += [(name, a.name, node.lineno) for a in node.names]
+                    elif isinstance(node, ast.ImportFrom):
+                        base = node.module or ""
+                        if node.level:
+                            up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                            base = ".".join(up + ([base] if base else []))
+                        found.append((name, base, node.lineno))
+    return sorted(set(found))
+
+
+def _late_import_allowed(module: str, target: str) -> bool:
+    root = target.split(".")[0]
+    return (module.startswith("fowt_control.commands")          # a command loads what it runs
+            or target.endswith("_plot")                          # plots (matplotlib) apart
+            or target in SLOW_TO_IMPORT or root in SLOW_TO_IMPORT or root in ROS_ONLY
+            or (module, target) in CYCLES)
+
+
+def _reaches(graph: dict[str, set[str]], start: str) -> set[str]:
+    """Every module importing `start` loads: its imports, theirs, and each one's package."""
+    seen, todo = set(), [start]
+    while todo:
+        m = todo.pop()
+        parents = [".".join(m.split(".")[:i]) for i in range(1, m.count(".") + 1)]
+        for nxt in graph.get(m, set()) | {p for p in parents if p in graph}:
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
+def test_imports_inside_functions_are_of_the_kinds_architecture_names():
+    late = _late_imports()
+    assert any(m == "fowt_control.design" and t == "control" for m, t, _ in late)   # the scan sees them
+    bad = [f"{m}:{n} imports {t}" for m, t, n in late if not _late_import_allowed(m, t)]
+    assert bad == [], "move to the module's top (or name the reason in ARCHITECTURE.md): " + "; ".join(bad)
+    # every listed cycle is still one (else its import belongs at the top)
+    graph = _import_graph()
+    assert [c for c in CYCLES if c[0] not in _reaches(graph, c[1])] == []

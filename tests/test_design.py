@@ -9,7 +9,7 @@ import yaml
 
 from fowt_control.analysis.verify import BANDS, band_energy, predict, predict_on_open_loop, run_metrics
 from fowt_control.commands.verify import design_main
-from fowt_control.design import design_pitch_pd, load_gains, save_gains
+from fowt_control.design import design_pitch_pd, designed_gains, load_gains, save_gains
 from fowt_control.laws import PAPER_GAIN, make_law
 from fowt_msgs_py.checks import InputError
 from fowt_sim.core.params import load_params
@@ -206,7 +206,7 @@ def test_the_open_loop_form_is_the_closed_loop_of_a_linear_plant():
 
 def test_more_pitch_damping_in_the_model_predicts_less_pitch_for_a_loop_near_its_edge():
     """coefficient_sensitivity: the paper's-sign PD leaves the identified model no pitch
-    damping (-0.019 without the range limits, which bound it), so the model with D_phi x1.2
+    damping (-0.029 without the range limits, which bound it), so the model with D_phi x1.2
     (more damping) predicts a smaller pitch std ratio for it than with x0.8, and the spread is
     wider than the designed PD's (damping 0.27)."""
     from fowt_control.analysis.verify import coefficient_sensitivity
@@ -217,7 +217,8 @@ def test_more_pitch_damping_in_the_model_predicts_less_pitch_for_a_loop_near_its
     dt, n = 0.05, 8000
     inputs = Scenario(ScenarioConfig(duration=n * dt, seed=3), ident).inputs(n, dt)
     open_run = load_series(simulate(ident, inputs))
-    gains = {"paper": {"kp": PAPER_GAIN, "kd": PAPER_GAIN}, "designed": {"kp": 0.25, "kd": -3.06}}
+    kp, kd = designed_gains(ident)
+    gains = {"paper": {"kp": PAPER_GAIN, "kd": PAPER_GAIN}, "designed": {"kp": kp, "kd": kd}}
     runs = {"open loop": open_run, "paper": open_run, "designed": open_run}
     out = coefficient_sensitivity(ident, open_run, runs, gains, t_from=100.0, heading=30.0)["D_phi"]
     assert out["1.2"]["paper"] < out["0.8"]["paper"]

@@ -144,7 +144,8 @@ def test_cli_progress_per_equation_on_stderr_never_in_the_json(run, tmp_path, ca
 def test_oe_reports_its_stages_and_evaluations_and_fits_the_same(run, default):
     """The OE progress only watches: the coefficients are identical with and without it."""
     calls = []
-    kwargs = dict(method="oe", prior=default, dofs=("roll",), coupled=False, lag_max=0.5)
+    kwargs = dict(method="oe", prior=default, dofs=("roll",), coupled=False, lag_max=0.5,
+                  window_max=0.5)
     watched = identify(run, (0, 200), (200, 300), progress=lambda *a: calls.append(a), **kwargs)
     plain = identify(run, (0, 200), (200, 300), **kwargs)
     for m in ("arx", "oe"):
@@ -152,13 +153,32 @@ def test_oe_reports_its_stages_and_evaluations_and_fits_the_same(run, default):
             plain.equations[m]["roll"].model.coefficients
         assert watched.equations[m]["roll"].model.const == plain.equations[m]["roll"].model.const
     stages = [note for done, note in calls if done == 0]
-    # the lag grid 0, 0.25, 0.5 s, the final fit, evaluations counted up along the way
-    for stage in ("roll OE lag 0 s (1/3), 0 evaluations", "roll OE lag 0.5 s (3/3)",
-                  "roll OE final fit at lag"):
+    # the window grid 0, 0.5 s, the lag grid 0, 0.25, 0.5 s, the final fit, evaluations
+    # counted up along the way
+    for stage in ("roll OE window 0 s (1/2), 0 evaluations", "roll OE window 0.5 s (2/2)",
+                  "roll OE lag 0 s (1/3)", "roll OE lag 0.5 s (3/3)", "roll OE final fit at lag"):
         assert any(note.startswith(stage) for note in stages), (stage, stages)
     counts = [int(note.split(", ")[-1].split()[0]) for note in stages]
     assert counts == sorted(counts) and counts[-1] >= 20, counts
     assert calls[-1] == (1, "roll done")
+
+
+def test_oe_finds_the_wave_window_the_data_were_made_with(default):
+    """Data from the default model with a 4 s heave window (the elevation's mean over the last
+    4 s, as a hull long against short waves feels it): OE's grid picks that window, the
+    point-wave equation (--no-lag) cannot follow the data as closely."""
+    windowed = default.copy()
+    windowed.wave_window["heave"] = 4.0
+    cfg = ScenarioConfig(excitation="chirp", seed=2)
+    data = simulate(windowed, Scenario(cfg, windowed).inputs(60_000, DT), apply_limits=False)
+    kwargs = dict(method="oe", prior=default, dofs=("heave",), coupled=False, lag_max=1.0,
+                  window_max=6.0)
+    shaped = identify(data, (0, 300), (300, 600), **kwargs).equations["oe"]["heave"]
+    point = identify(data, (0, 300), (300, 600), fit_lag=False, **kwargs).equations["oe"]["heave"]
+    assert (shaped.model.wave_window, shaped.model.wave_lag) == (4.0, 0.0)
+    assert shaped.fit_validate > 99.0 and point.fit_validate < shaped.fit_validate - 5.0
+    assert shaped.model.coefficients["K_z"] == pytest.approx(default.coefficients["heave"]["K_z"],
+                                                             rel=TOLERANCE)
 
 
 def test_cli_oe_progress_on_stderr_never_in_the_json(run, tmp_path, capsys, monkeypatch):

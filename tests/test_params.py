@@ -71,6 +71,11 @@ def test_round_trip_through_save(tmp_path):
     assert again.coefficients == params.coefficients
     assert again.gyroscopic == params.gyroscopic
     assert path.read_text().startswith("# copied")
+    # The paper's point wave writes no window block; a window is written and read back.
+    assert "wave_window" not in path.read_text()
+    params.wave_window["heave"] = 5.0
+    save_params(params, path)
+    assert load_params(path).wave_window == dict.fromkeys(params.wave_window, 0.0) | {"heave": 5.0}
 
 
 @pytest.mark.parametrize("mutate, words", [
@@ -84,6 +89,9 @@ def test_round_trip_through_save(tmp_path):
     (lambda d: d["pitch"].update(K_phi=0.3), ["pitch", "unstable"]),
     (lambda d: d["rotor"].update(L_w=1.0), ["rotor", "unstable"]),
     (lambda d: d["wave_lag"].update(pitch=-0.5), ["wave_lag.pitch: -0.5, need a finite number in [0, 60] s"]),
+    (lambda d: d.update(wave_window={**d["wave_lag"], "heave": -1.5}),
+     ["wave_window.heave: -1.5, need a finite number in [0, 60] s"]),
+    (lambda d: d.update(wave_window={"heave": 1.0}), ["wave_window.surge", "missing"]),
     (lambda d: d["gyroscopic"].update(mode="sideways"), ["gyroscopic.mode", "linear"]),
     (lambda d: d["gyroscopic"].update(generator_counter_rotating="yes"),
      ["gyroscopic.generator_counter_rotating", "bool"]),

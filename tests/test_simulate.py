@@ -6,6 +6,8 @@ import pytest
 from fowt_control.analysis.pitch import pitch_loop
 from fowt_control.laws import PitchPD
 from fowt_sim.core.disturbances import IrregularWaves
+from fowt_sim.core.effective_wave import effective_waves
+from fowt_sim.core.model import model_of as load_model_of
 from fowt_sim.core.params import load_params
 from fowt_sim.core.plant import Plant
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
@@ -66,6 +68,33 @@ def test_wave_lag_is_a_causal_delay(params):
         assert np.max(abs(b[dof][90:] - a[dof][:-90])) < 1e-9
     assert np.max(abs(b["heave"] - a["heave"])) < 1e-12
     assert np.max(abs(step_through(lagged, inputs)[:, 9] - b["pitch"])) < 1e-9
+
+
+def test_wave_window_is_the_mean_over_the_window(params):
+    """A heave window of 4 s: the effective wave is the elevation's mean over the last 4 s.
+    For zeta = A sin(w t) that mean is A (cos(w (t - 4)) - cos(w t)) / (4 w) (hand
+    integration); its gain |sin(2 w)| / (2 w) is what the model's frequency response uses."""
+    windowed = params.copy()
+    windowed.wave_window = dict(params.wave_window, heave=4.0)
+    assert not windowed.point_waves and params.point_waves
+    dt, w, A = 0.01, 0.7, 1.5
+    t = np.arange(20_000) * dt
+    zeta = A * np.sin(w * t)
+    eff = effective_waves(zeta, 30.0, windowed.wave_lag, dt, windowed.wave_window)
+    heave = list(RESULT_NAMES[1::2]).index("heave")
+    hand = A * (np.cos(w * (t - 4.0)) - np.cos(w * t)) / (4.0 * w)
+    assert np.max(abs(eff[400:, heave] - hand[400:])) < 1e-4        # trapezoids at 0.01 s
+    assert np.max(abs(eff[:, 4] - zeta * np.cos(np.radians(30.0)))) < 1e-12   # pitch: no window
+    # The step-by-step plant feels the same wave as the batch simulator.
+    inputs = RunInputs(dt, zeta, np.full(t.size, 14.0), np.full(t.size, 8.0), np.full(t.size, 43.09), 30.0)
+    batch = simulate(windowed, inputs)
+    assert np.max(abs(step_through(windowed, inputs)[:, 5] - batch["heave"])) < 1e-9
+    # Steady state of the batch run against the model's gain at w (window included).
+    gain = abs(load_model_of(windowed).frequency_response(w, "heave", "wave")[0])
+    plain = abs(load_model_of(params).frequency_response(w, "heave", "wave")[0])
+    assert gain / plain == pytest.approx(abs(np.sin(2.0 * w)) / (2.0 * w), rel=1e-9)
+    late = batch["heave"][10_000:]
+    assert (late.max() - late.min()) / 2 == pytest.approx(A * gain, rel=0.01)
 
 
 def test_same_seed_same_run_other_seed_other_run(params):

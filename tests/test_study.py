@@ -219,6 +219,25 @@ def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
     assert "holds the results of another study" in capsys.readouterr().err
 
 
+def test_kept_recordings_are_the_runs_the_rows_describe(tiny, tmp_path):
+    """keep: recordings writes each run as the recorder would (run-NNNNN.mcap): read back, a
+    run's pitch after the transient has the row's std and max; the key changes no row and no
+    fingerprint, so a folder resumes with or without it."""
+    from fowt_control.identification.data import load_series
+
+    run_study(tiny, tmp_path / "plain")
+    kept = {**tiny, "keep": ["recordings"]}
+    run_study(kept, tmp_path / "kept")
+    assert _rows(tmp_path / "kept") == _rows(tmp_path / "plain")
+    files = sorted(p.name for p in (tmp_path / "kept" / "recordings").iterdir())
+    assert files == [f"run-{i:05d}.mcap" for i in range(4)]
+    for row in _rows(tmp_path / "kept"):
+        series = load_series(tmp_path / "kept" / "recordings" / f"run-{row['run_id']:05d}.mcap")
+        pitch = series["pitch"][series.index(tiny["transient"]):]
+        assert (pitch.std(), pitch.max()) == pytest.approx((row["pitch_std"], row["pitch_max"]), rel=1e-12)
+    assert run_study(kept, tmp_path / "plain").skipped == 4        # same fingerprint: resumed
+
+
 @pytest.mark.parametrize("change, message", [
     ({"sea_state": 3}, "sea_state: unknown key"),
     ({"sea_states": [3, 12]}, "sea_states[1]: 12, need an integer in [0, 9]"),
@@ -236,6 +255,7 @@ def test_another_study_in_the_same_folder_is_refused(tmp_path, capsys):
      "sea_by_wind: no sea for wind[1] = 18 m/s (the table has 6)"),
     ({"wind": [6], "sea_by_wind": {6: 3}}, "sea_by_wind: give it or sea_states, not both"),
     ({"sea_states": None, "wind": [6], "sea_by_wind": {6: {"hs": 1.2}}}, "sea_by_wind.6.tp: missing"),
+    ({"keep": "everything"}, "keep: 'everything' is not one of recordings"),
 ])
 def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, change, message):
     data = {k: v for k, v in {**TINY, **change}.items() if v is not None}

@@ -5,13 +5,16 @@ signal). Needs the library `make openfast` builds."""
 
 from __future__ import annotations
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import support
 import yaml
 
+from fowt_control.identification.data import load_series
 from fowt_control.study import dask_cluster, load_study, local_cluster, process_pool, run_study
 from fowt_control.study.spec import StudyError
+from fowt_sim.core.openfast.outfile import read_out
 
 STUDY = {"name": "of", "duration": 12.0, "dt": 0.05, "transient": 4.0, "sea_states": [6],
          "headings": [30], "wind": [{"mean": 14}], "seeds": [3], "plants": ["linear", "openfast"],
@@ -109,13 +112,25 @@ def test_a_case_branches_its_controllers_from_one_checkpoint(tmp_path):
     plain = dict(duration=12.0, transient=8.0, plants=["openfast"],
                  controllers=[{"name": "paper", "law": "pd"}, {"name": "soft", "law": "pd", "kp": -0.3}])
     assert run_study(_study(tmp_path, **plain), tmp_path / "plain").complete
-    assert run_study(_study(tmp_path, **plain, checkpoints=True), tmp_path / "branched").complete
+    assert run_study(_study(tmp_path, **plain, checkpoints=True, keep="recordings"),
+                     tmp_path / "branched").complete
     unbranched = {r["controller"]: r for r in _rows(tmp_path / "plain")}
     branched = {r["controller"]: r for r in _rows(tmp_path / "branched")}
     assert branched["paper"]["branched_at"] is None and branched["soft"]["branched_at"] == 8.0
     assert branched["paper"] == unbranched["paper"]
     assert branched["soft"]["error"] is None and branched["soft"]["TwrBsMyt_DEL"] > 0
     assert branched["soft"]["pitch_std"] != branched["paper"]["pitch_std"]
+    # keep: recordings: each run's recording and OpenFAST's .out; the branch's .out holds the
+    # trunk's rows up to the branch time, then its own
+    kept = tmp_path / "branched" / "recordings"
+    assert sorted(p.name for p in kept.iterdir()) == ["run-00000.mcap", "run-00000.out",
+                                                       "run-00001.mcap", "run-00001.out"]
+    trunk, branch = (read_out(kept / f"run-0000{i}.out") for i in (0, 1))
+    before = trunk.time < 8.0
+    assert np.array_equal(branch.channels["PtfmPitch"][before], trunk.channels["PtfmPitch"][before])
+    for row in branched.values():
+        series = load_series(kept / f"run-{row['run_id']:05d}.mcap")
+        assert series["pitch"][series.index(8.0):].std() == pytest.approx(row["pitch_std"], rel=1e-12)
     with pytest.raises(StudyError, match="checkpoints: only OpenFAST runs branch"):
         _study(tmp_path, checkpoints=True, plants=["linear"])
     with pytest.raises(StudyError, match=r"checkpoints: the branch time 0 s must be after 0 and at most the "

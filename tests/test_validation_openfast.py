@@ -33,29 +33,42 @@ def res(ref):
                     dofs=("heave", "roll", "pitch", "rotor"))
 
 
-def test_oe_validation_fits(res):
+@pytest.fixture(scope="module")
+def point(ref):
+    """The paper's point wave (no window), the lag alone: Eq. (34)'s structure exactly."""
+    return identify(ref, (200, 700), (700, 1200), method="oe", window_max=0.0,
+                    dofs=("heave", "roll", "pitch"), coupled=False)
+
+
+def test_oe_validation_fits(res, point):
     # The table of docs/guides/identification.md, to the one decimal it prints (the run and the
     # windows are fixed).
     oe = res.equations["oe"]
     fits = [oe[dof].fit_validate for dof in ("pitch", "roll", "heave", "rotor")]
-    assert fits == pytest.approx([85.2, 85.5, 84.7, 47.2], abs=0.05)
-    assert (oe["pitch"].model.wave_lag, oe["roll"].model.wave_lag) == pytest.approx((0.75, 1.75))
+    assert fits == pytest.approx([87.3, 87.6, 87.1, 47.2], abs=0.05)
+    shapes = [(oe[dof].model.wave_window, oe[dof].model.wave_lag) for dof in ("pitch", "roll", "heave")]
+    assert shapes == [(2.5, 0.0), (4.0, 0.0), (5.0, 0.0)]
     # The coupled model, re-simulated with the written parameters, holds the same fits (the
     # docs' "OE file, coupled" column: these equations are the shipped file's).
     coupled = res.coupled["final"].fits
-    assert [coupled[dof].fit for dof in ("pitch", "roll", "heave")] == pytest.approx([85.3, 85.8, 84.5],
+    assert [coupled[dof].fit for dof in ("pitch", "roll", "heave")] == pytest.approx([87.4, 87.6, 87.1],
                                                                                      abs=0.05)
+    # The point wave with the lag alone: the docs' "OE + wave lag" column.
+    oe = point.equations["oe"]
+    assert [oe[dof].fit_validate for dof in ("pitch", "roll", "heave")] == pytest.approx(
+        [85.2, 85.5, 84.7], abs=0.05)
+    assert (oe["pitch"].model.wave_lag, oe["roll"].model.wave_lag) == pytest.approx((0.75, 1.75))
 
 
-def test_oe_recovers_the_papers_coefficients(res):
-    pitch = res.equations["oe"]["pitch"].model.coefficients
-    roll = res.equations["oe"]["roll"].model.coefficients
+def test_oe_recovers_the_papers_coefficients(point):
+    pitch = point.equations["oe"]["pitch"].model.coefficients
+    roll = point.equations["oe"]["roll"].model.coefficients
     for name, value in PAPER_PITCH.items():
         assert pitch[name] == pytest.approx(value, rel=0.10), name
     for name, value in PAPER_ROLL.items():
         assert roll[name] == pytest.approx(value, rel=0.10), name
     # The lag is a delay (the reported elevation leads the excitation), never a lead.
-    assert all(res.equations["oe"][d].model.wave_lag >= 0 for d in res.chosen)
+    assert all(point.equations["oe"][d].model.wave_lag >= 0 for d in point.chosen)
 
 
 def test_arx_reported_and_oe_never_worse(res):
@@ -90,7 +103,7 @@ def test_paper_model_against_openfast(ref):
 def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
     params = load_params("nrel5mw_itibarge_openfast.yaml")
     assert params.validation["train_s"] == [200.0, 1300.0]      # the live experiment's 2400 s
-    assert params.wave_lag["pitch"] > 0
+    assert (params.wave_window["pitch"], params.wave_window["heave"]) == (3.5, 5.0)
     plots = tmp_path / "plots"
     assert validate_main([str(ref), "--params", "nrel5mw_itibarge_openfast.yaml", "--from", "700",
                           "--plots", str(plots), "--json"]) == 0
@@ -98,7 +111,7 @@ def test_shipped_openfast_file_and_cli(ref, tmp_path, capsys):
     # On the reference run, a sea the file was not identified from: the file's header and
     # docs/guides/identification.md print these, to one decimal.
     fits = [out["fits"][k]["fit_percent"] for k in ("pitch", "roll", "heave", "rotor_speed", "surge")]
-    assert fits == pytest.approx([83.8, 81.7, 82.7, 20.7, 7.1], abs=0.05)
+    assert fits == pytest.approx([86.7, 84.9, 85.9, 20.6, 8.4], abs=0.05)
     assert sorted(p.name for p in plots.iterdir()) == [
         "validation_psd.png", "validation_rotational.png", "validation_rotor.png",
         "validation_translational.png"]

@@ -145,8 +145,8 @@ class ParameterFile(Generated):
             return [shown_default(f[block][key]) if isinstance(f.get(block), dict) and key in f[block]
                     else "" for f in files.values()]
 
-        def units(block):
-            return files["default"][block].get("units", "")
+        def units(block):          # an optional block (wave_window): from the file that has it
+            return next(f[block].get("units", "") for f in files.values() if block in f)
 
         out = [f"Top level: the blocks below and, optional, {', '.join(f'`{k}`' for k in P.OPTIONAL_TOP)}.",
                "", "### `operating_point`", "", f"Units: {units('operating_point')}.", ""]
@@ -165,6 +165,8 @@ class ParameterFile(Generated):
         out += table(["key", *head], [[f"`{k}`", *values("actuators", k)] for k in P.ACTUATOR_KEYS])
         out += ["", "### `wave_lag`", "", f"Units: {units('wave_lag')}.", ""]
         out += table(["key", *head], [[f"`{k}`", *values("wave_lag", k)] for k in DOFS])
+        out += ["", "### `wave_window` (optional)", "", f"Units: {units('wave_window')}.", ""]
+        out += table(["key", *head], [[f"`{k}`", *values("wave_window", k)] for k in DOFS])
         return out
 
 

@@ -15,12 +15,12 @@ coefficients (Ta_dphi, Ta_kphi), not on a printed "+":
   none does, the gain of the largest damping on a grid over (0, K_max] (K_max itself when the
   damping grows with K, as on the paper's model: kp = kd = 1.12);
 - where Eq. (36)'s equal weights cannot reach the target (the file identified from OpenFAST:
-  0.175 at best), the weights are freed: (kp, kd) anywhere within Table 3's actuator rule
+  0.164 at best), the weights are freed: (kp, kd) anywhere within Table 3's actuator rule
   applied to the pitch mode, |kp + j w_n kd| <= K_max (the blade pitch a pitch oscillation of
   the desired range asks for at the open-loop pitch frequency w_n stays within the margin),
   in the direction of the largest damping, and along it the smallest gain that reaches the
   target or the rule's limit. Position feedback of the damping sign raises the pitch mode
-  toward the wave peak on that model (0.517 -> 0.564 rad/s at Eq. (36)'s gains), so the freed
+  toward the wave peak on that model (0.523 -> 0.574 rad/s at Eq. (36)'s gains), so the freed
   design is nearly rate-only there (OpenFAST agrees: bench/sweep_openfast_pd.py);
 - where no gain of either sign adds damping, an InputError: no PD within the range can damp it.
 

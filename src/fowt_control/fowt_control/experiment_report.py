@@ -25,6 +25,7 @@ import json
 import shutil
 import time
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,18 @@ from fowt_msgs_py.checks import InputError, user_file
 from fowt_sim.core.params import default_params_path, load_params, paper_coefficients
 from fowt_sim.core.schema import DOF_UNITS, DOFS, INPUT_UNITS, TERMS
 
+from .analysis import (
+    compare_runs,
+    controllers,
+    frequency_analysis,
+    load_run,
+    parse_grid,
+    pitch_loop_analysis,
+    root_locus,
+    sweep,
+    table3,
+)
+from .analysis.locus import DESIRED_RANGE
 from .html_page import Page, num, pretty, render
 from .laws import TABLE3
 
@@ -334,8 +347,6 @@ def bundled_table(page: Page, validation: dict) -> None:
 # -- section 6 on the model ---------------------------------------------------------------------
 def analysis_numbers(page: Page, params, ranges: dict) -> dict:
     """Figs. 9-12 drawn into the page's folder; the numbers the headline and tables use."""
-    from .analysis import frequency_analysis, pitch_loop_analysis, root_locus
-
     fig_dir = page.files_dir
     freq = frequency_analysis(params)
     page.draw(lambda: freq.plot(fig_dir / "frequency.png"))
@@ -364,8 +375,6 @@ def analysis_numbers(page: Page, params, ranges: dict) -> dict:
 
 
 def analysis_tables(page: Page, params, numbers: dict, ranges: dict):
-    from .analysis import table3
-
     fd, pl, rl = numbers["frequency"], numbers["pitch_loop"], numbers["root_locus"]
     res = fd["resonances"]
     rows = [["roll resonance / wave spectral peak", "-", res["roll"]["ratio_to_spectral_peak"], "about 1"],
@@ -388,8 +397,6 @@ def analysis_tables(page: Page, params, numbers: dict, ranges: dict):
 
 
 def sweep_section(page: Page, params, grid: str, numbers: dict):
-    from .analysis import parse_grid, sweep
-
     sw = sweep(params, parse_grid(grid), parse_grid(grid))
     page.draw(lambda: sw.plot(page.files_dir / "sweep.png"))
     page.section("sweep", "Sweep (co-design over the pitch PD gains)",
@@ -408,8 +415,6 @@ def sweep_section(page: Page, params, grid: str, numbers: dict):
 
 
 def compare_section(page: Page, params, pair) -> dict:
-    from .analysis import compare_runs, load_run
-
     beta0, rng = params.operating_point["blade_pitch"], params.actuators["blade_pitch_range"]
     c = compare_runs(load_run(pair[0]), load_run(pair[1]), (beta0 - rng, beta0 + rng), sources=pair)
     page.draw(lambda: c.plot(page.files_dir / "compare.png"))
@@ -436,8 +441,6 @@ def find_compare(run_dir: Path):
 
 def controllers_section(page: Page, run_dir: Path) -> dict | None:
     """The table of RUN_DIR/controllers.json, or how to make it; its data (None: absent or bad)."""
-    from .analysis import controllers
-
     path = run_dir / controllers.TABLE_FILE
     page.section("controllers", "Controller comparison (open loop, paper PD, ROSCO, ROSCO + PD)")
     if not path.is_file():
@@ -467,8 +470,6 @@ COMMITTED_VERIFICATION = "verification_openfast.json"     # results/: issue 26's
 def find_verification(run_dir: Path) -> tuple[dict | None, str, Path]:
     """This run's verify/verification.json, else the committed result; (data, where from, its
     Fig. 14: plots/fig14.png beside this run's, the committed one's png of the same name)."""
-    from importlib import resources
-
     own = run_dir / "verify" / "verification.json"
     path = own if own.is_file() else Path(str(resources.files("fowt_control") / "results"
                                               / COMMITTED_VERIFICATION))
@@ -563,8 +564,6 @@ def openfast_fact(data: dict | None) -> list[tuple[str, str]]:
 
 def build_report(run_dir, out=None, params_file=None, compare=None, sweep_grid="0:2.24:21",
                  roll_range=None, pitch_range=None) -> dict:
-    from .analysis.locus import DESIRED_RANGE
-
     started = time.perf_counter()
     run_dir = Path(run_dir)
     if not run_dir.is_dir():

@@ -15,6 +15,7 @@ import os
 import sys
 import traceback
 from collections.abc import Callable
+from multiprocessing.connection import wait
 
 Job = Callable[[], object]
 
@@ -60,8 +61,6 @@ def draw(jobs: list[Job], workers: int | None = None) -> None:
 
 def _reap(running: list, failed: list[str]) -> None:
     """Wait for the first of `running` to end; note it if it failed."""
-    from multiprocessing.connection import wait
-
     wait([p.sentinel for p, _ in running])
     for item in [r for r in running if not r[0].is_alive()]:
         proc, name = item

@@ -12,6 +12,7 @@ import numpy as np
 from scipy.integrate import trapezoid  # np.trapezoid needs NumPy >= 2; requirements allow 1.26
 from scipy.special import erfc
 
+from fowt_sim.core.disturbances import jonswap_spectrum
 from fowt_sim.core.model import N_INPUTS, N_STATES, LinearModel, input_index, output_index
 
 # Wave frequencies that carry the energy of sea states 3-9 (rad/s).
@@ -61,8 +62,6 @@ def energy_index(S: np.ndarray, H: np.ndarray, omega: np.ndarray = OMEGA) -> flo
 
 
 def sea_spectrum(hs: float, tp: float, gamma: float, omega: np.ndarray = OMEGA) -> np.ndarray:
-    from fowt_sim.core.disturbances import jonswap_spectrum
-
     return jonswap_spectrum(omega, hs, tp, gamma)
 
 

@@ -22,6 +22,7 @@ from fowt_sim.core.params import ModelParams, load_model
 from fowt_sim.core.schema import DOF_COLUMNS, DOFS, STATE_NAMES, units_of
 from fowt_sim.core.simulate import RunInputs, simulate
 
+from .figures import draw
 from .identification.data import DataError, Series, load_series, resolve_heading
 
 SIGNALS = DOF_COLUMNS
@@ -73,8 +74,6 @@ class ValidationResult:
     def plot(self, directory, prefix: str = "validation") -> list[str]:
         """Overlays like the paper's Figs. 6-8 and a PSD comparison, drawn side by side
         (fowt_control.figures); returns the PNG paths."""
-        from .figures import draw
-
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         groups = {"rotor": ("rotor_speed",), "translational": ("surge", "sway", "heave"),
@@ -139,7 +138,7 @@ def initial_state(model: LinearModel, series: Series, i: int, heading: float) ->
     params = model.params
     op = params.operating_point
     lag_waves = effective_waves(series["wave_elevation"][: i + 1], heading, params.wave_lag,
-                                series.dt)[-1]
+                                series.dt, params.wave_window)[-1]
     u = np.concatenate([lag_waves, [series["wind_speed"][i] - op["wind_speed"],
                                     series["blade_pitch"][i] - op["blade_pitch"],
                                     series["generator_torque"][i] - op["generator_torque"]]])

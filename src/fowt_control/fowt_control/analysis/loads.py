@@ -14,6 +14,8 @@ sine of amplitude A and frequency f gives the textbook 2 A f^(1/m).
 
 from __future__ import annotations
 
+from math import gamma
+
 import numpy as np
 
 from fowt_msgs_py.checks import InputError
@@ -76,8 +78,6 @@ def weibull_weights(winds, mean_wind: float, k: float = 2.0) -> np.ndarray:
     """The share of a site's time in each wind speed's bin, the bins split halfway between the
     grid's speeds and reaching half a step beyond its ends: Weibull of shape k (2: Rayleigh)
     and the site's mean wind [m/s], normalized over the bins (the grid's range)."""
-    from math import gamma
-
     v = np.sort(np.asarray(winds, dtype=float))
     if v.size == 0 or not mean_wind > 0 or not k > 0:
         raise InputError(f"weibull: winds {list(v)}, mean {mean_wind!r} m/s, k {k!r}: need winds and a "

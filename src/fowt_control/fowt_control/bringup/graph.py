@@ -9,7 +9,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from fowt_msgs_py import transport
+from fowt_msgs_py import topics, transport
 from fowt_sim.run_arguments import scenario_config
 
 from .supervision import Child
@@ -71,8 +71,6 @@ def child_env(domain_id: int, discovery_range: str, base: dict | None = None,
 
 def recorded_topics(args):
     """The topics the launched graph publishes, which a recording must hold from the start."""
-    from fowt_msgs_py import topics
-
     graph = [topics.PLATFORM_POSE, topics.PLATFORM_TWIST, topics.ROTOR_JOINTS, topics.WAVE, topics.WIND,
              topics.MARKERS]      # the plant's markers_period is on by default
     if args.mode != "realtime":

@@ -19,7 +19,7 @@ def _parser() -> argparse.ArgumentParser:
     p = Parser(
         prog="fowt identify",
         description="Identify Eqs. (26)-(32) from a run (ARX as in the paper, optionally refined by "
-                    "output error with a wave lag) and write a parameter file the plant loads.")
+                    "output error with a wave window and lag) and write a parameter file the plant loads.")
     p.add_argument("run", help="run: .mcap (file or split directory), OpenFAST .out, .csv or .npz")
     p.add_argument("--train", default="0:600", help="training window START:END [s] (default 0:600)")
     p.add_argument("--validate", default="600:1200",
@@ -27,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="parameter file to write (YAML)")
     p.add_argument("--method", choices=("arx", "oe", "both"), default="arx",
                    help="arx: the paper's; oe/both: ARX then output-error refinement with a wave "
-                        "lag, both reported, OE kept where it validates better (default arx)")
+                        "window and lag, both reported, OE kept where it validates better (default arx)")
     p.add_argument("--prior", default=None,
                    help="parameter file for the values not identified (default: the bundled one)")
     p.add_argument("--dt-id", type=number(0, low_open=True, unit="s"), default=0.1,
@@ -39,7 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-prior", default="", metavar="DOFS",
                    help="DoFs, comma separated, whose equation may be written unidentified (the "
                         "prior's) when ARX fails and no OE replaces it; otherwise that is an error")
-    p.add_argument("--no-lag", action="store_true", help="OE without the wave-excitation lag")
+    p.add_argument("--no-lag", action="store_true", help="OE without the wave's window and lag "
+                   "(the paper's point elevation)")
     p.add_argument("--heading", type=HEADING, default=None,
                    help="wave heading [deg] if the run does not record it (default: the prior's)")
     output_arguments(p, "Figs. 6-8-style PNGs")

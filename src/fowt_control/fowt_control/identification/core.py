@@ -3,8 +3,8 @@
 For each of Eqs. (26)-(32): the output is the DoF, the signals are those its TERMS name
 (effective wave with the Eq. (25) projection, wind, actuators, the other DoFs' measured
 positions/velocities); ARX (the paper's method) and optionally the output-error refinement
-with a wave lag. Which terms are identified: the DoF's own D and K, every term that is
-nonzero in the prior file (the paper's structure: a term the paper dropped stays 0) and any
+with a wave window and lag. Which terms are identified: the DoF's own D and K, every term
+that is nonzero in the prior file (the paper's structure: a term the paper dropped stays 0) and any
 `extra_terms`; a term whose signal is not excited in the training window (steady wind in
 the OpenFAST reference run) keeps the prior value and is reported as kept.
 
@@ -44,6 +44,7 @@ from .equations import (
     simulate_equation,
 )
 from .oe import oe
+from .summary import coefficient_table, fit_table, plot_result, result_dict, save_identified
 
 CONST = Signal("const", None, "c")
 METHODS = ("arx", "oe", "both")
@@ -91,28 +92,18 @@ class IdentificationResult:
         return "/".join(sorted({r.method.upper() for r in self.chosen.values()}))
 
     def coefficient_table(self) -> str:
-        from .summary import coefficient_table
-
         return coefficient_table(self)
 
     def fit_table(self) -> str:
-        from .summary import fit_table
-
         return fit_table(self)
 
     def to_dict(self) -> dict:
-        from .summary import result_dict
-
         return result_dict(self)
 
     def plot(self, directory, coupled: bool = True) -> list[str]:
-        from .summary import plot_result
-
         return plot_result(self, directory, coupled)
 
     def save(self, path, header: str = "") -> None:
-        from .summary import save_identified
-
         save_identified(self, path, header)
 
 
@@ -145,7 +136,8 @@ def _structure(dof: str, prior: ModelParams, extra_terms, U_train, signals):
 
 def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str = "arx",
              prior=None, dt_id: float = 0.1, dofs=DOFS, extra_terms=(), fit_lag: bool = True,
-             lag_max: float = 4.0, lag_tolerance: float = 0.1, heading: float | None = None,
+             lag_max: float = 4.0, lag_tolerance: float = 0.1, window_max: float = 8.0,
+             heading: float | None = None,
              coupled: bool = True, max_rel_stderr: float = 0.5,
              allow_prior=(), progress=None) -> IdentificationResult:
     """Identify Eqs. (26)-(32) from a run; see the module docstring. Windows in s.
@@ -174,8 +166,9 @@ def identify(source, train=(0.0, 600.0), validate=(600.0, 1200.0), method: str =
             oe_progress = None if progress is None else (
                 lambda evaluations, stage, done=done, dof=dof:
                 progress(done, f"{dof} OE {stage}, {evaluations} evaluations"))
-            equations["oe"][dof] = _oe_equation(eq, equations["arx"][dof], fit_lag, lag_max,
-                                                lag_tolerance, oe_progress)
+            equations["oe"][dof] = _oe_equation(eq, equations["arx"][dof], fit_lag,
+                                                dict(lag_max=lag_max, lag_tolerance=lag_tolerance,
+                                                     window_max=window_max), oe_progress)
         for m in methods:
             timings[m] += equations[m][dof].time_s
         if progress is not None:
@@ -216,19 +209,19 @@ class _Equation:
     run: _Run
     dof: str
     signals: tuple[Signal, ...]
-    U: np.ndarray                     # every signal at lag 0, whole run
+    U: np.ndarray                     # every signal, point wave (lag and window 0), whole run
     q: np.ndarray
     qdot: np.ndarray
     free: set[str]                    # with "c", the offset
     kept: dict[str, str]
 
-    def inputs(self, lag: float) -> np.ndarray:
-        return _signal_matrix(self.run, self.dof, self.signals, lag)
+    def inputs(self, lag: float, window: float) -> np.ndarray:
+        return _signal_matrix(self.run, self.dof, self.signals, lag, window)
 
     def evaluate(self, model: EquationModel) -> tuple[float, np.ndarray]:
         """(training fit %, validation simulation) of an equation, from the measured states."""
         tr, va, dt = self.run.train, self.run.validate, self.run.series.dt
-        Ul = self.inputs(model.wave_lag)[:, :-1]
+        Ul = self.inputs(model.wave_lag, model.wave_window)[:, :-1]
         yt = simulate_equation(model, Ul[tr], self.signals[:-1], dt, self.q[tr.start], self.qdot[tr.start])
         yv = simulate_equation(model, Ul[va], self.signals[:-1], dt, self.q[va.start], self.qdot[va.start])
         return fit_percent(self.q[tr], yt), yv
@@ -244,14 +237,14 @@ class _Equation:
                               q + op, yv + op)
 
 
-def _signal_matrix(run: _Run, dof: str, signals, lag: float) -> np.ndarray:
-    return np.column_stack([signal_values(run.series, dof, s.name, run.prior, run.heading, lag)
-                            for s in signals])
+def _signal_matrix(run: _Run, dof: str, signals, lag: float, window: float) -> np.ndarray:
+    return np.column_stack([signal_values(run.series, dof, s.name, run.prior, run.heading, lag,
+                                          window) for s in signals])
 
 
 def _equation(run: _Run, dof: str, extra_terms) -> _Equation:
     signals = equation_signals(dof) + (CONST,)
-    U = _signal_matrix(run, dof, signals, 0.0)
+    U = _signal_matrix(run, dof, signals, 0.0, 0.0)
     q, qdot = output_values(run.series, dof, run.prior)
     if not _excited(q[run.train]):
         raise DataError(f"{dof}: too little excitation: the output does not vary in the training "
@@ -285,8 +278,8 @@ def _arx_equation(eq: _Equation, dt_id: float, max_rel_stderr: float) -> Equatio
     return eq.result("arx", model, sorted((eq.free - {"c"}) | set(own)), res.ts, t0, [])
 
 
-def _oe_equation(eq: _Equation, arx_result: EquationResult, fit_lag: bool, lag_max: float,
-                 lag_tolerance: float, progress) -> EquationResult:
+def _oe_equation(eq: _Equation, arx_result: EquationResult, fit_lag: bool, grids: dict,
+                 progress) -> EquationResult:
     """The output-error refinement, from ARX or from the prior where ARX simulates worse on
     the training window (equation-error ARX is biased by measurement noise)."""
     t0 = time.perf_counter()
@@ -299,13 +292,13 @@ def _oe_equation(eq: _Equation, arx_result: EquationResult, fit_lag: bool, lag_m
     k = max(1, int(round(0.05 / dt)))
     n_oe = (eq.run.train.stop - it0) // k
 
-    def oe_inputs(lag):
-        Ul = eq.inputs(lag)[it0:it0 + n_oe * k, :-1]
+    def oe_inputs(lag, window):
+        Ul = eq.inputs(lag, window)[it0:it0 + n_oe * k, :-1]
         return Ul.reshape(n_oe, k, -1).mean(axis=1)
 
     r = oe(start, eq.signals[:-1], sorted(eq.free - {"c"}), oe_inputs, eq.q[it0:it0 + n_oe * k:k],
-           eq.qdot[it0], dt * k, do_lag, lag_max=lag_max, lag_tolerance=lag_tolerance,
-           decimate=max(1, int(round(0.1 / (dt * k)))), progress=progress)
+           eq.qdot[it0], dt * k, do_lag, **grids, decimate=max(1, int(round(0.1 / (dt * k)))),
+           progress=progress)
     notes = [] if r.success else [f"least_squares: {r.message}"]
     return eq.result("oe", r.model, sorted((eq.free - {"c"}) | set(own_terms(eq.dof))), dt, t0, notes)
 
@@ -362,7 +355,8 @@ def _check_identified(chosen: dict[str, EquationResult], allow_prior, notes: lis
 
 
 def assemble(prior: ModelParams, results: dict[str, EquationResult]) -> ModelParams:
-    """A parameter file: the prior with the identified equations, wave lags and equilibrium.
+    """A parameter file: the prior with the identified equations, wave lags and windows and
+    the equilibrium.
 
     Each equation's offset c moves its rest point: K q + c + (pos couplings) = 0 at the
     operating-point inputs. The rest points of all DoFs are solved together (the pos:
@@ -373,6 +367,7 @@ def assemble(prior: ModelParams, results: dict[str, EquationResult]) -> ModelPar
     for dof, r in results.items():
         new.coefficients[dof] = {k: float(v) for k, v in r.model.coefficients.items()}
         new.wave_lag[dof] = float(r.model.wave_lag)
+        new.wave_window[dof] = float(r.model.wave_window)
     # Rest point: for each DoF i, K_i q_i + sum_j P_ij q_j + c_i = 0 (P: pos couplings).
     n = len(DOFS)
     M = np.zeros((n, n))

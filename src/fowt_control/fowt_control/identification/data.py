@@ -15,7 +15,8 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from fowt_msgs_py.checks import InputError, check_number
-from fowt_sim.core.io_tables import check_table, sample_step, strip_unit
+from fowt_sim.core.io_tables import check_table, read_table, sample_step, strip_unit
+from fowt_sim.core.openfast import read_out
 from fowt_sim.core.scenario import RANGES
 from fowt_sim.core.schema import DOF_COLUMNS, units_of
 
@@ -160,15 +161,11 @@ def load_series(source, wave_heading: float | None = None) -> Series:
         raise DataError(f"{path}: no such file or directory")
     suffix = path.suffix.lower()
     if suffix == ".out":
-        from fowt_sim.core.openfast import read_out
-
         try:
             return from_columns(read_out(path).signals(), str(path), wave_heading)
         except InputError as exc:
             raise DataError(str(exc)) from None
     if suffix in (".csv", ".npz"):
-        from fowt_sim.core.io_tables import read_table
-
         try:
             return from_columns(read_table(path, REQUIRED), str(path), wave_heading)
         except InputError as exc:

@@ -5,7 +5,7 @@ Every equation reads (deviations from the prior file's operating point, paper un
     q_ddot = D q_dot + K q + sum_j (b1_j u_j_dot + b0_j u_j) + c
 
 where u_j is a *signal*: the effective wave of the DoF (Eq. 25, optionally delayed by the
-wave lag), wind, blade pitch, generator torque, another DoF's position (a `vel:` term of
+wave lag and window), wind, blade pitch, generator torque, another DoF's position (a `vel:` term of
 TERMS is the b1 of that position, a `pos:` term its b0), or the constant 1 (c: the offset of
 the data's equilibrium from the prior operating point). Grouping the terms this way means
 no measured signal is ever differentiated: a coupling on another DoF's velocity is a zero
@@ -23,7 +23,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
-from fowt_sim.core.effective_wave import delay, projection_factors
+from fowt_sim.core.effective_wave import projection_factors, shaped
 from fowt_sim.core.params import ModelParams
 from fowt_sim.core.schema import TERMS
 
@@ -79,13 +79,13 @@ def equation_signals(dof: str) -> tuple[Signal, ...]:
 
 
 def signal_values(series: Series, dof: str, signal: str, params: ModelParams, heading: float,
-                  wave_lag: float = 0.0) -> np.ndarray:
+                  wave_lag: float = 0.0, wave_window: float = 0.0) -> np.ndarray:
     """Deviation of a signal from the operating point over the whole record (paper units)."""
     if signal == "const":
         return np.ones(len(series))
     if signal == "wave":
         zeta = series["wave_elevation"] * projection_factors(heading)[dof]
-        return delay(zeta, wave_lag, series.dt) if wave_lag > 0 else zeta
+        return shaped(zeta, wave_lag, wave_window, series.dt)
     if signal in INPUT_COLUMN:
         return series[INPUT_COLUMN[signal]] - params.operating_point[INPUT_OP_KEY[signal]]
     return series[column_of(signal)] - op_value(params, signal)
@@ -99,12 +99,14 @@ def output_values(series: Series, dof: str, params: ModelParams) -> tuple[np.nda
 
 @dataclass
 class EquationModel:
-    """Continuous coefficients of one equation (all its TERMS), the offset c and the wave lag."""
+    """Continuous coefficients of one equation (all its TERMS), the offset c and the wave's
+    lag and window (s)."""
 
     dof: str
     coefficients: dict[str, float]
     const: float = 0.0
     wave_lag: float = 0.0
+    wave_window: float = 0.0
     extra: dict = field(default_factory=dict)
 
     @property

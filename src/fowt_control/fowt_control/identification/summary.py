@@ -6,9 +6,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import welch
 
 from fowt_sim.core.params import paper_coefficients, save_params
 from fowt_sim.core.schema import DOF_UNITS, DOFS, TERMS
+
+from ..figures import draw
 
 
 def _fmt(v) -> str:
@@ -37,9 +40,11 @@ def coefficient_table(res) -> str:
                 continue
             rows.append(f"{dof:<6} {name:<14} {_fmt(paper):>9} {_fmt(prior):>9} "
                         + " ".join(f"{_fmt(v):>9}" for v in vals) + f"  {note}")
-        lags = [res.equations[m][dof].model.wave_lag for m in methods]
-        rows.append(f"{dof:<6} {'wave_lag [s]':<14} {'-':>9} {_fmt(res.prior.wave_lag[dof]):>9} "
-                    + " ".join(f"{_fmt(v):>9}" for v in lags))
+        for key in ("wave_window", "wave_lag"):
+            vals = [getattr(res.equations[m][dof].model, key) for m in methods]
+            rows.append(f"{dof:<6} {key + ' [s]':<14} {'-':>9} "
+                        f"{_fmt(getattr(res.prior, key)[dof]):>9} "
+                        + " ".join(f"{_fmt(v):>9}" for v in vals))
     return "\n".join(rows)
 
 
@@ -71,8 +76,6 @@ def recorded_sea(series) -> dict:
     """What the run's sea and wind were, estimated from the record (not a sea-state preset):
     Hs = 4 std of the elevation, the peak period of its Welch PSD (200 s segments), the mean
     wind."""
-    from scipy.signal import welch
-
     eta = series["wave_elevation"] - np.mean(series["wave_elevation"])
     fr, psd = welch(eta, fs=1 / series.dt, nperseg=min(len(eta), int(round(200 / series.dt))))
     return {"hs_m": float(4 * np.std(eta)), "peak_period_s": float(1 / fr[1:][np.argmax(psd[1:])]),
@@ -95,7 +98,8 @@ def result_dict(res) -> dict:
                 "method": e.method, "fit_validate_percent": round(e.fit_validate, 3),
                 "rmse_validate": round(e.rmse_validate, 6), "fit_train_percent": round(e.fit_train, 3),
                 "coefficients": {k: float(v) for k, v in e.model.coefficients.items()},
-                "wave_lag_s": e.model.wave_lag, "offset_c": e.model.const, "ts_s": e.ts,
+                "wave_lag_s": e.model.wave_lag, "wave_window_s": e.model.wave_window,
+                "offset_c": e.model.const, "ts_s": e.ts,
                 "identified": e.identified, "kept": e.kept, "notes": e.notes,
                 "time_s": round(e.time_s, 4),
             }
@@ -145,8 +149,6 @@ def plot_result(res, directory, coupled: bool = True) -> list[str]:
     """Figs. 6-8-style overlays of each equation on the validation window (run vs ARX vs OE),
     and (`coupled`) the coupled-model overlays and PSDs of the final file; drawn side by side
     (fowt_control.figures)."""
-    from ..figures import draw
-
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     groups = {"fig6_rotor": ("rotor",), "fig7_translational": ("surge", "sway", "heave"),

@@ -94,6 +94,8 @@ def run_study(study: dict, out: Path, executor=in_process, quiet: bool = True) -
     is done and return (outcome.interrupted)."""
     folder = ResultFolder(out, study)
     folder.open()
+    if "recordings" in study.get("keep", []):     # (written by the workers: a shared folder)
+        study = {**study, "recordings_dir": str(folder.recordings())}
     runs = expand(study)
     done = folder.done_ids()
     todo = [r for r in runs if r["run_id"] not in done]

@@ -22,6 +22,9 @@ import pyarrow.parquet as pq
 from fowt_msgs_py.checks import InputError
 from fowt_sim.core.simulate import COLUMN_UNITS
 
+from ..analysis.loads import LOAD_CHANNELS, lifetime_del, weibull_weights
+from ..html_page import Page, render
+from .page_plot import plot_statistic
 from .run import ACTUATORS, stat_columns
 
 # Condition axes of the grid in the order the x axis is chosen on a tie (seeds are
@@ -74,8 +77,6 @@ def site_table(page, study: dict, summary: list[dict], mean_wind: float = SITE_M
     """Over a site: each controller's lifetime DEL per load channel and mean power, its
     conditions weighted by the site's Weibull wind (analysis.loads), beside the first
     controller's (the baseline). Only for a grid over wind alone (one of every other axis)."""
-    from ..analysis.loads import LOAD_CHANNELS, lifetime_del, weibull_weights
-
     axes = grid_axes(study)
     if any(len(v) > 1 for a, v in axes.items() if a != "wind") or len(axes["wind"]) < 2:
         return None
@@ -170,9 +171,6 @@ def read_study(folder: Path):
 
 
 def build_study_report(folder: Path, out: Path | None = None) -> dict:
-    from ..html_page import Page, render
-    from .page_plot import plot_statistic
-
     started = time.perf_counter()
     study, runs, summary = read_study(folder)
     out = Path(out) if out else folder / "report.html"

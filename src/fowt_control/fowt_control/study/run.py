@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import shutil
 import tempfile
 import time
 from contextlib import contextmanager
@@ -29,6 +30,7 @@ from fowt_sim.core.openfast.plant import OpenFastPlant
 from fowt_sim.core.params import load_params
 from fowt_sim.core.scenario import Scenario, ScenarioConfig
 from fowt_sim.core.simulate import run_plant, simulate
+from fowt_sim.run_recording import write_recording
 
 from ..analysis.loads import LOAD_CHANNELS, mean_power, run_loads
 from ..laws import hub_wind, make_law
@@ -96,17 +98,20 @@ def _statistics(study: dict, run: dict, case: Case | None = None) -> dict:
     inputs = scenario.inputs(n_steps, study["dt"])
     row, law = {}, _law(run, params, inputs)
     branched_at = case.checkpoint.time if case and case.checkpoint else None    # None: the trunk
+    kept = _kept_as(study, run)
     try:
         if run["plant"] == "openfast":
-            result, loads = _openfast(study, scenario, inputs, law, params, case)
+            result, loads = _openfast(study, scenario, inputs, law, params, case, kept)
             row.update(loads)
             if result is None:
                 return {}
         else:
             result = simulate(params, inputs, controller=law, apply_limits=study["limits"],
-                              outputs=study["channels"])
+                              outputs=None if kept else study["channels"])
     finally:
         getattr(law, "close", lambda: None)()
+    if kept:
+        write_recording(result, kept.with_suffix(".mcap"), params.gyroscopic["gearbox_ratio"])
     keep = result.time >= study["transient"]
     for channel in study["channels"]:
         y = result[channel][keep]
@@ -130,10 +135,17 @@ def _statistics(study: dict, run: dict, case: Case | None = None) -> dict:
     return row
 
 
-def _openfast(study: dict, scenario, inputs, law, params, case: Case | None):
+def _kept_as(study: dict, run: dict) -> Path | None:
+    """recordings/run-NNNNN (no suffix) of a study that keeps recordings, else None."""
+    folder = study.get("recordings_dir")
+    return Path(folder) / f"run-{run['run_id']:05d}" if folder else None
+
+
+def _openfast(study: dict, scenario, inputs, law, params, case: Case | None, kept: Path | None):
     """OpenFAST stepped by the law, and the DELs of its .out's load channels and its mean power
     after the transient (analysis.loads); its deck and output files in a folder removed after
-    (`_run_folder`). None for a trunk that runs only to the branch time (`Case.trunk_only`)."""
+    (`_run_folder`), its .out copied to `kept`.out first when kept. None for a trunk that runs
+    only to the branch time (`Case.trunk_only`)."""
     settings = study["openfast"]
     with _run_folder(case) as folder:
         sea, wind = openfast.sea_and_wind(scenario, study["duration"], settings["sea"])
@@ -148,6 +160,8 @@ def _openfast(study: dict, scenario, inputs, law, params, case: Case | None):
                 result = run_plant(plant, inputs, law, start=restart.step)
         if result is None:
             return None, {}
+        if kept:
+            shutil.copyfile(plant.out_path, kept.with_suffix(".out"))
         channels = read_out(plant.out_path).channels
         return result, {**run_loads(channels, study["transient"]), **mean_power(channels, study["transient"])}
 

@@ -17,6 +17,8 @@ import json
 from pathlib import Path
 
 from fowt_msgs_py.checks import InputError, check_number
+from fowt_sim.core.openfast.deck import DEFAULT_DECK, DeckError, check_step, deck_dt, find_fst
+from fowt_sim.core.openfast.options import SEAS
 from fowt_sim.core.params import ParameterError, load_params, params_path
 from fowt_sim.core.scenario import RANGES, TURBULENCE
 from fowt_sim.core.simulate import DOF_COLUMNS
@@ -31,8 +33,11 @@ STATISTICS = ("mean", "std", "min", "max")
 MAX_STEPS = 20_000_000          # per run, as `fowt simulate`
 KEYS = ("name", "duration", "dt", "transient", "sea_states", "sea_by_wind", "headings", "wind", "seeds",
         "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task",
-        "checkpoints")
+        "checkpoints", "keep")
 PLANTS = ("linear", "openfast")
+KEEP = ("recordings",)      # what a run leaves beside the rows (run.keep_files)
+# Keys that say how the runs go or what they leave, not what their rows hold: not fingerprinted.
+UNFINGERPRINTED = ("runs_per_task", "keep", "recordings_dir")
 
 
 class StudyError(InputError):
@@ -202,14 +207,21 @@ def _run_settings(data) -> dict:
         raise StudyError(f"limits: {limits!r} is not true or false")
     per_task = data.get("runs_per_task")
     return {"duration": duration, "dt": dt, "transient": transient, "limits": limits,
-            "runs_per_task": None if per_task is None else _integer(per_task, "runs_per_task", 1, 100_000)}
+            "runs_per_task": None if per_task is None else _integer(per_task, "runs_per_task", 1, 100_000),
+            "keep": _keep(data.get("keep", []))}
+
+
+def _keep(value) -> list[str]:
+    """`keep: recordings` (or a list of KEEP): each run's MCAP recording, and an OpenFAST
+    run's .out, in the output folder's recordings/."""
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, list) or any(not isinstance(v, str) or v not in KEEP for v in items):
+        raise StudyError(f"keep: {value!r} is not one of {', '.join(KEEP)} (or a list of them)")
+    return sorted(set(items))
 
 
 def _openfast(data, plants, dt) -> dict | None:
     """The OpenFAST settings (deck, sea) when a run uses it; dt a multiple of the deck's."""
-    from fowt_sim.core.openfast.deck import DEFAULT_DECK, DeckError, check_step, deck_dt, find_fst
-    from fowt_sim.core.openfast.options import SEAS
-
     item = _mapping(data.get("openfast") or {}, "openfast", ("deck", "sea"))
     if "openfast" not in plants:
         return None
@@ -287,9 +299,10 @@ def load_study(path) -> dict:
 
 
 def fingerprint(study: dict) -> str:
-    """What an output folder's rows depend on (runs_per_task only sizes the tasks)."""
+    """What an output folder's rows depend on (UNFINGERPRINTED: how they are made or kept)."""
     # (a study without checkpoints keeps the fingerprint it had before the key existed)
-    keyed = {k: v for k, v in study.items() if k != "runs_per_task" and (k, v) != ("checkpoints", None)}
+    keyed = {k: v for k, v in study.items()
+             if k not in UNFINGERPRINTED and (k, v) != ("checkpoints", None)}
     return hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:16]
 
 

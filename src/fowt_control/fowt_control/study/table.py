@@ -62,6 +62,12 @@ class ResultFolder:
         files = ([self.runs_path] if self.runs_path.exists() else []) + sorted(self.parts.glob("*.parquet"))
         return [pq.read_table(f, schema=self.schema) for f in files]
 
+    def recordings(self) -> Path:
+        """recordings/ (keep: recordings), absolute: workers in other folders write there."""
+        path = (self.out / "recordings").resolve()
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
     def done_ids(self) -> set[int]:
         return {i for t in self._tables() for i in t.column("run_id").to_pylist()}
 

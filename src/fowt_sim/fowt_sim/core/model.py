@@ -22,6 +22,7 @@ from scipy.linalg import expm
 
 from fowt_msgs_py.checks import check_number
 
+from .effective_wave import projection_factors, wave_transfer
 from .schema import DOFS, STATE_NAMES, TERMS, pos_index, vel_index
 
 if TYPE_CHECKING:       # (params.py loads a file into ModelParams and checks it on the model)
@@ -125,21 +126,19 @@ class LinearModel:
         return sorted(out, key=lambda m: DOFS.index(m["dof"]))
 
     def frequency_response(self, w, output: str, input: str, heading_deg: float | None = None):
-        """Complex gain from an input channel, or "wave" (raw elevation, Eq. 25 projection
-        and wave lag included), to an output, at angular frequencies w (rad/s)."""
+        """Complex gain from an input channel, or "wave" (raw elevation, Eq. 25 projection,
+        wave lag and window included), to an output, at angular frequencies w (rad/s)."""
         w = np.atleast_1d(np.asarray(w, dtype=float))
         s = 1j * w
         gains = self._gains(s, output_index(output))
         if input != "wave":
             return gains[:, input_index(input)]
-        from .effective_wave import projection_factors
-
         heading = self.params.operating_point["wave_heading"] if heading_deg is None else heading_deg
         factors = projection_factors(heading)
         total = np.zeros(len(w), dtype=complex)
         for dof in DOFS:
-            lag = self.params.wave_lag[dof]
-            total += factors[dof] * np.exp(-s * lag) * gains[:, input_index(f"wave_{dof}")]
+            shape = wave_transfer(s, self.params.wave_lag[dof], self.params.wave_window[dof])
+            total += factors[dof] * shape * gains[:, input_index(f"wave_{dof}")]
         return total
 
     def _gains(self, s: np.ndarray, row: int) -> np.ndarray:

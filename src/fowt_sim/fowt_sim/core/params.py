@@ -1,7 +1,7 @@
 """Load, validate and write the model parameter file (YAML).
 
 A file is refused as a whole, before anything uses it: unknown key, missing key,
-wrong type, non-finite value, negative wave lag, or an unstable open-loop model
+wrong type, non-finite value, negative wave lag or window, or an unstable open-loop model
 each raise ParameterError naming the key and the reason.
 """
 
@@ -34,7 +34,7 @@ GYRO_KEYS = {
 ACTUATOR_KEYS = (
     "blade_pitch_range", "blade_pitch_rate", "generator_torque_range", "generator_torque_rate",
 )
-OPTIONAL_TOP = ("name", "provenance", "validation")
+OPTIONAL_TOP = ("name", "provenance", "validation", "wave_window")
 # The DoFs whose equations the paper prints with numbers (Eqs. 33-35).
 PAPER_DOFS = ("roll", "pitch", "yaw")
 
@@ -52,10 +52,17 @@ class ModelParams:
     gyroscopic: dict
     actuators: dict[str, float]
     wave_lag: dict[str, float]
+    # Optional in a file (all 0 = the paper's point wave), so written only when used.
+    wave_window: dict[str, float] = field(default_factory=lambda: dict.fromkeys(DOFS, 0.0))
     name: str = ""
     provenance: str = ""
     validation: dict = field(default_factory=dict)
     source: str = ""
+
+    @property
+    def point_waves(self) -> bool:
+        """Every DoF feels the projected elevation itself (Eq. 25): no lag, no window."""
+        return not any(self.wave_lag.values()) and not any(self.wave_window.values())
 
     def copy(self) -> ModelParams:
         return copy.deepcopy(self)
@@ -92,6 +99,8 @@ class ModelParams:
         out["gyroscopic"] = {"units": _UNITS["gyroscopic"], **self.gyroscopic}
         out["actuators"] = {"units": _UNITS["actuators"], **self.actuators}
         out["wave_lag"] = {"units": _UNITS["wave_lag"], **self.wave_lag}
+        if any(self.wave_window.values()):
+            out["wave_window"] = {"units": _UNITS["wave_window"], **self.wave_window}
         return out
 
 
@@ -110,6 +119,8 @@ _UNITS = {
     "actuators": "blade_pitch_range deg (+/- around the operating point), blade_pitch_rate "
     "deg/s, generator_torque_range kN*m (+/-), generator_torque_rate kN*m/s",
     "wave_lag": "s (delay of the effective wave each DoF feels; 0 = the paper's model)",
+    "wave_window": "s (the effective wave is the elevation's mean over this window, then "
+    "delayed by the lag; 0 = the paper's point elevation)",
 }
 
 
@@ -196,7 +207,9 @@ def params_from_dict(data, check_stability: bool = True) -> ModelParams:
     operating_point = _operating_point(data)
     gyroscopic = _gyroscopic(data)
     actuators = _numbers(data, "actuators", ACTUATOR_KEYS, positive=True)
-    wave_lag = _wave_lag(data)
+    wave_lag = _wave_shape(data, "wave_lag")
+    wave_window = _wave_shape(data, "wave_window") if "wave_window" in data \
+        else dict.fromkeys(DOFS, 0.0)
     for key in ("name", "provenance"):
         if key in data and not isinstance(data[key], str):
             raise ParameterError(f"{key}: expected text, got {data[key]!r}")
@@ -206,7 +219,7 @@ def params_from_dict(data, check_stability: bool = True) -> ModelParams:
 
     params = ModelParams(
         coefficients=coefficients, operating_point=operating_point, gyroscopic=gyroscopic,
-        actuators=actuators, wave_lag=wave_lag, name=data.get("name", ""),
+        actuators=actuators, wave_lag=wave_lag, wave_window=wave_window, name=data.get("name", ""),
         provenance=data.get("provenance", ""), validation=validation,
     )
     if check_stability:
@@ -245,13 +258,10 @@ def _gyroscopic(data: dict) -> dict:
     return gyroscopic
 
 
-def _wave_lag(data: dict) -> dict[str, float]:
-    lag_block = _block(data, "wave_lag", DOFS)
-    wave_lag = {}
-    for dof in DOFS:
-        # >= 0: a lead (negative lag) cannot be realized causally
-        wave_lag[dof] = _number("wave_lag", dof, lag_block[dof], 0.0, 60.0, unit="s")
-    return wave_lag
+def _wave_shape(data: dict, block: str) -> dict[str, float]:
+    values = _block(data, block, DOFS)
+    # >= 0: a lead (negative lag) or a window reaching into the future is not causal
+    return {dof: _number(block, dof, values[dof], 0.0, 60.0, unit="s") for dof in DOFS}
 
 
 def check_open_loop_stable(params: ModelParams | LinearModel) -> None:

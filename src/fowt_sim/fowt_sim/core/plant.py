@@ -37,7 +37,7 @@ class Plant(HeldActuators):
         self._wind0, self._beta0, self._tau0 = op["wind_speed"], op["blade_pitch"], op["generator_torque"]
         # [x; v] lives in one buffer: after a step it holds x_{k+1} and v_k, exactly what
         # y_{k+1} = C x_{k+1} + D v_k needs, so a step is one matmul and no copies. With no
-        # wave lag and one heading the seven effective waves are multiples of the raw
+        # wave lag or window and one heading the seven effective waves are multiples of the raw
         # elevation, so v shrinks to (elevation, wind, blade pitch, torque): the "compact"
         # layout. A heading change switches to the full layout for good (exact either way).
         self._gyro = [(vel_index(g.target), vel_index(g.source), g.coef / op["rotor_speed"])
@@ -58,7 +58,7 @@ class Plant(HeldActuators):
         self._output_matrix = np.hstack([d.C, D])
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        self._delay = WaveDelayLine(self.params.wave_lag, self.dt)
+        self._delay = WaveDelayLine(self.params.wave_lag, self.dt, self.params.wave_window)
         self._layout(not self._delay.active, self.op["wave_heading"])
         self._xv = np.zeros(N_STATES + (4 if self._compact else N_INPUTS))
         if x0 is not None:

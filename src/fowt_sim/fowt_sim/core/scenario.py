@@ -14,8 +14,12 @@ import numpy as np
 
 from fowt_msgs_py.checks import InputError, check_number
 
+from . import disturbances as dist
+from .disturbances import CsvSeries, sea_state
 from .disturbances.wind import TURBULENCE_CLASSES
+from .io_tables import MissingColumn
 from .params import ModelParams
+from .simulate import RunInputs
 
 EXCITATIONS = ("none", "chirp", "reference")
 WAVES = ("irregular", "regular", "none")
@@ -68,8 +72,6 @@ class Scenario:
         """`read_recording(path)`: a recording's `.time` and `.columns` (fowt_sim.recordings), for
         a wave or wind file that is an MCAP recording; the core reads CSV itself and imports no
         MCAP reader (the layer above hands it one)."""
-        from . import disturbances as dist
-
         config.validate()
         self.config = config
         op = params.operating_point
@@ -120,8 +122,6 @@ class Scenario:
 
     def sea(self) -> tuple[float, float, float]:
         """(Hs m, Tp s, gamma) from the sea-state preset, overridden by explicit values."""
-        from .disturbances import sea_state
-
         c = self.config
         preset = sea_state(c.sea_state) if c.sea_state is not None else None
         hs = c.hs if c.hs is not None else (preset.hs if preset else None)
@@ -156,8 +156,6 @@ class Scenario:
         return float(self._beta.value(t)), float(self._tau.value(t))
 
     def inputs(self, n_steps: int, dt: float):
-        from .simulate import RunInputs
-
         t = np.arange(n_steps) * dt
         if self._wave is None:
             zeta = rate = np.zeros(n_steps)
@@ -198,9 +196,6 @@ def file_series(path: str, column: str, read_recording=None, required: bool = Tr
     """One recorded signal as a replayable series: a CSV column or a signal of an MCAP
     recording (read by `read_recording`), so the same disturbance sequence can be run again
     against another controller."""
-    from .disturbances import CsvSeries
-    from .io_tables import MissingColumn
-
     if str(path).endswith(".mcap") or Path(path).is_dir():
         if read_recording is None:
             raise InputError(f"{path}: an MCAP recording, and this command reads only CSV here")

@@ -27,6 +27,7 @@ from fowt_msgs_py.checks import InputError
 from .actuators import ActuatorLimits
 from .closed_loop import ReducedLoop
 from .effective_wave import effective_waves, projection_matrix
+from .io_tables import write_table
 from .lifted import Lifted
 from .linear_loop import loop_system, solve
 from .model import N_INPUTS, N_STATES, DiscreteModel, LinearModel, model_of
@@ -130,8 +131,6 @@ class SimResult:
 
     def save(self, path) -> None:
         """CSV (units in the header) or NPZ, chosen by the suffix."""
-        from .io_tables import write_table
-
         write_table(path, self.columns(), COLUMN_UNITS)
 
 
@@ -160,10 +159,10 @@ def lsim_lifted(disc: DiscreteModel, V: np.ndarray, x0: np.ndarray | None = None
 
 
 def folded_model(disc: DiscreteModel, params: ModelParams, heading) -> tuple[DiscreteModel, bool]:
-    """With one heading and no wave lag the seven effective waves are multiples of the raw
+    """With one heading and point waves (no lag, no window) the seven effective waves are multiples of the raw
     elevation: they fold into one input column (the lifted product costs O(m)). Returns the
     model and whether it folded."""
-    if np.ndim(heading) or any(params.wave_lag.values()):
+    if np.ndim(heading) or not params.point_waves:
         return disc, False
     factors = projection_matrix(heading)
     keep = list(range(N_WAVE, N_INPUTS))
@@ -268,10 +267,11 @@ def disturbance_columns(disc: DiscreteModel, params: ModelParams, inputs: RunInp
     if merged:
         waves = [zeta if row is None else row]
     elif row is not None:
-        waves = list(effective_waves(row, inputs.wave_heading, params.wave_lag, inputs.dt).T)
+        waves = list(effective_waves(row, inputs.wave_heading, params.wave_lag, inputs.dt,
+                                     params.wave_window).T)
     else:
-        eff = np.stack([effective_waves(z, inputs.wave_heading, params.wave_lag, inputs.dt)
-                        for z in zeta])
+        eff = np.stack([effective_waves(z, inputs.wave_heading, params.wave_lag, inputs.dt,
+                                        params.wave_window) for z in zeta])
         waves = [eff[:, :, i] for i in range(N_WAVE)]
     wind = _shared(inputs.wind_speed)
     wind = (np.asarray(inputs.wind_speed, dtype=float) if wind is None else wind) - op["wind_speed"]

@@ -26,6 +26,7 @@ from fowt_msgs_py.rotation import euler_from_quaternion, not_unit
 from ..core.io_tables import sample_step
 from ..core.schema import COLUMN_UNITS
 from . import decoding
+from .bulk import read_tables
 from .scan import DAMAGE, FileReport, McapFileError, RawMessage, bag_files, scan_messages
 
 __all__ = ["DecodedMessage", "FileReport", "McapFileError", "MissingTopicsError", "RawMessage",
@@ -227,8 +228,6 @@ def read_run(path, *, require: Iterable[str] = REQUIRED_TOPICS) -> Run:
 def _tables_of_run(path, require) -> dict:
     """The run's topics decoded in one pass (bulk.read_tables); a required topic without
     messages is refused naming what the file has."""
-    from .bulk import read_tables
-
     wanted = set(REQUIRED_TOPICS) | set(OPTIONAL_TOPICS) | set(require)
     series = read_tables(path, wanted)
     missing = [t for t in require if t not in series]

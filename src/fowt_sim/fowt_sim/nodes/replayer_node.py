@@ -15,12 +15,14 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
 
 from fowt_msgs_py.checks import InputError, check_number, user_file
 from fowt_sim.commandline import Parser, guarded, number, split_ros_args
@@ -93,8 +95,6 @@ class Replayer(Node):
             self.t_start = 0
         self.clock_pub = None
         if self.clock_hz:
-            from rosgraph_msgs.msg import Clock
-
             self._clock_cls = Clock
             self.clock_pub = self.create_publisher(Clock, "/clock", 10)
         self.published = 0
@@ -201,8 +201,6 @@ def replay_main(argv=None, prog: str = "fowt replay") -> int:
 
 
 def _replay_command(argv, prog: str) -> int:
-    from pathlib import Path
-
     own, ros_args = split_ros_args(argv)
     args = parse_args(own, prog)
     for f in bag_files(args.file):          # refused before any ROS set-up

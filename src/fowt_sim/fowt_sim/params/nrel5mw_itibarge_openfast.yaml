@@ -1,6 +1,6 @@
 # NREL 5-MW on the ITI barge: coefficients of Eqs. (26)-(32) identified from OpenFAST.
 #
-# Provenance: generated 2026-12-25 by
+# Provenance: recorded 2026-12-25 and identified again 2026-12-25 (wave windows) by
 #   fowt experiment --plant openfast          (OpenFAST v5.0.0 through the ROS 2 graph, lockstep)
 # i.e. fowt identify run.mcap --method both --train 200:1300 --validate 1300:2400 --dt-id 0.1
 #   --allow-prior surge,sway,yaw, on OpenFAST excited as its closed loops run
@@ -9,8 +9,8 @@
 # deg and generator-torque chirps up to +/-2 kN*m (0.01-0.25 Hz, eight 300 s segments, seed
 # 1), generator torque otherwise held; 2400 s at 0.05 s. Prior for everything not
 # identified: nrel5mw_itibarge.yaml. Each equation: ARX (paper, two poles, one zero) then
-# output-error refinement with a wave lag (OE kept only where it validates better). Wind terms
-# keep the prior values (steady wind: not identifiable). The operating_point offsets are the
+# output-error refinement with a wave window and lag per DoF (OE kept only where it
+# validates better). Wind terms keep the prior values (steady wind: not identifiable). The operating_point offsets are the
 # run's equilibrium (surge ~24 m mean drift, rotor ~13 rpm: no speed controller).
 # Why this excitation and not Fig. 4's (wind steps, +/-1 deg, SSN 6, 1200 s): measured in
 # docs/guides/openfast-in-the-loop.md, "A model that predicts the closed loop".
@@ -21,21 +21,21 @@
 # sea this file was not identified from, Hs 5 m Tp 10 s gamma 3.3, +/-1 deg chirps),
 # 700-1200 s, coupled (fowt validate):
 #   signal         fit % fit-mean %      RMSE unit  std ratio
-#   surge            7.1       13.0    1.1507 m         0.989
-#   heave           82.7       82.7    0.2309 m         0.977
-#   roll            81.7       81.7    0.5011 deg       0.990
-#   pitch           83.8       83.9    0.3686 deg       0.957
-#   rotor_speed     20.7       49.3    0.6505 rpm       0.952
+#   surge            8.4       14.6    1.1350 m         0.969
+#   heave           85.9       85.9    0.1883 m         0.988
+#   roll            84.9       84.9    0.4140 deg       0.994
+#   pitch           86.7       86.8    0.3037 deg       0.980
+#   rotor_speed     20.6       49.4    0.6509 rpm       0.975
 #
 # Validation fit % (each equation simulated with measured couplings):
 # DoF    unit  ARX fit%  ARX RMSE   OE fit%   OE RMSE   coupled ARX   coupled OE  chosen
-# surge  m      -2941.0     24.29      38.0    0.4949       -2956.0        -89.1  oe
-# sway   m       -133.1     2.144    -576.9     6.227         -28.2       -190.8  prior
-# heave  m         65.1    0.3257      80.2    0.1849          65.0         80.2  oe
-# roll   deg       33.8     2.146      86.7    0.4295          34.3         82.4  oe
-# pitch  deg       47.7     0.807      81.5    0.2847          48.8         81.8  oe
-# yaw    deg        3.6     2.823      -7.1     3.136           0.8        -38.2  arx
-# rotor  rpm       39.7    0.4189      54.7    0.3149          19.0         40.2  oe
+# surge  m      -2941.0     24.29      37.7    0.4976       -2956.0          3.5  oe
+# sway   m       -133.1     2.144    -487.8     5.407         -28.2       -126.0  prior
+# heave  m         65.1    0.3257      86.5    0.1256          65.0         86.5  oe
+# roll   deg       33.8     2.146      90.0    0.3254          34.3         86.4  oe
+# pitch  deg       47.7     0.807      85.6    0.2227          48.8         85.7  oe
+# yaw    deg        3.6     2.823      -7.1     3.136           0.8        -34.0  arx
+# rotor  rpm       39.7    0.4189      54.7    0.3149          19.0         49.1  oe
 # validation window 1300-2400 s; equations simulated from the measured state (not one-step prediction)
 name: NREL 5-MW on the ITI barge, identified (ARX/OE/PRIOR) from run.mcap
 provenance: identified by fowt identify (arx+oe) from run.mcap, train 200-1300 s; unidentified values
@@ -69,11 +69,11 @@ validation:
       yaw: 3.58
       rotor: 39.72
     oe:
-      surge: 38.05
-      sway: -576.89
-      heave: 80.17
-      roll: 86.75
-      pitch: 81.53
+      surge: 37.71
+      sway: -487.76
+      heave: 86.53
+      roll: 89.96
+      pitch: 85.55
       yaw: -7.11
       rotor: 54.69
   coupled_fit_percent:
@@ -86,21 +86,21 @@ validation:
       yaw: 0.82
       rotor_speed: 19.01
     oe:
-      surge: -89.08
-      sway: -190.83
-      heave: 80.15
-      roll: 82.37
-      pitch: 81.79
-      yaw: -38.18
-      rotor_speed: 40.21
+      surge: 3.48
+      sway: -125.97
+      heave: 86.5
+      roll: 86.41
+      pitch: 85.67
+      yaw: -34.01
+      rotor_speed: 49.08
     final:
-      surge: -89.08
+      surge: 3.48
       sway: -28.15
-      heave: 80.15
-      roll: 82.37
-      pitch: 81.79
-      yaw: 0.36
-      rotor_speed: 40.21
+      heave: 86.5
+      roll: 86.41
+      pitch: 85.67
+      yaw: -0.03
+      rotor_speed: 49.08
 operating_point:
   units: wind_speed m/s, blade_pitch deg, rotor_speed rpm, generator_torque kN*m (high-speed shaft), wave_heading
     deg, platform offsets m and deg
@@ -109,22 +109,22 @@ operating_point:
   rotor_speed: 12.572218985058237
   generator_torque: 43.09
   wave_heading: 30.0
-  surge: 24.365998575389487
+  surge: 24.366359189860823
   sway: 0.0
-  heave: -0.13273193990944335
-  roll: 0.1376987738344501
-  pitch: 1.2720252413817847
+  heave: -0.13253863254488346
+  roll: 0.14148754499488228
+  pitch: 1.2722327652317436
   yaw: -1.1627172504119871
 surge:
   units: x m, wave m, rotor rpm, wind m/s, blade_pitch deg
-  D_x: -0.019020612783222163
-  K_x: -0.0033545255366987286
-  Fh_dx: 0.314652896215078
+  D_x: -0.019433878506732803
+  K_x: -0.0033532566024120215
+  Fh_dx: 0.40063062330730365
   Fh_kx: 0.0
-  Fa_dw: -0.0032216742255347626
+  Fa_dw: -0.0032592893519360474
   Fa_vx: 0.0086
   Fa_dx: 0.0
-  Fa_kx: -0.007360984193254159
+  Fa_kx: -0.0074056629299069235
 sway:
   units: y m, wave m
   D_y: -0.021
@@ -133,34 +133,34 @@ sway:
   Fh_ky: 0.0
 heave:
   units: z m, wave m
-  D_z: -0.35334120901744676
-  K_z: -0.6056993097948252
-  Fh_dz: -0.006890407483615219
-  Fh_kz: 0.27712475954610605
+  D_z: -0.7124654265029707
+  K_z: -0.9074690619523905
+  Fh_dz: 1.6110647282963855
+  Fh_kz: 0.14029362178959504
 roll:
   units: theta deg, wave m, sway m, wind m/s, blade_pitch deg, generator_torque kN*m
-  D_theta: -0.00908329254332309
-  K_theta: -0.28494057297239317
-  Th_dtheta: -0.04767108108276389
-  Th_ktheta: 0.2957468329769385
+  D_theta: -0.009490468284536074
+  K_theta: -0.28513471340888197
+  Th_dtheta: -0.5485528444846455
+  Th_ktheta: 0.29429676432760615
   Th_theta_ydot: 0.0
   Ta_theta_v: 0.00089
-  Ta_dtheta: 0.003262403852565765
-  Ta_ktheta: -0.0023710096065842215
-  Te_dtheta: -0.016699657866559376
-  Te_ktheta: 0.0022905638231547824
+  Ta_dtheta: 0.0007116182603495193
+  Ta_ktheta: 0.0002876118109648467
+  Te_dtheta: -0.0135535700326357
+  Te_ktheta: 0.00029023335708459213
 pitch:
   units: phi deg, wave m, surge m, yaw deg, rotor rpm, wind m/s, blade_pitch deg
-  D_phi: -0.12926522798138945
-  K_phi: -0.2670103702995877
-  Fd_phi: 0.07407899301380186
-  Fk_phi: -0.2869093476147546
+  D_phi: -0.12292150251136653
+  K_phi: -0.27373259170037156
+  Fd_phi: 0.46891280134152463
+  Fk_phi: -0.19411629071366143
   Fh_phi_xdot: 0.0
   G_phi_psidot: 0.0
   Ta_phi_w: 0.0
   Ta_phi_v: 0.0214
-  Ta_dphi: -0.014079262313955655
-  Ta_kphi: -0.04989484350076802
+  Ta_dphi: -0.007795794025479715
+  Ta_kphi: -0.05222225449418585
 yaw:
   units: psi deg, wave m, pitch deg, rotor rpm
   D_psi: -0.037573328859570765
@@ -199,10 +199,20 @@ actuators:
   generator_torque_rate: 15.0
 wave_lag:
   units: s (delay of the effective wave each DoF feels; 0 = the paper's model)
-  surge: 1.75
+  surge: 0.0
   sway: 0.0
   heave: 0.0
-  roll: 3.75
-  pitch: 3.0
+  roll: 0.0
+  pitch: 0.0
+  yaw: 0.0
+  rotor: 0.0
+wave_window:
+  units: s (the effective wave is the elevation's mean over this window, then delayed by the lag; 0 =
+    the paper's point elevation)
+  surge: 3.5
+  sway: 0.0
+  heave: 5.0
+  roll: 5.0
+  pitch: 3.5
   yaw: 0.0
   rotor: 0.0
