@@ -145,3 +145,26 @@ def test_a_closed_stdout_ends_quietly_with_the_shells_status():
         os.close(write_end)
     assert done.returncode == 141, done.stderr
     assert done.stderr == ""
+
+
+def test_stop_signals_takes_both_signals_even_an_ignored_sigint_and_gives_them_back():
+    """The one way a long command takes SIGINT and SIGTERM (fowt study, fowt launch): inside
+    the block both reach its handler, also a SIGINT set to ignored as under `nohup ... &`;
+    after it the caller's handlers are back."""
+    import os
+    import signal
+
+    from fowt_sim.commandline import stop_signals
+
+    seen = []
+    term = signal.getsignal(signal.SIGTERM)           # (the test session's own)
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with stop_signals(lambda signum, frame: seen.append(signum)):
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGTERM)
+        assert seen == [signal.SIGINT, signal.SIGTERM]
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is term
+    finally:
+        signal.signal(signal.SIGINT, before)

@@ -191,6 +191,12 @@ def test_the_controller_and_disturbance_tables_are_the_flags_ranges(monkeypatch)
     for flag, value, span in narrowed:
         with pytest.raises(InputError, match=rf"{flag}: {value}, need .* in {span} s"):
             options.build_parser().parse_args(run + [flag, value])
+    # the help too: the table's description and default
+    monkeypatch.setitem(disturbance_table.DISTURBANCE_PARAMETERS, "lead", Spec(0.7, "ahead [s]", 0.0, 2.0))
+    helps = {a.dest: a.help for a in options.build_parser()._actions}
+    lead = helps["disturbance_lead"]
+    assert lead.startswith("ahead [s]") and lead.endswith("(default 0.7)")
+    assert helps["control_period"] == "period [s] (default 0.05)"
     with pytest.raises(RuntimeError, match=r"--controller-lead: 0.3, need .* in \[0, 0.2\]"):
         launch_graph(monkeypatch, mode="lockstep", duration="10", controller_lead="0.3")
 

@@ -1,6 +1,8 @@
 """The command-line convention every `fowt` command and node entry point keeps: a parser that
 fails in one line, user errors (`InputError`) as one line on stderr with exit status 2, Ctrl-C
-as one line and exit status 130; any other exception is a bug and stays a traceback.
+as one line and exit status 130; any other exception is a bug and stays a traceback; and the
+one way a command that runs for long takes SIGINT and SIGTERM (`stop_signals`; a node's is
+nodes.runtime.process.StopFlag).
 
 In fowt_sim (ROS-free, below everything that has a command line) so that `fowt record` and
 `fowt replay` here and the fowt_control commands share one convention.
@@ -12,11 +14,15 @@ import argparse
 import functools
 import math
 import os
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 
 from fowt_msgs_py.checks import InputError, verdict
 
 INTERRUPTED = 130           # the shell's 128 + SIGINT
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 BROKEN_PIPE = 141           # the shell's 128 + SIGPIPE: `fowt simulate --json | head`
 
 
@@ -74,6 +80,27 @@ def guarded(prog: str, func, *args) -> int:
         # /dev/null so that the interpreter's own flush at exit finds no pipe to fail on
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return BROKEN_PIPE
+
+
+@contextmanager
+def stop_signals(handler):
+    """Inside the block SIGINT and SIGTERM go to handler(signum, frame) — also a SIGINT that a
+    background start inherited as ignored (`nohup fowt study ... &`); the caller's handlers are
+    back after. Outside the main thread (where Python sets no handler) nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
+
+
+def interrupt(signum, frame):
+    """A stop_signals handler: stop as Ctrl-C does (KeyboardInterrupt: `guarded` makes it 130)."""
+    raise KeyboardInterrupt
 
 
 def command(prog: str):

@@ -43,23 +43,24 @@ def add_exchange_arguments(p) -> None:
                         "(default: --dt, every step)")
     p.add_argument("--disturbance-lead", type=_node_range("lead", table=DISTURBANCE_PARAMETERS), default=None,
                    metavar="S",
-                   help="fast/lockstep: how far ahead of the plant's /clock the disturbance node "
-                        "publishes wave and wind [s] (the node's `lead`, default 0.5; the plant files "
-                        "them by stamp, so the run is the same for any lead; 0: each sample only when "
-                        "the plant reaches its step, a round trip through the disturbance every step)")
+                   help=_node_help("lead", DISTURBANCE_PARAMETERS, "; 0: each sample only when the "
+                                   "plant reaches its step, a round trip through the disturbance "
+                                   "every step"))
     p.add_argument("--controller-lead", type=_node_range("lead", table=CONTROLLER_PARAMETERS), default=None,
-                   metavar="S",
-                   help="lockstep, open-loop controllers (chirp, nominal, off): how far ahead of the "
-                        "plant's stamp the controller publishes its commands [s] (default "
-                        f"{LOCKSTEP_LEAD:g}; the plant files them by stamp, so the run is the same for "
-                        "any lead; 0: each command only once the plant published its step, a round "
-                        "trip every tick)")
+                   metavar="S", help=_node_help("lead", CONTROLLER_PARAMETERS, default=LOCKSTEP_LEAD))
 
 
 def _node_range(name: str, unit: str = "s", table=PLANT_PARAMETERS, low_open: bool = False):
     """The flag's range is its node parameter's, from the node's table (one place)."""
     spec = table[name]
     return number(spec.low, spec.high, unit=unit, low_open=low_open)
+
+
+def _node_help(name: str, table=PLANT_PARAMETERS, extra: str = "", default=None) -> str:
+    """The flag's help is its node parameter's description and default, from the node's table;
+    `extra` what the flag adds, `default` where `fowt launch` sets another value than the node."""
+    spec = table[name]
+    return f"{spec.description}{extra} (default {spec.default if default is None else default:g})"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,19 +76,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "hardware-in-the-loop rig)")
     p.add_argument("--control-period", type=_node_range("period", table=CONTROLLER_PARAMETERS, low_open=True),
                    default=CONTROLLER_PARAMETERS["period"].default,
-                   metavar="S",
-                   help="controller period [s] (default 0.05)")
+                   metavar="S", help=_node_help("period", CONTROLLER_PARAMETERS))
     p.add_argument("--dt", type=_node_range("dt"), default=None, metavar="S",
-                   help="plant step [s] (default 0.01; with --plant openfast the deck's DT, which "
-                        "must divide it)")
+                   help=_node_help("dt", extra="; with --plant openfast the deck's DT must divide it"))
     add_plant_arguments(p)
     add_exchange_arguments(p)
-    p.add_argument("--real-time-factor", type=_node_range("real_time_factor", unit=""), default=0.0,
-                   metavar="X",
-                   help="fast mode: target speed-up, 0 = as fast as possible (default)")
+    p.add_argument("--real-time-factor", type=_node_range("real_time_factor", unit=""),
+                   default=PLANT_PARAMETERS["real_time_factor"].default, metavar="X",
+                   help=_node_help("real_time_factor"))
     p.add_argument("--command-timeout", type=_node_range("command_timeout"),
                    default=PLANT_PARAMETERS["command_timeout"].default, metavar="S",
-                   help="plant watchdog: fall back to nominal actuators after S [s] without commands")
+                   help=_node_help("command_timeout", extra="; then the plant falls back to "
+                                   "nominal actuators"))
     p.add_argument("--allow-fallback", action="store_true",
                    help="lockstep: succeed even when the plant ran steps on the watchdog fallback "
                         "(the run is then not deterministic; by default that fails the run)")

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 from fowt_sim import child_process
+from fowt_sim.commandline import stop_signals
 from fowt_sim.progress import Progress
 
 SIGINT_GRACE = 5.0             # s a node gets to stop on SIGINT (the recorder drains, closes)
@@ -160,18 +161,16 @@ def supervise(children: list[Child], env: dict, timeout: float = 0.0,
     def on_signal(signum, frame):
         interrupted["signal"] = interrupted["signal"] or signum
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.monotonic()
-    try:
-        _start_all(children, env, interrupted, console)
-        _watch_plant(children, timeout, t0, interrupted, console)
-        if interrupted["signal"]:
-            console.say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
-    finally:
-        console.close()
-        stop(children, console=console)      # also when starting one failed: none is left behind
-        for s, h in old.items():
-            signal.signal(s, h)
+    with stop_signals(on_signal):
+        try:
+            _start_all(children, env, interrupted, console)
+            _watch_plant(children, timeout, t0, interrupted, console)
+            if interrupted["signal"]:
+                console.say(f"{signal.Signals(interrupted['signal']).name}: stopping every node")
+        finally:
+            console.close()
+            stop(children, console=console)      # also when starting one failed: none is left behind
     return _exit_status(children, interrupted["signal"], t0, console)
 
 

@@ -7,13 +7,10 @@ was lost (its runs stay undone: run again to resume); 2 a refused study file or 
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
-from fowt_sim.commandline import INTERRUPTED, Parser, command, number
+from fowt_sim.commandline import INTERRUPTED, Parser, command, interrupt, number, stop_signals
 
 
 def build_parser() -> Parser:
@@ -38,28 +35,6 @@ def _executor(args):
     return dask_cluster(args.scheduler) if args.scheduler else in_process
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
-@contextmanager
-def _stop_on_signals():
-    """SIGTERM stops a study as Ctrl-C does (what is done is kept, exit 130), and so does a
-    SIGINT that a background start inherited as ignored (`nohup fowt study ... &`); the
-    caller's handlers are back after (a study run in-process by Python)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
-    signal.signal(signal.SIGTERM, _interrupt)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        for sig, handler in before.items():
-            signal.signal(sig, handler)
-
-
 @command("fowt study")
 def main(argv):
     from ..study import load_study, run_study
@@ -67,7 +42,9 @@ def main(argv):
     args = build_parser().parse_args(argv)
     study = load_study(args.study)
     out = Path(args.out) if args.out else Path(args.study).with_name(Path(args.study).stem + "-results")
-    with _stop_on_signals():
+    # SIGTERM (and a SIGINT a background start ignored) stop the study as Ctrl-C does: what is
+    # done is kept, exit 130
+    with stop_signals(interrupt):
         outcome = run_study(study, out, _executor(args), quiet=args.quiet)
     done = outcome.skipped + outcome.done
     if outcome.interrupted:
