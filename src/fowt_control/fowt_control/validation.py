@@ -1,7 +1,7 @@
 """Validate a parameter file against a run (OpenFAST `.out`, CSV, NPZ or MCAP).
 
 The whole coupled model (fowt_sim.core.simulate, limits off) is driven by the run's own inputs,
-wave elevation (projected and lagged as the file says), wind, blade pitch and generator
+wave elevation (projected, averaged and lagged as the file says), wind, blade pitch and generator
 torque, from the run's measured state at the start, and every DoF and the rotor speed are
 compared with the run: fit % = 100 (1 - ||y - y_hat|| / ||y - mean(y)||), RMSE, the ratio of
 standard deviations, and Welch PSDs. ROS-free.

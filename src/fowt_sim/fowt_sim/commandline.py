@@ -94,8 +94,8 @@ def stop_signals(handler):
     try:
         yield
     finally:
-        for sig, previous in old.items():
-            signal.signal(sig, previous)
+        for sig, previous in old.items():     # (None: a handler not set from Python)
+            signal.signal(sig, signal.SIG_DFL if previous is None else previous)
 
 
 def interrupt(signum, frame):

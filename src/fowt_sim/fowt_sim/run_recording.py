@@ -26,8 +26,9 @@ from .nodes.runtime import serialized
 TOPICS = (T.PLATFORM_POSE, T.PLATFORM_TWIST, T.ROTOR_JOINTS, T.WAVE, T.WIND, T.ACTUATOR_CMD, T.CLOCK)
 
 
-def write_recording(result, path, gearbox_ratio: float) -> Path:
-    """`result` (a single run with all of RESULT_NAMES) as an MCAP file at `path`."""
+def write_recording(result, path, gearbox_ratio: float, initial: tuple[float, float]) -> Path:
+    """`result` (a single run with all of RESULT_NAMES) as an MCAP file at `path`; `initial`:
+    the blade pitch [deg] and generator torque [kN*m] the plant held before the first step."""
     if tuple(result.output_names) != RESULT_NAMES or np.ndim(result.outputs) != 2:
         raise ValueError("write_recording: one run with every output (simulate(..., outputs=None))")
     t, y = result.time, result.outputs
@@ -35,7 +36,8 @@ def write_recording(result, path, gearbox_ratio: float) -> Path:
     beta, tau = np.asarray(result.blade_pitch, float), np.asarray(result.generator_torque, float)
     # The joints of step k carry what was applied up to t_k (the step before: the plant node's
     # rule, which the reader undoes), the command of step k what is applied over it.
-    beta_held, tau_held = np.concatenate([beta[:1], beta[:-1]]), np.concatenate([tau[:1], tau[:-1]])
+    beta_held = np.concatenate([[initial[0]], beta[:-1]])
+    tau_held = np.concatenate([[initial[1]], tau[:-1]])
     beta_rate = np.concatenate([[0.0], np.diff(beta_held) / dt]) if dt > 0 else np.zeros_like(beta)
     zeta, wind = result["wave_elevation"], result["wind_speed"]
     rate = result["wave_elevation_rate"]

@@ -6,7 +6,7 @@ Why it is fast and still exact. The loop closes one input (blade pitch) on two o
 (pitch, pitch rate), beta = -(kp pitch + kd pitch_rate). For every model variant the four
 open-loop responses H_pw, H_rw (pitch, pitch rate <- wave) and H_pb, H_rb (<- blade pitch)
 are taken once from `LinearModel.frequency_response` on the same grid as `pitch_loop`
-(the full 14-state model, Eq. 25 projection and wave lag included). The closed loop is then
+(the full 14-state model, Eq. 25 projection, wave lag and window included). The closed loop is then
 
     H_cl = (Y0 + kp Y1 + kd Y2) / (1 + kp H_pb + kd H_rb)
 

@@ -78,7 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
                    default=CONTROLLER_PARAMETERS["period"].default,
                    metavar="S", help=_node_help("period", CONTROLLER_PARAMETERS))
     p.add_argument("--dt", type=_node_range("dt"), default=None, metavar="S",
-                   help=_node_help("dt", extra="; with --plant openfast the deck's DT must divide it"))
+                   help=_node_help("dt", extra="; with --plant openfast the deck's DT (the default "
+                                   "there), which must divide it"))
     add_plant_arguments(p)
     add_exchange_arguments(p)
     p.add_argument("--real-time-factor", type=_node_range("real_time_factor", unit=""),

@@ -227,7 +227,11 @@ class _Equation:
         return fit_percent(self.q[tr], yt), yv
 
     def prior_model(self) -> EquationModel:
-        return EquationModel(self.dof, dict(self.run.prior.coefficients[self.dof]), const=0.0)
+        """The prior's equation as it is, its wave's lag and window included (a DoF that falls
+        back to it keeps them in the file written)."""
+        prior, dof = self.run.prior, self.dof
+        return EquationModel(dof, dict(prior.coefficients[dof]), const=0.0,
+                             wave_lag=prior.wave_lag[dof], wave_window=prior.wave_window[dof])
 
     def result(self, method, model, identified, ts, t0, notes) -> EquationResult:
         fit_t, yv = self.evaluate(model)

@@ -17,7 +17,7 @@ with the state s = q_dot - sum b1_j u_j as in fowt_sim.core.model), from the mea
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
@@ -107,7 +107,6 @@ class EquationModel:
     const: float = 0.0
     wave_lag: float = 0.0
     wave_window: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     @property
     def D(self) -> float:

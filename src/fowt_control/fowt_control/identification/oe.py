@@ -54,14 +54,13 @@ def oe(start: EquationModel, signals: tuple[Signal, ...], free: list[str],
     """
     problem = _Problem(start, signals, free, make_inputs, y, qdot0, dt, decimate, progress)
     if fit_lag:
-        r, (lag, window), grid_fits = _fit_wave_shape(problem, lag_max, lag_step, window_max,
-                                                      window_step, lag_tolerance)
+        r, (lag, window) = _fit_wave_shape(problem, lag_max, lag_step, window_max, window_step,
+                                           lag_tolerance)
     else:
         problem.stage("fit")
-        lag, window, grid_fits = start.wave_lag, start.wave_window, {}
+        lag, window = start.wave_lag, start.wave_window
         r = problem.solve(lambda x: problem.residual(x, (lag, window)), problem.x0, 200)
     model = problem.model_of(r.x, (lag, window))
-    model.extra["wave_grid_train_fit"] = grid_fits
     return OeResult(model, float(r.cost), int(r.nfev), bool(r.success), str(r.message))
 
 
@@ -118,10 +117,10 @@ class _Problem:
                              max_nfev=nfev_per_parameter * self.x0.size)
 
     def grid(self, shapes, label, tolerance):
-        # label(shape) names a grid point in the progress stages
         """(shape, solution) of the coarse fits over `shapes`: the first within `tolerance`
-        training-fit points of the best, and {shape: training fit}. Residual on a grid of
-        0.5 s (cheap), the coefficients carried from one point to the next."""
+        training-fit points of the best (label(shape) names a point in the progress stages).
+        Residual on a grid of 0.5 s (cheap), the coefficients carried from one point to the
+        next."""
         coarse = max(self.decimate, int(round(0.5 / self.dt)))
         every = max(1, coarse // self.decimate)
         norm = np.linalg.norm((self.y - self.y.mean())[::coarse])
@@ -135,12 +134,11 @@ class _Problem:
             sols.append(r.x)
         fits = np.array(fits)
         pick = int(np.flatnonzero(fits >= fits.max() - tolerance)[0])
-        return shapes[pick], sols[pick], dict(zip((label(s) for s in shapes),
-                                                  np.round(fits, 3).tolist()))
+        return shapes[pick], sols[pick]
 
 
 def _fit_wave_shape(problem: _Problem, lag_max, lag_step, window_max, window_step, tolerance):
-    """(least_squares result, (lag, window), training fit per grid point).
+    """(least_squares result, (lag, window)).
 
     The window first, at lag 0 (a window delays the wave by half its length; measured on
     OpenFAST's barge, a fitted window leaves the lag at 0), then the lag at that window,
@@ -149,13 +147,12 @@ def _fit_wave_shape(problem: _Problem, lag_max, lag_step, window_max, window_ste
     trade phase at the wave peak: each grid takes the shortest value within `tolerance`
     fit points (training) of its best, which keeps the wave term on the rate as in the
     paper and the plant's delay line short."""
-    window, window_fits = 0.0, {}
+    window = 0.0
     if window_max > 0:                  # (0: the paper's point wave, the lag alone as before)
         windows = [(0.0, float(w)) for w in np.arange(0.0, window_max + 1e-9, window_step)]
-        (_, window), _, window_fits = problem.grid(windows, lambda s: f"window {s[1]:g} s",
-                                                   tolerance)
+        (_, window), _ = problem.grid(windows, lambda s: f"window {s[1]:g} s", tolerance)
     lags = [(float(lag), window) for lag in np.arange(0.0, lag_max + 1e-9, lag_step)]
-    shape, x, lag_fits = problem.grid(lags, lambda s: f"lag {s[0]:g} s", tolerance)
+    shape, x = problem.grid(lags, lambda s: f"lag {s[0]:g} s", tolerance)
     problem.stage(f"final fit at lag {shape[0]:g} s, window {shape[1]:g} s")
     r = problem.solve(lambda x: problem.residual(x, shape), x, 100)
-    return r, shape, {**window_fits, **lag_fits}
+    return r, shape

@@ -42,7 +42,7 @@ def coefficient_table(res) -> str:
                         + " ".join(f"{_fmt(v):>9}" for v in vals) + f"  {note}")
         for key in ("wave_window", "wave_lag"):
             vals = [getattr(res.equations[m][dof].model, key) for m in methods]
-            rows.append(f"{dof:<6} {key + ' [s]':<14} {'-':>9} "
+            rows.append(f"{dof:<6} {key + ' [s]':<15}{'-':>9} "
                         f"{_fmt(getattr(res.prior, key)[dof]):>9} "
                         + " ".join(f"{_fmt(v):>9}" for v in vals))
     return "\n".join(rows)

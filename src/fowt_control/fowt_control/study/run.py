@@ -96,22 +96,11 @@ def _statistics(study: dict, run: dict, case: Case | None = None) -> dict:
                             seed=run["seed"], duration=study["duration"])
     scenario = Scenario(config, params)
     inputs = scenario.inputs(n_steps, study["dt"])
-    row, law = {}, _law(run, params, inputs)
     branched_at = case.checkpoint.time if case and case.checkpoint else None    # None: the trunk
     kept = _kept_as(study, run)
-    try:
-        if run["plant"] == "openfast":
-            result, loads = _openfast(study, scenario, inputs, law, params, case, kept)
-            row.update(loads)
-            if result is None:
-                return {}
-        else:
-            result = simulate(params, inputs, controller=law, apply_limits=study["limits"],
-                              outputs=None if kept else study["channels"])
-    finally:
-        getattr(law, "close", lambda: None)()
-    if kept:
-        write_recording(result, kept.with_suffix(".mcap"), params.gyroscopic["gearbox_ratio"])
+    result, row = _result(study, run, case, params, scenario, inputs, kept)
+    if result is None:
+        return {}
     keep = result.time >= study["transient"]
     for channel in study["channels"]:
         y = result[channel][keep]
@@ -132,7 +121,41 @@ def _statistics(study: dict, run: dict, case: Case | None = None) -> dict:
         row["step_loop"] = bool(info.get("limited_runs", 0))
     else:
         row["step_loop"] = "linear_fast_path" in info
+    if kept:
+        _record(study, run, params, inputs, result, kept)
     return row
+
+
+@contextmanager
+def _law_of(run: dict, params, inputs):
+    """The run's law, closed after (a DISCON library is unloaded)."""
+    law = _law(run, params, inputs)
+    try:
+        yield law
+    finally:
+        getattr(law, "close", lambda: None)()
+
+
+def _result(study: dict, run: dict, case, params, scenario, inputs, kept):
+    """(the run's result, its row so far: OpenFAST's loads); (None, {}) for a trunk that only
+    runs to the branch time."""
+    with _law_of(run, params, inputs) as law:
+        if run["plant"] == "openfast":
+            return _openfast(study, scenario, inputs, law, params, case, kept)
+        return simulate(params, inputs, controller=law, apply_limits=study["limits"],
+                        outputs=study["channels"]), {}
+
+
+def _record(study: dict, run: dict, params, inputs, result, kept: Path) -> None:
+    """The run's recording (keep: recordings). The linear plant's run is made again with every
+    output: the row's run computes the study's channels only, and keeps its bits with or
+    without the key. A branch's recording begins at the branch time."""
+    if run["plant"] != "openfast":
+        with _law_of(run, params, inputs) as law:
+            result = simulate(params, inputs, controller=law, apply_limits=study["limits"])
+    op = params.operating_point
+    write_recording(result, kept.with_suffix(".mcap"), params.gyroscopic["gearbox_ratio"],
+                    (op["blade_pitch"], op["generator_torque"]))
 
 
 def _kept_as(study: dict, run: dict) -> Path | None:

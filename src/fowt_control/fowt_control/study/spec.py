@@ -35,7 +35,7 @@ KEYS = ("name", "duration", "dt", "transient", "sea_states", "sea_by_wind", "hea
         "controllers", "models", "plants", "openfast", "channels", "statistics", "limits", "runs_per_task",
         "checkpoints", "keep")
 PLANTS = ("linear", "openfast")
-KEEP = ("recordings",)      # what a run leaves beside the rows (run.keep_files)
+KEEP = ("recordings",)      # what a run leaves beside the rows (run._kept_as)
 # Keys that say how the runs go or what they leave, not what their rows hold: not fingerprinted.
 UNFINGERPRINTED = ("runs_per_task", "keep", "recordings_dir")
 
