@@ -97,6 +97,24 @@ def test_wave_window_is_the_mean_over_the_window(params):
     assert (late.max() - late.min()) / 2 == pytest.approx(A * gain, rel=0.01)
 
 
+def test_the_plants_wave_line_is_the_batch_shape_with_lag_window_and_a_heading_change():
+    """WaveDelayLine (the plant's, one sample a step) against effective_waves (the batch): a
+    lag and a window off the step grid, both together, one step's window, and the heading
+    turning from 30 to 75 deg half-way: the same values (1e-9), the first samples included."""
+    from fowt_sim.core.effective_wave import WaveDelayLine
+
+    dt, n = 0.0125, 4000
+    t = np.arange(n) * dt
+    zeta = 0.3 + 1.5 * np.sin(0.7 * t) + 0.4 * np.sin(1.9 * t + 1.0)
+    heading = np.where(t < t[n // 2], 30.0, 75.0)
+    lags = dict(surge=0.0, sway=2.2437, heave=0.0, roll=1.0, pitch=0.5, yaw=0.0, rotor=0.0)
+    windows = dict(surge=0.0125, sway=0.0, heave=5.0, roll=3.3, pitch=7.9, yaw=0.0, rotor=0.0)
+    line = WaveDelayLine(lags, dt, windows)
+    streamed = np.array([line.push(z, h) for z, h in zip(zeta, heading)])
+    batch = effective_waves(zeta, heading, lags, dt, windows)
+    assert np.max(abs(streamed - batch)) < 1e-9
+
+
 def test_same_seed_same_run_other_seed_other_run(params):
     one = simulate(params, chirp_inputs(params, 60.0, seed=1))["pitch"]
     again = simulate(params, chirp_inputs(params, 60.0, seed=1))["pitch"]
