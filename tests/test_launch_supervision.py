@@ -397,6 +397,7 @@ def test_a_node_that_ignores_signals_is_killed_and_its_shm_removed(tmp_path, dom
     assert child.first_line.wait(30), "stand-in node did not start"
     segments = child_process.owned_shm_segments([child.proc.pid])
     assert segments and all(p.exists() for p in segments if not p.name.startswith("sem."))
+    assert any(p.name.startswith("fastrtps_port") for p in segments)     # the ports it listens on
     t0 = time.monotonic()
     supervision.stop([child], sigint_grace=0.5, sigterm_grace=0.5)
     assert time.monotonic() - t0 < 30      # a hang check (graces 0.5 + 0.5 s), not a speed check

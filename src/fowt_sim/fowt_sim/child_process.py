@@ -178,17 +178,18 @@ def shm_files(pid: int, mapped: bool = True) -> set[Path]:
 
 
 def owned_shm_segments(pids) -> set[Path]:
-    """The Fast DDS shared-memory segments these processes own.
+    """The Fast DDS shared-memory files these processes own: their segments and the ports
+    they listen on.
 
-    A participant keeps its own segment's lock file `/dev/shm/fastrtps_<id>_el` open;
-    segments of other processes it only maps, and the shared port files
-    (`fastrtps_port<N>`) belong to everyone, so neither is touched.
+    A participant keeps the lock file `_el` of its own segment (`/dev/shm/fastrtps_<id>_el`)
+    and of each port it listens on (`fastrtps_port<N>_el`) open; the segments of other
+    processes and the ports it sends to it only maps, so those are not touched.
     """
     owned = set()
     for pid in pids:
         for path in shm_files(pid, mapped=False):
             name = path.name
-            if name.startswith("fastrtps_") and name.endswith("_el") and not name.startswith("fastrtps_port"):
+            if name.startswith("fastrtps_") and name.endswith("_el"):
                 base = name[:-3]
                 owned |= {SHM / base, path, SHM / f"sem.{base}_mutex"}
     return owned
