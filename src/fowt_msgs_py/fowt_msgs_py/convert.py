@@ -220,6 +220,11 @@ def joints_from_outputs(y, blade_pitch: float, blade_pitch_rate: float, generato
     return msg
 
 
+def next_azimuth(rotor_azimuth: float, y, dt: float) -> float:
+    """The rotor azimuth [rad] after a step dt turning at the rotor speed of y."""
+    return math.fmod(rotor_azimuth + float(y[ROTOR]) * RPM_TO_RAD_S * dt, 2.0 * math.pi)
+
+
 def rotor_joints(y, blade_pitch: float, blade_pitch_rate: float, generator_torque: float,
                  rotor_azimuth: float, gearbox_ratio: float) -> tuple[tuple, tuple, tuple]:
     """(position, velocity, effort) of the ROTOR_JOINTS in SI (see joints_from_outputs)."""

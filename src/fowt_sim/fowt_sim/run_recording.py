@@ -10,13 +10,13 @@ ROS). What a recording of the graph has and this has not: /rosout, /diagnostics,
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
 from fowt_msgs_py import topics as T
-from fowt_msgs_py.units import NS, RPM_TO_RAD_S
+from fowt_msgs_py.convert import next_azimuth
+from fowt_msgs_py.units import NS
 
 from .core.schema import RESULT_NAMES
 from .mcap_io.definitions import message_definition
@@ -44,7 +44,6 @@ def write_recording(result, path, gearbox_ratio: float, initial: tuple[float, fl
     if not np.all(np.isfinite(rate)):          # (a run given no rate: the elevation's slope)
         rate = np.gradient(zeta, dt) if zeta.size > 1 else np.zeros_like(zeta)
     heading = result["wave_heading"]
-    rotor = RESULT_NAMES.index("rotor_speed")
     azimuth = 0.0
     with McapWriter(path, overwrite=True) as writer:
         for topic in TOPICS:
@@ -63,6 +62,5 @@ def write_recording(result, path, gearbox_ratio: float, initial: tuple[float, fl
                 (T.ACTUATOR_CMD, serialized.command(float(beta[k]), float(tau[k]), ns)))
             for topic, data in messages:
                 writer.write(topic.name, data, ns, ns)
-            # the rotor turns at the speed of y_k over the step (as the plant node's azimuth)
-            azimuth = math.fmod(azimuth + y[k, rotor] * RPM_TO_RAD_S * dt, 2.0 * math.pi)
+            azimuth = next_azimuth(azimuth, y[k], dt)      # (the plant node's rule)
     return Path(path)

@@ -81,7 +81,8 @@ class WaveDelayLine:
         self.dt = dt
         self.lags = [lags[dof] for dof in DOFS]
         self.windows = [(windows or {}).get(dof, 0.0) for dof in DOFS]
-        self.active = any(lag > 0 for lag in self.lags) or any(w > 0 for w in self.windows)
+        self.windowed = any(w > 0 for w in self.windows)     # (else no running integral)
+        self.active = any(lag > 0 for lag in self.lags) or self.windowed
         reach = max(lag + w for lag, w in zip(self.lags, self.windows))
         depth = int(math.ceil(reach / dt)) + 2 if self.active else 1
         self._values: deque = deque(maxlen=depth)
@@ -98,9 +99,10 @@ class WaveDelayLine:
             self._first = projected
             self._values.extend([projected] * self._values.maxlen)
             self._areas.extend([np.zeros(len(DOFS))] * self._areas.maxlen)
-        previous = self._values[-1]
-        self._areas.append(self._areas[-1]
-                           + 0.5 * self.dt * ((projected - self._first) + (previous - self._first)))
+        if self.windowed:
+            previous = self._values[-1]
+            self._areas.append(self._areas[-1]
+                               + 0.5 * self.dt * ((projected - self._first) + (previous - self._first)))
         self._values.append(projected)
         out = np.empty(len(DOFS))
         for i, (lag, window) in enumerate(zip(self.lags, self.windows)):

@@ -11,14 +11,12 @@ message objects.
 
 from __future__ import annotations
 
-import math
-
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
-from fowt_msgs_py import convert, topics, units
+from fowt_msgs_py import convert, topics
 
 from ..runtime import serialized
 from ..runtime.outbox import Outbox
@@ -73,7 +71,7 @@ class Outputs:
 
     def advance_azimuth(self, y, dt: float) -> None:
         """The rotor turns at the speed of y_k over the step."""
-        self.azimuth = math.fmod(self.azimuth + y[convert.ROTOR] * units.RPM_TO_RAD_S * dt, 2.0 * math.pi)
+        self.azimuth = convert.next_azimuth(self.azimuth, y, dt)
 
     def republish(self, stamp_ns: int) -> None:
         """A waiting lockstep plant re-announces step k: /clock and, if step k published them,
